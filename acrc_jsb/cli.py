@@ -1,0 +1,141 @@
+"""The command line: ``acrc-jsb run | trim | list | design``. Thin: parse, call, print.
+
+Errors of the project (:class:`acrc_jsb.errors.AcrcError`) are printed as one line on stderr with
+exit status 2; ``--debug`` shows the traceback instead.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import AcrcError, ScenarioError
+
+
+def _controllers(text):
+    items = [c.strip() for c in text.split(",") if c.strip()]
+    if not items:
+        raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as baseline")
+    return items
+
+
+def cmd_run(args):
+    from . import results, runner, scenario
+
+    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None)
+    out = Path(args.out) if args.out else Path("runs") / sc.name
+    dp = runner.design_point(sc)
+    runs = []
+    for name in sc.controllers:
+        r = runner.fly(sc, name, dp=dp)
+        runs.append(r)
+        print(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, "
+              f"{sc.duration_s:g} s simulated in {r.wall_time_s:.2f} s", file=sys.stderr)
+    doc = results.write_run(out, sc, runs, plots=not args.no_plots)
+    print(results.comparison_table(doc))
+    print(f"written to {out}")
+    return 0
+
+
+def cmd_trim(args):
+    from .jsbsim_adapter import Simulator
+
+    sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
+    tp = sim.trim(args.altitude_m, args.speed_kmh)
+    d = tp.as_dict()
+    print(f"trim of {args.aircraft} at {args.altitude_m:g} m, {args.speed_kmh:g} km/h (level, wings level)")
+    for key, unit in (("alpha_deg", "deg"), ("theta_deg", "deg"), ("elevator_deg", "deg, TE down"),
+                      ("throttle_norm", "0-1"), ("engine_rpm", "rpm"), ("power_kw", "kW"),
+                      ("aileron_deg", "deg"), ("rudder_deg", "deg"), ("bank_deg", "deg")):
+        print(f"  {key:15s} {d[key]:10.4f}  [{unit}]")
+    return 0
+
+
+def cmd_list(args):
+    from . import scenario
+    from .jsbsim_adapter import AIRCRAFT_DIR
+
+    print("scenarios:")
+    for name in scenario.list_scenarios():
+        try:
+            desc = scenario.load(name).description
+        except AcrcError as exc:
+            desc = f"(invalid: {exc})"
+        print(f"  {name:12s} {desc}")
+    print("aircraft:")
+    for p in sorted(AIRCRAFT_DIR.iterdir()):
+        if (p / f"{p.name}.xml").is_file():
+            print(f"  {p.name}")
+    return 0
+
+
+def cmd_design(args):
+    from . import design, runner, scenario
+    from .baseline import BaselineGains
+
+    sc = scenario.load(args.scenario)
+    dp = runner.design_point(sc)
+    gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
+    print(f"design point: {sc.design_point.altitude_m:g} m, {sc.design_point.speed_kmh:g} km/h "
+          f"(alpha {dp.trim.as_dict()['alpha_deg']:.2f} deg, throttle {dp.trim.throttle_norm:.3f})")
+    print("gains:")
+    for k, v in vars(gains).items():
+        print(f"  {k:28s} {v}")
+    A, _ = design.closed_loop(dp.airframe, gains)
+    print("open-loop airframe modes (wn [rad/s], zeta):")
+    for lam, wn, z in design.eigen_summary(dp.airframe.A):
+        if wn > 1e-3:
+            print(f"  {lam.real:9.4f} {lam.imag:+9.4f}j  wn {wn:7.3f}  zeta {z:6.3f}")
+    print("closed-loop modes:")
+    for lam, wn, z in design.eigen_summary(A):
+        print(f"  {lam.real:9.4f} {lam.imag:+9.4f}j  wn {wn:7.3f}  zeta {z:6.3f}")
+    print("loop margins, each loop broken at its actuator input:")
+    for act, m in design.loop_margins(dp.airframe, gains).items():
+        print(f"  {act:9s} phase margin {m['phase_margin_deg']:7.1f} deg at {m['crossover_radps']:.2f} rad/s, "
+              f"delay margin {m['delay_margin_s'] * 1000:.0f} ms, "
+              f"gain margin +{m['gain_margin_db']:.1f} dB / -{m['lower_gain_margin_db']:.1f} dB")
+    del BaselineGains
+    return 0
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="acrc-jsb", description=__doc__.splitlines()[0])
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="fly a scenario with one or more controllers")
+    r.add_argument("--scenario", required=True, help="a name in scenarios/ or a path to a .toml file")
+    r.add_argument("--controllers", help="comma-separated, overrides the scenario's list")
+    r.add_argument("--out", help="output folder (default runs/<scenario>)")
+    r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    r.set_defaults(func=cmd_run)
+    t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
+    t.add_argument("--altitude-m", type=float, required=True)
+    t.add_argument("--speed-kmh", type=float, required=True)
+    t.add_argument("--aircraft", default="bwb_uav")
+    t.add_argument("--aircraft-dir", default=None, help="folder holding NAME/NAME.xml")
+    t.set_defaults(func=cmd_trim)
+    ls = sub.add_parser("list", help="list the scenarios and aircraft")
+    ls.set_defaults(func=cmd_list)
+    d = sub.add_parser("design", help="print the baseline's gains, modes and loop margins at its design point")
+    d.add_argument("--scenario", default="nominal")
+    d.set_defaults(func=cmd_design)
+    return p
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except AcrcError as exc:
+        if args.debug:
+            raise
+        print(f"acrc-jsb: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("acrc-jsb: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,198 @@
+"""The baseline's design model: the airframe linearized at the design point, closed by the baseline.
+
+:func:`airframe_model` reduces JSBSim's linearization to the states the autopilot and the retrofit
+use, in SI deviation coordinates about the design trim, and adds the actuators that JSBSim's
+linearization bypasses (surfaces 20/(s + 20), throttle 10/(s + 10)).
+:func:`closed_loop` closes it with the baseline's linear laws (limits inactive), giving the nominal
+closed loop: the reference the retrofit makes the plant follow (Eq. 5 and 13 of the paper).
+:func:`loop_margins` breaks each loop at its actuator input and reports gain and phase margins.
+
+State order of the closed loop (all deviations from the design trim):
+``Vt [m/s], alpha, theta, q, h [m], beta, phi, p, psi, r, de, thr, da, dr, int_h, int_v, r_lp,
+h_ref [m]``.
+Inputs: ``h_cmd [m], V_cmd [m/s], psi_cmd [rad]`` deviations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .baseline import BaselineGains
+
+AIRFRAME_STATES = ("Vt", "Alpha", "Theta", "Q", "Alt", "Beta", "Phi", "P", "Psi", "R")
+STATE_NAMES = ("Vt_mps", "alpha_rad", "theta_rad", "q_radps", "h_m", "beta_rad", "phi_rad", "p_radps",
+               "psi_rad", "r_radps", "de_norm", "thr_norm", "da_norm", "dr_norm", "int_h_m_s", "int_v_m",
+               "r_lp_radps", "h_ref_m")
+IDX = {n: i for i, n in enumerate(STATE_NAMES)}
+SURFACE_LAG_RADPS = 20.0     # the paper's 20/(s + 20)
+THROTTLE_LAG_RADPS = 10.0    # systems/split_surface_actuators.xml
+
+
+@dataclass
+class LinearAirframe:
+    """Airframe A (10 x 10) and B (10 x 4: thr, da, de, dr) in SI deviation coordinates."""
+
+    A: np.ndarray
+    B: np.ndarray
+
+
+def airframe_model(A_jsb, B_jsb, names, inputs):
+    """Pick the airframe rows and columns out of JSBSim's (SI-converted) linearization."""
+    idx = [names.index(n) for n in AIRFRAME_STATES]
+    order = [inputs.index(n) for n in ("ThtlCmd", "DaCmd", "DeCmd", "DrCmd")]
+    A = A_jsb[np.ix_(idx, idx)]
+    B = B_jsb[np.ix_(idx, order)]
+    return LinearAirframe(A=A, B=B)
+
+
+def closed_loop(air: LinearAirframe, g: BaselineGains):
+    """The nominal closed loop ``x_dot = Acl x + Bcl r``, ``r = [h_cmd, V_cmd, psi_cmd]``."""
+    n = len(STATE_NAMES)
+    A = np.zeros((n, n))
+    Bc = np.zeros((n, 3))
+    i = IDX
+    # airframe driven by actuator positions (thr, da, de, dr columns of B)
+    A[:10, :10] = air.A
+    A[:10, i["thr_norm"]] = air.B[:, 0]
+    A[:10, i["da_norm"]] = air.B[:, 1]
+    A[:10, i["de_norm"]] = air.B[:, 2]
+    A[:10, i["dr_norm"]] = air.B[:, 3]
+    K = controller_matrices(air, g)
+    # actuators: pos_dot = w (cmd - pos)
+    for act, w in (("thr_norm", THROTTLE_LAG_RADPS), ("da_norm", SURFACE_LAG_RADPS),
+                   ("de_norm", SURFACE_LAG_RADPS), ("dr_norm", SURFACE_LAG_RADPS)):
+        row = i[act]
+        A[row, :] += w * K["u_x"][act]
+        Bc[row, :] += w * K["u_r"][act]
+        A[row, row] -= w
+    # controller states
+    A += K["z_x"]
+    Bc += K["z_r"]
+    return A, Bc
+
+
+def controller_matrices(air: LinearAirframe, g: BaselineGains):
+    """Linear form of :class:`acrc_jsb.baseline.BaselineAutopilot` (limits inactive).
+
+    Returns the command of each actuator as a row over the closed-loop state (``u_x``) and over the
+    reference (``u_r``), and the controller-state derivatives (``z_x``, ``z_r``).
+    """
+    n = len(STATE_NAMES)
+    i = IDX
+    row = lambda: np.zeros(n)  # noqa: E731
+    # climb rate, linear: hdot = row of A for h (V (theta - alpha) plus small terms)
+    hdot = np.zeros(n)
+    hdot[:10] = air.A[i["h_m"], :10]
+    u_x = {k: row() for k in ("thr_norm", "da_norm", "de_norm", "dr_norm")}
+    u_r = {k: np.zeros(3) for k in u_x}
+    # speed: thr = Kv (Vc - V) + KiV int_v
+    u_x["thr_norm"][i["Vt_mps"]] = -g.k_v_per_mps
+    u_r["thr_norm"][1] = g.k_v_per_mps
+    if g.speed_integrator:
+        u_x["thr_norm"][i["int_v_m"]] = g.ki_v_per_m
+    # altitude -> theta_cmd = Kh (hc - h) + Kih int_h - Khdot hdot
+    th_x = -g.k_h_rad_per_m * np.eye(n)[i["h_m"]] - g.k_hdot_rad_per_mps * hdot
+    th_x = th_x + g.k_h_rad_per_m * np.eye(n)[i["h_ref_m"]]
+    th_r = np.zeros(3)
+    if g.altitude_integrator:
+        th_x = th_x + g.ki_h_rad_per_m_s * np.eye(n)[i["int_h_m_s"]]
+    # de = -Ktheta (theta_cmd - theta) + Kq q
+    u_x["de_norm"] = -g.k_theta * th_x + g.k_theta * np.eye(n)[i["theta_rad"]] + g.k_q_s * np.eye(n)[i["q_radps"]]
+    u_r["de_norm"] = -g.k_theta * th_r
+    # heading: phi_cmd = Kpsi (psic - psi); da = Kphi (phi_cmd - phi) - Kp p
+    u_x["da_norm"][i["psi_rad"]] = -g.k_phi * g.k_psi
+    u_x["da_norm"][i["phi_rad"]] = -g.k_phi
+    u_x["da_norm"][i["p_radps"]] = -g.k_p_s
+    u_r["da_norm"][2] = g.k_phi * g.k_psi
+    # yaw damper: dr = Kr (r - r_lp), r_lp_dot = (r - r_lp)/tau
+    u_x["dr_norm"][i["r_radps"]] = g.k_r_s
+    u_x["dr_norm"][i["r_lp_radps"]] = -g.k_r_s
+    z_x = np.zeros((n, n))
+    z_r = np.zeros((n, 3))
+    if g.altitude_integrator:
+        z_x[i["int_h_m_s"], i["h_m"]] = -1.0
+        z_x[i["int_h_m_s"], i["h_ref_m"]] = 1.0
+    if g.speed_integrator:
+        z_x[i["int_v_m"], i["Vt_mps"]] = -1.0
+        z_r[i["int_v_m"], 1] = 1.0
+    z_x[i["h_ref_m"], i["h_ref_m"]] = -1.0 / g.altitude_cmd_tau_s
+    z_r[i["h_ref_m"], 0] = 1.0 / g.altitude_cmd_tau_s
+    z_x[i["r_lp_radps"], i["r_radps"]] = 1.0 / g.washout_tau_s
+    z_x[i["r_lp_radps"], i["r_lp_radps"]] = -1.0 / g.washout_tau_s
+    return {"u_x": u_x, "u_r": u_r, "z_x": z_x, "z_r": z_r}
+
+
+def loop_margins(air: LinearAirframe, g: BaselineGains, w_radps=None):
+    """Margins of each loop broken at its actuator input, every other loop closed.
+
+    The loop transfer at actuator ``k`` is L(s) = -(command of k) / (injected input of k).
+    Phase margin [deg] and crossover [rad/s] come from its frequency response; the gain margins
+    are exact: the factors by which that loop's gain can grow (``gain_margin_db``) or shrink
+    (``lower_gain_margin_db``, for loops that integrators make conditionally stable) before an
+    eigenvalue of the closed loop crosses into the right half-plane (inf: none up to x100; with
+    first-order actuators and no transport delay the continuous-time loops have no finite upper
+    gain margin, so the delay margin, phase margin over crossover, is the telling number).
+    """
+    if w_radps is None:
+        w_radps = np.logspace(-3, 3, 3000)
+    A, _ = closed_loop(air, g)
+    K = controller_matrices(air, g)
+    n = len(STATE_NAMES)
+    out = {}
+    for act, w_act in (("thr_norm", THROTTLE_LAG_RADPS), ("de_norm", SURFACE_LAG_RADPS),
+                       ("da_norm", SURFACE_LAG_RADPS), ("dr_norm", SURFACE_LAG_RADPS)):
+        r = IDX[act]
+        Ao = A.copy()
+        Ao[r, :] -= w_act * K["u_x"][act]      # remove this loop's feedback
+        b = np.zeros(n)
+        b[r] = w_act                            # inject w at the actuator input
+        c = K["u_x"][act]                       # what the controller would command
+        L = np.array([-(c @ np.linalg.solve(1j * w * np.eye(n) - Ao, b)) for w in w_radps])
+        res = _phase_margin(w_radps, np.abs(L), np.unwrap(np.angle(L)))
+
+        def stable(k, Ao=Ao, b=b, c=c):
+            return np.max(np.linalg.eigvals(Ao + k * np.outer(b, c)).real) < 0
+
+        res["gain_margin_db"] = _gain_limit(stable, 1.0, 100.0)
+        res["lower_gain_margin_db"] = _gain_limit(stable, 1.0, 0.01)
+        out[act] = res
+    return out
+
+
+def _gain_limit(stable, k0, k_end, iters=40):
+    """|20 log10 k| of the first gain between k0 (stable) and k_end where stability is lost."""
+    if not stable(k0):
+        return 0.0
+    ks = np.geomspace(k0, k_end, 200)
+    bad = next((k for k in ks if not stable(k)), None)
+    if bad is None:
+        return float("inf")
+    lo, hi = k0, bad
+    for _ in range(iters):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return float(abs(20 * np.log10(np.sqrt(lo * hi))))
+
+
+def _phase_margin(w, mag, phase):
+    res = {"phase_margin_deg": float("inf"), "crossover_radps": float("nan"), "delay_margin_s": float("inf")}
+    cross = np.where((mag[:-1] >= 1) & (mag[1:] < 1))[0]
+    if cross.size:
+        k = cross[-1]
+        pm = (180.0 + np.degrees(phase[k]) + 180.0) % 360.0 - 180.0
+        res["phase_margin_deg"] = float(pm)
+        res["crossover_radps"] = float(w[k])
+        res["delay_margin_s"] = float(np.radians(pm) / w[k])
+    return res
+
+
+def eigen_summary(A):
+    """Eigenvalues with natural frequency and damping, slowest first."""
+    ev = np.linalg.eigvals(A)
+    rows = []
+    for lam in sorted(ev, key=lambda z: abs(z)):
+        wn = abs(lam)
+        zeta = -lam.real / wn if wn > 0 else 1.0
+        rows.append((lam, wn, zeta))
+    return rows

@@ -1,0 +1,30 @@
+"""The project's errors: one base type, one subclass per kind of problem.
+
+Every message names the file, the field, the value and what is allowed, on one line, so that the
+command line can print it as it is and exit with status 2.
+"""
+
+
+class AcrcError(Exception):
+    """Base of every error the project raises on purpose."""
+
+
+class ScenarioError(AcrcError, ValueError):
+    """A scenario file, or a command-line value standing in for one, is wrong."""
+
+
+class AircraftError(AcrcError):
+    """An aircraft cannot be found or loaded, or a property it should have is missing."""
+
+
+class TrimError(AcrcError):
+    """JSBSim's trimmer cannot find a steady state at the requested condition."""
+
+
+class SimulationError(AcrcError):
+    """JSBSim refused a step or an initial condition."""
+
+
+def field_error(source, field, value, allowed, cls=ScenarioError):
+    """Build the project's one-line message: ``source: field = value: allowed``."""
+    return cls(f"{source}: {field} = {value!r}: {allowed}")

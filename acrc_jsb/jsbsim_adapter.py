@@ -1,0 +1,267 @@
+"""The one place that talks to JSBSim.
+
+Loads an aircraft with the time step set first, trims, linearizes, steps, and reads and writes
+through cached property nodes in SI units (:mod:`acrc_jsb.properties`). JSBSim's boolean returns
+and its silent creation of unknown properties become exceptions of :mod:`acrc_jsb.errors`.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import properties as P
+from .errors import AircraftError, SimulationError, TrimError
+from .units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+AIRCRAFT_DIR = REPO_ROOT / "aircraft"
+SYSTEMS_DIR = REPO_ROOT / "systems"
+
+
+def _jsbsim():
+    import jsbsim
+
+    jsbsim.FGJSBBase().debug_lvl = 0
+    return jsbsim
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """JSBSim prints from C++ straight to file descriptor 1; hide it unless debugging."""
+    if os.environ.get("ACRC_JSB_DEBUG"):
+        yield
+        return
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """A steady, level, wings-level flight condition found by JSBSim's trimmer (SI units)."""
+
+    altitude_m: float
+    airspeed_mps: float
+    alpha_rad: float
+    theta_rad: float
+    elevator_norm: float       # total elevator command (stick + trim), 1 = 30 deg TE down
+    aileron_norm: float
+    rudder_norm: float
+    throttle_norm: float
+    engine_rpm: float
+    power_w: float
+    phi_rad: float
+
+    @property
+    def airspeed_kmh(self):
+        return self.airspeed_mps * KMH_PER_MPS
+
+    def as_dict(self):
+        return {
+            "altitude_m": self.altitude_m, "airspeed_kmh": self.airspeed_kmh,
+            "alpha_deg": self.alpha_rad * DEG_PER_RAD, "theta_deg": self.theta_rad * DEG_PER_RAD,
+            "elevator_deg": self.elevator_norm * P.SURFACE_FULL_SCALE_DEG,
+            "aileron_deg": self.aileron_norm * P.SURFACE_FULL_SCALE_DEG,
+            "rudder_deg": self.rudder_norm * P.SURFACE_FULL_SCALE_DEG,
+            "throttle_norm": self.throttle_norm, "engine_rpm": self.engine_rpm,
+            "power_kw": self.power_w / 1000.0, "bank_deg": self.phi_rad * DEG_PER_RAD,
+        }
+
+
+def find_aircraft(name, aircraft_dir=None):
+    """Return the folder that holds ``name/name.xml``: a user's folder, else the repo's."""
+    folder = Path(aircraft_dir) if aircraft_dir is not None else AIRCRAFT_DIR
+    xml = folder / name / f"{name}.xml"
+    if not xml.is_file():
+        where = "aircraft_dir" if aircraft_dir is not None else "the repository's aircraft/ folder"
+        known = sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.xml").is_file()) if folder.is_dir() else []
+        raise AircraftError(f"{xml}: aircraft = {name!r}: no such aircraft in {where}; "
+                            f"allowed: {', '.join(known) or 'none found'}")
+    return folder
+
+
+class Simulator:
+    """A JSBSim executive with one aircraft loaded, at a fixed time step."""
+
+    def __init__(self, aircraft="bwb_uav", aircraft_dir=None, dt_s=0.01):
+        if not (0.0 < dt_s <= 0.05):
+            raise SimulationError(f"dt_s = {dt_s!r}: allowed 0 < dt <= 0.05 s")
+        jsbsim = _jsbsim()
+        folder = find_aircraft(aircraft, aircraft_dir)
+        self.aircraft = aircraft
+        self.dt_s = float(dt_s)
+        self._jsbsim = jsbsim
+        self.fdm = jsbsim.FGFDMExec(str(REPO_ROOT))
+        self.fdm.set_debug_level(0)
+        self.fdm.set_aircraft_path(str(folder))
+        self.fdm.set_engine_path(str(folder / aircraft / "Engines"))
+        self.fdm.set_systems_path(str(SYSTEMS_DIR))
+        # dt before loading: filter and actuator coefficients are computed at load time.
+        self.fdm.set_dt(self.dt_s)
+        try:
+            with _quiet_stdout():
+                ok = self.fdm.load_model(aircraft)
+        except Exception as exc:  # JSBSim raises on malformed XML
+            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: cannot be loaded: {exc}") from None
+        if not ok:
+            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it "
+                                "(missing engine, propeller or system file?)")
+        self.xml_path = folder / aircraft / f"{aircraft}.xml"
+        self._pm = self.fdm.get_property_manager()
+        self._nodes = {}
+        self.n_engines = self.fdm.get_propulsion().get_num_engines()
+
+    # --- properties ---------------------------------------------------------------------------
+    def node(self, prop: P.Prop):
+        """The cached node of a property that must already exist (never creates one)."""
+        n = self._nodes.get(prop.name)
+        if n is None:
+            n = self._pm.get_node(prop.name, False)
+            if n is None:
+                raise AircraftError(f"{self.xml_path}: property {prop.name!r} ({prop.description}) "
+                                    "does not exist in this model")
+            self._nodes[prop.name] = n
+        return n
+
+    def has(self, prop: P.Prop):
+        return self._pm.hasNode(prop.name)
+
+    def get(self, prop: P.Prop):
+        """Read a property in its SI unit."""
+        return self.node(prop).get_double_value() * prop.to_si
+
+    def set(self, prop: P.Prop, value_si):
+        """Write a property given in its SI unit."""
+        self.node(prop).set_double_value(value_si / prop.to_si)
+
+    def getter(self, prop: P.Prop):
+        """A zero-argument function returning the property in SI, for the per-step loop."""
+        get = self.node(prop).get_double_value
+        k = prop.to_si
+        if k == 1.0:
+            return get
+        return lambda: get() * k
+
+    def setter(self, prop: P.Prop):
+        set_ = self.node(prop).set_double_value
+        k = 1.0 / prop.to_si
+        if k == 1.0:
+            return set_
+        return lambda v: set_(v * k)
+
+    # --- running ------------------------------------------------------------------------------
+    def run_ic(self):
+        try:
+            with _quiet_stdout():
+                ok = self.fdm.run_ic()
+        except Exception as exc:  # JSBSim raises on undefined properties used in the model
+            raise SimulationError(f"{self.xml_path}: initial conditions rejected: {exc}") from None
+        if not ok:
+            raise SimulationError(f"{self.xml_path}: JSBSim refused the initial conditions")
+
+    def step(self):
+        if not self.fdm.run():
+            raise SimulationError(f"{self.xml_path}: JSBSim stopped at t = {self.time_s:.3f} s")
+
+    @property
+    def time_s(self):
+        return self.fdm.get_sim_time()
+
+    def start_engines(self):
+        self.set(P.ENGINE_SET_RUNNING, -1)
+
+    def set_initial_condition(self, altitude_m, airspeed_kmh, heading_deg=0.0, terrain_m=None):
+        """Level flight at the given altitude, true airspeed and heading."""
+        if terrain_m is None:
+            # The ground stays well below: the tool flies in the air, not on the runway.
+            terrain_m = min(0.0, altitude_m - 500.0)
+        self.set(P.IC_TERRAIN, terrain_m)
+        self.set(P.IC_ALTITUDE, altitude_m)
+        self.set(P.IC_AIRSPEED, airspeed_kmh * MPS_PER_KMH)
+        self.set(P.IC_GAMMA, 0.0)
+        self.set(P.IC_HEADING, np.radians(heading_deg))
+
+    def trim(self, altitude_m, airspeed_kmh, heading_deg=0.0):
+        """Trim in steady, level, wings-level flight; raise :class:`TrimError` where impossible.
+
+        The engine is started and the propeller spun up at a mid throttle before the trim, so that
+        the first step does not divide by a zero shaft speed; the controls are zeroed first so that
+        nothing from an earlier trim leaks in.
+        """
+        for prop in P.CONTROLS + P.TRIMS:
+            self.set(prop, 0.0)
+        self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
+        self.run_ic()
+        self.start_engines()
+        self.set(P.THROTTLE_CMD, 0.3)
+        for _ in range(int(round(1.0 / self.dt_s))):
+            self.step()
+        self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
+        self.run_ic()
+        try:
+            with _quiet_stdout():
+                self.fdm.do_trim(1)
+        except self._jsbsim.TrimFailureError:
+            raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
+                            f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
+                            "(outside the flight envelope: too slow to stay below stall, or beyond "
+                            "the engine's power)") from None
+        elevator = self.get(P.ELEVATOR_CMD) + self.get(P.PITCH_TRIM_CMD)
+        aileron = self.get(P.AILERON_CMD) + self.get(P.ROLL_TRIM_CMD)
+        rudder = self.get(P.RUDDER_CMD) + self.get(P.YAW_TRIM_CMD)
+        alpha = self.get(P.ALPHA)
+        if abs(alpha) > np.radians(30) or abs(elevator) > 1.0:
+            raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
+                            f"{airspeed_kmh:g}: the solution (alpha {np.degrees(alpha):.1f} deg, elevator "
+                            f"{elevator * 30:.1f} deg) is not a flyable steady state")
+        return TrimPoint(
+            altitude_m=self.get(P.ALTITUDE), airspeed_mps=self.get(P.AIRSPEED), alpha_rad=alpha,
+            theta_rad=self.get(P.THETA), elevator_norm=elevator, aileron_norm=aileron,
+            rudder_norm=rudder, throttle_norm=self.get(P.THROTTLE_CMD),
+            engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI))
+
+    def move_trim_to_commands(self):
+        """Put the trimmer's solution into the stick commands and zero the trim channels.
+
+        The trimmer leaves its pitch solution in ``fcs/pitch-trim-cmd-norm``; leaving it there would
+        add the case's trim to every command as free feed-forward. After this the plant's only
+        control inputs are the four standard commands, which the controller writes every step.
+        """
+        for cmd, trim in ((P.ELEVATOR_CMD, P.PITCH_TRIM_CMD), (P.AILERON_CMD, P.ROLL_TRIM_CMD),
+                          (P.RUDDER_CMD, P.YAW_TRIM_CMD)):
+            self.set(cmd, self.get(cmd) + self.get(trim))
+            self.set(trim, 0.0)
+
+    def linearize(self):
+        """JSBSim's linearization about the current (trimmed) state, in SI units.
+
+        Returns ``(A, B, state_names, input_names)``. States are JSBSim's fixed set, converted: Vt
+        m/s, angles rad, rates rad/s, rpm, altitude m; inputs are the four normalised commands.
+        The actuators are bypassed (JSBSim perturbs the commands straight through), and the
+        executive's time step, which the linearization leaves at zero, is restored.
+        """
+        with _quiet_stdout():
+            lin = self._jsbsim.FGLinearization(self.fdm)
+        A = np.array(lin.system_matrix, float)
+        B = np.array(lin.input_matrix, float)
+        names = list(lin.x_names)
+        units = list(lin.x_units)
+        inputs = list(lin.u_names)
+        self.fdm.set_dt(self.dt_s)
+        scale = np.array([M_PER_FT if u.strip() in ("ft", "ft/s") else 1.0 for u in units])
+        S = np.diag(scale)
+        Si = np.diag(1.0 / scale)
+        return S @ A @ Si, S @ B, names, inputs

@@ -1,0 +1,64 @@
+"""Figures: one PNG per response, every controller overlaid. Reads results, computes nothing.
+
+Each function takes ``{controller: DataFrame}`` and returns the matplotlib figure it drew; the
+caller saves it. No ``show()``: the tool runs headless.
+"""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+STYLE = {"baseline": dict(color="#444444", ls="--", label="baseline"),
+         "acrc": dict(color="#d62728", ls="-", label="ACRC (Chebyshev)"),
+         "nn": dict(color="#1f77b4", ls="-.", label="neural network")}
+
+# (file stem, column, y label, command column or None); the paper's Figs. 3-11 and 13-21.
+RESPONSES = (
+    ("altitude", "altitude_m", "altitude [m]", "altitude_cmd_m"),
+    ("altitude_error", "altitude_error_m", "altitude error, command - altitude [m]", None),
+    ("velocity", "airspeed_kmh", "true airspeed [km/h]", "airspeed_cmd_kmh"),
+    ("alpha", "alpha_deg", "angle of attack [deg]", None),
+    ("pitch_rate", "pitch_rate_degps", "pitch rate [deg/s]", None),
+    ("pitch", "pitch_deg", "pitch angle [deg]", None),
+    ("throttle", "throttle_norm", "throttle (after its lag) [0-1]", None),
+    ("elevator_left", "elevator_left_deg", "left elevator [deg, TE down]", None),
+    ("elevator_right", "elevator_right_deg", "right elevator [deg, TE down]", None),
+    ("heading", "heading_deg", "heading [deg]", "heading_cmd_deg"),
+    ("bank", "bank_deg", "bank angle [deg]", None),
+)
+
+
+def _style(name):
+    return STYLE.get(name, dict(label=name))
+
+
+def response_figure(runs, column, ylabel, command=None, title=""):
+    fig, ax = plt.subplots(figsize=(7.5, 4.0), dpi=110)
+    for name, df in runs.items():
+        if column in df:
+            ax.plot(df["time_s"], df[column], lw=1.4, **_style(name))
+    if command is not None:
+        first = next(iter(runs.values()))
+        if command in first:
+            ax.plot(first["time_s"], first[command], color="k", lw=0.8, ls=":", label="command")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def save_all(runs, out_dir, scenario_name):
+    """Write every response figure; return the file names written."""
+    written = []
+    for stem, column, ylabel, command in RESPONSES:
+        fig = response_figure(runs, column, ylabel, command, title=f"{scenario_name}: {stem.replace('_', ' ')}")
+        path = out_dir / f"{stem}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        written.append(path.name)
+    return written

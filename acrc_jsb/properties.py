@@ -1,0 +1,74 @@
+"""Every JSBSim property the project reads or writes, in one place, with its unit.
+
+``Prop.to_si`` multiplies the JSBSim value into the SI unit in ``si_unit``; the adapter divides by it
+when writing. Nothing outside :mod:`acrc_jsb.jsbsim_adapter` names a JSBSim property string.
+"""
+from dataclasses import dataclass
+
+from .units import M_PER_FT, RAD_PER_DEG, W_PER_HP
+
+
+@dataclass(frozen=True)
+class Prop:
+    name: str          # JSBSim property path
+    jsbsim_unit: str
+    si_unit: str
+    to_si: float       # SI value = JSBSim value * to_si
+    description: str
+
+
+def _p(name, jsb_unit, si_unit, to_si, description):
+    return Prop(name, jsb_unit, si_unit, to_si, description)
+
+
+# --- state (read) -------------------------------------------------------------------------------
+ALTITUDE = _p("position/h-sl-ft", "ft", "m", M_PER_FT, "altitude above mean sea level")
+AIRSPEED = _p("velocities/vt-fps", "ft/s", "m/s", M_PER_FT, "true airspeed")
+CLIMB_RATE = _p("velocities/h-dot-fps", "ft/s", "m/s", M_PER_FT, "rate of climb")
+ALPHA = _p("aero/alpha-rad", "rad", "rad", 1.0, "angle of attack")
+BETA = _p("aero/beta-rad", "rad", "rad", 1.0, "sideslip angle")
+P_RATE = _p("velocities/p-rad_sec", "rad/s", "rad/s", 1.0, "body roll rate")
+Q_RATE = _p("velocities/q-rad_sec", "rad/s", "rad/s", 1.0, "body pitch rate")
+R_RATE = _p("velocities/r-rad_sec", "rad/s", "rad/s", 1.0, "body yaw rate")
+PHI = _p("attitude/phi-rad", "rad", "rad", 1.0, "bank angle")
+THETA = _p("attitude/theta-rad", "rad", "rad", 1.0, "pitch angle")
+PSI = _p("attitude/psi-rad", "rad", "rad", 1.0, "true heading, 0 to 2 pi")
+SIM_TIME = _p("simulation/sim-time-sec", "s", "s", 1.0, "simulation time")
+ENGINE_RPM = _p("propulsion/engine/engine-rpm", "rpm", "rpm", 1.0, "engine shaft speed")
+ENGINE_POWER = _p("propulsion/engine/power-hp", "hp", "W", W_PER_HP, "engine shaft power")
+THRUST = _p("propulsion/engine/thrust-lbs", "lbf", "N", 4.4482216153, "propeller thrust")
+MASS = _p("inertia/mass-slugs", "slug", "kg", 14.593902937, "total mass")
+
+# --- controls (write) ---------------------------------------------------------------------------
+THROTTLE_CMD = _p("fcs/throttle-cmd-norm", "norm", "norm", 1.0, "throttle command, 0 to 1")
+ELEVATOR_CMD = _p("fcs/elevator-cmd-norm", "norm", "norm", 1.0, "elevator command, 1 = 30 deg TE down")
+AILERON_CMD = _p("fcs/aileron-cmd-norm", "norm", "norm", 1.0, "aileron command, 1 = 30 deg, roll right")
+RUDDER_CMD = _p("fcs/rudder-cmd-norm", "norm", "norm", 1.0, "rudder command, 1 = 30 deg TE left")
+PITCH_TRIM_CMD = _p("fcs/pitch-trim-cmd-norm", "norm", "norm", 1.0, "pitch trim, where the trimmer leaves its solution")
+ROLL_TRIM_CMD = _p("fcs/roll-trim-cmd-norm", "norm", "norm", 1.0, "roll trim")
+YAW_TRIM_CMD = _p("fcs/yaw-trim-cmd-norm", "norm", "norm", 1.0, "yaw trim")
+
+# --- positions after the actuators (read) --------------------------------------------------------
+THROTTLE_POS = _p("fcs/throttle-pos-norm", "norm", "norm", 1.0, "throttle after its lag")
+ELEVATOR_LEFT_POS = _p("fcs/elevator-left-pos-deg", "deg", "rad", RAD_PER_DEG, "left elevator, TE down")
+ELEVATOR_RIGHT_POS = _p("fcs/elevator-right-pos-deg", "deg", "rad", RAD_PER_DEG, "right elevator, TE down")
+AILERON_LEFT_POS = _p("fcs/aileron-left-pos-deg", "deg", "rad", RAD_PER_DEG, "left aileron, TE down")
+AILERON_RIGHT_POS = _p("fcs/aileron-right-pos-deg", "deg", "rad", RAD_PER_DEG, "right aileron, TE down")
+RUDDER_POS = _p("fcs/rudder-pos-deg", "deg", "rad", RAD_PER_DEG, "rudders, TE left")
+
+# --- initial conditions and engine --------------------------------------------------------------
+IC_ALTITUDE = _p("ic/h-sl-ft", "ft", "m", M_PER_FT, "initial altitude")
+IC_AIRSPEED = _p("ic/vt-fps", "ft/s", "m/s", M_PER_FT, "initial true airspeed")
+IC_GAMMA = _p("ic/gamma-deg", "deg", "rad", RAD_PER_DEG, "initial flight-path angle")
+IC_HEADING = _p("ic/psi-true-deg", "deg", "rad", RAD_PER_DEG, "initial heading")
+IC_TERRAIN = _p("ic/terrain-elevation-ft", "ft", "m", M_PER_FT, "terrain elevation")
+ENGINE_SET_RUNNING = _p("propulsion/set-running", "flag", "flag", 1.0, "-1 starts every engine")
+
+STATE = (ALTITUDE, AIRSPEED, CLIMB_RATE, ALPHA, BETA, P_RATE, Q_RATE, R_RATE, PHI, THETA, PSI,
+         ENGINE_RPM, THROTTLE_POS, ELEVATOR_LEFT_POS, ELEVATOR_RIGHT_POS, AILERON_LEFT_POS,
+         AILERON_RIGHT_POS, RUDDER_POS)
+CONTROLS = (THROTTLE_CMD, ELEVATOR_CMD, AILERON_CMD, RUDDER_CMD)
+TRIMS = (PITCH_TRIM_CMD, ROLL_TRIM_CMD, YAW_TRIM_CMD)
+
+# Surface deflection of a full-scale normalised command, as in systems/split_surface_actuators.xml.
+SURFACE_FULL_SCALE_DEG = 30.0

@@ -1,0 +1,72 @@
+"""Writing a run's outputs: timeseries CSVs, ``metrics.json`` and figures, all or nothing.
+
+Everything is written into a temporary folder beside the destination and moved into place only
+when complete, so an existing output folder is never replaced by a partial result.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+from . import plotting
+from .metrics import summarize
+
+
+def metrics_document(scenario, results):
+    doc = {"scenario": scenario.name, "source": Path(scenario.source).name, "controllers": {}}
+    for r in results:
+        m = {"status": r.status}
+        if r.reason:
+            m["reason"] = r.reason
+        if len(r.timeseries):
+            m.update(summarize(r.timeseries))
+        m.update(r.extra)
+        doc["controllers"][r.controller] = m
+    return doc
+
+
+def write_run(out_dir, scenario, results, plots=True):
+    """Write everything for one scenario run into ``out_dir`` atomically; return the metrics."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        for r in results:
+            r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.6g")
+        doc = metrics_document(scenario, results)
+        (tmp / "metrics.json").write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n")
+        if plots:
+            runs = {r.controller: r.timeseries for r in results if len(r.timeseries)}
+            plotting.save_all(runs, tmp, scenario.name)
+        if out_dir.exists():
+            old = out_dir.parent / f".{out_dir.name}.old"
+            if old.exists():
+                shutil.rmtree(old)
+            out_dir.rename(old)
+            tmp.rename(out_dir)
+            shutil.rmtree(old)
+        else:
+            tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return doc
+
+
+def comparison_table(doc):
+    """A short text table of the main metrics, one row per controller."""
+    keys = (("status", "status", "{}"), ("altitude_error_rms_m", "h err RMS [m]", "{:.3f}"),
+            ("altitude_error_max_abs_m", "h err max [m]", "{:.3f}"),
+            ("altitude_error_final_abs_m", "h err last 10 s [m]", "{:.3f}"),
+            ("airspeed_max_dev_kmh", "V dev max [km/h]", "{:.3f}"),
+            ("alpha_max_dev_deg", "alpha dev max [deg]", "{:.3f}"))
+    header = ["controller"] + [k[1] for k in keys]
+    rows = [header]
+    for name, m in doc["controllers"].items():
+        rows.append([name] + [fmt.format(m[k]) if k in m else "-" for k, _, fmt in keys])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in rows]
+    lines.insert(1, "-" * len(lines[0]))
+    return f"scenario {doc['scenario']}\n" + "\n".join(lines)

@@ -1,0 +1,200 @@
+"""The fixed-rate closed loop: JSBSim stepped at ``sim_hz``, the controller run at ``control_hz``.
+
+Each run: trim at the design point (the baseline's feed-forward and design model), then trim at the
+scenario's initial condition, hand the trim solution to the stick commands, and fly the schedule.
+Every simulation step is logged into a preallocated array; the result is a pandas DataFrame in
+the output units of the timeseries contract (deg, km/h, m, norm).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import properties as P
+from .baseline import BaselineAutopilot, BaselineGains, BaselineOutput, DesignTrim, Measurements
+from .design import LinearAirframe, airframe_model
+from .jsbsim_adapter import Simulator, TrimPoint
+from .units import DEG_PER_RAD, KMH_PER_MPS, MPS_PER_KMH
+
+BASE_COLUMNS = (
+    "time_s", "altitude_m", "altitude_cmd_m", "altitude_error_m", "airspeed_kmh", "airspeed_cmd_kmh",
+    "alpha_deg", "beta_deg", "pitch_rate_degps", "pitch_deg", "pitch_cmd_deg", "heading_deg",
+    "heading_cmd_deg", "bank_deg", "bank_cmd_deg", "climb_rate_mps", "throttle_norm", "throttle_cmd_norm",
+    "elevator_left_deg", "elevator_right_deg", "elevator_cmd_deg", "aileron_left_deg", "aileron_right_deg",
+    "rudder_deg", "engine_rpm")
+
+
+@dataclass
+class DesignPoint:
+    """What the baseline knows: its design trim and the airframe linearized there."""
+
+    trim: TrimPoint
+    airframe: LinearAirframe
+
+    @property
+    def feed_forward(self):
+        return DesignTrim.from_trim_point(self.trim)
+
+
+def design_point(scenario):
+    """Trim and linearize at the scenario's design point (done once per scenario)."""
+    sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
+    dp = scenario.design_point
+    tp = sim.trim(dp.altitude_m, dp.speed_kmh, dp.heading_deg)
+    A, B, names, inputs = sim.linearize()
+    return DesignPoint(trim=tp, airframe=airframe_model(A, B, names, inputs))
+
+
+@dataclass
+class RunResult:
+    controller: str
+    timeseries: pd.DataFrame
+    status: str = "ok"
+    reason: str = ""
+    initial_trim: TrimPoint | None = None
+    wall_time_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class CommandSchedule:
+    """Piecewise-constant commands; starts at the initial condition."""
+
+    def __init__(self, scenario):
+        ini = scenario.initial
+        self._steps = sorted(scenario.commands, key=lambda c: c.time_s)
+        self._k = 0
+        self.altitude_m = ini.altitude_m
+        self.speed_mps = ini.speed_kmh * MPS_PER_KMH
+        self.heading_rad = math.radians(ini.heading_deg)
+
+    def update(self, t_s):
+        steps = self._steps
+        while self._k < len(steps) and steps[self._k].time_s <= t_s + 1e-9:
+            c = steps[self._k]
+            if c.altitude_m is not None:
+                self.altitude_m = c.altitude_m
+            if c.speed_kmh is not None:
+                self.speed_mps = c.speed_kmh * MPS_PER_KMH
+            if c.heading_deg is not None:
+                self.heading_rad = math.radians(c.heading_deg)
+            self._k += 1
+
+
+def make_baseline(scenario, dp: DesignPoint, dt_s):
+    gains = BaselineGains().with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
+                                           f"{scenario.source}: controllers.baseline.gains")
+    return BaselineAutopilot(gains=gains, trim=dp.feed_forward, dt_s=dt_s)
+
+
+def fly(scenario, controller="baseline", dp: DesignPoint | None = None, adaptive=None):
+    """Fly one controller through the scenario; return a :class:`RunResult`.
+
+    ``adaptive``, when given, is an object with ``reset(sim_state)``, ``columns`` and
+    ``step(t_s, x, u_ec, log_row) -> (d_elevator_norm, d_throttle_norm)``; its increments are added
+    to the baseline's elevator and throttle commands before the actuators.
+    """
+    wall0 = time.perf_counter()
+    if dp is None:
+        dp = design_point(scenario)
+    sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
+    ini = scenario.initial
+    tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    sim.move_trim_to_commands()
+    control_dt = 1.0 / scenario.control_hz
+    autopilot = make_baseline(scenario, dp, control_dt)
+    sched = CommandSchedule(scenario)
+
+    g = {k: sim.getter(p) for k, p in {
+        "h": P.ALTITUDE, "hdot": P.CLIMB_RATE, "v": P.AIRSPEED, "alpha": P.ALPHA, "beta": P.BETA,
+        "p": P.P_RATE, "q": P.Q_RATE, "r": P.R_RATE, "phi": P.PHI, "theta": P.THETA, "psi": P.PSI,
+        "thr": P.THROTTLE_POS, "el": P.ELEVATOR_LEFT_POS, "er": P.ELEVATOR_RIGHT_POS,
+        "al": P.AILERON_LEFT_POS, "ar": P.AILERON_RIGHT_POS, "rud": P.RUDDER_POS, "rpm": P.ENGINE_RPM}.items()}
+    set_thr, set_de = sim.setter(P.THROTTLE_CMD), sim.setter(P.ELEVATOR_CMD)
+    set_da, set_dr = sim.setter(P.AILERON_CMD), sim.setter(P.RUDDER_CMD)
+
+    n_steps = int(round(scenario.duration_s * scenario.sim_hz))
+    every = scenario.steps_per_control
+    extra_cols = tuple(adaptive.columns) if adaptive is not None else ()
+    cols = BASE_COLUMNS + extra_cols
+    log = np.full((n_steps + 1, len(cols)), np.nan)
+    m = Measurements()
+    out = BaselineOutput()
+    thr_cmd = de_cmd = da_cmd = dr_cmd = 0.0
+    d_de = d_thr = 0.0
+    if adaptive is not None:
+        adaptive.reset(scenario, dp, tp, sim)
+    status, reason = "ok", ""
+    rad = math.radians
+    dt = scenario.dt_s
+    for k in range(n_steps + 1):
+        t = k * dt
+        m.altitude_m = g["h"]()
+        m.climb_rate_mps = g["hdot"]()
+        m.airspeed_mps = g["v"]()
+        m.theta_rad = g["theta"]()
+        m.q_radps = g["q"]()
+        m.phi_rad = g["phi"]()
+        m.p_radps = g["p"]()
+        m.psi_rad = g["psi"]()
+        m.r_radps = g["r"]()
+        m.alpha_rad = g["alpha"]()
+        row = log[k]
+        if not (math.isfinite(m.altitude_m) and math.isfinite(m.airspeed_mps) and math.isfinite(m.theta_rad)):
+            status, reason = "diverged", f"non-finite state at t = {t:.2f} s"
+            log = log[:k]
+            break
+        if k % every == 0:
+            sched.update(t)
+            autopilot.step(m, sched.altitude_m, sched.speed_mps, sched.heading_rad, out)
+            if adaptive is not None:
+                d_de, d_thr = adaptive.step(t, m, out, row)
+            thr_cmd = out.throttle_norm + d_thr
+            de_cmd = out.elevator_norm + d_de
+            da_cmd, dr_cmd = out.aileron_norm, out.rudder_norm
+            set_thr(thr_cmd)
+            set_de(de_cmd)
+            set_da(da_cmd)
+            set_dr(dr_cmd)
+        row[0] = t
+        row[1] = m.altitude_m
+        row[2] = sched.altitude_m
+        row[3] = sched.altitude_m - m.altitude_m
+        row[4] = m.airspeed_mps * KMH_PER_MPS
+        row[5] = sched.speed_mps * KMH_PER_MPS
+        row[6] = m.alpha_rad * DEG_PER_RAD
+        row[7] = g["beta"]() * DEG_PER_RAD
+        row[8] = m.q_radps * DEG_PER_RAD
+        row[9] = m.theta_rad * DEG_PER_RAD
+        row[10] = out.theta_cmd_rad * DEG_PER_RAD
+        row[11] = m.psi_rad * DEG_PER_RAD
+        row[12] = sched.heading_rad * DEG_PER_RAD
+        row[13] = m.phi_rad * DEG_PER_RAD
+        row[14] = out.phi_cmd_rad * DEG_PER_RAD
+        row[15] = m.climb_rate_mps
+        row[16] = g["thr"]()
+        row[17] = thr_cmd
+        row[18] = g["el"]() * DEG_PER_RAD
+        row[19] = g["er"]() * DEG_PER_RAD
+        row[20] = de_cmd * P.SURFACE_FULL_SCALE_DEG
+        row[21] = g["al"]() * DEG_PER_RAD
+        row[22] = g["ar"]() * DEG_PER_RAD
+        row[23] = g["rud"]() * DEG_PER_RAD
+        row[24] = g["rpm"]()
+        if k == n_steps:
+            break
+        sim.step()
+    del rad
+    df = pd.DataFrame(log, columns=cols)
+    # Heading: JSBSim gives 0..360 deg; unwrap so a turn through north stays continuous, and put
+    # the command on the same branch.
+    if len(df):
+        hdg = np.degrees(np.unwrap(np.radians(df["heading_deg"].to_numpy())))
+        df["heading_deg"] = hdg - 360.0 * np.round(hdg[0] / 360.0)
+        turns = np.round((df["heading_deg"] - df["heading_cmd_deg"]) / 360.0)
+        df["heading_cmd_deg"] = df["heading_cmd_deg"] + 360.0 * turns
+    return RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
+                     wall_time_s=time.perf_counter() - wall0)

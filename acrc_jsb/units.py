@@ -1,0 +1,16 @@
+"""Unit conversions. SI inside the project; JSBSim's feet, slugs and pounds only at the adapter."""
+import math
+
+FT_PER_M = 1.0 / 0.3048
+M_PER_FT = 0.3048
+KMH_PER_MPS = 3.6
+MPS_PER_KMH = 1.0 / 3.6
+DEG_PER_RAD = 180.0 / math.pi
+RAD_PER_DEG = math.pi / 180.0
+W_PER_HP = 745.699872
+STANDARD_GRAVITY_MPS2 = 9.80665
+
+
+def wrap_deg(angle_deg):
+    """Wrap an angle to [-180, 180) deg."""
+    return (angle_deg + 180.0) % 360.0 - 180.0
