@@ -40,7 +40,7 @@ class BaselineGains:
     k_q_s: float = 0.35                  # elevator (norm) per rad/s of pitch rate
     k_psi: float = 1.2                   # bank command (rad) per rad of heading error
     k_phi: float = 1.5                   # aileron (norm) per rad of bank error
-    k_p_s: float = 0.12                  # aileron (norm) per rad/s of roll rate
+    k_p_s: float = 0.30                  # aileron (norm) per rad/s of roll rate
     k_r_s: float = 0.15                  # rudder (norm) per rad/s of washed-out yaw rate
     washout_tau_s: float = 1.0           # yaw-damper washout time constant
     theta_cmd_limit_rad: float = math.radians(15.0)   # |theta_cmd - theta0|
@@ -64,6 +64,8 @@ class BaselineGains:
                 raise field_error(source, key, val, f"unknown baseline gain{hint}")
             if isinstance(getattr(self, key), bool) != isinstance(val, bool) or not isinstance(val, (int, float)):
                 raise field_error(source, key, val, f"must be a {type(getattr(self, key)).__name__}")
+            if not isinstance(val, bool) and not (math.isfinite(val) and val >= 0):
+                raise field_error(source, key, val, "must be a finite number >= 0")
         return replace(self, **overrides)
 
 

@@ -34,7 +34,7 @@ def write_run(out_dir, scenario, results, plots=True):
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     try:
         for r in results:
-            r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.6g")
+            r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.9g")
         doc = metrics_document(scenario, results)
         (tmp / "metrics.json").write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n")
         if plots:

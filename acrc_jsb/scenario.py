@@ -194,6 +194,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if len(set(run)) != len(run):
         raise field_error(source, src_field, run, "names a controller twice")
     settings = {k: dict(ctl.get(k, {})) for k in CONTROLLERS}
+    check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
+    from .baseline import BaselineGains
+
+    BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
     return Scenario(
         name=str(doc.get("name", default_name)), source=source, description=str(doc.get("description", "")),
         aircraft=str(doc.get("aircraft", "bwb_uav")), aircraft_dir=doc.get("aircraft_dir"),
