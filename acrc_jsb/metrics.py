@@ -57,6 +57,8 @@ def summarize(df):
     out["airspeed_error_rms_kmh"] = float(np.sqrt(np.mean(dv**2)))
     out["alpha_max_dev_deg"] = float(np.max(np.abs(alpha - alpha[0])))
     out["pitch_rate_max_abs_degps"] = float(np.max(np.abs(df["pitch_rate_degps"].to_numpy())))
-    out["elevator_max_abs_deg"] = float(np.max(np.abs(df["elevator_left_deg"].to_numpy())))
+    el = df["elevator_left_deg"].to_numpy()
+    out["elevator_max_abs_deg"] = float(np.max(np.abs(el)))
+    out["elevator_max_dev_deg"] = float(np.max(np.abs(el - el[0])))
     out["altitude_settling_time_1m_s"] = settling_time(t, df["altitude_error_m"].to_numpy(), 1.0)
     return out

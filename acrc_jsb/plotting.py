@@ -30,6 +30,16 @@ RESPONSES = (
 )
 
 
+# The adaptive signals (the paper's Figs. 12 and 22) and what drives them: adaptive controllers only.
+ADAPTIVE = (
+    ("adaptive_elevator", "u_ad_elevator_deg", "adaptive elevator signal u_ad [deg]"),
+    ("adaptive_throttle", "u_ad_throttle_norm", "adaptive throttle signal u_ad [norm]"),
+    ("model_error_altitude", "model_error_altitude_m", "plant - linear model, altitude [m]"),
+    ("matched_error_elevator", "matched_error_elevator_deg", "matched filtered error, elevator [deg]"),
+    ("adaptive_param_norm", "adaptive_param_norm", "norm of the adaptive parameters [-]"),
+)
+
+
 def _style(name):
     return STYLE.get(name, dict(label=name))
 
@@ -61,4 +71,12 @@ def save_all(runs, out_dir, scenario_name):
         fig.savefig(path)
         plt.close(fig)
         written.append(path.name)
+    adaptive = {k: v for k, v in runs.items() if "u_ad_elevator_deg" in v}
+    if adaptive:
+        for stem, column, ylabel in ADAPTIVE:
+            fig = response_figure(adaptive, column, ylabel, title=f"{scenario_name}: {stem.replace('_', ' ')}")
+            path = out_dir / f"{stem}.png"
+            fig.savefig(path)
+            plt.close(fig)
+            written.append(path.name)
     return written

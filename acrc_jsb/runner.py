@@ -90,13 +90,15 @@ def make_baseline(scenario, dp: DesignPoint, dt_s):
     return BaselineAutopilot(gains=gains, trim=dp.feed_forward, dt_s=dt_s)
 
 
-def fly(scenario, controller="baseline", dp: DesignPoint | None = None, adaptive=None):
+def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
     """Fly one controller through the scenario; return a :class:`RunResult`.
 
-    ``adaptive``, when given, is an object with ``reset(sim_state)``, ``columns`` and
-    ``step(t_s, x, u_ec, log_row) -> (d_elevator_norm, d_throttle_norm)``; its increments are added
-    to the baseline's elevator and throttle commands before the actuators.
+    ``baseline`` is the autopilot alone; ``acrc`` and ``nn`` add their adaptive element
+    (:mod:`acrc_jsb.adaptive`), whose increments are added to the baseline's elevator and throttle
+    commands before the actuators.
     """
+    from . import adaptive as AD
+
     wall0 = time.perf_counter()
     if dp is None:
         dp = design_point(scenario)
@@ -107,6 +109,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, adaptive
     control_dt = 1.0 / scenario.control_hz
     autopilot = make_baseline(scenario, dp, control_dt)
     sched = CommandSchedule(scenario)
+    adaptive = AD.make(controller, scenario, control_dt)
 
     g = {k: sim.getter(p) for k, p in {
         "h": P.ALTITUDE, "hdot": P.CLIMB_RATE, "v": P.AIRSPEED, "alpha": P.ALPHA, "beta": P.BETA,
@@ -126,7 +129,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, adaptive
     thr_cmd = de_cmd = da_cmd = dr_cmd = 0.0
     d_de = d_thr = 0.0
     if adaptive is not None:
-        adaptive.reset(scenario, dp, tp, sim)
+        adaptive.reset(scenario, dp, tp, sim, autopilot)
     status, reason = "ok", ""
     rad = math.radians
     dt = scenario.dt_s
@@ -196,5 +199,9 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, adaptive
         df["heading_deg"] = hdg - 360.0 * np.round(hdg[0] / 360.0)
         turns = np.round((df["heading_deg"] - df["heading_cmd_deg"]) / 360.0)
         df["heading_cmd_deg"] = df["heading_cmd_deg"] + 360.0 * turns
+    extra = {}
+    if adaptive is not None:
+        extra = {"adaptive_parameters": adaptive.approx.n_params,
+                 "adaptive_param_norm_final": adaptive.approx.param_norm()}
     return RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
-                     wall_time_s=time.perf_counter() - wall0)
+                     wall_time_s=time.perf_counter() - wall0, extra=extra)

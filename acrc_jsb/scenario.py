@@ -15,7 +15,7 @@ from pathlib import Path
 from .errors import ScenarioError, field_error
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-CONTROLLERS = ("baseline",)
+CONTROLLERS = ("baseline", "acrc", "nn")
 
 
 @dataclass(frozen=True)
@@ -198,6 +198,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     from .baseline import BaselineGains
 
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
+    from .adaptive import chebyshev_settings, network_settings
+
+    chebyshev_settings(source, settings["acrc"])
+    network_settings(source, settings["nn"])
     return Scenario(
         name=str(doc.get("name", default_name)), source=source, description=str(doc.get("description", "")),
         aircraft=str(doc.get("aircraft", "bwb_uav")), aircraft_dir=doc.get("aircraft_dir"),

@@ -1,0 +1,80 @@
+"""The linear model of Eq. 13, run beside the plant, and the error system the retrofit adapts on.
+
+Reading (README, "The retrofit"): Eq. 13 drives the linear model with the baseline's own command,
+x_L_dot = A x_L + b u_ec, so that x_T - x_L sees only what the linear design model leaves out
+(f_U) and what the adaptive element adds (b u_ad), Eq. 14. A here is the airframe linearized at the
+design point with the actuators added; it is not Hurwitz (altitude integrates, Assumption 2), so
+the model carries an output injection k (x_T - x_L), a series-parallel model:
+
+    x_L_dot = (A - k I) x_L + B u_ec + k x_T,        e_dot = (A - k I) e + f_U - b b+ f_hat
+
+whose error system is Hurwitz for k above the airframe's slowest unstable or neutral mode. The
+nominal-closed-loop reading (the linearized airframe under its own baseline, driven by the
+commands) was flown first and failed: its error includes the controller's integrator states, and
+the matched projection then has a null space in which an 18 m altitude error persisted with zero
+adaptation signal (case 2: altitude-error RMS 18.6 m against the baseline's 4.3 m).
+
+States, deviations from the design trim (altitude about the initial command):
+    x = [Vt m/s, alpha rad, theta rad, q rad/s, h m, de norm, thr norm]
+``b``: where the retrofit's elevator and throttle act on the airframe (JSBSim's B columns; the
+20/(s + 20) actuator lag is fast beside the adaptation and left out of the projection).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
+
+from . import design as D
+from .filters import zoh
+
+STATES = ("Vt_mps", "alpha_rad", "theta_rad", "q_radps", "h_m", "de_norm", "thr_norm")
+AIR = ("Vt", "Alpha", "Theta", "Q", "Alt")
+# Sizes that make one unit of each error comparable (Q = diag(1/scale^2)): 1 m/s, 1 deg, 1 deg,
+# 1 deg/s, 1 m, 1 deg of elevator, 0.01 of throttle.
+ERROR_SCALE = np.array([1.0, np.radians(1), np.radians(1), np.radians(1), 1.0, 1.0 / 30.0, 0.01])
+
+
+@dataclass
+class ErrorModel:
+    A: np.ndarray          # airframe + actuators, 7 x 7 (continuous)
+    B: np.ndarray          # baseline commands [de, thr] into the actuators, 7 x 2
+    b: np.ndarray          # retrofit directions on the airframe, 7 x 2
+    k_obs: float
+    Ad: np.ndarray         # discrete (A - k I)
+    Bd: np.ndarray         # discrete [B, k I]
+    P: np.ndarray          # (A - kI)^T P + P (A - kI) = -Q
+    dt_s: float
+
+    def matched_gain(self):
+        """L = (b^T P b)^-1 b^T P: the control-space (matched) part of a state error."""
+        btp = self.b.T @ self.P
+        return np.linalg.solve(btp @ self.b, btp)
+
+    @property
+    def b_pinv(self):
+        return np.linalg.pinv(self.b)
+
+
+def build(airframe: D.LinearAirframe, dt_s, k_obs=2.0):
+    idx = [D.AIRFRAME_STATES.index(s) for s in AIR]
+    A = np.zeros((7, 7))
+    A[:5, :5] = airframe.A[np.ix_(idx, idx)]
+    A[:, 4] = 0.0                                   # no density gradient: the model knows one point
+    A[:5, 5] = airframe.B[idx, 2]                   # elevator position drives the airframe
+    A[:5, 6] = airframe.B[idx, 0]                   # throttle position
+    A[5, 5] = -D.SURFACE_LAG_RADPS
+    A[6, 6] = -D.THROTTLE_LAG_RADPS
+    B = np.zeros((7, 2))
+    B[5, 0] = D.SURFACE_LAG_RADPS
+    B[6, 1] = D.THROTTLE_LAG_RADPS
+    b = np.zeros((7, 2))
+    b[:5, 0] = airframe.B[idx, 2]
+    b[:5, 1] = airframe.B[idx, 0]
+    F = A - k_obs * np.eye(7)
+    if np.max(np.linalg.eigvals(F).real) >= 0:
+        raise ValueError(f"k_obs = {k_obs}: the error system A - k I is not Hurwitz")
+    P = solve_continuous_lyapunov(F.T, -np.diag(1.0 / ERROR_SCALE**2))
+    Ad, Bd = zoh(F, np.hstack([B, k_obs * np.eye(7)]), dt_s)
+    return ErrorModel(A=A, B=B, b=b, k_obs=k_obs, Ad=Ad, Bd=Bd, P=P, dt_s=dt_s)
