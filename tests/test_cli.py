@@ -82,3 +82,16 @@ def test_list_names_scenarios_and_aircraft():
     assert p.returncode == 0
     for word in ("nominal", "case1", "case2", "bwb_uav"):
         assert word in p.stdout
+
+
+def test_main_command_runs_all_three_controllers(tmp_path):
+    out = tmp_path / "case2"
+    p = cli("run", "--scenario", "case2", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((out / "metrics.json").read_text())
+    assert list(doc["controllers"]) == ["baseline", "acrc", "nn"]
+    for name in ("acrc", "nn"):
+        ts = pd.read_csv(out / f"timeseries_{name}.csv")
+        for c in ("u_ad_elevator_deg", "u_ad_throttle_norm", "model_error_altitude_m", "adaptive_param_norm"):
+            assert c in ts.columns
+    assert (out / "adaptive_elevator.png").is_file()
