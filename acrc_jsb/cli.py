@@ -71,7 +71,6 @@ def cmd_list(args):
 
 def cmd_design(args):
     from . import design, runner, scenario
-    from .baseline import BaselineGains
 
     sc = scenario.load(args.scenario)
     dp = runner.design_point(sc)
@@ -94,7 +93,6 @@ def cmd_design(args):
         print(f"  {act:9s} phase margin {m['phase_margin_deg']:7.1f} deg at {m['crossover_radps']:.2f} rad/s, "
               f"delay margin {m['delay_margin_s'] * 1000:.0f} ms, "
               f"gain margin +{m['gain_margin_db']:.1f} dB / -{m['lower_gain_margin_db']:.1f} dB")
-    del BaselineGains
     return 0
 
 

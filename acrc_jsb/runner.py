@@ -131,7 +131,6 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
     if adaptive is not None:
         adaptive.reset(scenario, dp, tp, sim, autopilot)
     status, reason = "ok", ""
-    rad = math.radians
     dt = scenario.dt_s
     for k in range(n_steps + 1):
         t = k * dt
@@ -190,7 +189,6 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
         if k == n_steps:
             break
         sim.step()
-    del rad
     df = pd.DataFrame(log, columns=cols)
     # Heading: JSBSim gives 0..360 deg; unwrap so a turn through north stays continuous, and put
     # the command on the same branch.

@@ -7,34 +7,29 @@ from acrc_jsb import adaptive as AD
 from acrc_jsb import metrics, reference_model, runner, scenario
 
 
-def test_chebyshev_law_learns_a_constant_uncertainty_on_a_scalar_plant():
-    # x_dot = a x + b (u + d), d unknown; model x_L_dot = a x_L + b u_ec; e = x - x_L; s = e / b
-    # (the matched part for a scalar plant); law Theta_dot = gamma phi s, u_ad = -Theta^T phi.
-    a, b, d, dt = -1.0, 2.0, 0.7, 0.001
+def fly_scalar_plant(sign, duration_s, a=-1.0, b=2.0, d=0.7, dt=0.001):
+    """x_dot = a x + b (u + d), d unknown; model x_L_dot = a x_L; e = x - x_L; s = e / b (the matched
+    part for a scalar plant); law Theta_dot = sign gamma phi s with u_ad = -Theta^T phi."""
     cfg = AD.chebyshev_settings("test", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 3, "gamma": [20.0, 20.0]})
     approx = AD.ChebyshevApproximator(cfg)
     x = xl = 0.0
-    for _ in range(int(20 / dt)):
+    for _ in range(int(duration_s / dt)):
         u_ad = approx.evaluate(np.array([0.0, 0.0]))[0]
-        s = (x - xl) / b
-        approx.update(np.array([s, 0.0]), dt, np.array([1.0, 0.0]))
+        approx.update(np.array([sign * (x - xl) / b, 0.0]), dt, np.array([1.0, 0.0]))
         x += dt * (a * x + b * (u_ad + d))
         xl += dt * (a * xl)
-    assert -approx.evaluate(np.array([0.0, 0.0]))[0] == pytest.approx(d, rel=1e-3)
-    assert abs(x - xl) < 1e-3
+    return approx, x - xl
+
+
+def test_chebyshev_law_learns_a_constant_uncertainty_on_a_scalar_plant():
+    approx, e = fly_scalar_plant(+1.0, 20.0)
+    assert -approx.evaluate(np.array([0.0, 0.0]))[0] == pytest.approx(0.7, rel=1e-3)
+    assert abs(e) < 1e-3
 
 
 def test_the_papers_sign_diverges_on_the_same_plant():
-    a, b, d, dt = -1.0, 2.0, 0.7, 0.001
-    cfg = AD.chebyshev_settings("test", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 3, "gamma": [20.0, 20.0]})
-    approx = AD.ChebyshevApproximator(cfg)
-    x = xl = 0.0
-    for _ in range(int(5 / dt)):
-        u_ad = approx.evaluate(np.array([0.0, 0.0]))[0]
-        approx.update(np.array([-(x - xl) / b, 0.0]), dt, np.array([1.0, 0.0]))   # Theta_dot = -gamma phi e
-        x += dt * (a * x + b * (u_ad + d))
-        xl += dt * (a * xl)
-    assert abs(x - xl) > 10.0
+    _, e = fly_scalar_plant(-1.0, 5.0)          # Theta_dot = -gamma phi e, as the paper writes it
+    assert abs(e) > 10.0
 
 
 def test_network_weight_law_uses_the_true_gradient():

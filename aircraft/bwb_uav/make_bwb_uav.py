@@ -180,7 +180,6 @@ def aerodynamics_xml():
     alpha = "aero/alpha-rad"
     beta = "aero/beta-rad"
     qs = "aero/qbar-area"
-    qsc = "aero/qbar-area"
     out = []
     out.append("  <aerodynamics>\n")
     out.append("    <!-- Attached-flow alpha range, used by JSBSim's trimmer as its alpha search bounds:\n"
@@ -290,7 +289,6 @@ def aerodynamics_xml():
                   [qs, "metrics/bw-ft", "fcs/rudder-pos-rad", lat_eff, value(CN_DR)]))
     out.append("    </axis>\n")
     out.append("  </aerodynamics>\n")
-    del qsc
     return "".join(out)
 
 
