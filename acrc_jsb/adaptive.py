@@ -46,7 +46,7 @@ DEFAULTS = {
     "lambda": 10.0,                               # the paper's filter
     "channels": ["elevator"],
     "freeze_when_saturated": True,
-    "k_obs": 2.0,
+    "k_obs": 0.1,
 }
 NN_DEFAULTS = {
     "inputs": ["Vt", "q"],
@@ -62,7 +62,7 @@ NN_DEFAULTS = {
     "activation_min": 0.5,
     "activation_max": 2.5,
     "v_init_std": 0.1,
-    "k_obs": 2.0,
+    "k_obs": 0.1,
 }
 INPUTS = {"Vt": "airspeed_mps", "q": "q_radps", "alpha": "alpha_rad", "theta": "theta_rad"}
 

@@ -1,4 +1,4 @@
-"""The command line: ``acrc-jsb run | trim | list | design``. Thin: parse, call, print.
+"""The command line: ``acrc-jsb run | reproduce | regression | trim | list | design``. Thin.
 
 Errors of the project (:class:`acrc_jsb.errors.AcrcError`) are printed as one line on stderr with
 exit status 2; ``--debug`` shows the traceback instead.
@@ -35,6 +35,60 @@ def cmd_run(args):
     print(results.comparison_table(doc))
     print(f"written to {out}")
     return 0
+
+
+def cmd_reproduce(args):
+    import dataclasses
+    import os
+
+    from . import claims, results, runner, scenario, timing
+    from .metrics import summarize
+
+    out = Path(args.out) if args.out else Path("runs") / "reproduce"
+    out.mkdir(parents=True, exist_ok=True)
+    found = []
+    orders = range(1, 11) if not args.quick else (1, 5, 6, 10)
+    for case in ("case1", "case2"):
+        sc = scenario.load(case, controllers=["baseline", "acrc", "nn"])
+        dp = runner.design_point(sc)
+        runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
+        doc = results.write_run(out / case, sc, runs, plots=not args.no_plots)
+        print(results.comparison_table(doc))
+        found += claims.case_claims(case, {r.controller: r.timeseries for r in runs})
+        rms = {}
+        for n in orders:
+            st = {k: dict(v) for k, v in sc.settings.items()}
+            st["acrc"]["order"] = n
+            r = runner.fly(dataclasses.replace(sc, settings=st), "acrc", dp=dp)
+            rms[n] = summarize(r.timeseries)["altitude_error_rms_m"]
+        found.append(claims.order_claim(case, rms))
+    costs = timing.element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
+    found.append(claims.speed_claim(costs))
+    text = claims.markdown(found, "# The paper's claims, measured\n\nWritten by `acrc-jsb reproduce`; "
+                                  "figures and metrics of each case in `case1/` and `case2/`.")
+    tmp = out / ".claims.md.tmp"
+    tmp.write_text(text)
+    os.replace(tmp, out / "claims.md")
+    held = sum(1 for c in found if c.holds)
+    print(f"{held} of {len(found)} claims hold; written to {out / 'claims.md'}")
+    return 0
+
+
+def cmd_regression(args):
+    from . import regression
+
+    failed = False
+    for case in regression.CASES:
+        cur = regression.current_metrics(case)
+        if args.update:
+            print(f"wrote {regression.write_reference(case, cur)}")
+            continue
+        problems, table = regression.compare(case, regression.load_reference(case), cur)
+        print(table)
+        for p in problems:
+            print(f"FAIL {p}")
+        failed |= bool(problems)
+    return 1 if failed else 0
 
 
 def cmd_trim(args):
@@ -106,6 +160,14 @@ def build_parser():
     r.add_argument("--out", help="output folder (default runs/<scenario>)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     r.set_defaults(func=cmd_run)
+    rp = sub.add_parser("reproduce", help="fly both paper cases, the order sweep and the timing; write claims.md")
+    rp.add_argument("--out", help="output folder (default runs/reproduce)")
+    rp.add_argument("--no-plots", action="store_true")
+    rp.add_argument("--quick", action="store_true", help="orders 1, 5, 6, 10 only and shorter timing")
+    rp.set_defaults(func=cmd_reproduce)
+    rg = sub.add_parser("regression", help="compare case 1 and 2 altitude-error metrics with tests/reference")
+    rg.add_argument("--update", action="store_true", help="rewrite the reference metrics on purpose")
+    rg.set_defaults(func=cmd_regression)
     t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)
     t.add_argument("--speed-kmh", type=float, required=True)

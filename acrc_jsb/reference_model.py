@@ -8,7 +8,11 @@ the model carries an output injection k (x_T - x_L), a series-parallel model:
 
     x_L_dot = (A - k I) x_L + B u_ec + k x_T,        e_dot = (A - k I) e + f_U - b b+ f_hat
 
-whose error system is Hurwitz for k above the airframe's slowest unstable or neutral mode. The
+whose error system is Hurwitz for any k > 0 here (the neutral mode is altitude). k = 0.1 rad/s
+(a 10 s time constant, slower than the phugoid) only removes the drift of the neutral mode and
+keeps the model close to Eq. 13 as written; a faster injection makes the model follow the plant
+and hides the mismatch the element should learn (case 2 altitude-error RMS: k 0.05 -> 2.92 m,
+0.1 -> 2.96, 0.5 -> 3.15, 2 -> 3.46, 5 -> 3.72; baseline 4.30). The
 nominal-closed-loop reading (the linearized airframe under its own baseline, driven by the
 commands) was flown first and failed: its error includes the controller's integrator states, and
 the matched projection then has a null space in which an 18 m altitude error persisted with zero
@@ -57,7 +61,7 @@ class ErrorModel:
         return np.linalg.pinv(self.b)
 
 
-def build(airframe: D.LinearAirframe, dt_s, k_obs=2.0):
+def build(airframe: D.LinearAirframe, dt_s, k_obs=0.1):
     idx = [D.AIRFRAME_STATES.index(s) for s in AIR]
     A = np.zeros((7, 7))
     A[:5, :5] = airframe.A[np.ix_(idx, idx)]

@@ -1,0 +1,72 @@
+"""The CI gate on altitude-error metrics: committed reference metrics against a fresh run.
+
+``acrc-jsb regression`` flies case 1 and case 2 with the three controllers and compares each
+controller's altitude-error metrics with ``tests/reference/metrics_<case>.json``; it fails, with a
+table of reference against current, when one moves by more than the tolerance, or when ACRC's
+altitude-error RMS is not below the baseline's. ``acrc-jsb regression --update`` rewrites the
+references on purpose (after a deliberate change to the model or the laws; say why in the commit).
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from . import results, runner, scenario
+
+REFERENCE_DIR = Path(__file__).resolve().parent.parent / "tests" / "reference"
+CASES = ("case1", "case2")
+KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m")
+REL_TOL = 0.02       # 2 % of the reference ...
+ABS_TOL_M = 0.02     # ... or 2 cm, whichever is larger: floating-point noise across platforms is far below
+
+
+def reference_path(case):
+    return REFERENCE_DIR / f"metrics_{case}.json"
+
+
+def current_metrics(case):
+    sc = scenario.load(case)
+    dp = runner.design_point(sc)
+    runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
+    return results.metrics_document(sc, runs)
+
+
+def compare(case, reference, current):
+    """Return (problems, table): every moved metric and a table of reference against current."""
+    problems = []
+    rows = [("controller", "metric", "reference", "current", "change", "")]
+    for ctl, ref in reference["controllers"].items():
+        cur = current["controllers"].get(ctl)
+        if cur is None:
+            problems.append(f"{case}: controller {ctl} missing from the current run")
+            continue
+        for k in KEYS:
+            r, c = ref[k], cur[k]
+            tol = max(REL_TOL * abs(r), ABS_TOL_M)
+            bad = abs(c - r) > tol
+            if bad:
+                problems.append(f"{case}: {ctl} {k} moved from {r:.4f} to {c:.4f} (tolerance {tol:.4f})")
+            rows.append((ctl, k, f"{r:.4f}", f"{c:.4f}", f"{c - r:+.4f}", "MOVED" if bad else ""))
+    cur = current["controllers"]
+    if "acrc" in cur and "baseline" in cur and not cur["acrc"]["altitude_error_rms_m"] < cur["baseline"]["altitude_error_rms_m"]:
+        problems.append(f"{case}: ACRC altitude-error RMS {cur['acrc']['altitude_error_rms_m']:.4f} m is not below "
+                        f"the baseline's {cur['baseline']['altitude_error_rms_m']:.4f} m")
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    table = "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows)
+    return problems, f"{case}\n{table}"
+
+
+def write_reference(case, doc):
+    REFERENCE_DIR.mkdir(parents=True, exist_ok=True)
+    keep = {"scenario": doc["scenario"], "tolerance": {"relative": REL_TOL, "absolute_m": ABS_TOL_M},
+            "controllers": {c: {k: m[k] for k in KEYS} for c, m in doc["controllers"].items()}}
+    path = reference_path(case)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(keep, indent=2) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+def load_reference(case):
+    return json.loads(reference_path(case).read_text())
