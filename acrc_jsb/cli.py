@@ -1,4 +1,4 @@
-"""The command line: ``acrc-jsb run | reproduce | regression | trim | list | design``. Thin.
+"""The command line: ``acrc-jsb run | reproduce | regression | bench | trim | list | design``.
 
 Errors of the project (:class:`acrc_jsb.errors.AcrcError`) are printed as one line on stderr with
 exit status 2; ``--debug`` shows the traceback instead.
@@ -91,6 +91,17 @@ def cmd_regression(args):
     return 1 if failed else 0
 
 
+def cmd_bench(args):
+    from . import bench
+
+    doc = bench.run(quick=args.quick)
+    print(bench.table(doc))
+    if args.json:
+        bench.write_json(doc, args.json)
+        print(f"written to {args.json}")
+    return 0
+
+
 def cmd_trim(args):
     from .jsbsim_adapter import Simulator
 
@@ -168,6 +179,10 @@ def build_parser():
     rg = sub.add_parser("regression", help="compare case 1 and 2 altitude-error metrics with tests/reference")
     rg.add_argument("--update", action="store_true", help="rewrite the reference metrics on purpose")
     rg.set_defaults(func=cmd_regression)
+    b = sub.add_parser("bench", help="costs side by side: raw JSBSim, closed loop, elements, sizes, a whole run")
+    b.add_argument("--quick", action="store_true", help="fewer repeats and sizes (a smoke test)")
+    b.add_argument("--json", help="also write the results to this file")
+    b.set_defaults(func=cmd_bench)
     t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)
     t.add_argument("--speed-kmh", type=float, required=True)

@@ -90,27 +90,8 @@ def make_baseline(scenario, dp: DesignPoint, dt_s):
     return BaselineAutopilot(gains=gains, trim=dp.feed_forward, dt_s=dt_s)
 
 
-def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
-    """Fly one controller through the scenario; return a :class:`RunResult`.
-
-    ``baseline`` is the autopilot alone; ``acrc`` and ``nn`` add their adaptive element
-    (:mod:`acrc_jsb.adaptive`), whose increments are added to the baseline's elevator and throttle
-    commands before the actuators.
-    """
-    from . import adaptive as AD
-
-    wall0 = time.perf_counter()
-    if dp is None:
-        dp = design_point(scenario)
-    sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
-    ini = scenario.initial
-    tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
-    sim.move_trim_to_commands()
-    control_dt = 1.0 / scenario.control_hz
-    autopilot = make_baseline(scenario, dp, control_dt)
-    sched = CommandSchedule(scenario)
-    adaptive = AD.make(controller, scenario, control_dt)
-
+def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
+    """The reference loop: the Python autopilot and retrofit objects, one step at a time."""
     g = {k: sim.getter(p) for k, p in {
         "h": P.ALTITUDE, "hdot": P.CLIMB_RATE, "v": P.AIRSPEED, "alpha": P.ALPHA, "beta": P.BETA,
         "p": P.P_RATE, "q": P.Q_RATE, "r": P.R_RATE, "phi": P.PHI, "theta": P.THETA, "psi": P.PSI,
@@ -118,19 +99,11 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
         "al": P.AILERON_LEFT_POS, "ar": P.AILERON_RIGHT_POS, "rud": P.RUDDER_POS, "rpm": P.ENGINE_RPM}.items()}
     set_thr, set_de = sim.setter(P.THROTTLE_CMD), sim.setter(P.ELEVATOR_CMD)
     set_da, set_dr = sim.setter(P.AILERON_CMD), sim.setter(P.RUDDER_CMD)
-
-    n_steps = int(round(scenario.duration_s * scenario.sim_hz))
     every = scenario.steps_per_control
-    extra_cols = tuple(adaptive.columns) if adaptive is not None else ()
-    cols = BASE_COLUMNS + extra_cols
-    log = np.full((n_steps + 1, len(cols)), np.nan)
     m = Measurements()
     out = BaselineOutput()
-    thr_cmd = de_cmd = da_cmd = dr_cmd = 0.0
+    thr_cmd = de_cmd = 0.0
     d_de = d_thr = 0.0
-    if adaptive is not None:
-        adaptive.reset(scenario, dp, tp, sim, autopilot)
-    status, reason = "ok", ""
     dt = scenario.dt_s
     for k in range(n_steps + 1):
         t = k * dt
@@ -146,9 +119,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
         m.alpha_rad = g["alpha"]()
         row = log[k]
         if not (math.isfinite(m.altitude_m) and math.isfinite(m.airspeed_mps) and math.isfinite(m.theta_rad)):
-            status, reason = "diverged", f"non-finite state at t = {t:.2f} s"
-            log = log[:k]
-            break
+            return log[:k], "diverged", f"non-finite state at t = {t:.2f} s"
         if k % every == 0:
             sched.update(t)
             autopilot.step(m, sched.altitude_m, sched.speed_mps, sched.heading_rad, out)
@@ -156,11 +127,10 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
                 d_de, d_thr = adaptive.step(t, m, out, row)
             thr_cmd = out.throttle_norm + d_thr
             de_cmd = out.elevator_norm + d_de
-            da_cmd, dr_cmd = out.aileron_norm, out.rudder_norm
             set_thr(thr_cmd)
             set_de(de_cmd)
-            set_da(da_cmd)
-            set_dr(dr_cmd)
+            set_da(out.aileron_norm)
+            set_dr(out.rudder_norm)
         row[0] = t
         row[1] = m.altitude_m
         row[2] = sched.altitude_m
@@ -189,6 +159,91 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
         if k == n_steps:
             break
         sim.step()
+    return log, "ok", ""
+
+
+def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
+    """The same loop with :func:`acrc_jsb.kernels.control_step` doing all the arithmetic.
+
+    Per step, Python only reads the 18 JSBSim nodes (in JSBSim's units), calls the kernel once,
+    writes the four commands when the controller ran, and steps JSBSim.
+    """
+    from . import kernels as KN
+
+    reads = [sim.node(p).get_double_value for p in P.STATE]
+    to_si = np.array([p.to_si for p in P.STATE])
+    set_thr, set_de = sim.node(P.THROTTLE_CMD).set_double_value, sim.node(P.ELEVATOR_CMD).set_double_value
+    set_da, set_dr = sim.node(P.AILERON_CMD).set_double_value, sim.node(P.RUDDER_CMD).set_double_value
+    ctl = KN.pack_controller(autopilot.gains, autopilot.trim, autopilot.dt_s, to_si)
+    b = ctl[KN.C_B:KN.C_B + KN.B_SIZE]
+    if adaptive is not None:
+        bufs = KN.RetrofitBuffers(adaptive)
+        bufs.adopt(adaptive)
+        work, idx = bufs.work, bufs.idx
+    else:
+        work, idx = np.zeros(1), np.zeros(KN.I_SIZE, dtype=np.int64)
+    every = scenario.steps_per_control
+    dt = scenario.dt_s
+    step = KN.control_step
+    isfinite = math.isfinite
+    c_cmd = KN.C_CMD
+    o_thr, o_de, o_da, o_dr = (KN.C_O + i for i in (KN.O_THRCMD, KN.O_DECMD, KN.O_DA, KN.O_DR))
+    for k in range(n_steps + 1):
+        t = k * dt
+        raw = tuple([r() for r in reads])
+        if not (isfinite(raw[0]) and isfinite(raw[1]) and isfinite(raw[9])):
+            return log[:k], "diverged", f"non-finite state at t = {t:.2f} s"
+        control = k % every == 0
+        if control:
+            sched.update(t)
+            ctl[c_cmd] = sched.altitude_m
+            ctl[c_cmd + 1] = sched.speed_mps
+            ctl[c_cmd + 2] = sched.heading_rad
+        step(raw, ctl, work, idx, log, k, t, control, k == 0)
+        if control:
+            set_thr(ctl[o_thr])
+            set_de(ctl[o_de])
+            set_da(ctl[o_da])
+            set_dr(ctl[o_dr])
+        if k == n_steps:
+            break
+        sim.step()
+    autopilot.state.int_h_m_s, autopilot.state.int_v_m = b[KN.B_INTH], b[KN.B_INTV]
+    autopilot.state.r_lowpass_radps, autopilot.state.h_ref_m = b[KN.B_RLP], b[KN.B_HREF]
+    return log, "ok", ""
+
+
+def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled=None):
+    """Fly one controller through the scenario; return a :class:`RunResult`.
+
+    ``baseline`` is the autopilot alone; ``acrc`` and ``nn`` add their adaptive element
+    (:mod:`acrc_jsb.adaptive`), whose increments are added to the baseline's elevator and throttle
+    commands before the actuators. ``compiled`` chooses the numba control step
+    (:mod:`acrc_jsb.kernels`) or the Python reference; by default the compiled one where numba is
+    installed. Both give the same timeseries.
+    """
+    from . import adaptive as AD
+    from . import kernels as KN
+
+    wall0 = time.perf_counter()
+    if dp is None:
+        dp = design_point(scenario)
+    sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
+    ini = scenario.initial
+    tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    sim.move_trim_to_commands()
+    control_dt = 1.0 / scenario.control_hz
+    autopilot = make_baseline(scenario, dp, control_dt)
+    sched = CommandSchedule(scenario)
+    adaptive = AD.make(controller, scenario, control_dt)
+    n_steps = int(round(scenario.duration_s * scenario.sim_hz))
+    cols = BASE_COLUMNS + (tuple(adaptive.columns) if adaptive is not None else ())
+    log = np.full((n_steps + 1, len(cols)), np.nan)
+    if adaptive is not None:
+        adaptive.reset(scenario, dp, tp, sim, autopilot)
+    use_compiled = KN.AVAILABLE if compiled is None else (compiled and KN.AVAILABLE)
+    loop = _loop_compiled if use_compiled else _loop_python
+    log, status, reason = loop(scenario, sim, autopilot, sched, adaptive, log, n_steps)
     df = pd.DataFrame(log, columns=cols)
     # Heading: JSBSim gives 0..360 deg; unwrap so a turn through north stays continuous, and put
     # the command on the same branch.

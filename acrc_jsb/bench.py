@@ -1,0 +1,253 @@
+"""``acrc-jsb bench``: costs measured side by side in one process, interleaved repeats, medians.
+
+1. a raw JSBSim ``run()`` step of the UAV, no Python work around it;
+2. a closed-loop step with the baseline alone, with baseline + ACRC and with baseline + network
+   (everything a run does per step, logging included);
+3. each adaptive element alone, one evaluation plus one update, at its default size, compiled
+   (numba) and numpy;
+4. cost against size, Chebyshev order 1-10 and network hidden size 5-40, with each size's case-1
+   and case-2 altitude-error RMS;
+5. a whole ``acrc-jsb run --scenario case2``, split into simulation, writing and plotting.
+
+Only ratios of times taken in the same run mean anything; the absolute numbers belong to the
+machine. Nothing here is asserted by a test: tests check correctness, never wall time.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import adaptive as AD
+from . import kernels as KN
+from . import results, runner, scenario
+from .jsbsim_adapter import Simulator
+from .metrics import summarize
+from .timing import interleaved
+
+
+def _per_step(sc, controller, dp, short_s, long_s):
+    """Seconds per closed-loop step: the difference of a long and a short flight over their steps."""
+    def run(duration):
+        s = dataclasses.replace(sc, duration_s=duration)
+        t0 = time.perf_counter()
+        runner.fly(s, controller, dp=dp)
+        return time.perf_counter() - t0
+    return run, (long_s - short_s) * sc.sim_hz
+
+
+def closed_loop_costs(repeats=7, long_s=20.0):
+    sc = scenario.load("case2")
+    dp = runner.design_point(sc)
+    short_s = 0.5
+    sim = Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
+    sim.trim(sc.initial.altitude_m, sc.initial.speed_kmh)
+    n_raw = int(long_s * sc.sim_hz)
+    fdm_run = sim.fdm.run
+
+    def raw():
+        t0 = time.perf_counter()
+        for _ in range(n_raw):
+            fdm_run()
+        return (time.perf_counter() - t0) / n_raw
+
+    samples = {k: [] for k in ("raw", "baseline", "acrc", "nn")}
+    runs = {c: _per_step(sc, c, dp, short_s, long_s) for c in ("baseline", "acrc", "nn")}
+    for c, (run, _) in runs.items():     # warm-up (and numba compilation)
+        run(short_s)
+    for _ in range(repeats):
+        samples["raw"].append(raw())
+        for c, (run, steps) in runs.items():
+            samples[c].append((run(long_s) - run(short_s)) / steps)
+    return {k: float(np.median(v)) for k, v in samples.items()}
+
+
+def _element_funcs(cheb, net, compiled):
+    x = np.array([28.0, 0.05])
+    s = np.array([1e-3, -1e-4])
+    mask = np.ones(2)
+    active = np.zeros(2)
+    u = np.zeros(2)
+    if not compiled:
+        def c():
+            cheb.evaluate(x)
+            cheb.update(s, 0.01, mask)
+
+        def n():
+            net.evaluate(x)
+            net.update(s, 0.01, mask)
+        return c, n
+    lo = np.array([iv[0] for iv in cheb.basis.intervals])
+    hi = np.array([iv[1] for iv in cheb.basis.intervals])
+    tbuf = np.zeros(cheb.basis.order + 1)
+    nlo = np.array([iv[0] for iv in net.intervals])
+    nhi = np.array([iv[1] for iv in net.intervals])
+
+    def c():
+        KN.chebyshev_element(x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf, s, mask,
+                             True, 0.0, 0.2, active, u, 0.01)
+
+    def n():
+        KN.network_element(x, nlo, nhi, net.a, net.V, net.W, net.xbar, net.sbar, net.dsig, net.z, net.gw, net.gv,
+                           net.kappa, s, mask, True, 0.0, 0.2, active, u, 0.01)
+    return c, n
+
+
+def _inner_funcs(cheb, net, calls):
+    """Element costs inside compiled code: one call runs ``calls`` evaluations + updates."""
+    x = np.array([28.0, 0.05])
+    s = np.array([1e-3, -1e-4])
+    mask, active, u = np.ones(2), np.zeros(2), np.zeros(2)
+    lo = np.array([iv[0] for iv in cheb.basis.intervals])
+    hi = np.array([iv[1] for iv in cheb.basis.intervals])
+    tbuf = np.zeros(cheb.basis.order + 1)
+    nlo = np.array([iv[0] for iv in net.intervals])
+    nhi = np.array([iv[1] for iv in net.intervals])
+
+    def c():
+        KN.repeat_chebyshev_element(calls, x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf,
+                                    s, mask, active, u, 0.01)
+
+    def n():
+        KN.repeat_network_element(calls, x, nlo, nhi, net.a, net.V, net.W, net.xbar, net.sbar, net.dsig, net.z,
+                                  net.gw, net.gv, net.kappa, s, mask, active, u, 0.01)
+    return c, n
+
+
+def element_costs(calls=2000, repeats=15, order=None, hidden=None):
+    """Seconds per evaluate+update: {'chebyshev', 'network'} x {'numpy', 'compiled', 'inner'}.
+
+    ``numpy`` and ``compiled`` are called once per evaluation from Python, so they include the
+    call overhead a Python harness pays; ``inner`` runs the evaluations in a compiled loop, the
+    element's own cost, as a flight computer running compiled code would pay it (and as the
+    paper's Simulink profiler timed its modules).
+    """
+    cc = {} if order is None else {"order": order}
+    nc = {} if hidden is None else {"hidden": hidden}
+    funcs = {}
+    for compiled in ((False, True) if KN.AVAILABLE else (False,)):
+        cheb = AD.ChebyshevApproximator(AD.chebyshev_settings("bench", cc))
+        net = AD.NetworkApproximator(AD.network_settings("bench", nc))
+        c, n = _element_funcs(cheb, net, compiled)
+        tag = "compiled" if compiled else "numpy"
+        funcs[f"chebyshev_{tag}"] = c
+        funcs[f"network_{tag}"] = n
+    out = interleaved(funcs, calls=calls, repeats=repeats)
+    if KN.AVAILABLE:
+        inner = 200
+        cheb = AD.ChebyshevApproximator(AD.chebyshev_settings("bench", cc))
+        net = AD.NetworkApproximator(AD.network_settings("bench", nc))
+        c, n = _inner_funcs(cheb, net, inner)
+        t = interleaved({"chebyshev_inner": c, "network_inner": n}, calls=max(1, calls // inner), repeats=repeats)
+        out.update({k: v / inner for k, v in t.items()})
+    return out
+
+
+def size_sweep(orders, hiddens, calls, repeats):
+    cases = {c: scenario.load(c) for c in ("case1", "case2")}
+    dps = {c: runner.design_point(sc) for c, sc in cases.items()}
+    rows = []
+
+    def rms(kind, key, value):
+        out = {}
+        for c, sc in cases.items():
+            st = {k: dict(v) for k, v in sc.settings.items()}
+            st[kind][key] = value
+            r = runner.fly(dataclasses.replace(sc, settings=st), kind, dp=dps[c])
+            out[c] = summarize(r.timeseries)["altitude_error_rms_m"]
+        return out
+
+    tag = "inner" if KN.AVAILABLE else "numpy"
+    for n in orders:
+        cost = element_costs(calls, repeats, order=n)
+        r = rms("acrc", "order", n)
+        rows.append({"element": "chebyshev", "size": n, "parameters": (1 + 2 * n) * 2,
+                     "cost_us": cost[f"chebyshev_{tag}"] * 1e6, "case1_rms_m": r["case1"], "case2_rms_m": r["case2"]})
+    for h in hiddens:
+        cost = element_costs(calls, repeats, hidden=h)
+        r = rms("nn", "hidden", h)
+        rows.append({"element": "network", "size": h, "parameters": 3 * h + (h + 1) * 2,
+                     "cost_us": cost[f"network_{tag}"] * 1e6, "case1_rms_m": r["case1"], "case2_rms_m": r["case2"]})
+    return rows
+
+
+def whole_run(plots=True):
+    sc = scenario.load("case2")
+    t0 = time.perf_counter()
+    dp = runner.design_point(sc)
+    runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
+    t1 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "case2"
+        results.write_run(out, sc, runs, plots=False)
+        t2 = time.perf_counter()
+        if plots:
+            from . import plotting
+
+            plotting.save_all({r.controller: r.timeseries for r in runs}, out, sc.name)
+        t3 = time.perf_counter()
+    return {"simulation_s": t1 - t0, "writing_s": t2 - t1, "plotting_s": t3 - t2}
+
+
+def run(quick=False):
+    reps = 3 if quick else 9
+    calls = 300 if quick else 3000
+    loop = closed_loop_costs(repeats=reps, long_s=5.0 if quick else 20.0)
+    elements = element_costs(calls=calls, repeats=reps * 2)
+    sweep = size_sweep((1, 5, 10) if quick else range(1, 11), (5, 40) if quick else (5, 10, 20, 40), calls, reps)
+    whole = whole_run()
+    tag = "inner" if KN.AVAILABLE else "numpy"
+    ratios = {
+        "closed_loop_baseline_over_raw": loop["baseline"] / loop["raw"],
+        "closed_loop_acrc_over_raw": loop["acrc"] / loop["raw"],
+        "closed_loop_nn_over_raw": loop["nn"] / loop["raw"],
+        "nn_element_over_chebyshev_element": elements[f"network_{tag}"] / elements[f"chebyshev_{tag}"],
+        "nn_element_over_chebyshev_element_numpy": elements["network_numpy"] / elements["chebyshev_numpy"],
+    }
+    if KN.AVAILABLE:
+        ratios["nn_element_over_chebyshev_element_called_from_python"] = (
+            elements["network_compiled"] / elements["chebyshev_compiled"])
+        ratios["chebyshev_numpy_over_compiled_inner"] = elements["chebyshev_numpy"] / elements["chebyshev_inner"]
+    return {
+        "machine": {"python": platform.python_version(), "platform": platform.platform(),
+                    "processor": platform.processor() or platform.machine(),
+                    "kernels": "numba" if KN.AVAILABLE else "numpy", "cores": os.cpu_count(), "quick": quick},
+        "closed_loop_step_us": {k: v * 1e6 for k, v in loop.items()},
+        "element_us": {k: v * 1e6 for k, v in elements.items()},
+        "size_sweep": sweep,
+        "whole_run_case2": whole,
+        "ratios": ratios,
+    }
+
+
+def table(doc):
+    lines = [f"machine: {doc['machine']['processor']}, Python {doc['machine']['python']}, "
+             f"{doc['machine']['cores']} cores, kernels: {doc['machine']['kernels']}"
+             f"{' (quick)' if doc['machine']['quick'] else ''}", ""]
+    lines.append("closed-loop step (median, us): " + ", ".join(f"{k} {v:.2f}" for k, v in doc["closed_loop_step_us"].items()))
+    lines.append("element, one evaluation + one update (median, us): "
+                 + ", ".join(f"{k} {v:.2f}" for k, v in doc["element_us"].items()))
+    lines.append("")
+    lines.append(f"{'element':10s} {'size':>4s} {'params':>6s} {'cost us':>8s} {'case1 RMS m':>12s} {'case2 RMS m':>12s}")
+    for r in doc["size_sweep"]:
+        lines.append(f"{r['element']:10s} {r['size']:4d} {r['parameters']:6d} {r['cost_us']:8.2f} "
+                     f"{r['case1_rms_m']:12.3f} {r['case2_rms_m']:12.3f}")
+    w = doc["whole_run_case2"]
+    lines.append("")
+    lines.append(f"acrc-jsb run --scenario case2: simulation {w['simulation_s']:.2f} s, writing {w['writing_s']:.2f} s, "
+                 f"plotting {w['plotting_s']:.2f} s")
+    lines.append("")
+    lines.append("ratios:")
+    for k, v in doc["ratios"].items():
+        lines.append(f"  {k:55s} {v:6.2f}")
+    return "\n".join(lines)
+
+
+def write_json(doc, path):
+    Path(path).write_text(json.dumps(doc, indent=2) + "\n")
