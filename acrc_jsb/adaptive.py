@@ -244,9 +244,11 @@ class Retrofit:
         self.x0 = np.array([t.airspeed_mps, t.alpha_rad, t.theta_rad, 0.0, 0.0, t.elevator_norm, t.throttle_norm])
         self.h0 = scenario.initial.altitude_m      # altitude deviations about the initial command
         self.v0 = t.airspeed_mps
-        self.get_el = sim.getter(P.ELEVATOR_LEFT_POS)
-        self.get_er = sim.getter(P.ELEVATOR_RIGHT_POS)
-        self.get_thr = sim.getter(P.THROTTLE_POS)
+        self.get_el = sim.getter(sim.positions["elevator_left"])
+        self.get_er = sim.getter(sim.positions["elevator_right"])
+        self.get_thr = sim.getter(sim.positions["throttle"])
+        self.full_scale_rad = math.radians(sim.full_scale_deg)
+        self.elevator_limit_norm = min(1.0, float(sim.profile["surfaces"]["limit_deg"]) / sim.full_scale_deg)
         self.xT = np.zeros(len(RM.STATES))
         self.xL = None
         self.xin = np.zeros(len(self.inputs))
@@ -259,7 +261,7 @@ class Retrofit:
         x[2] = m.theta_rad
         x[3] = m.q_radps
         x[4] = m.altitude_m - self.h0
-        x[5] = 0.5 * (self.get_el() + self.get_er()) / math.radians(P.SURFACE_FULL_SCALE_DEG)
+        x[5] = 0.5 * (self.get_el() + self.get_er()) / self.full_scale_rad
         x[6] = self.get_thr()
         x -= self.x0
         return x
@@ -280,7 +282,7 @@ class Retrofit:
             de_total = out.elevator_norm + u[0]
             thr_total = out.throttle_norm + u[1]
             mask = mask.copy()
-            if abs(de_total) >= 1.0:
+            if abs(de_total) >= self.elevator_limit_norm:
                 mask[0] = 0.0
             if thr_total <= 0.0 or thr_total >= 1.0:
                 mask[1] = 0.0
@@ -288,14 +290,14 @@ class Retrofit:
         d_thr = float(u[1] * self.mask[1])
         self.approx.update(s, self.dt_s, mask)
         k = len(row) - len(self.columns)
-        row[k + 0] = d_de * P.SURFACE_FULL_SCALE_DEG
+        row[k + 0] = d_de * math.degrees(self.full_scale_rad)
         row[k + 1] = d_thr
         row[k + 2] = self.xL[4] + self.h0
         row[k + 3] = (self.xL[0] + self.v0) * 3.6
         row[k + 4] = e[4]
         row[k + 5] = e[0] * 3.6
         row[k + 6] = math.degrees(e[1])
-        row[k + 7] = s[0] * P.SURFACE_FULL_SCALE_DEG
+        row[k + 7] = s[0] * math.degrees(self.full_scale_rad)
         row[k + 8] = s[1]
         row[k + 9] = self.approx.param_norm()
         # advance the linear model (Eq. 13) with the baseline's command u_ec, not u_ad

@@ -28,7 +28,12 @@ from .units import wrap_deg
 
 @dataclass(frozen=True)
 class BaselineGains:
-    """Gains in SI per normalised command (elevator, aileron, rudder: 1 = 30 deg)."""
+    """Gains in SI per normalised command (elevator, aileron, rudder: 1 = the profile's full scale).
+
+    The defaults are the hand design for the paper's UAV at 200 m / 120 km/h. Signs follow the laws
+    in the module docstring; an automatic design for another airframe (``acrc_jsb.design.auto_gains``)
+    may make a gain negative where that airframe's control convention is the opposite.
+    """
 
     k_v_per_mps: float = 0.12            # throttle per m/s of speed error
     ki_v_per_m: float = 0.03             # throttle per m of integrated speed error
@@ -64,8 +69,10 @@ class BaselineGains:
                 raise field_error(source, key, val, f"unknown baseline gain{hint}")
             if isinstance(getattr(self, key), bool) != isinstance(val, bool) or not isinstance(val, (int, float)):
                 raise field_error(source, key, val, f"must be a {type(getattr(self, key)).__name__}")
-            if not isinstance(val, bool) and not (math.isfinite(val) and val >= 0):
-                raise field_error(source, key, val, "must be a finite number >= 0")
+            if not isinstance(val, bool) and not math.isfinite(val):
+                raise field_error(source, key, val, "must be a finite number")
+            if key.endswith(("_tau_s", "_limit_rad", "_limit_norm")) and not val > 0:
+                raise field_error(source, key, val, "must be positive")
         return replace(self, **overrides)
 
 

@@ -22,8 +22,9 @@ def _controllers(text):
 def cmd_run(args):
     from . import results, runner, scenario
 
-    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None)
-    out = Path(args.out) if args.out else Path("runs") / sc.name
+    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
+                       aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    out = Path(args.out) if args.out else Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
     dp = runner.design_point(sc)
     runs = []
     for name in sc.controllers:
@@ -117,8 +118,7 @@ def cmd_trim(args):
 
 
 def cmd_list(args):
-    from . import scenario
-    from .jsbsim_adapter import AIRCRAFT_DIR
+    from . import airframe, scenario
 
     print("scenarios:")
     for name in scenario.list_scenarios():
@@ -127,19 +127,23 @@ def cmd_list(args):
         except AcrcError as exc:
             desc = f"(invalid: {exc})"
         print(f"  {name:12s} {desc}")
-    print("aircraft:")
-    for p in sorted(AIRCRAFT_DIR.iterdir()):
-        if (p / f"{p.name}.xml").is_file():
-            print(f"  {p.name}")
+    print("aircraft in the repository:")
+    for name in airframe.list_aircraft(repo_only=True):
+        print(f"  {name}")
+    print("stock JSBSim aircraft with a built-in profile: " + ", ".join(sorted(airframe.BUILTIN)))
+    print("(any other JSBSim aircraft flies with the default profile: acrc-jsb list --all)")
+    if args.all:
+        print("all JSBSim aircraft: " + ", ".join(airframe.list_aircraft()))
     return 0
 
 
 def cmd_design(args):
     from . import design, runner, scenario
 
-    sc = scenario.load(args.scenario)
+    sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     dp = runner.design_point(sc)
     gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
+    print(f"aircraft: {sc.aircraft}, baseline design: {sc.profile['baseline']['design']}")
     print(f"design point: {sc.design_point.altitude_m:g} m, {sc.design_point.speed_kmh:g} km/h "
           f"(alpha {dp.trim.as_dict()['alpha_deg']:.2f} deg, throttle {dp.trim.throttle_norm:.3f})")
     print("gains:")
@@ -170,6 +174,8 @@ def build_parser():
     r.add_argument("--controllers", help="comma-separated, overrides the scenario's list")
     r.add_argument("--out", help="output folder (default runs/<scenario>)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    r.add_argument("--aircraft", help="fly this airframe instead of the scenario's (repo, --aircraft-dir or JSBSim's)")
+    r.add_argument("--aircraft-dir", help="folder holding NAME/NAME.xml (and NAME/profile.toml)")
     r.set_defaults(func=cmd_run)
     rp = sub.add_parser("reproduce", help="fly both paper cases, the order sweep and the timing; write claims.md")
     rp.add_argument("--out", help="output folder (default runs/reproduce)")
@@ -190,9 +196,12 @@ def build_parser():
     t.add_argument("--aircraft-dir", default=None, help="folder holding NAME/NAME.xml")
     t.set_defaults(func=cmd_trim)
     ls = sub.add_parser("list", help="list the scenarios and aircraft")
+    ls.add_argument("--all", action="store_true", help="also list every bundled JSBSim aircraft")
     ls.set_defaults(func=cmd_list)
     d = sub.add_parser("design", help="print the baseline's gains, modes and loop margins at its design point")
     d.add_argument("--scenario", default="nominal")
+    d.add_argument("--aircraft")
+    d.add_argument("--aircraft-dir")
     d.set_defaults(func=cmd_design)
     return p
 

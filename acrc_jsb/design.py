@@ -38,12 +38,27 @@ class LinearAirframe:
 
 
 def airframe_model(A_jsb, B_jsb, names, inputs):
-    """Pick the airframe rows and columns out of JSBSim's (SI-converted) linearization."""
+    """Pick the airframe rows and columns out of JSBSim's (SI-converted) linearization.
+
+    Propeller shaft speeds (``Rpm0``, ``Rpm1``, ...) are eliminated. Where an rpm mode is stable
+    and fast beside the airframe (a piston engine with its propeller), it is residualised: its
+    steady state is substituted, so that the throttle acts on the airframe through it,
+    A_r = A11 - A12 A22^-1 A21, B_r = B1 - A12 A22^-1 B2. Where it is not (JSBSim's electric engine
+    gives a meaningless, slightly unstable rpm row whose thrust effect already sits in B), the rows
+    are dropped.
+    """
     idx = [names.index(n) for n in AIRFRAME_STATES]
+    rpm = [i for i, n in enumerate(names) if n.startswith("Rpm")]
     order = [inputs.index(n) for n in ("ThtlCmd", "DaCmd", "DeCmd", "DrCmd")]
-    A = A_jsb[np.ix_(idx, idx)]
-    B = B_jsb[np.ix_(idx, order)]
-    return LinearAirframe(A=A, B=B)
+    A11 = A_jsb[np.ix_(idx, idx)]
+    B1 = B_jsb[np.ix_(idx, order)]
+    if rpm:
+        A22 = A_jsb[np.ix_(rpm, rpm)]
+        if np.max(np.linalg.eigvals(A22).real) < -1e-2:
+            A12 = A_jsb[np.ix_(idx, rpm)]
+            K = A12 @ np.linalg.inv(A22)
+            return LinearAirframe(A=A11 - K @ A_jsb[np.ix_(rpm, idx)], B=B1 - K @ B_jsb[np.ix_(rpm, order)])
+    return LinearAirframe(A=A11, B=B1)
 
 
 def closed_loop(air: LinearAirframe, g: BaselineGains):
@@ -196,3 +211,69 @@ def eigen_summary(A):
         zeta = -lam.real / wn if wn > 0 else 1.0
         rows.append((lam, wn, zeta))
     return rows
+
+
+def auto_gains(air: LinearAirframe, speed_mps, base: BaselineGains | None = None):
+    """Design the baseline's gains from the linearization at the design point, loop by loop.
+
+    Method (classical successive loop closure with time-scale separation, each loop placed by
+    pole placement on its reduced model; the derivatives are read off JSBSim's A and B, so the
+    signs of the aircraft's control conventions come with them):
+
+    * pitch attitude with rate damping: q_dot = M_q q + M_de de, de = -K_theta (theta_c - theta)
+      + K_q q gives s^2 - (M_q + M_de K_q) s - M_de K_theta: placed at w_theta = 1.2 w_sp (the
+      open-loop short period), limited to [1.5, 8] rad/s (8: 0.4 of the 20 rad/s actuator), with
+      damping 0.8;
+    * altitude on pitch (h_dot ~ V theta with a fast pitch loop): w_h = w_theta / 12, damping 1.0:
+      K_h = w_h^2 / V, K_hdot = 2 w_h / V, K_ih = K_h w_h / 5; command prefilter 2 / w_h;
+    * speed on throttle (V_dot = X_thr thr): w_v = 0.6 rad/s: K_v = w_v / X_thr, K_iv = K_v w_v / 4;
+    * bank with roll-rate damping (p_dot = L_p p + L_da da): w_phi = min(6, max(2, |L_p|)) rad/s,
+      damping 0.9: K_phi = w_phi^2 / L_da, K_p = (2 zeta w_phi + L_p) / L_da;
+    * heading on bank (psi_dot = g / V phi): w_psi = min(0.35, w_phi / 10): K_psi = w_psi V / g;
+    * yaw damper on washed-out r (r_dot = N_r r + N_dr dr): adds 0.4 w_dr to 2 zeta w of the Dutch
+      roll: K_r = -0.4 w_dr / N_dr.
+
+    The result is checked on the whole linear closed loop: if it is not stable, every bandwidth is
+    lowered by 20 % and the design repeated (up to five times).
+    """
+    import dataclasses
+
+    from .units import STANDARD_GRAVITY_MPS2
+
+    base = base or BaselineGains()
+    A, B = air.A, air.B
+    ia, iq = AIRFRAME_STATES.index("Alpha"), AIRFRAME_STATES.index("Q")
+    iv, ip, ir = AIRFRAME_STATES.index("Vt"), AIRFRAME_STATES.index("P"), AIRFRAME_STATES.index("R")
+    ib = AIRFRAME_STATES.index("Beta")
+    M_de, M_q = B[iq, 2], A[iq, iq]
+    L_da, L_p = B[ip, 1], A[ip, ip]
+    N_dr = B[ir, 3]
+    X_thr = B[iv, 0]
+    if min(abs(M_de), abs(L_da), abs(N_dr), abs(X_thr)) < 1e-6:
+        raise ValueError("a control has no effect in the linearization (check the profile's command properties)")
+    w_sp = float(np.max(np.abs(np.linalg.eigvals(A[np.ix_([ia, iq], [ia, iq])]))))
+    lat = [ib, AIRFRAME_STATES.index("Phi"), ip, ir]
+    w_dr = float(np.max(np.abs(np.linalg.eigvals(A[np.ix_(lat, lat)]).imag)))
+    w_dr = w_dr if w_dr > 0.1 else 1.0
+    scale = 1.0
+    for _ in range(6):
+        w_th = float(np.clip(1.2 * w_sp, 1.5, 8.0)) * scale
+        z_th = 0.8
+        w_h = w_th / 12.0
+        w_v = 0.6 * scale
+        w_phi = float(min(6.0, max(2.0, abs(L_p)))) * scale
+        z_phi = 0.9
+        w_psi = min(0.35, w_phi / 10.0)
+        g = dataclasses.replace(
+            base,
+            k_theta=-w_th**2 / M_de, k_q_s=-(2 * z_th * w_th + M_q) / M_de,
+            k_h_rad_per_m=w_h**2 / speed_mps, k_hdot_rad_per_mps=2.0 * w_h / speed_mps,
+            ki_h_rad_per_m_s=w_h**3 / speed_mps / 5.0, altitude_cmd_tau_s=2.0 / w_h,
+            k_v_per_mps=w_v / X_thr, ki_v_per_m=w_v**2 / X_thr / 4.0,
+            k_phi=w_phi**2 / L_da, k_p_s=(2 * z_phi * w_phi + L_p) / L_da,
+            k_psi=w_psi * speed_mps / STANDARD_GRAVITY_MPS2, k_r_s=-0.4 * w_dr / N_dr)
+        Acl, _ = closed_loop(air, g)
+        if np.max(np.linalg.eigvals(Acl).real) < -1e-3:
+            return g
+        scale *= 0.8
+    raise ValueError("no stable baseline found by the automatic design (bandwidths lowered five times)")

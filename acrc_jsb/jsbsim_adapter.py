@@ -17,9 +17,12 @@ from . import properties as P
 from .errors import AircraftError, SimulationError, TrimError
 from .units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-AIRCRAFT_DIR = REPO_ROOT / "aircraft"
-SYSTEMS_DIR = REPO_ROOT / "systems"
+from . import airframe as AF
+from .units import RAD_PER_DEG
+
+REPO_ROOT = AF.REPO_ROOT
+AIRCRAFT_DIR = AF.REPO_AIRCRAFT
+SYSTEMS_DIR = AF.REPO_SYSTEMS
 
 
 def _jsbsim():
@@ -64,6 +67,7 @@ class TrimPoint:
     engine_rpm: float
     power_w: float
     phi_rad: float
+    full_scale_deg: float = 30.0     # degrees of a unit normalised surface command
 
     @property
     def airspeed_kmh(self):
@@ -73,24 +77,24 @@ class TrimPoint:
         return {
             "altitude_m": self.altitude_m, "airspeed_kmh": self.airspeed_kmh,
             "alpha_deg": self.alpha_rad * DEG_PER_RAD, "theta_deg": self.theta_rad * DEG_PER_RAD,
-            "elevator_deg": self.elevator_norm * P.SURFACE_FULL_SCALE_DEG,
-            "aileron_deg": self.aileron_norm * P.SURFACE_FULL_SCALE_DEG,
-            "rudder_deg": self.rudder_norm * P.SURFACE_FULL_SCALE_DEG,
+            "elevator_deg": self.elevator_norm * self.full_scale_deg,
+            "aileron_deg": self.aileron_norm * self.full_scale_deg,
+            "rudder_deg": self.rudder_norm * self.full_scale_deg,
             "throttle_norm": self.throttle_norm, "engine_rpm": self.engine_rpm,
             "power_kw": self.power_w / 1000.0, "bank_deg": self.phi_rad * DEG_PER_RAD,
         }
 
 
-def find_aircraft(name, aircraft_dir=None):
-    """Return the folder that holds ``name/name.xml``: a user's folder, else the repo's."""
-    folder = Path(aircraft_dir) if aircraft_dir is not None else AIRCRAFT_DIR
-    xml = folder / name / f"{name}.xml"
-    if not xml.is_file():
-        where = "aircraft_dir" if aircraft_dir is not None else "the repository's aircraft/ folder"
-        known = sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.xml").is_file()) if folder.is_dir() else []
-        raise AircraftError(f"{xml}: aircraft = {name!r}: no such aircraft in {where}; "
-                            f"allowed: {', '.join(known) or 'none found'}")
-    return folder
+def position_prop(name, full_scale_deg, what):
+    """A surface or throttle position property of a profile, with its factor to SI (rad, norm)."""
+    if name.endswith("-deg"):
+        return P.Prop(name, "deg", "rad", RAD_PER_DEG, what)
+    if name.endswith("-rad"):
+        return P.Prop(name, "rad", "rad", 1.0, what)
+    if name.endswith("-norm"):
+        k = 1.0 if what == "throttle" else full_scale_deg * RAD_PER_DEG
+        return P.Prop(name, "norm", "rad" if k != 1.0 else "norm", k, what)
+    raise AircraftError(f"profile: surfaces.{what} = {name!r}: the property name must end in -deg, -rad or -norm")
 
 
 class Simulator:
@@ -100,15 +104,20 @@ class Simulator:
         if not (0.0 < dt_s <= 0.05):
             raise SimulationError(f"dt_s = {dt_s!r}: allowed 0 < dt <= 0.05 s")
         jsbsim = _jsbsim()
-        folder = find_aircraft(aircraft, aircraft_dir)
+        af = AF.find(aircraft, aircraft_dir)
+        folder = af.aircraft_dir
+        self.airframe = af
+        self.profile = af.profile
         self.aircraft = aircraft
         self.dt_s = float(dt_s)
         self._jsbsim = jsbsim
-        self.fdm = jsbsim.FGFDMExec(str(REPO_ROOT))
+        self.fdm = jsbsim.FGFDMExec(str(af.root))
         self.fdm.set_debug_level(0)
-        self.fdm.set_aircraft_path(str(folder))
-        self.fdm.set_engine_path(str(folder / aircraft / "Engines"))
-        self.fdm.set_systems_path(str(SYSTEMS_DIR))
+        if af.source != "jsbsim":
+            self.fdm.set_aircraft_path(str(folder))
+            engines = folder / aircraft / "Engines"
+            self.fdm.set_engine_path(str(engines if engines.is_dir() else af.root / "engine"))
+            self.fdm.set_systems_path(str(SYSTEMS_DIR))
         # dt before loading: filter and actuator coefficients are computed at load time.
         self.fdm.set_dt(self.dt_s)
         try:
@@ -119,10 +128,26 @@ class Simulator:
         if not ok:
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it "
                                 "(missing engine, propeller or system file?)")
-        self.xml_path = folder / aircraft / f"{aircraft}.xml"
+        self.fdm.disable_output()          # stock models may carry <output> elements: no files
+        self.xml_path = af.xml_path
         self._pm = self.fdm.get_property_manager()
         self._nodes = {}
         self.n_engines = self.fdm.get_propulsion().get_num_engines()
+        surf = self.profile["surfaces"]
+        fs = float(surf["full_scale_deg"])
+        self.full_scale_deg = fs
+        self.positions = {k: position_prop(surf[k], fs, k) for k in
+                          ("throttle", "elevator_left", "elevator_right", "aileron_left", "aileron_right", "rudder")}
+        cmds = self.profile["commands"]
+        self.throttle_cmds = [P.Prop(n, "norm", "norm", 1.0, "throttle command") for n in cmds["throttle"]]
+        self.commands = {"elevator": P.Prop(cmds["elevator"], "norm", "norm", 1.0, "elevator command"),
+                         "aileron": P.Prop(cmds["aileron"], "norm", "norm", 1.0, "aileron command"),
+                         "rudder": P.Prop(cmds["rudder"], "norm", "norm", 1.0, "rudder command")}
+        for prop in list(self.positions.values()) + self.throttle_cmds + list(self.commands.values()):
+            self.node(prop)                # every profile property must exist: fail now, clearly
+        # the measurement vector, in the order of properties.STATE, with this airframe's positions
+        self.state_props = P.STATE[:12] + tuple(self.positions[k] for k in (
+            "throttle", "elevator_left", "elevator_right", "aileron_left", "aileron_right", "rudder"))
 
     # --- properties ---------------------------------------------------------------------------
     def node(self, prop: P.Prop):
@@ -201,12 +226,16 @@ class Simulator:
         the first step does not divide by a zero shaft speed; the controls are zeroed first so that
         nothing from an earlier trim leaks in.
         """
+        if self.n_engines < 1:
+            raise AircraftError(f"{self.xml_path}: has no engine: the trim's throttle and the speed loop need one")
         for prop in P.CONTROLS + P.TRIMS:
             self.set(prop, 0.0)
         self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
         self.run_ic()
+        for name, value in self.profile["engine"]["set"].items():
+            self.set(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"), float(value))
         self.start_engines()
-        self.set(P.THROTTLE_CMD, 0.3)
+        self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
         for _ in range(int(round(1.0 / self.dt_s))):
             self.step()
         self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
@@ -226,12 +255,28 @@ class Simulator:
         if abs(alpha) > np.radians(30) or abs(elevator) > 1.0:
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: the solution (alpha {np.degrees(alpha):.1f} deg, elevator "
-                            f"{elevator * 30:.1f} deg) is not a flyable steady state")
+                            f"{elevator * self.full_scale_deg:.1f} deg) is not a flyable steady state")
         return TrimPoint(
             altitude_m=self.get(P.ALTITUDE), airspeed_mps=self.get(P.AIRSPEED), alpha_rad=alpha,
             theta_rad=self.get(P.THETA), elevator_norm=elevator, aileron_norm=aileron,
-            rudder_norm=rudder, throttle_norm=self.get(P.THROTTLE_CMD),
-            engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI))
+            rudder_norm=rudder, throttle_norm=self.get(self.throttle_cmds[0]),
+            engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI),
+            full_scale_deg=self.full_scale_deg)
+
+    def set_throttle(self, value):
+        for prop in self.throttle_cmds:
+            self.set(prop, value)
+
+    def throttle_setter(self):
+        """One function writing every engine's throttle command."""
+        setters = [self.node(p).set_double_value for p in self.throttle_cmds]
+        if len(setters) == 1:
+            return setters[0]
+
+        def set_all(v):
+            for s in setters:
+                s(v)
+        return set_all
 
     def move_trim_to_commands(self):
         """Put the trimmer's solution into the stick commands and zero the trim channels.

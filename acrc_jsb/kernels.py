@@ -33,7 +33,6 @@ except ImportError:
             return f
         return wrap(args[0]) if args and callable(args[0]) else wrap
 
-FULL_SCALE_DEG = 30.0
 DEG = 180.0 / math.pi
 KMH = 3.6
 
@@ -54,18 +53,20 @@ C_O = C_B + B_SIZE
 C_CMD = C_O + O_SIZE
 C_TOSI = C_CMD + 3
 C_M = C_TOSI + 18
-C_SIZE = C_M + 18
+C_FS = C_M + 18          # degrees of a unit normalised surface command
+C_SIZE = C_FS + 1
 # scalars inside the work buffer, at idx[I_X0] + 7 + k
-S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_GW, S_GV, S_KAPPA = range(8)
+S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_GW, S_GV, S_KAPPA, S_FSRAD, S_DELIM = range(10)
 KIND_NONE, KIND_CHEBYSHEV, KIND_NETWORK = 0, 1, 2
 # element inputs by name, as indices into the measurement vector
 INPUT_INDEX = {"Vt": M_V, "q": M_Q, "alpha": M_ALPHA, "theta": M_THETA}
 
 
-def pack_controller(gains, trim, dt_s, to_si):
+def pack_controller(gains, trim, dt_s, to_si, full_scale_deg):
     """The controller buffer: baseline gains, trim and state, outputs, commands, unit factors."""
     c = np.zeros(C_SIZE)
     c[C_TOSI:C_TOSI + 18] = to_si
+    c[C_FS] = full_scale_deg
     c[C_B:C_B + B_SIZE] = pack_baseline(gains, trim, dt_s)
     return c
 
@@ -112,9 +113,10 @@ class RetrofitBuffers:
         add(I_MASK, retrofit.mask)
         add(I_ACTIVE, np.zeros(2))
         add(I_U, np.zeros(2))
-        scal = np.zeros(8)
-        scal[[S_AF, S_DT, S_H0, S_V0, S_FREEZE]] = [retrofit.filter.a, retrofit.dt_s, retrofit.h0, retrofit.v0,
-                                                   float(retrofit.freeze)]
+        scal = np.zeros(10)
+        scal[[S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_FSRAD, S_DELIM]] = [
+            retrofit.filter.a, retrofit.dt_s, retrofit.h0, retrofit.v0, float(retrofit.freeze), retrofit.full_scale_rad,
+            retrofit.elevator_limit_norm]
         add(I_X0, np.concatenate([retrofit.x0, scal]))
         add(I_XIN, np.zeros(len(retrofit.inputs)))
         if a.kind == "acrc":
@@ -213,11 +215,11 @@ def baseline_step(m, cmd, b, o):
 
 
 @njit(cache=True)
-def _mask(mask, freeze, de_abs, thr_abs, u0, u1, active):
+def _mask(mask, freeze, de_abs, thr_abs, u0, u1, active, de_limit=1.0):
     active[0] = mask[0]
     active[1] = mask[1]
     if freeze:
-        if abs(de_abs + u0) >= 1.0:
+        if abs(de_abs + u0) >= de_limit:
             active[0] = 0.0
         thr = thr_abs + u1
         if thr <= 0.0 or thr >= 1.0:
@@ -225,7 +227,8 @@ def _mask(mask, freeze, de_abs, thr_abs, u0, u1, active):
 
 
 @njit(cache=True)
-def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, de_abs, thr_abs, active, u, dt):
+def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, de_abs, thr_abs, active, u, dt,
+                      de_limit=1.0):
     """The Chebyshev element alone: u = -Theta^T phi(x) (Eqs. 6, 9, 12), then Theta += dt Gamma phi
     s^T on the active channels (Eq. 21). Returns the squared parameter norm."""
     phi[0] = 1.0
@@ -247,7 +250,7 @@ def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, free
         for k in range(nb):
             acc += phi[k] * theta[k, j]
         u[j] = -acc
-    _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active)
+    _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active, de_limit)
     ss = 0.0
     for k in range(nb):
         g = dt * gamma[k] * phi[k]
@@ -259,7 +262,7 @@ def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, free
 
 @njit(cache=True)
 def network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa, s, mask, freeze, de_abs, thr_abs,
-                    active, u, dt):
+                    active, u, dt, de_limit=1.0):
     """The network element alone: u = -W^T sigma_bar(V^T x_bar), then the e-modified weight laws
     on the active channels. Returns the squared parameter norm."""
     n1 = xin.shape[0]
@@ -286,7 +289,7 @@ def network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa
         for h in range(n2 + 1):
             acc += sbar[h] * W[h, j]
         u[j] = -acc
-    _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active)
+    _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active, de_limit)
     s0 = s[0] * active[0]
     s1 = s[1] * active[1]
     ns = math.sqrt(s0 * s0 + s1 * s1)
@@ -328,7 +331,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
     active = work[idx[I_ACTIVE]:idx[I_ACTIVE] + 2]
     u = work[idx[I_U]:idx[I_U] + 2]
     x0 = work[idx[I_X0]:idx[I_X0] + n]
-    sc = work[idx[I_X0] + n:idx[I_X0] + n + 8]
+    sc = work[idx[I_X0] + n:idx[I_X0] + n + 10]
     nin = idx[I_NIN]
     xin = work[idx[I_XIN]:idx[I_XIN] + nin]
     lo = work[idx[I_LO]:idx[I_LO] + nin]
@@ -339,7 +342,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
     xT[2] = m[M_THETA]
     xT[3] = m[M_Q]
     xT[4] = m[M_H] - sc[S_H0]
-    xT[5] = 0.5 * (m[M_EL] + m[M_ER]) / math.radians(FULL_SCALE_DEG)
+    xT[5] = 0.5 * (m[M_EL] + m[M_ER]) / sc[S_FSRAD]
     xT[6] = m[M_THR]
     for i in range(n):
         xT[i] -= x0[i]
@@ -371,7 +374,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
         gamma = work[idx[I_P2]:idx[I_P2] + nb]
         tbuf = work[idx[I_P3]:idx[I_P3] + order + 1]
         ss = chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, o[O_DE], o[O_THR],
-                               active, u, dt)
+                               active, u, dt, sc[S_DELIM])
     else:
         n1 = idx[I_N1]
         n2 = idx[I_N2]
@@ -383,16 +386,16 @@ def _retrofit(m, o, work, idx, row, k0, first):
         z = work[idx[I_P5]:idx[I_P5] + n2]
         a_act = work[idx[I_P6]:idx[I_P6] + n2]
         ss = network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, sc[S_GW], sc[S_GV], sc[S_KAPPA], s, mask,
-                             freeze, o[O_DE], o[O_THR], active, u, dt)
+                             freeze, o[O_DE], o[O_THR], active, u, dt, sc[S_DELIM])
     # log (Retrofit.columns)
-    row[k0 + 0] = u[0] * mask[0] * FULL_SCALE_DEG
+    row[k0 + 0] = u[0] * mask[0] * sc[S_FSRAD] * DEG
     row[k0 + 1] = u[1] * mask[1]
     row[k0 + 2] = xl4 + sc[S_H0]
     row[k0 + 3] = (xl0 + sc[S_V0]) * KMH
     row[k0 + 4] = e4
     row[k0 + 5] = e0 * KMH
     row[k0 + 6] = math.degrees(e1)
-    row[k0 + 7] = s[0] * FULL_SCALE_DEG
+    row[k0 + 7] = s[0] * sc[S_FSRAD] * DEG
     row[k0 + 8] = s[1]
     row[k0 + 9] = math.sqrt(ss)
     # advance the linear model with the baseline's command (deviation) and the plant state
@@ -459,7 +462,7 @@ def control_step(raw, ctl, work, idx, log, k, t, control, first):
     row[17] = o[O_THRCMD]
     row[18] = m[M_EL] * DEG
     row[19] = m[M_ER] * DEG
-    row[20] = o[O_DECMD] * FULL_SCALE_DEG
+    row[20] = o[O_DECMD] * ctl[C_FS]
     row[21] = m[M_AL] * DEG
     row[22] = m[M_AR] * DEG
     row[23] = m[M_RUD] * DEG

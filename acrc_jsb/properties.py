@@ -48,7 +48,8 @@ PITCH_TRIM_CMD = _p("fcs/pitch-trim-cmd-norm", "norm", "norm", 1.0, "pitch trim,
 ROLL_TRIM_CMD = _p("fcs/roll-trim-cmd-norm", "norm", "norm", 1.0, "roll trim")
 YAW_TRIM_CMD = _p("fcs/yaw-trim-cmd-norm", "norm", "norm", 1.0, "yaw trim")
 
-# --- positions after the actuators (read) --------------------------------------------------------
+# --- positions after the actuators (read): the paper's UAV; other airframes name theirs in their
+# profile (acrc_jsb/airframe.py) ---------------------------------------------------------------
 THROTTLE_POS = _p("fcs/throttle-pos-norm", "norm", "norm", 1.0, "throttle after its lag")
 ELEVATOR_LEFT_POS = _p("fcs/elevator-left-pos-deg", "deg", "rad", RAD_PER_DEG, "left elevator, TE down")
 ELEVATOR_RIGHT_POS = _p("fcs/elevator-right-pos-deg", "deg", "rad", RAD_PER_DEG, "right elevator, TE down")
@@ -69,6 +70,3 @@ STATE = (ALTITUDE, AIRSPEED, CLIMB_RATE, ALPHA, BETA, P_RATE, Q_RATE, R_RATE, PH
          AILERON_RIGHT_POS, RUDDER_POS)
 CONTROLS = (THROTTLE_CMD, ELEVATOR_CMD, AILERON_CMD, RUDDER_CMD)
 TRIMS = (PITCH_TRIM_CMD, ROLL_TRIM_CMD, YAW_TRIM_CMD)
-
-# Surface deflection of a full-scale normalised command, as in systems/split_surface_actuators.xml.
-SURFACE_FULL_SCALE_DEG = 30.0

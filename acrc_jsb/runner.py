@@ -84,21 +84,35 @@ class CommandSchedule:
             self._k += 1
 
 
+def baseline_gains(scenario, dp: DesignPoint):
+    """The baseline's gains: the profile's design method, then the profile's and the scenario's
+    hand-set overrides, in that order."""
+    prof = scenario.profile.get("baseline", {"design": "fixed", "gains": {}})
+    gains = BaselineGains()
+    if prof["design"] == "auto":
+        from .design import auto_gains
+
+        gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
+    gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile: baseline.gains")
+    return gains.with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
+                                f"{scenario.source}: controllers.baseline.gains")
+
+
 def make_baseline(scenario, dp: DesignPoint, dt_s):
-    gains = BaselineGains().with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
-                                           f"{scenario.source}: controllers.baseline.gains")
-    return BaselineAutopilot(gains=gains, trim=dp.feed_forward, dt_s=dt_s)
+    return BaselineAutopilot(gains=baseline_gains(scenario, dp), trim=dp.feed_forward, dt_s=dt_s)
 
 
 def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     """The reference loop: the Python autopilot and retrofit objects, one step at a time."""
+    pos = sim.positions
     g = {k: sim.getter(p) for k, p in {
         "h": P.ALTITUDE, "hdot": P.CLIMB_RATE, "v": P.AIRSPEED, "alpha": P.ALPHA, "beta": P.BETA,
         "p": P.P_RATE, "q": P.Q_RATE, "r": P.R_RATE, "phi": P.PHI, "theta": P.THETA, "psi": P.PSI,
-        "thr": P.THROTTLE_POS, "el": P.ELEVATOR_LEFT_POS, "er": P.ELEVATOR_RIGHT_POS,
-        "al": P.AILERON_LEFT_POS, "ar": P.AILERON_RIGHT_POS, "rud": P.RUDDER_POS, "rpm": P.ENGINE_RPM}.items()}
-    set_thr, set_de = sim.setter(P.THROTTLE_CMD), sim.setter(P.ELEVATOR_CMD)
-    set_da, set_dr = sim.setter(P.AILERON_CMD), sim.setter(P.RUDDER_CMD)
+        "thr": pos["throttle"], "el": pos["elevator_left"], "er": pos["elevator_right"],
+        "al": pos["aileron_left"], "ar": pos["aileron_right"], "rud": pos["rudder"], "rpm": P.ENGINE_RPM}.items()}
+    set_thr, set_de = sim.throttle_setter(), sim.setter(sim.commands["elevator"])
+    set_da, set_dr = sim.setter(sim.commands["aileron"]), sim.setter(sim.commands["rudder"])
+    full_scale_deg = sim.full_scale_deg
     every = scenario.steps_per_control
     m = Measurements()
     out = BaselineOutput()
@@ -151,7 +165,7 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
         row[17] = thr_cmd
         row[18] = g["el"]() * DEG_PER_RAD
         row[19] = g["er"]() * DEG_PER_RAD
-        row[20] = de_cmd * P.SURFACE_FULL_SCALE_DEG
+        row[20] = de_cmd * full_scale_deg
         row[21] = g["al"]() * DEG_PER_RAD
         row[22] = g["ar"]() * DEG_PER_RAD
         row[23] = g["rud"]() * DEG_PER_RAD
@@ -170,11 +184,11 @@ def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     """
     from . import kernels as KN
 
-    reads = [sim.node(p).get_double_value for p in P.STATE]
-    to_si = np.array([p.to_si for p in P.STATE])
-    set_thr, set_de = sim.node(P.THROTTLE_CMD).set_double_value, sim.node(P.ELEVATOR_CMD).set_double_value
-    set_da, set_dr = sim.node(P.AILERON_CMD).set_double_value, sim.node(P.RUDDER_CMD).set_double_value
-    ctl = KN.pack_controller(autopilot.gains, autopilot.trim, autopilot.dt_s, to_si)
+    reads = [sim.node(p).get_double_value for p in sim.state_props]
+    to_si = np.array([p.to_si for p in sim.state_props])
+    set_thr, set_de = sim.throttle_setter(), sim.node(sim.commands["elevator"]).set_double_value
+    set_da, set_dr = sim.node(sim.commands["aileron"]).set_double_value, sim.node(sim.commands["rudder"]).set_double_value
+    ctl = KN.pack_controller(autopilot.gains, autopilot.trim, autopilot.dt_s, to_si, sim.full_scale_deg)
     b = ctl[KN.C_B:KN.C_B + KN.B_SIZE]
     if adaptive is not None:
         bufs = KN.RetrofitBuffers(adaptive)

@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import ScenarioError, field_error
+from .errors import AcrcError, ScenarioError, field_error
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 CONTROLLERS = ("baseline", "acrc", "nn")
@@ -50,6 +50,7 @@ class Scenario:
     commands: tuple[CommandStep, ...]
     controllers: tuple[str, ...]
     settings: dict = field(default_factory=dict)   # per controller: its [controllers.NAME] table
+    profile: dict = field(default_factory=dict)    # the airframe's profile (acrc_jsb.airframe)
 
     @property
     def dt_s(self):
@@ -70,7 +71,7 @@ _TOP = {
     "aircraft_dir": (str, None, None, False),
     "duration_s": (_NUM, 0.1, 36000.0, True),
     "rates": (dict, None, None, False),
-    "design_point": (dict, None, None, True),
+    "design_point": (dict, None, None, False),
     "initial": (dict, None, None, True),
     "commands": (list, None, None, False),
     "controllers": (dict, None, None, False),
@@ -78,8 +79,12 @@ _TOP = {
 _RATES = {"sim_hz": (_NUM, 20.0, 1000.0, False), "control_hz": (_NUM, 1.0, 1000.0, False)}
 _POINT = {"altitude_m": (_NUM, -400.0, 20000.0, True), "speed_kmh": (_NUM, 1.0, 3000.0, True),
           "heading_deg": (_NUM, -360.0, 360.0, False)}
+# Conditions and commands may be stated absolutely (altitude_m, speed_kmh) or relative to the
+# airframe's design point (altitude_offset_m, speed_factor), so any airframe can fly a case.
+_RELATIVE = {"altitude_offset_m": (_NUM, -5000.0, 20000.0, False), "speed_factor": (_NUM, 0.1, 10.0, False)}
+_INITIAL = {**{k: (t, lo, hi, False) for k, (t, lo, hi, _) in _POINT.items()}, **_RELATIVE}
 _COMMAND = {"time_s": (_NUM, 0.0, None, True), "altitude_m": (_NUM, -400.0, 20000.0, False),
-            "speed_kmh": (_NUM, 1.0, 3000.0, False), "heading_deg": (_NUM, -360.0, 360.0, False)}
+            "speed_kmh": (_NUM, 1.0, 3000.0, False), "heading_deg": (_NUM, -360.0, 360.0, False), **_RELATIVE}
 _CONTROLLERS = {"run": (list, None, None, False), **{c: (dict, None, None, False) for c in CONTROLLERS}}
 
 
@@ -132,8 +137,36 @@ def resolve(name_or_path):
     return cand
 
 
+def default_intervals(profile, design):
+    """Chebyshev (and network) input intervals from the profile: Vt and q; Vt defaults to
+    0.6 to 1.4 times the design speed."""
+    vt = profile["chebyshev"]["vt_mps"]
+    if vt is None:
+        v = design.speed_kmh / 3.6
+        vt = [0.6 * v, 1.4 * v]
+    return [list(map(float, vt)), list(map(float, profile["chebyshev"]["q_radps"]))]
+
+
 def list_scenarios():
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def _resolve(source, prefix, table, design, need):
+    """Absolute or design-point-relative altitude and speed of a table (None where absent)."""
+    out = {}
+    for abs_key, rel_key, rel in (("altitude_m", "altitude_offset_m", lambda v: design.altitude_m + v),
+                                  ("speed_kmh", "speed_factor", lambda v: design.speed_kmh * v)):
+        if abs_key in table and rel_key in table:
+            raise field_error(source, prefix + rel_key, table[rel_key], f"give {abs_key} or {rel_key}, not both")
+        if abs_key in table:
+            out[abs_key] = float(table[abs_key])
+        elif rel_key in table:
+            out[abs_key] = round(float(rel(table[rel_key])), 9)
+        elif need:
+            raise field_error(source, prefix + abs_key, None, f"is required (or {rel_key})")
+        else:
+            out[abs_key] = None
+    return out
 
 
 def _point(source, prefix, table):
@@ -141,8 +174,8 @@ def _point(source, prefix, table):
     return FlightPoint(float(table["altitude_m"]), float(table["speed_kmh"]), float(table.get("heading_deg", 0.0)))
 
 
-def load(name_or_path, controllers=None):
-    """Read and validate a scenario; ``controllers`` overrides its ``[controllers] run`` list."""
+def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None):
+    """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it."""
     path = resolve(name_or_path)
     source = str(path)
     try:
@@ -151,10 +184,12 @@ def load(name_or_path, controllers=None):
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{source}: cannot be read: {exc}") from None
-    return from_document(doc, source, default_name=path.stem, controllers=controllers)
+    return from_document(doc, source, default_name=path.stem, controllers=controllers, aircraft=aircraft,
+                         aircraft_dir=aircraft_dir)
 
 
-def from_document(doc, source="<scenario>", default_name="scenario", controllers=None):
+def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,
+                  aircraft_dir=None):
     check_table(source, "", doc, _TOP)
     rates = check_table(source, "rates.", doc.get("rates", {}), _RATES)
     sim_hz = float(rates.get("sim_hz", 100.0))
@@ -163,8 +198,22 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise field_error(source, "rates.control_hz", control_hz,
                           f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
-    design = _point(source, "design_point.", doc["design_point"])
-    initial = _point(source, "initial.", doc["initial"])
+    from . import airframe as AF
+
+    ac_name = aircraft if aircraft is not None else str(doc.get("aircraft", "bwb_uav"))
+    ac_dir = aircraft_dir if aircraft_dir is not None else doc.get("aircraft_dir")
+    try:
+        af = AF.find(ac_name, ac_dir)
+    except AcrcError as exc:
+        raise ScenarioError(f"{source}: aircraft = {ac_name!r}: {exc}") from None
+    if "design_point" in doc:
+        design = _point(source, "design_point.", doc["design_point"])
+    else:
+        d = af.design_point
+        design = FlightPoint(float(d["altitude_m"]), float(d["speed_kmh"]), 0.0)
+    check_table(source, "initial.", doc["initial"], _INITIAL)
+    ini = _resolve(source, "initial.", doc["initial"], design, need=True)
+    initial = FlightPoint(ini["altitude_m"], ini["speed_kmh"], float(doc["initial"].get("heading_deg", 0.0)))
     duration = float(doc["duration_s"])
     steps = []
     raw = doc.get("commands", [])
@@ -173,8 +222,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if float(item["time_s"]) > duration:
             raise field_error(source, f"commands[{k}].time_s", item["time_s"],
                               f"must not exceed duration_s ({duration:g})")
-        steps.append(CommandStep(float(item["time_s"]), *(float(item[f]) if f in item else None
-                                                           for f in ("altitude_m", "speed_kmh", "heading_deg"))))
+        c = _resolve(source, f"commands[{k}].", item, design, need=False)
+        steps.append(CommandStep(float(item["time_s"]), c["altitude_m"], c["speed_kmh"],
+                                 float(item["heading_deg"]) if "heading_deg" in item else None))
     times = [c.time_s for c in steps]
     if times != sorted(times):
         raise field_error(source, "commands", times, "time_s must not decrease from one step to the next")
@@ -194,6 +244,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if len(set(run)) != len(run):
         raise field_error(source, src_field, run, "names a controller twice")
     settings = {k: dict(ctl.get(k, {})) for k in CONTROLLERS}
+    for k in ("acrc", "nn"):     # the airframe's defaults first, the scenario's settings over them
+        settings[k] = {**af.profile["retrofit"].get(k, {}), **settings[k]}
     check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
     from .baseline import BaselineGains
 
@@ -202,8 +254,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
 
     chebyshev_settings(source, settings["acrc"])
     network_settings(source, settings["nn"])
+    for c in ("acrc", "nn"):     # the approximators' input intervals default to the airframe's
+        if "intervals" not in settings[c] and settings[c].get("inputs", ["Vt", "q"]) == ["Vt", "q"]:
+            settings[c]["intervals"] = default_intervals(af.profile, design)
     return Scenario(
         name=str(doc.get("name", default_name)), source=source, description=str(doc.get("description", "")),
-        aircraft=str(doc.get("aircraft", "bwb_uav")), aircraft_dir=doc.get("aircraft_dir"),
+        aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,
         sim_hz=sim_hz, control_hz=control_hz, duration_s=duration, design_point=design, initial=initial,
         commands=tuple(steps), controllers=tuple(run), settings=settings)

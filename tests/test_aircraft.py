@@ -77,7 +77,7 @@ def test_trim_fails_clearly_below_stall_speed():
 
 
 def test_unknown_aircraft_names_the_folder_and_the_choices():
-    with pytest.raises(AircraftError, match=r"aircraft = 'no_such_plane'.*allowed: bwb_uav"):
+    with pytest.raises(AircraftError, match=r"aircraft = 'no_such_plane': not found in .*the repository has: bwb_uav"):
         Simulator("no_such_plane")
 
 

@@ -68,7 +68,7 @@ def test_trim_prints_the_solution():
     (("trim", "--altitude-m", "200", "--speed-kmh", "60"), "airspeed_kmh = 60: JSBSim finds no steady level flight"),
     (("run", "--scenario", "case9"), "scenario = 'case9': no such scenario"),
     (("run", "--scenario", "case2", "--controllers", "lqr"), "--controllers = 'lqr': unknown controller"),
-    (("trim", "--altitude-m", "200", "--speed-kmh", "100", "--aircraft", "nope"), "aircraft = 'nope'"),
+    (("trim", "--altitude-m", "200", "--speed-kmh", "100", "--aircraft", "nope"), "aircraft = 'nope': not found"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message):
     p = cli(*args)

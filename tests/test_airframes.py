@@ -1,0 +1,88 @@
+"""Other airframes: stock JSBSim aircraft of different layouts flown with their profiles and an
+automatically designed baseline (acrc_jsb.design.auto_gains)."""
+import numpy as np
+import pytest
+
+from acrc_jsb import airframe, metrics, runner, scenario
+from acrc_jsb.errors import AircraftError, ScenarioError
+from acrc_jsb.jsbsim_adapter import Simulator
+
+STOCK = ["c172x", "J3Cub"]      # tricycle / tailwheel, both high-wing singles with piston engines
+
+
+@pytest.fixture(scope="module", params=STOCK)
+def stock(request):
+    sc = scenario.load("nominal", aircraft=request.param)
+    return request.param, sc, runner.design_point(sc)
+
+
+def test_profiles_resolve_from_jsbsim_with_their_design_point():
+    af = airframe.find("c172x")
+    assert af.source == "jsbsim" and af.profile_source == "built-in"
+    assert af.design_point == {"altitude_m": 1000.0, "speed_kmh": 180.0}
+    own = airframe.find("bwb_uav")
+    assert own.source == "repository" and own.profile["baseline"]["design"] == "fixed"
+
+
+def test_trim_at_the_design_point(stock):
+    name, sc, dp = stock
+    d = dp.trim.as_dict()
+    assert d["altitude_m"] == pytest.approx(sc.design_point.altitude_m, abs=0.5)
+    assert d["airspeed_kmh"] == pytest.approx(sc.design_point.speed_kmh, abs=0.5)
+    assert 0.05 < d["throttle_norm"] < 1.0 and -5 < d["alpha_deg"] < 12
+
+
+def test_auto_designed_baseline_holds_and_tracks(stock):
+    name, sc, dp = stock
+    df = runner.fly(sc, "baseline", dp=dp).timeseries
+    hold = df[df.time_s < 9.99]
+    assert np.abs(hold.altitude_error_m).max() < 1.0
+    assert np.abs(hold.airspeed_kmh - hold.airspeed_cmd_kmh).max() < 1.0
+    w = df[(df.time_s >= 10) & (df.time_s < 60)]
+    step = metrics.step_response(w.time_s, w.altitude_m, 10.0, sc.design_point.altitude_m, sc.design_point.altitude_m + 20)
+    assert step["overshoot"] < 0.25
+    last = df[df.time_s > 110]
+    assert np.abs(last.altitude_error_m).max() < 1.0
+    assert abs(last.heading_deg.iloc[-1] - 30.0) < 2.0
+
+
+def test_case1_with_the_three_controllers(stock):
+    name, _, _ = stock
+    sc = scenario.load("case1", aircraft=name)
+    dp = runner.design_point(sc)
+    res = {c: runner.fly(sc, c, dp=dp) for c in ("baseline", "acrc", "nn")}
+    m = {c: metrics.summarize(r.timeseries) for c, r in res.items()}
+    assert all(r.status == "ok" for r in res.values())
+    assert m["acrc"]["altitude_error_rms_m"] <= m["baseline"]["altitude_error_rms_m"]
+    assert all(m[c]["altitude_error_final_abs_m"] < 1.5 for c in m)
+
+
+def test_a_users_folder_with_a_profile(tmp_path):
+    import shutil
+
+    src = airframe.REPO_AIRCRAFT / "bwb_uav"
+    dst = tmp_path / "my_uav"
+    shutil.copytree(src, dst)
+    (dst / "bwb_uav.xml").rename(dst / "my_uav.xml")
+    (dst / "profile.toml").write_text((dst / "profile.toml").read_text().replace(
+        "altitude_m = 200.0\nspeed_kmh = 120.0", "altitude_m = 500.0\nspeed_kmh = 110.0"))
+    sim = Simulator("my_uav", tmp_path)
+    assert sim.airframe.source == "user"
+    tp = sim.trim(500.0, 110.0)
+    assert tp.airspeed_kmh == pytest.approx(110.0, abs=0.1)
+    sc = scenario.load("case1", aircraft="my_uav", aircraft_dir=str(tmp_path))
+    assert (sc.design_point.altitude_m, sc.initial.altitude_m) == (500.0, 1300.0)
+
+
+def test_bad_profile_key_is_reported(tmp_path):
+    d = tmp_path / "x"
+    d.mkdir()
+    (d / "x.xml").write_text("<fdm_config/>")
+    (d / "profile.toml").write_text("[design_pont]\naltitude_m = 1\n")
+    with pytest.raises(AircraftError, match=r"profile.toml: design_pont = .*did you mean 'design_point'"):
+        airframe.find("x", tmp_path)
+
+
+def test_unknown_aircraft_in_a_scenario_names_the_scenario():
+    with pytest.raises(ScenarioError, match=r"case1.toml: aircraft = 'c173': .*did you mean 'c172"):
+        scenario.load("case1", aircraft="c173")
