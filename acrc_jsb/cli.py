@@ -21,21 +21,32 @@ def _controllers(text):
 
 def cmd_run(args):
     from . import results, runner, scenario
+    from .jsbsim_adapter import Simulator
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     out = Path(args.out) if args.out else Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
+    results.check_destination(out, args.force)
     dp = runner.design_point(sc)
+    ini = sc.initial
+    Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s).trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
     runs = []
     for name in sc.controllers:
-        r = runner.fly(sc, name, dp=dp)
+        try:
+            r = runner.fly(sc, name, dp=dp)
+        except AcrcError as exc:            # one controller's failure does not stop the others
+            r = runner.RunResult(controller=name, timeseries=runner.empty_timeseries(), status="failed",
+                                 reason=str(exc))
         runs.append(r)
         print(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, "
               f"{sc.duration_s:g} s simulated in {r.wall_time_s:.2f} s", file=sys.stderr)
-    doc = results.write_run(out, sc, runs, plots=not args.no_plots)
+        if r.status == "interrupted":
+            break
+    partial = any(r.status == "interrupted" for r in runs)
+    doc = results.write_run(out, sc, runs, plots=not args.no_plots, force=args.force, partial=partial)
     print(results.comparison_table(doc))
-    print(f"written to {out}")
-    return 0
+    print(f"written to {doc['written_to']}")
+    return 130 if partial else 0
 
 
 def cmd_reproduce(args):
@@ -46,6 +57,8 @@ def cmd_reproduce(args):
     from .metrics import summarize
 
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
+    for case in ("case1", "case2"):
+        results.check_destination(out / case, args.force)
     out.mkdir(parents=True, exist_ok=True)
     found = []
     orders = range(1, 11) if not args.quick else (1, 5, 6, 10)
@@ -53,7 +66,7 @@ def cmd_reproduce(args):
         sc = scenario.load(case, controllers=["baseline", "acrc", "nn"])
         dp = runner.design_point(sc)
         runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
-        doc = results.write_run(out / case, sc, runs, plots=not args.no_plots)
+        doc = results.write_run(out / case, sc, runs, plots=not args.no_plots, force=args.force)
         print(results.comparison_table(doc))
         found += claims.case_claims(case, {r.controller: r.timeseries for r in runs})
         rms = {}
@@ -174,12 +187,14 @@ def build_parser():
     r.add_argument("--controllers", help="comma-separated, overrides the scenario's list")
     r.add_argument("--out", help="output folder (default runs/<scenario>)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    r.add_argument("--force", action="store_true", help="replace an existing output folder")
     r.add_argument("--aircraft", help="fly this airframe instead of the scenario's (repo, --aircraft-dir or JSBSim's)")
     r.add_argument("--aircraft-dir", help="folder holding NAME/NAME.xml (and NAME/profile.toml)")
     r.set_defaults(func=cmd_run)
     rp = sub.add_parser("reproduce", help="fly both paper cases, the order sweep and the timing; write claims.md")
     rp.add_argument("--out", help="output folder (default runs/reproduce)")
     rp.add_argument("--no-plots", action="store_true")
+    rp.add_argument("--force", action="store_true", help="replace existing case folders")
     rp.add_argument("--quick", action="store_true", help="orders 1, 5, 6, 10 only and shorter timing")
     rp.set_defaults(func=cmd_reproduce)
     rg = sub.add_parser("regression", help="compare case 1 and 2 altitude-error metrics with tests/reference")

@@ -25,6 +25,10 @@ class SimulationError(AcrcError):
     """JSBSim refused a step or an initial condition."""
 
 
+class OutputError(AcrcError):
+    """An output folder cannot be written as asked (it exists, or it is not a folder)."""
+
+
 def field_error(source, field, value, allowed, cls=ScenarioError):
     """Build the project's one-line message: ``source: field = value: allowed``."""
     return cls(f"{source}: {field} = {value!r}: {allowed}")

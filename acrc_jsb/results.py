@@ -11,11 +11,23 @@ import tempfile
 from pathlib import Path
 
 from . import plotting
+from .errors import OutputError
 from .metrics import summarize
 
 
-def metrics_document(scenario, results):
-    doc = {"scenario": scenario.name, "source": Path(scenario.source).name, "controllers": {}}
+def check_destination(out_dir, force):
+    """Refuse to replace an existing folder unless forced; refuse a file in the way always."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a file; give a folder")
+    if out_dir.exists() and not force:
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: already exists; pass --force to replace it "
+                          "(nothing was run or written)")
+
+
+def metrics_document(scenario, results, partial=False):
+    doc = {"scenario": scenario.name, "source": Path(scenario.source).name, "aircraft": scenario.aircraft,
+           "complete": not partial, "controllers": {}}
     for r in results:
         m = {"status": r.status}
         if r.reason:
@@ -27,15 +39,22 @@ def metrics_document(scenario, results):
     return doc
 
 
-def write_run(out_dir, scenario, results, plots=True):
-    """Write everything for one scenario run into ``out_dir`` atomically; return the metrics."""
+def write_run(out_dir, scenario, results, plots=True, force=True, partial=False):
+    """Write everything for one scenario run into ``out_dir`` atomically; return the metrics.
+
+    With ``partial`` (an interrupted run), ``metrics.json`` says ``"complete": false`` and the
+    folder's name gets a ``.partial`` suffix, so it can never be taken for a finished run.
+    """
     out_dir = Path(out_dir)
+    if partial:
+        out_dir = out_dir.with_name(out_dir.name + ".partial")
+    check_destination(out_dir, force or partial)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     try:
         for r in results:
             r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.9g")
-        doc = metrics_document(scenario, results)
+        doc = metrics_document(scenario, results, partial)
         (tmp / "metrics.json").write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n")
         if plots:
             runs = {r.controller: r.timeseries for r in results if len(r.timeseries)}
@@ -52,6 +71,7 @@ def write_run(out_dir, scenario, results, plots=True):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    doc["written_to"] = str(out_dir)
     return doc
 
 
@@ -69,4 +89,6 @@ def comparison_table(doc):
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in rows]
     lines.insert(1, "-" * len(lines[0]))
-    return f"scenario {doc['scenario']}\n" + "\n".join(lines)
+    notes = [f"  {name}: {m['status']}: {m['reason']}" for name, m in doc["controllers"].items() if m.get("reason")]
+    head = f"scenario {doc['scenario']} ({doc.get('aircraft', '')})" + ("" if doc.get("complete", True) else ", PARTIAL")
+    return head + "\n" + "\n".join(lines + notes)

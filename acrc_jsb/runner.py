@@ -60,6 +60,10 @@ class RunResult:
     extra: dict = field(default_factory=dict)
 
 
+def empty_timeseries():
+    return pd.DataFrame(columns=list(BASE_COLUMNS))
+
+
 class CommandSchedule:
     """Piecewise-constant commands; starts at the initial condition."""
 
@@ -102,6 +106,35 @@ def make_baseline(scenario, dp: DesignPoint, dt_s):
     return BaselineAutopilot(gains=baseline_gains(scenario, dp), trim=dp.feed_forward, dt_s=dt_s)
 
 
+class Envelope:
+    """The airframe's flight envelope (its profile); leaving it ends a run as ``diverged``."""
+
+    def __init__(self, profile):
+        env = profile.get("envelope", {"altitude_m": [-1e9, 1e9], "speed_kmh": [0, 1e9], "alpha_deg": [-180, 180]})
+        self.h = tuple(env["altitude_m"])
+        self.v_mps = tuple(x * MPS_PER_KMH for x in env["speed_kmh"])
+        self.alpha = tuple(math.radians(x) for x in env["alpha_deg"])
+        # the same limits in JSBSim's units, for the compiled loop's raw reads
+        self.raw = (self.h[0] / 0.3048, self.h[1] / 0.3048, self.v_mps[0] / 0.3048, self.v_mps[1] / 0.3048,
+                    self.alpha[0], self.alpha[1])
+
+    def inside_raw(self, h_ft, v_fps, alpha_rad):
+        r = self.raw
+        return r[0] <= h_ft <= r[1] and r[2] <= v_fps <= r[3] and r[4] <= alpha_rad <= r[5]
+
+    def reason(self, t, h_m, v_mps, alpha_rad):
+        """Why a state is outside (NaN and infinity included)."""
+        if not all(math.isfinite(x) for x in (h_m, v_mps, alpha_rad)):
+            return f"non-finite state at t = {t:.2f} s"
+        checks = (("altitude", h_m, self.h, "m", 1.0), ("airspeed", v_mps, self.v_mps, "km/h", KMH_PER_MPS),
+                  ("alpha", alpha_rad, self.alpha, "deg", DEG_PER_RAD))
+        for name, x, (lo, hi), unit, k in checks:
+            if not lo <= x <= hi:
+                return (f"{name} {x * k:.1f} {unit} left the envelope [{lo * k:g}, {hi * k:g}] {unit} "
+                        f"at t = {t:.2f} s")
+        return ""
+
+
 def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     """The reference loop: the Python autopilot and retrofit objects, one step at a time."""
     pos = sim.positions
@@ -119,6 +152,8 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     thr_cmd = de_cmd = 0.0
     d_de = d_thr = 0.0
     dt = scenario.dt_s
+    env = Envelope(scenario.profile)
+    (h_lo, h_hi), (v_lo, v_hi), (a_lo, a_hi) = env.h, env.v_mps, env.alpha
     for k in range(n_steps + 1):
         t = k * dt
         m.altitude_m = g["h"]()
@@ -132,8 +167,10 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
         m.r_radps = g["r"]()
         m.alpha_rad = g["alpha"]()
         row = log[k]
-        if not (math.isfinite(m.altitude_m) and math.isfinite(m.airspeed_mps) and math.isfinite(m.theta_rad)):
-            return log[:k], "diverged", f"non-finite state at t = {t:.2f} s"
+        if not (h_lo <= m.altitude_m <= h_hi and v_lo <= m.airspeed_mps <= v_hi and a_lo <= m.alpha_rad <= a_hi
+                and math.isfinite(m.theta_rad)):
+            return log[:k], "diverged", env.reason(t, m.altitude_m, m.airspeed_mps, m.alpha_rad) or \
+                f"non-finite state at t = {t:.2f} s"
         if k % every == 0:
             sched.update(t)
             autopilot.step(m, sched.altitude_m, sched.speed_mps, sched.heading_rad, out)
@@ -200,13 +237,16 @@ def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     dt = scenario.dt_s
     step = KN.control_step
     isfinite = math.isfinite
+    env = Envelope(scenario.profile)
+    inside = env.inside_raw
     c_cmd = KN.C_CMD
     o_thr, o_de, o_da, o_dr = (KN.C_O + i for i in (KN.O_THRCMD, KN.O_DECMD, KN.O_DA, KN.O_DR))
     for k in range(n_steps + 1):
         t = k * dt
         raw = tuple([r() for r in reads])
-        if not (isfinite(raw[0]) and isfinite(raw[1]) and isfinite(raw[9])):
-            return log[:k], "diverged", f"non-finite state at t = {t:.2f} s"
+        if not (inside(raw[0], raw[1], raw[3]) and isfinite(raw[9])):
+            return log[:k], "diverged", env.reason(t, raw[0] * 0.3048, raw[1] * 0.3048, raw[3]) or \
+                f"non-finite state at t = {t:.2f} s"
         control = k % every == 0
         if control:
             sched.update(t)
@@ -257,7 +297,11 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
         adaptive.reset(scenario, dp, tp, sim, autopilot)
     use_compiled = KN.AVAILABLE if compiled is None else (compiled and KN.AVAILABLE)
     loop = _loop_compiled if use_compiled else _loop_python
-    log, status, reason = loop(scenario, sim, autopilot, sched, adaptive, log, n_steps)
+    try:
+        log, status, reason = loop(scenario, sim, autopilot, sched, adaptive, log, n_steps)
+    except KeyboardInterrupt:
+        done = int(np.sum(~np.isnan(log[:, 0])))
+        log, status, reason = log[:done], "interrupted", f"interrupted by the user at t = {done * scenario.dt_s:.2f} s"
     df = pd.DataFrame(log, columns=cols)
     # Heading: JSBSim gives 0..360 deg; unwrap so a turn through north stays continuous, and put
     # the command on the same branch.
@@ -267,8 +311,10 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
         turns = np.round((df["heading_deg"] - df["heading_cmd_deg"]) / 360.0)
         df["heading_cmd_deg"] = df["heading_cmd_deg"] + 360.0 * turns
     extra = {}
+    if status != "ok":
+        extra["ended_at_s"] = round(max(len(df) - 1, 0) * scenario.dt_s, 6)
     if adaptive is not None:
-        extra = {"adaptive_parameters": adaptive.approx.n_params,
-                 "adaptive_param_norm_final": adaptive.approx.param_norm()}
+        extra.update({"adaptive_parameters": adaptive.approx.n_params,
+                      "adaptive_param_norm_final": adaptive.approx.param_norm()})
     return RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
                      wall_time_s=time.perf_counter() - wall0, extra=extra)

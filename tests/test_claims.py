@@ -52,7 +52,7 @@ def test_markdown_keeps_the_table_columns():
 
 
 def test_reproduce_quick_writes_claims(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "reproduce", "--quick", "--no-plots", "--out", str(tmp_path)],
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "reproduce", "--quick", "--no-plots", "--out", str(tmp_path), "--force"],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     text = (tmp_path / "claims.md").read_text()

@@ -51,7 +51,7 @@ def test_metrics_match_the_written_timeseries(case2_out):
 
 def test_rerun_replaces_the_folder_whole(case2_out, tmp_path):
     out, _ = case2_out
-    p = cli("run", "--scenario", "case2", "--controllers", "baseline", "--out", str(out), "--no-plots")
+    p = cli("run", "--scenario", "case2", "--controllers", "baseline", "--out", str(out), "--no-plots", "--force")
     assert p.returncode == 0, p.stderr
     assert not list(out.glob("*.png"))                  # nothing left over from the earlier run
     assert not [x for x in out.parent.iterdir() if x.name.startswith(".")]   # no temporary folders

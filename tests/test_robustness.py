@@ -1,0 +1,92 @@
+"""What happens when things go wrong: divergence, interruption, existing outputs, determinism."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from acrc_jsb import results, runner, scenario
+from acrc_jsb.errors import OutputError
+from acrc_jsb.jsbsim_adapter import Simulator
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "acrc_jsb.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_a_diverging_controller_is_stopped_and_reported_while_others_run(design, tmp_path):
+    doc = {"duration_s": 40.0, "initial": {"altitude_offset_m": 2800.0, "speed_factor": 0.79},
+           "controllers": {"run": ["baseline", "acrc"], "acrc": {"gamma": [400.0, 400.0]}}}
+    sc = scenario.from_document(doc, "diverge.toml")
+    base = runner.fly(sc, "baseline", dp=design)
+    bad = runner.fly(sc, "acrc", dp=design)
+    assert base.status == "ok"
+    assert bad.status == "diverged"
+    assert "left the envelope" in bad.reason and "at t = " in bad.reason
+    assert 0 < bad.extra["ended_at_s"] < 40.0
+    assert len(bad.timeseries) < len(base.timeseries)
+    m = results.metrics_document(sc, [base, bad])
+    assert m["controllers"]["acrc"]["status"] == "diverged" and "reason" in m["controllers"]["acrc"]
+    assert "diverged" in results.comparison_table(m)
+
+
+def test_the_envelope_reason_names_the_quantity():
+    env = runner.Envelope({"envelope": {"altitude_m": [0, 3500], "speed_kmh": [75, 160], "alpha_deg": [-15, 20]}})
+    assert env.reason(3.0, 100.0, 30.0, np.radians(25)) == "alpha 25.0 deg left the envelope [-15, 20] deg at t = 3.00 s"
+    assert env.reason(3.0, 100.0, 15.0, 0.0).startswith("airspeed 54.0 km/h left the envelope [75, 160] km/h")
+    assert env.reason(1.0, float("nan"), 30.0, 0.0) == "non-finite state at t = 1.00 s"
+    assert env.reason(1.0, 100.0, 30.0, 0.0) == ""
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_an_interrupted_flight_keeps_what_it_flew(design, monkeypatch, compiled):
+    sc = scenario.load("case1")
+    calls = {"n": 0}
+    real = Simulator.step
+
+    def step(self):
+        calls["n"] += 1
+        if calls["n"] == 1000:
+            raise KeyboardInterrupt
+        real(self)
+    monkeypatch.setattr(Simulator, "step", step)
+    r = runner.fly(sc, "acrc", dp=design, compiled=compiled)
+    assert r.status == "interrupted" and "interrupted by the user" in r.reason
+    n_trim = calls["n"] - 999           # steps taken by the trims before the flight
+    assert len(r.timeseries) > 500 and np.isfinite(r.timeseries.altitude_m).all()
+    assert n_trim > 0
+
+
+def test_partial_results_are_marked_and_never_replace_a_finished_run(design, tmp_path):
+    sc = scenario.load("case1", controllers=["baseline"])
+    r = runner.fly(sc, "baseline", dp=design)
+    r.status, r.reason = "interrupted", "interrupted by the user at t = 10.00 s"
+    doc = results.write_run(tmp_path / "case1", sc, [r], plots=False, partial=True)
+    assert doc["written_to"].endswith("case1.partial")
+    on_disk = json.loads((tmp_path / "case1.partial" / "metrics.json").read_text())
+    assert on_disk["complete"] is False and on_disk["controllers"]["baseline"]["status"] == "interrupted"
+    assert not (tmp_path / "case1").exists()
+
+
+def test_an_existing_output_folder_needs_force(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    p = cli("run", "--scenario", "case1", "--controllers", "baseline", "--out", str(out), "--no-plots")
+    assert p.returncode == 2
+    assert "already exists; pass --force to replace it" in p.stderr and "Traceback" not in p.stderr
+    assert (out / "keep.txt").read_text() == "mine"
+    with pytest.raises(OutputError, match="is a file"):
+        results.check_destination(out / "keep.txt", True)
+
+
+def test_identical_inputs_give_byte_identical_outputs(tmp_path):
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"r{k}"
+        p = cli("run", "--scenario", "case2", "--out", str(out), "--no-plots")
+        assert p.returncode == 0, p.stderr
+        outs.append(out)
+    for name in ("metrics.json", "timeseries_baseline.csv", "timeseries_acrc.csv", "timeseries_nn.csv"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
