@@ -47,6 +47,11 @@ DEFAULTS = {
     "channels": ["elevator"],
     "freeze_when_saturated": True,
     "k_obs": 0.1,
+    # robust modifications (Ioannou and Sun; Lavretsky and Wise), all off by default:
+    "sigma": 0.0,                 # sigma-modification: - sigma Gamma Theta
+    "kappa": 0.0,                 # e-modification: - kappa |s| Gamma Theta
+    "projection_max_norm": 0.0,   # projection onto |Theta| <= this (0: off)
+    "deadzone": 0.0,              # no adaptation while |s| < this (control units; 0: off)
 }
 NN_DEFAULTS = {
     "inputs": ["Vt", "q"],
@@ -63,6 +68,9 @@ NN_DEFAULTS = {
     "activation_max": 2.5,
     "v_init_std": 0.1,
     "k_obs": 0.1,
+    "sigma": 0.0,
+    "projection_max_norm": 0.0,
+    "deadzone": 0.0,
 }
 INPUTS = {"Vt": "airspeed_mps", "q": "q_radps", "alpha": "alpha_rad", "theta": "theta_rad"}
 
@@ -132,6 +140,8 @@ class ChebyshevApproximator:
         self.gamma = g
         self.theta = np.zeros((self.basis.size, 2))
         self.u = np.zeros(2)
+        self.sigma, self.kappa = float(cfg["sigma"]), float(cfg["kappa"])
+        self.proj, self.deadzone = float(cfg["projection_max_norm"]), float(cfg["deadzone"])
 
     @property
     def n_params(self):
@@ -147,9 +157,28 @@ class ChebyshevApproximator:
         return self.u
 
     def update(self, s, dt, mask):
-        """Theta += dt Gamma phi s^T on the channels in ``mask`` (phi from the last evaluate)."""
+        """Theta += dt Gamma (phi s^T - (sigma + kappa |s|) Theta) on the channels in ``mask``
+        (phi from the last evaluate), with the dead-zone and the projection where they are on."""
         phi = self.basis.phi
-        self.theta += dt * np.outer(self.gamma * phi, s * mask)
+        s = s * mask
+        ns = float(np.sqrt(s @ s))
+        if ns < self.deadzone:
+            s = s * 0.0
+            ns = 0.0
+        leak = self.sigma + self.kappa * ns
+        self.theta += dt * (np.outer(self.gamma * phi, s) - leak * self.gamma[:, None] * self.theta)
+        _project(self.theta, None, self.proj)
+
+
+def _project(a, b, bound):
+    """Scale the parameters back onto the ball |(a, b)| <= bound (0: no projection)."""
+    if bound <= 0:
+        return
+    n = float(np.sqrt(np.sum(a * a) + (np.sum(b * b) if b is not None else 0.0)))
+    if n > bound:
+        a *= bound / n
+        if b is not None:
+            b *= bound / n
 
 
 def sigmoid(z, a):
@@ -178,6 +207,8 @@ class NetworkApproximator:
         self.V = rng.normal(0.0, cfg["v_init_std"], size=(n1 + 1, n2))
         self.W = np.zeros((n2 + 1, 2))
         self.gw, self.gv, self.kappa = float(cfg["gamma_w"]), float(cfg["gamma_v"]), float(cfg["kappa"])
+        self.sigma = float(cfg["sigma"])
+        self.proj, self.deadzone = float(cfg["projection_max_norm"]), float(cfg["deadzone"])
         self.xbar = np.ones(n1 + 1)
         self.sbar = np.ones(n2 + 1)
         self.dsig = np.zeros(n2)
@@ -210,15 +241,20 @@ class NetworkApproximator:
     def update(self, s, dt, mask):
         s = s * mask
         ns = float(np.sqrt(s @ s))
+        if ns < self.deadzone:
+            s = s * 0.0
+            ns = 0.0
         xbar, sbar, dsig, W, V = self.xbar, self.sbar, self.dsig, self.W, self.V
         # sigma_bar' V^T x_bar: the hidden-layer linearisation term (zero for the bias row)
         lin = np.zeros_like(sbar)
         lin[1:] = dsig * self.z
-        dW = np.outer(sbar - lin, s) - self.kappa * ns * W
+        leak = self.kappa * ns + self.sigma
+        dW = np.outer(sbar - lin, s) - leak * W
         # x_bar s^T W^T sigma_bar': W^T sigma_bar' is (2 x n2) with sigma_bar' = [0; diag(dsig)]
-        dV = np.outer(xbar, (W[1:] @ s) * dsig) - self.kappa * ns * V
+        dV = np.outer(xbar, (W[1:] @ s) * dsig) - leak * V
         W += dt * self.gw * dW
         V += dt * self.gv * dV
+        _project(W, V, self.proj)
 
 
 class Retrofit:

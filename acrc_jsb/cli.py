@@ -25,6 +25,8 @@ def cmd_run(args):
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    if args.duration_s is not None:
+        sc = scenario.with_duration(sc, args.duration_s)
     out = Path(args.out) if args.out else Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
     results.check_destination(out, args.force)
     dp = runner.design_point(sc)
@@ -188,6 +190,7 @@ def build_parser():
     r.add_argument("--out", help="output folder (default runs/<scenario>)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     r.add_argument("--force", action="store_true", help="replace an existing output folder")
+    r.add_argument("--duration-s", type=float, help="fly this long instead of the scenario's duration_s")
     r.add_argument("--aircraft", help="fly this airframe instead of the scenario's (repo, --aircraft-dir or JSBSim's)")
     r.add_argument("--aircraft-dir", help="folder holding NAME/NAME.xml (and NAME/profile.toml)")
     r.set_defaults(func=cmd_run)
@@ -229,7 +232,8 @@ def main(argv=None):
     except AcrcError as exc:
         if args.debug:
             raise
-        print(f"acrc-jsb: error: {exc}", file=sys.stderr)
+        one_line = " ".join(str(exc).split())      # JSBSim's own messages may span lines
+        print(f"acrc-jsb: error: {one_line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("acrc-jsb: interrupted", file=sys.stderr)

@@ -54,9 +54,12 @@ C_CMD = C_O + O_SIZE
 C_TOSI = C_CMD + 3
 C_M = C_TOSI + 18
 C_FS = C_M + 18          # degrees of a unit normalised surface command
-C_SIZE = C_FS + 1
+C_NOISE = C_FS + 1       # 1: add the row of the noise array to what the controllers measure
+C_MN = C_NOISE + 1       # the measured (noisy) vector
+C_SIZE = C_MN + 18
 # scalars inside the work buffer, at idx[I_X0] + 7 + k
-S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_GW, S_GV, S_KAPPA, S_FSRAD, S_DELIM = range(10)
+S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_GW, S_GV, S_KAPPA, S_FSRAD, S_DELIM, S_SIGMA, S_PROJ, S_DZ = range(13)
+N_SCALARS = 13
 KIND_NONE, KIND_CHEBYSHEV, KIND_NETWORK = 0, 1, 2
 # element inputs by name, as indices into the measurement vector
 INPUT_INDEX = {"Vt": M_V, "q": M_Q, "alpha": M_ALPHA, "theta": M_THETA}
@@ -113,10 +116,10 @@ class RetrofitBuffers:
         add(I_MASK, retrofit.mask)
         add(I_ACTIVE, np.zeros(2))
         add(I_U, np.zeros(2))
-        scal = np.zeros(10)
-        scal[[S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_FSRAD, S_DELIM]] = [
+        scal = np.zeros(N_SCALARS)
+        scal[[S_AF, S_DT, S_H0, S_V0, S_FREEZE, S_FSRAD, S_DELIM, S_SIGMA, S_KAPPA, S_PROJ, S_DZ]] = [
             retrofit.filter.a, retrofit.dt_s, retrofit.h0, retrofit.v0, float(retrofit.freeze), retrofit.full_scale_rad,
-            retrofit.elevator_limit_norm]
+            retrofit.elevator_limit_norm, a.sigma, a.kappa, a.proj, a.deadzone]
         add(I_X0, np.concatenate([retrofit.x0, scal]))
         add(I_XIN, np.zeros(len(retrofit.inputs)))
         if a.kind == "acrc":
@@ -146,7 +149,7 @@ class RetrofitBuffers:
         self.work = np.concatenate(parts)
         if a.kind != "acrc":
             base = idx[I_X0] + n
-            self.work[base + S_GW], self.work[base + S_GV], self.work[base + S_KAPPA] = a.gw, a.gv, a.kappa
+            self.work[base + S_GW], self.work[base + S_GV] = a.gw, a.gv
         idx[I_NX] = n
         idx[I_NIN] = len(retrofit.inputs)
         # the element's inputs, as indices into the measurement vector, follow the offset table
@@ -228,7 +231,7 @@ def _mask(mask, freeze, de_abs, thr_abs, u0, u1, active, de_limit=1.0):
 
 @njit(cache=True)
 def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, de_abs, thr_abs, active, u, dt,
-                      de_limit=1.0):
+                      de_limit=1.0, sigma=0.0, kappa=0.0, proj=0.0, dz=0.0):
     """The Chebyshev element alone: u = -Theta^T phi(x) (Eqs. 6, 9, 12), then Theta += dt Gamma phi
     s^T on the active channels (Eq. 21). Returns the squared parameter norm."""
     phi[0] = 1.0
@@ -251,18 +254,32 @@ def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, free
             acc += phi[k] * theta[k, j]
         u[j] = -acc
     _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active, de_limit)
+    s0 = s[0] * active[0]
+    s1 = s[1] * active[1]
+    ns = math.sqrt(s0 * s0 + s1 * s1)
+    if ns < dz:
+        s0 = 0.0
+        s1 = 0.0
+        ns = 0.0
+    leak = sigma + kappa * ns
     ss = 0.0
     for k in range(nb):
-        g = dt * gamma[k] * phi[k]
-        for j in range(2):
-            theta[k, j] += g * s[j] * active[j]
-            ss += theta[k, j] * theta[k, j]
+        g = dt * gamma[k]
+        theta[k, 0] += g * (phi[k] * s0 - leak * theta[k, 0])
+        theta[k, 1] += g * (phi[k] * s1 - leak * theta[k, 1])
+        ss += theta[k, 0] * theta[k, 0] + theta[k, 1] * theta[k, 1]
+    if proj > 0.0 and ss > proj * proj:
+        f = proj / math.sqrt(ss)
+        for k in range(nb):
+            theta[k, 0] *= f
+            theta[k, 1] *= f
+        ss = proj * proj
     return ss
 
 
 @njit(cache=True)
 def network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa, s, mask, freeze, de_abs, thr_abs,
-                    active, u, dt, de_limit=1.0):
+                    active, u, dt, de_limit=1.0, sigma=0.0, proj=0.0, dz=0.0):
     """The network element alone: u = -W^T sigma_bar(V^T x_bar), then the e-modified weight laws
     on the active channels. Returns the squared parameter norm."""
     n1 = xin.shape[0]
@@ -293,23 +310,37 @@ def network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa
     s0 = s[0] * active[0]
     s1 = s[1] * active[1]
     ns = math.sqrt(s0 * s0 + s1 * s1)
+    if ns < dz:
+        s0 = 0.0
+        s1 = 0.0
+        ns = 0.0
+    leak = kappa * ns + sigma
     # V update uses W before its own update (as the numpy reference does)
     for h in range(n2):
         ws = (W[1 + h, 0] * s0 + W[1 + h, 1] * s1) * dsig[h]
         for i in range(n1 + 1):
-            V[i, h] += dt * gv * (xbar[i] * ws - kappa * ns * V[i, h])
+            V[i, h] += dt * gv * (xbar[i] * ws - leak * V[i, h])
     # W update: (sigma_bar - sigma_bar' V^T x_bar) s^T - kappa |s| W, z from before the V step
     for h in range(n2 + 1):
         lin = 0.0 if h == 0 else dsig[h - 1] * z[h - 1]
         c = sbar[h] - lin
-        W[h, 0] += dt * gw * (c * s0 - kappa * ns * W[h, 0])
-        W[h, 1] += dt * gw * (c * s1 - kappa * ns * W[h, 1])
+        W[h, 0] += dt * gw * (c * s0 - leak * W[h, 0])
+        W[h, 1] += dt * gw * (c * s1 - leak * W[h, 1])
     ss = 0.0
     for h in range(n2 + 1):
         ss += W[h, 0] * W[h, 0] + W[h, 1] * W[h, 1]
     for i in range(n1 + 1):
         for h in range(n2):
             ss += V[i, h] * V[i, h]
+    if proj > 0.0 and ss > proj * proj:
+        f = proj / math.sqrt(ss)
+        for h in range(n2 + 1):
+            W[h, 0] *= f
+            W[h, 1] *= f
+        for i in range(n1 + 1):
+            for h in range(n2):
+                V[i, h] *= f
+        ss = proj * proj
     return ss
 
 
@@ -331,7 +362,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
     active = work[idx[I_ACTIVE]:idx[I_ACTIVE] + 2]
     u = work[idx[I_U]:idx[I_U] + 2]
     x0 = work[idx[I_X0]:idx[I_X0] + n]
-    sc = work[idx[I_X0] + n:idx[I_X0] + n + 10]
+    sc = work[idx[I_X0] + n:idx[I_X0] + n + N_SCALARS]
     nin = idx[I_NIN]
     xin = work[idx[I_XIN]:idx[I_XIN] + nin]
     lo = work[idx[I_LO]:idx[I_LO] + nin]
@@ -374,7 +405,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
         gamma = work[idx[I_P2]:idx[I_P2] + nb]
         tbuf = work[idx[I_P3]:idx[I_P3] + order + 1]
         ss = chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, o[O_DE], o[O_THR],
-                               active, u, dt, sc[S_DELIM])
+                               active, u, dt, sc[S_DELIM], sc[S_SIGMA], sc[S_KAPPA], sc[S_PROJ], sc[S_DZ])
     else:
         n1 = idx[I_N1]
         n2 = idx[I_N2]
@@ -386,7 +417,7 @@ def _retrofit(m, o, work, idx, row, k0, first):
         z = work[idx[I_P5]:idx[I_P5] + n2]
         a_act = work[idx[I_P6]:idx[I_P6] + n2]
         ss = network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, sc[S_GW], sc[S_GV], sc[S_KAPPA], s, mask,
-                             freeze, o[O_DE], o[O_THR], active, u, dt, sc[S_DELIM])
+                             freeze, o[O_DE], o[O_THR], active, u, dt, sc[S_DELIM], sc[S_SIGMA], sc[S_PROJ], sc[S_DZ])
     # log (Retrofit.columns)
     row[k0 + 0] = u[0] * mask[0] * sc[S_FSRAD] * DEG
     row[k0 + 1] = u[1] * mask[1]
@@ -415,11 +446,12 @@ def _retrofit(m, o, work, idx, row, k0, first):
 
 
 @njit(cache=True)
-def control_step(raw, ctl, work, idx, log, k, t, control, first):
+def control_step(raw, ctl, work, idx, log, noise, k, t, control, first):
     """One simulation step: convert the measurements, run the controller when ``control``, log.
 
     ``raw`` is the tuple of JSBSim's values in its own units (acrc_jsb.properties.STATE order);
-    ``ctl`` the controller buffer (:func:`pack_controller`). The commands to write land in
+    ``ctl`` the controller buffer (:func:`pack_controller`); the controllers see the measurements
+    plus ``noise[k]`` where sensor noise is on, the log the true state. The commands to write land in
     ctl[C_O + O_THRCMD], ctl[C_O + O_DECMD], ctl[C_O + O_DA], ctl[C_O + O_DR].
     """
     b = ctl[C_B:C_B + B_SIZE]
@@ -429,13 +461,18 @@ def control_step(raw, ctl, work, idx, log, k, t, control, first):
     m = ctl[C_M:C_M + 18]
     for i in range(18):
         m[i] = raw[i] * to_si[i]
+    mc = m
+    if ctl[C_NOISE] != 0.0:
+        mc = ctl[C_MN:C_MN + 18]
+        for i in range(18):
+            mc[i] = m[i] + noise[k, i]
     row = log[k]
     if control:
-        baseline_step(m, cmd, b, o)
+        baseline_step(mc, cmd, b, o)
         d_de = 0.0
         d_thr = 0.0
         if idx[I_KIND] != KIND_NONE:
-            _retrofit(m, o, work, idx, row, row.shape[0] - 10, first)
+            _retrofit(mc, o, work, idx, row, row.shape[0] - 10, first)
             u = work[idx[I_U]:idx[I_U] + 2]
             mask = work[idx[I_MASK]:idx[I_MASK] + 2]
             d_de = u[0] * mask[0]

@@ -61,4 +61,7 @@ def summarize(df):
     out["elevator_max_abs_deg"] = float(np.max(np.abs(el)))
     out["elevator_max_dev_deg"] = float(np.max(np.abs(el - el[0])))
     out["altitude_settling_time_1m_s"] = settling_time(t, df["altitude_error_m"].to_numpy(), 1.0)
+    if "adaptive_param_norm" in df:
+        n = df["adaptive_param_norm"].to_numpy()
+        out["adaptive_param_norm_max"] = float(np.max(n))
     return out

@@ -135,7 +135,26 @@ class Envelope:
         return ""
 
 
-def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
+class Events:
+    """Timed actions (gusts, faults) fired once each when their time comes."""
+
+    def __init__(self, timed):
+        self.timed = list(timed)
+        self.k = 0
+        self.next_t = self.timed[0][0] if self.timed else float("inf")
+
+    def fire(self, t):
+        while self.k < len(self.timed) and self.timed[self.k][0] <= t + 1e-9:
+            self.timed[self.k][1]()
+            self.k += 1
+        self.next_t = self.timed[self.k][0] if self.k < len(self.timed) else float("inf")
+
+
+_NOISY = (("altitude_m", 0), ("airspeed_mps", 1), ("climb_rate_mps", 2), ("alpha_rad", 3), ("p_radps", 5),
+          ("q_radps", 6), ("r_radps", 7), ("phi_rad", 8), ("theta_rad", 9), ("psi_rad", 10))
+
+
+def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps, timed=(), noise=None):
     """The reference loop: the Python autopilot and retrofit objects, one step at a time."""
     pos = sim.positions
     g = {k: sim.getter(p) for k, p in {
@@ -148,7 +167,9 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     full_scale_deg = sim.full_scale_deg
     every = scenario.steps_per_control
     m = Measurements()
+    mn = Measurements()           # what the controllers measure: m plus sensor noise
     out = BaselineOutput()
+    ev = Events(timed)
     thr_cmd = de_cmd = 0.0
     d_de = d_thr = 0.0
     dt = scenario.dt_s
@@ -171,11 +192,19 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
                 and math.isfinite(m.theta_rad)):
             return log[:k], "diverged", env.reason(t, m.altitude_m, m.airspeed_mps, m.alpha_rad) or \
                 f"non-finite state at t = {t:.2f} s"
+        if t + 1e-9 >= ev.next_t:
+            ev.fire(t)
+        meas = m
+        if noise is not None:
+            nz = noise[k]
+            for name, col in _NOISY:
+                setattr(mn, name, getattr(m, name) + nz[col])
+            meas = mn
         if k % every == 0:
             sched.update(t)
-            autopilot.step(m, sched.altitude_m, sched.speed_mps, sched.heading_rad, out)
+            autopilot.step(meas, sched.altitude_m, sched.speed_mps, sched.heading_rad, out)
             if adaptive is not None:
-                d_de, d_thr = adaptive.step(t, m, out, row)
+                d_de, d_thr = adaptive.step(t, meas, out, row)
             thr_cmd = out.throttle_norm + d_thr
             de_cmd = out.elevator_norm + d_de
             set_thr(thr_cmd)
@@ -213,7 +242,7 @@ def _loop_python(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     return log, "ok", ""
 
 
-def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
+def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps, timed=(), noise=None):
     """The same loop with :func:`acrc_jsb.kernels.control_step` doing all the arithmetic.
 
     Per step, Python only reads the 18 JSBSim nodes (in JSBSim's units), calls the kernel once,
@@ -240,6 +269,11 @@ def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
     env = Envelope(scenario.profile)
     inside = env.inside_raw
     c_cmd = KN.C_CMD
+    ev = Events(timed)
+    if noise is None:
+        noise = np.zeros((1, 18))
+    else:
+        ctl[KN.C_NOISE] = 1.0
     o_thr, o_de, o_da, o_dr = (KN.C_O + i for i in (KN.O_THRCMD, KN.O_DECMD, KN.O_DA, KN.O_DR))
     for k in range(n_steps + 1):
         t = k * dt
@@ -247,13 +281,15 @@ def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps):
         if not (inside(raw[0], raw[1], raw[3]) and isfinite(raw[9])):
             return log[:k], "diverged", env.reason(t, raw[0] * 0.3048, raw[1] * 0.3048, raw[3]) or \
                 f"non-finite state at t = {t:.2f} s"
+        if t + 1e-9 >= ev.next_t:
+            ev.fire(t)
         control = k % every == 0
         if control:
             sched.update(t)
             ctl[c_cmd] = sched.altitude_m
             ctl[c_cmd + 1] = sched.speed_mps
             ctl[c_cmd + 2] = sched.heading_rad
-        step(raw, ctl, work, idx, log, k, t, control, k == 0)
+        step(raw, ctl, work, idx, log, noise, k, t, control, k == 0)
         if control:
             set_thr(ctl[o_thr])
             set_de(ctl[o_de])
@@ -295,10 +331,16 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
     log = np.full((n_steps + 1, len(cols)), np.nan)
     if adaptive is not None:
         adaptive.reset(scenario, dp, tp, sim, autopilot)
+    from . import disturbances as DS
+
+    cond = scenario.conditions or DS.Conditions()
+    DS.start(sim, cond)
+    timed = DS.events(sim, cond)
+    noise = DS.noise_array(cond, n_steps + 1)
     use_compiled = KN.AVAILABLE if compiled is None else (compiled and KN.AVAILABLE)
     loop = _loop_compiled if use_compiled else _loop_python
     try:
-        log, status, reason = loop(scenario, sim, autopilot, sched, adaptive, log, n_steps)
+        log, status, reason = loop(scenario, sim, autopilot, sched, adaptive, log, n_steps, timed, noise)
     except KeyboardInterrupt:
         done = int(np.sum(~np.isnan(log[:, 0])))
         log, status, reason = log[:done], "interrupted", f"interrupted by the user at t = {done * scenario.dt_s:.2f} s"

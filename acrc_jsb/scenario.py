@@ -51,6 +51,7 @@ class Scenario:
     controllers: tuple[str, ...]
     settings: dict = field(default_factory=dict)   # per controller: its [controllers.NAME] table
     profile: dict = field(default_factory=dict)    # the airframe's profile (acrc_jsb.airframe)
+    conditions: object = None                       # disturbances and faults (acrc_jsb.disturbances)
 
     @property
     def dt_s(self):
@@ -75,6 +76,8 @@ _TOP = {
     "initial": (dict, None, None, True),
     "commands": (list, None, None, False),
     "controllers": (dict, None, None, False),
+    "disturbances": (dict, None, None, False),
+    "faults": (list, None, None, False),
 }
 _RATES = {"sim_hz": (_NUM, 20.0, 1000.0, False), "control_hz": (_NUM, 1.0, 1000.0, False)}
 _POINT = {"altitude_m": (_NUM, -400.0, 20000.0, True), "speed_kmh": (_NUM, 1.0, 3000.0, True),
@@ -111,7 +114,8 @@ def check_table(source, prefix, table, schema):
                 raise field_error(source, prefix + key, val, "must be finite")
             if (lo is not None and val < lo) or (hi is not None and val > hi):
                 raise field_error(source, prefix + key, val,
-                                  f"allowed {lo if lo is not None else '-inf'} to {hi if hi is not None else 'inf'}")
+                                  f"allowed {format(lo, 'g') if lo is not None else '-inf'} to "
+                                  f"{format(hi, 'g') if hi is not None else 'inf'}")
         elif not isinstance(val, typ) or (typ is not bool and isinstance(val, bool)):
             raise field_error(source, prefix + key, val, f"must be {_type_name(typ)}")
     for key, (_, _, _, required) in schema.items():
@@ -135,6 +139,18 @@ def resolve(name_or_path):
         raise ScenarioError(f"{SCENARIO_DIR}: scenario = {str(name_or_path)!r}: no such scenario; "
                             f"{hint}allowed: {', '.join(known)} or a path to a .toml file")
     return cand
+
+
+def with_duration(sc, duration_s):
+    """The scenario flown for ``duration_s`` (the command line's --duration-s), events beyond it dropped."""
+    import dataclasses
+
+    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and 0.1 <= duration_s <= 36000):
+        raise ScenarioError(f"{sc.source}: --duration-s = {duration_s!r}: allowed 0.1 to 36000")
+    faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= duration_s)
+    return dataclasses.replace(sc, duration_s=float(duration_s),
+                               commands=tuple(c for c in sc.commands if c.time_s <= duration_s),
+                               conditions=dataclasses.replace(sc.conditions, faults=faults))
 
 
 def default_intervals(profile, design):
@@ -257,8 +273,14 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for c in ("acrc", "nn"):     # the approximators' input intervals default to the airframe's
         if "intervals" not in settings[c] and settings[c].get("inputs", ["Vt", "q"]) == ["Vt", "q"]:
             settings[c]["intervals"] = default_intervals(af.profile, design)
+    from .disturbances import parse as parse_conditions
+
+    conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
+    for k, f in enumerate(conditions.faults):
+        if f["time_s"] > duration:
+            raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")
     return Scenario(
         name=str(doc.get("name", default_name)), source=source, description=str(doc.get("description", "")),
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,
         sim_hz=sim_hz, control_hz=control_hz, duration_s=duration, design_point=design, initial=initial,
-        commands=tuple(steps), controllers=tuple(run), settings=settings)
+        commands=tuple(steps), controllers=tuple(run), settings=settings, conditions=conditions)

@@ -15,11 +15,21 @@
     fcs/aileron-cmd-norm + fcs/roll-trim-cmd-norm, 1 = 30 deg, positive = roll right (left aileron
     trailing edge down, right aileron trailing edge up);
     fcs/rudder-cmd-norm + fcs/yaw-trim-cmd-norm, 1 = 30 deg, positive = trailing edge left;
-    fcs/throttle-cmd-norm, through a first-order lag of 10 rad/s (servo and engine response), [0, 1].
+    fcs/throttle-cmd-norm, through a first-order lag of 10 rad/s (servo and engine response), [0, 1],
+    to fcs/throttle-actuator-pos-norm; the engine sees that times fault/engine-power-factor in
+    fcs/throttle-pos-norm.
   Surface positions: fcs/<surface>-pos-deg and fcs/<surface>-pos-rad, each trailing edge down
   positive (rudder: trailing edge left).
 -->
 <system name="split_surface_actuators">
+
+  <!-- Fault hooks, 1 when healthy (acrc_jsb/disturbances.py sets them during a fault scenario):
+       the effectiveness of each elevator (the aircraft's elevator coefficients are multiplied by
+       it: the surface moves, its moment is lost) and the fraction of the engine's power available
+       (it scales the throttle the engine sees, after the throttle actuator). -->
+  <property value="1">fault/elevator-left-effectiveness</property>
+  <property value="1">fault/elevator-right-effectiveness</property>
+  <property value="1">fault/engine-power-factor</property>
 
   <channel name="Pitch">
     <summer name="fcs/elevator-sum-norm">
@@ -127,8 +137,13 @@
       <input>fcs/throttle-clipped-norm</input>
       <lag>10.0</lag>
       <clipto><min>0</min><max>1</max></clipto>
-      <output>fcs/throttle-pos-norm</output>
+      <output>fcs/throttle-actuator-pos-norm</output>
     </actuator>
+    <pure_gain name="fcs/throttle-engine-norm">
+      <input>fcs/throttle-actuator-pos-norm</input>
+      <gain>fault/engine-power-factor</gain>
+      <output>fcs/throttle-pos-norm</output>
+    </pure_gain>
   </channel>
 
 </system>

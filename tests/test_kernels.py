@@ -19,6 +19,15 @@ def test_compiled_and_python_loops_agree(case, controller, design):
     assert a.extra == pytest.approx(b.extra, rel=1e-9)
 
 
+@pytest.mark.parametrize("case", ["soak_robust", "fault_elevator_stuck", "gust", "sensor_noise"])
+def test_compiled_and_python_agree_with_disturbances_faults_and_robust_laws(case, design):
+    sc = scenario.with_duration(scenario.load(case), 25.0)
+    for controller in sc.controllers:
+        a = runner.fly(sc, controller, dp=design, compiled=True).timeseries
+        b = runner.fly(sc, controller, dp=design, compiled=False).timeseries
+        assert np.nanmax(np.abs(a.to_numpy() - b.to_numpy())) < 1e-7, (case, controller)
+
+
 def test_compiled_loop_keeps_the_control_rate(design):
     doc = {"duration_s": 5.0, "rates": {"sim_hz": 100, "control_hz": 50},
            "design_point": {"altitude_m": 200.0, "speed_kmh": 120.0},

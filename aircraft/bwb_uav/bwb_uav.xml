@@ -382,6 +382,7 @@
           <property>aero/qbar-area</property>
           <property>fcs/elevator-left-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-left-effectiveness</property>
           <value>0.065</value>
         </product>
       </function>
@@ -391,6 +392,7 @@
           <property>aero/qbar-area</property>
           <property>fcs/elevator-right-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-right-effectiveness</property>
           <value>0.065</value>
         </product>
       </function>
@@ -665,6 +667,7 @@
           <property>metrics/bw-ft</property>
           <property>fcs/elevator-left-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-left-effectiveness</property>
           <value>0.00866667</value>
         </product>
       </function>
@@ -675,6 +678,7 @@
           <property>metrics/bw-ft</property>
           <property>fcs/elevator-right-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-right-effectiveness</property>
           <value>-0.00866667</value>
         </product>
       </function>
@@ -793,6 +797,7 @@
           <property>metrics/cbarw-ft</property>
           <property>fcs/elevator-left-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-left-effectiveness</property>
           <value>-0.25</value>
         </product>
       </function>
@@ -803,6 +808,7 @@
           <property>metrics/cbarw-ft</property>
           <property>fcs/elevator-right-pos-rad</property>
           <property>aero/function/tail-effectiveness</property>
+          <property>fault/elevator-right-effectiveness</property>
           <value>-0.25</value>
         </product>
       </function>

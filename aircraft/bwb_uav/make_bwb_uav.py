@@ -207,7 +207,8 @@ def aerodynamics_xml():
     out.append(f"      <!-- Elevators: total CLde {CL_DE} (Beard and McLain newer Aerosonde set), half per side. -->\n")
     for side in ("left", "right"):
         out.append(fn(f"aero/coefficient/CL_de_{side}", f"Lift due to the {side} elevator",
-                      [qs, f"fcs/elevator-{side}-pos-rad", lat_eff, value(CL_DE / 2)]))
+                      [qs, f"fcs/elevator-{side}-pos-rad", lat_eff, f"fault/elevator-{side}-effectiveness",
+                       value(CL_DE / 2)]))
     out.append("    </axis>\n")
 
     # DRAG
@@ -252,9 +253,11 @@ def aerodynamics_xml():
                   [qs, "metrics/bw-ft", "fcs/rudder-pos-rad", lat_eff, value(CL_DR)]))
     arm = ELEVATOR_ARM_M / SPAN_M
     out.append(fn("aero/coefficient/Cl_de_left", "Roll due to the left elevator (left tail lift rolls right)",
-                  [qs, "metrics/bw-ft", "fcs/elevator-left-pos-rad", lat_eff, value(CL_DE / 2 * arm)]))
+                  [qs, "metrics/bw-ft", "fcs/elevator-left-pos-rad", lat_eff, "fault/elevator-left-effectiveness",
+                   value(CL_DE / 2 * arm)]))
     out.append(fn("aero/coefficient/Cl_de_right", "Roll due to the right elevator",
-                  [qs, "metrics/bw-ft", "fcs/elevator-right-pos-rad", lat_eff, value(-CL_DE / 2 * arm)]))
+                  [qs, "metrics/bw-ft", "fcs/elevator-right-pos-rad", lat_eff, "fault/elevator-right-effectiveness",
+                   value(-CL_DE / 2 * arm)]))
     out.append("    </axis>\n")
 
     # PITCH
@@ -268,7 +271,8 @@ def aerodynamics_xml():
                                                              "velocities/q-aero-rad_sec", value(CM_Q)]))
     for side in ("left", "right"):
         out.append(fn(f"aero/coefficient/Cm_de_{side}", f"Pitch due to the {side} elevator",
-                      [qs, "metrics/cbarw-ft", f"fcs/elevator-{side}-pos-rad", lat_eff, value(CM_DE / 2)]))
+                      [qs, "metrics/cbarw-ft", f"fcs/elevator-{side}-pos-rad", lat_eff,
+                       f"fault/elevator-{side}-effectiveness", value(CM_DE / 2)]))
     out.append("    </axis>\n")
 
     # YAW
