@@ -7,7 +7,8 @@
    (numba) and numpy;
 4. cost against size, Chebyshev order 1-10 and network hidden size 5-40, with each size's case-1
    and case-2 altitude-error RMS;
-5. a whole ``acrc-jsb run --scenario case2``, split into simulation, writing and plotting.
+5. a whole ``acrc-jsb run --scenario case2``, split into simulation, writing and plotting;
+6. sweep throughput: cells per second with 1 and 2 Dask workers, and the parallel efficiency.
 
 Only ratios of times taken in the same run mean anything; the absolute numbers belong to the
 machine. Nothing here is asserted by a test: tests check correctness, never wall time.
@@ -195,6 +196,34 @@ def whole_run(plots=True):
     return {"simulation_s": t1 - t0, "writing_s": t2 - t1, "plotting_s": t3 - t2}
 
 
+def sweep_throughput(quick=False):
+    """Cells per second of a sweep with 1 and 2 local Dask workers, and the parallel efficiency.
+
+    The cluster is started and every worker warmed up (imports, compiled kernels, the design
+    point) before the clock starts: what is timed is the cells themselves.
+    """
+    from dask.distributed import Client, LocalCluster, wait
+
+    from . import sweep
+
+    src = scenario.load("case1").source
+    alts = [500.0, 1000.0, 1500.0] if quick else [400.0, 800.0, 1200.0, 1600.0, 2000.0, 2400.0]
+    cells = sweep.cells(alts, [100.0, 115.0], ["acrc"], 1)
+    out = {}
+    for n in (1, 2):
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=40) as cluster, Client(cluster) as client:
+            warm = [client.submit(sweep.run_cell, src, None, None, dict(c, key=f"warm{i}"), pure=False)
+                    for i, c in enumerate(cells[:2 * n])]
+            wait(warm)
+            t0 = time.perf_counter()
+            futs = [client.submit(sweep.run_cell, src, None, None, c, pure=False) for c in cells]
+            wait(futs)
+            out[n] = len(cells) / (time.perf_counter() - t0)
+    return {"cells": len(cells), "cells_per_s_1_worker": out[1], "cells_per_s_2_workers": out[2],
+            "parallel_efficiency": out[2] / (2 * out[1])}
+
+
 def run(quick=False):
     reps = 3 if quick else 9
     calls = 300 if quick else 3000
@@ -202,6 +231,7 @@ def run(quick=False):
     elements = element_costs(calls=calls, repeats=reps * 2)
     sweep = size_sweep((1, 5, 10) if quick else range(1, 11), (5, 40) if quick else (5, 10, 20, 40), calls, reps)
     whole = whole_run()
+    par = sweep_throughput(quick)
     tag = "inner" if KN.AVAILABLE else "numpy"
     ratios = {
         "closed_loop_baseline_over_raw": loop["baseline"] / loop["raw"],
@@ -209,6 +239,7 @@ def run(quick=False):
         "closed_loop_nn_over_raw": loop["nn"] / loop["raw"],
         "nn_element_over_chebyshev_element": elements[f"network_{tag}"] / elements[f"chebyshev_{tag}"],
         "nn_element_over_chebyshev_element_numpy": elements["network_numpy"] / elements["chebyshev_numpy"],
+        "sweep_parallel_efficiency_2_workers": par["parallel_efficiency"],
     }
     if KN.AVAILABLE:
         ratios["nn_element_over_chebyshev_element_called_from_python"] = (
@@ -222,6 +253,7 @@ def run(quick=False):
         "element_us": {k: v * 1e6 for k, v in elements.items()},
         "size_sweep": sweep,
         "whole_run_case2": whole,
+        "sweep": par,
         "ratios": ratios,
     }
 
@@ -242,6 +274,9 @@ def table(doc):
     lines.append("")
     lines.append(f"acrc-jsb run --scenario case2: simulation {w['simulation_s']:.2f} s, writing {w['writing_s']:.2f} s, "
                  f"plotting {w['plotting_s']:.2f} s")
+    p = doc["sweep"]
+    lines.append(f"sweep of {p['cells']} case-1 cells: {p['cells_per_s_1_worker']:.2f} cells/s with 1 worker, "
+                 f"{p['cells_per_s_2_workers']:.2f} with 2; parallel efficiency {p['parallel_efficiency']:.2f}")
     lines.append("")
     lines.append("ratios:")
     for k, v in doc["ratios"].items():

@@ -1,4 +1,4 @@
-"""The command line: ``acrc-jsb run | reproduce | regression | bench | trim | list | design``.
+"""The command line: ``acrc-jsb run | reproduce | regression | bench | sweep | trim | list | design``.
 
 Errors of the project (:class:`acrc_jsb.errors.AcrcError`) are printed as one line on stderr with
 exit status 2; ``--debug`` shows the traceback instead.
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from .errors import AcrcError, ScenarioError
@@ -118,6 +119,28 @@ def cmd_bench(args):
     return 0
 
 
+def cmd_sweep(args):
+    from . import scenario, sweep
+
+    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
+                       aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")
+    speeds = sweep.parse_grid(args.speed_kmh, "--speed-kmh")
+    if args.seeds < 1:
+        raise ScenarioError(f"--seeds = {args.seeds}: at least 1")
+    if args.workers < 0:
+        raise ScenarioError(f"--workers = {args.workers}: 0 (serial, in this process) or more")
+    out = Path(args.out) if args.out else Path("runs") / f"sweep_{sc.name}"
+    t0 = time.perf_counter()
+    records = sweep.run(sc.source, out, altitudes, speeds, sc.controllers, seeds=args.seeds, workers=args.workers,
+                        scheduler=args.scheduler, resume=args.resume, force=args.force, aircraft=args.aircraft,
+                        aircraft_dir=args.aircraft_dir)
+    ok = sum(1 for r in records if r.get("status") == "ok")
+    print(f"{len(records)} cells ({ok} ok) in {time.perf_counter() - t0:.1f} s; written to {out}: sweep.csv, "
+          f"heat maps, worst.md")
+    return 0
+
+
 def cmd_trim(args):
     from .jsbsim_adapter import Simulator
 
@@ -207,6 +230,20 @@ def build_parser():
     b.add_argument("--quick", action="store_true", help="fewer repeats and sizes (a smoke test)")
     b.add_argument("--json", help="also write the results to this file")
     b.set_defaults(func=cmd_bench)
+    sw = sub.add_parser("sweep", help="fly a scenario over an altitude x speed grid on Dask")
+    sw.add_argument("--scenario", required=True)
+    sw.add_argument("--altitude-m", required=True, help="lo:hi:n, for example 200:3500:8")
+    sw.add_argument("--speed-kmh", required=True, help="lo:hi:n, for example 90:130:5")
+    sw.add_argument("--controllers")
+    sw.add_argument("--seeds", type=int, default=1, help="seeds per cell (turbulence, noise, network init)")
+    sw.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
+    sw.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
+    sw.add_argument("--out", help="output folder (default runs/sweep_<scenario>)")
+    sw.add_argument("--resume", action="store_true", help="finish an interrupted sweep in --out")
+    sw.add_argument("--force", action="store_true", help="start again in an existing --out")
+    sw.add_argument("--aircraft")
+    sw.add_argument("--aircraft-dir")
+    sw.set_defaults(func=cmd_sweep)
     t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)
     t.add_argument("--speed-kmh", type=float, required=True)

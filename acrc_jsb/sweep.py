@@ -1,0 +1,303 @@
+"""Envelope sweeps: every cell of an altitude x speed grid, per controller and seed, as a Dask task.
+
+``acrc-jsb sweep --scenario case1 --altitude-m 200:3500:8 --speed-kmh 90:130:5`` flies the scenario
+with its initial condition (and its commands' reference) moved to each grid point, everything else
+as the scenario says (design point, baseline, retrofit, disturbances, faults). Tasks run on a local
+Dask cluster of worker processes, or on an existing cluster given its scheduler address.
+
+Every finished cell is appended at once to ``DIR/cells.jsonl`` (one JSON object a line, flushed and
+synced), so an interrupted sweep resumed with ``--resume`` loses no finished cell and repeats none.
+At the end the cells become ``DIR/sweep.csv`` (one row per cell, controller and seed), heat maps
+and ``DIR/worst.md``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .errors import AcrcError, OutputError, ScenarioError
+
+METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
+               "airspeed_max_dev_kmh", "alpha_max_dev_deg")
+
+
+def parse_grid(text, field):
+    """``lo:hi:n`` -> n evenly spaced values (n = 1 gives lo)."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ScenarioError(f"{field} = {text!r}: give lo:hi:n, for example 200:3500:8") from None
+    if n < 1 or n > 200 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+        raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
+    return [round(float(v), 6) for v in np.linspace(lo, hi, n)]
+
+
+def cell_key(alt, spd, controller, seed):
+    return f"h{alt:.3f}_v{spd:.3f}_{controller}_s{seed}"
+
+
+def cells(altitudes, speeds, controllers, seeds):
+    return [dict(altitude_m=a, speed_kmh=v, controller=c, seed=s, key=cell_key(a, v, c, s))
+            for a in altitudes for v in speeds for c in controllers for s in range(seeds)]
+
+
+def _seeded(sc, seed):
+    """The scenario with every random thing shifted by the cell's seed."""
+    if seed == 0:
+        return sc
+    cond = sc.conditions
+    turb = dict(cond.turbulence, seed=int(cond.turbulence.get("seed", 0)) + seed) if cond.turbulence else None
+    noise = dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0)) + seed) if cond.sensor_noise else None
+    settings = {k: dict(v) for k, v in sc.settings.items()}
+    settings["nn"]["seed"] = int(settings["nn"].get("seed", 1)) + seed
+    return dataclasses.replace(sc, settings=settings,
+                               conditions=dataclasses.replace(cond, turbulence=turb, sensor_noise=noise))
+
+
+@lru_cache(maxsize=8)
+def _design(source, aircraft, aircraft_dir):
+    from . import runner, scenario
+
+    return runner.design_point(scenario.load(source, aircraft=aircraft, aircraft_dir=aircraft_dir))
+
+
+def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
+    """Fly one cell; return its record (never raises for a flight that cannot be flown)."""
+    from . import runner, scenario
+    from .metrics import summarize
+
+    t0 = time.perf_counter()
+    rec = {k: cell[k] for k in ("key", "altitude_m", "speed_kmh", "controller", "seed")}
+    try:
+        sc = scenario.load(source, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        ini = sc.initial
+        dh = cell["altitude_m"] - ini.altitude_m
+        sc = dataclasses.replace(
+            sc, initial=dataclasses.replace(ini, altitude_m=cell["altitude_m"], speed_kmh=cell["speed_kmh"]),
+            commands=tuple(dataclasses.replace(c, altitude_m=None if c.altitude_m is None else c.altitude_m + dh,
+                                               speed_kmh=None if c.speed_kmh is None else
+                                               c.speed_kmh * cell["speed_kmh"] / ini.speed_kmh)
+                           for c in sc.commands))
+        sc = _seeded(sc, int(cell["seed"]))
+        r = runner.fly(sc, cell["controller"], dp=_design(source, aircraft, aircraft_dir))
+        rec["status"] = r.status
+        rec["reason"] = r.reason
+        if len(r.timeseries):
+            m = summarize(r.timeseries)
+            rec.update({k: m[k] for k in METRIC_KEYS})
+    except AcrcError as exc:
+        rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
+        rec["reason"] = " ".join(str(exc).split())
+    rec["wall_s"] = round(time.perf_counter() - t0, 3)
+    return rec
+
+
+class Record:
+    """``cells.jsonl``: appended one finished cell at a time, read back on resume."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def done(self):
+        if not self.path.exists():
+            return {}
+        out = {}
+        with open(self.path, encoding="utf-8") as f:
+            for line in f:
+                line = line.strip()
+                if not line:
+                    continue
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError:
+                    continue            # a line cut short by a kill: that cell is run again
+                out[rec["key"]] = rec
+        return out
+
+    def append(self, rec):
+        with open(self.path, "a", encoding="utf-8") as f:
+            f.write(json.dumps(rec, sort_keys=True) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def _progress(done, total, t0, stream=sys.stderr):
+    el = time.perf_counter() - t0
+    rate = done / el if el > 0 else 0.0
+    left = (total - done) / rate if rate > 0 else float("nan")
+    bar = "#" * int(30 * done / max(total, 1))
+    stream.write(f"\r  [{bar:<30s}] {done}/{total} cells, {el:5.0f} s elapsed, "
+                 f"{left:5.0f} s left   " if math.isfinite(left) else f"\r  [{bar:<30s}] {done}/{total} cells")
+    stream.flush()
+
+
+def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, scheduler=None, resume=False,
+        force=False, aircraft=None, aircraft_dir=None, progress=True):
+    """Run (or resume) a sweep; return the list of records of every cell."""
+    out = Path(out_dir)
+    rec = Record(out / "cells.jsonl")
+    if out.exists() and not (resume or force):
+        raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
+                          "--force to start again (nothing was run)")
+    if out.exists() and force and not resume and rec.path.exists():
+        rec.path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    spec = {"scenario": str(source), "aircraft": aircraft, "altitudes_m": altitudes, "speeds_kmh": speeds,
+            "controllers": list(controllers), "seeds": seeds}
+    spec_path = out / "sweep.json"
+    if resume and spec_path.exists():
+        old = json.loads(spec_path.read_text())
+        if old != spec:
+            raise OutputError(f"{spec_path}: --resume: this folder holds a different sweep ({old}); "
+                              "give the same grid, or a new --out")
+    spec_path.write_text(json.dumps(spec, indent=2) + "\n")
+    todo_all = cells(altitudes, speeds, controllers, seeds)
+    done = rec.done()
+    todo = [c for c in todo_all if c["key"] not in done]
+    t0 = time.perf_counter()
+    total = len(todo_all)
+    n_done = total - len(todo)
+    if progress:
+        _progress(n_done, total, t0)
+    if todo:
+        if workers == 0 and scheduler is None:       # serial, in this process
+            for c in todo:
+                r = run_cell(source, aircraft, aircraft_dir, c)
+                rec.append(r)
+                done[r["key"]] = r
+                n_done += 1
+                if progress:
+                    _progress(n_done, total, t0)
+        else:
+            from dask.distributed import Client, LocalCluster, as_completed
+
+            cluster = None
+            if scheduler is None:
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=40)
+                client = Client(cluster)
+            else:
+                client = Client(scheduler)
+            try:
+                futures = [client.submit(run_cell, source, aircraft, aircraft_dir, c, key=c["key"], pure=False)
+                           for c in todo]
+                for fut in as_completed(futures):
+                    r = fut.result()
+                    rec.append(r)
+                    done[r["key"]] = r
+                    n_done += 1
+                    if progress:
+                        _progress(n_done, total, t0)
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    if progress:
+        sys.stderr.write("\n")
+    records = [done[c["key"]] for c in todo_all]
+    write_outputs(out, records, altitudes, speeds, controllers)
+    return records
+
+
+def write_outputs(out, records, altitudes, speeds, controllers):
+    import pandas as pd
+
+    cols = ["altitude_m", "speed_kmh", "controller", "seed", "status", *METRIC_KEYS, "reason", "wall_s"]
+    df = pd.DataFrame(records)
+    for c in cols:
+        if c not in df:
+            df[c] = np.nan
+    df = df[cols].sort_values(["altitude_m", "speed_kmh", "controller", "seed"])
+    tmp = out / ".sweep.csv.tmp"
+    df.to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, out / "sweep.csv")
+    heatmaps(out, df, altitudes, speeds, controllers)
+    (out / "worst.md").write_text(worst(df, controllers))
+    return df
+
+
+def _grid(df, altitudes, speeds, controller, key="altitude_error_rms_m"):
+    g = np.full((len(altitudes), len(speeds)), np.nan)
+    sub = df[(df.controller == controller) & (df.status == "ok")].groupby(["altitude_m", "speed_kmh"])[key].mean()
+    for (a, v), val in sub.items():
+        g[altitudes.index(a), speeds.index(v)] = val
+    return g
+
+
+def heatmaps(out, df, altitudes, speeds, controllers):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grids = {c: _grid(df, altitudes, speeds, c) for c in controllers}
+    maps = [(f"heatmap_rms_{c}", grids[c], f"{c}: altitude-error RMS [m]", "viridis") for c in controllers]
+    if "acrc" in grids:
+        for other in ("baseline", "nn"):
+            if other in grids:
+                imp = 100.0 * (grids[other] - grids["acrc"]) / grids[other]
+                maps.append((f"heatmap_acrc_vs_{other}", imp, f"ACRC improvement over {other} [% of its RMS]",
+                             "RdBu"))
+    for stem, g, title, cmap in maps:
+        fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=110)
+        kw = {}
+        if cmap == "RdBu":
+            lim = np.nanmax(np.abs(g)) if np.isfinite(g).any() else 1.0
+            kw = dict(vmin=-lim, vmax=lim)
+        im = ax.imshow(g, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest", **kw)
+        ax.set_yticks(range(len(altitudes)))
+        ax.set_yticklabels([f"{a:.0f}" for a in altitudes])
+        ax.set_xticks(range(len(speeds)))
+        ax.set_xticklabels([f"{v:.0f}" for v in speeds])
+        ax.set_xlabel("speed [km/h]")
+        ax.set_ylabel("altitude [m]")
+        ax.set_title(title)
+        for i in range(len(altitudes)):
+            for j in range(len(speeds)):
+                if np.isfinite(g[i, j]):
+                    ax.text(j, i, f"{g[i, j]:.2g}", ha="center", va="center", fontsize=7, color="k")
+                else:      # not flown to the end: untrimmable, diverged or failed
+                    ax.text(j, i, "x", ha="center", va="center", fontsize=8, color="r")
+        fig.colorbar(im, ax=ax)
+        fig.tight_layout()
+        fig.savefig(out / f"{stem}.png")
+        plt.close(fig)
+
+
+def worst(df, controllers, n=5):
+    lines = ["# Worst cells", ""]
+    bad = df[df.status != "ok"]
+    if len(bad):
+        lines += [f"{len(bad)} cells did not complete:", ""]
+        for _, r in bad.head(20).iterrows():
+            lines.append(f"- {r.altitude_m:g} m, {r.speed_kmh:g} km/h, {r.controller} seed {r.seed}: {r.status}: {r.reason}")
+        lines.append("")
+    ok = df[df.status == "ok"]
+    for c in controllers:
+        sub = ok[ok.controller == c].sort_values("altitude_error_rms_m", ascending=False).head(n)
+        lines += [f"## {c}: largest altitude-error RMS", "", "| altitude [m] | speed [km/h] | seed | RMS [m] | max [m] |",
+                  "| --- | --- | --- | --- | --- |"]
+        lines += [f"| {r.altitude_m:g} | {r.speed_kmh:g} | {r.seed} | {r.altitude_error_rms_m:.3f} | "
+                  f"{r.altitude_error_max_abs_m:.3f} |" for _, r in sub.iterrows()]
+        lines.append("")
+    if "acrc" in controllers and "baseline" in controllers:
+        p = ok.pivot_table(index=["altitude_m", "speed_kmh", "seed"], columns="controller",
+                           values="altitude_error_rms_m").dropna()
+        if len(p):
+            p["gain"] = p["baseline"] - p["acrc"]
+            lines += ["## Where ACRC helps least (baseline RMS - ACRC RMS)", "",
+                      "| altitude [m] | speed [km/h] | seed | baseline [m] | ACRC [m] |", "| --- | --- | --- | --- | --- |"]
+            for (a, v, s), r in p.sort_values("gain").head(n).iterrows():
+                lines.append(f"| {a:g} | {v:g} | {s} | {r['baseline']:.3f} | {r['acrc']:.3f} |")
+    return "\n".join(lines) + "\n"
