@@ -161,12 +161,15 @@ class ChebyshevApproximator:
         (phi from the last evaluate), with the dead-zone and the projection where they are on."""
         phi = self.basis.phi
         s = s * mask
-        ns = float(np.sqrt(s @ s))
+        ns = float(np.sqrt(s @ s)) if (self.kappa or self.deadzone) else 0.0
         if ns < self.deadzone:
             s = s * 0.0
             ns = 0.0
         leak = self.sigma + self.kappa * ns
-        self.theta += dt * (np.outer(self.gamma * phi, s) - leak * self.gamma[:, None] * self.theta)
+        if leak:
+            self.theta += dt * (np.outer(self.gamma * phi, s) - leak * self.gamma[:, None] * self.theta)
+        else:
+            self.theta += dt * np.outer(self.gamma * phi, s)
         _project(self.theta, None, self.proj)
 
 

@@ -92,11 +92,11 @@ def _element_funcs(cheb, net, compiled):
 
     def c():
         KN.chebyshev_element(x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf, s, mask,
-                             True, 0.0, 0.2, active, u, 0.01)
+                             True, 0.0, 0.2, active, u, 0.01, 1.0, 0.0, 0.0, 0.0, 0.0)
 
     def n():
         KN.network_element(x, nlo, nhi, net.a, net.V, net.W, net.xbar, net.sbar, net.dsig, net.z, net.gw, net.gv,
-                           net.kappa, s, mask, True, 0.0, 0.2, active, u, 0.01)
+                           net.kappa, s, mask, True, 0.0, 0.2, active, u, 0.01, 1.0, 0.0, 0.0, 0.0)
     return c, n
 
 

@@ -511,7 +511,8 @@ def repeat_chebyshev_element(n, xin, lo, hi, order, gamma, theta, phi, tbuf, s, 
     """n evaluations + updates in compiled code: the element's own cost, without call overhead."""
     acc = 0.0
     for _ in range(n):
-        acc += chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, True, 0.0, 0.2, active, u, dt)
+        acc += chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, True, 0.0, 0.2, active, u, dt,
+                                 1.0, 0.0, 0.0, 0.0, 0.0)
     return acc
 
 
@@ -521,5 +522,5 @@ def repeat_network_element(n, xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw,
     acc = 0.0
     for _ in range(n):
         acc += network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa, s, mask, True, 0.0, 0.2,
-                               active, u, dt)
+                               active, u, dt, 1.0, 0.0, 0.0, 0.0)
     return acc
