@@ -37,9 +37,10 @@ def cmd_run(args):
     for name in sc.controllers:
         try:
             r = runner.fly(sc, name, dp=dp)
-        except AcrcError as exc:            # one controller's failure does not stop the others
+        except Exception as exc:            # one controller's failure does not stop the others
+            why = " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}"
             r = runner.RunResult(controller=name, timeseries=runner.empty_timeseries(), status="failed",
-                                 reason=str(exc))
+                                 reason=why)
         runs.append(r)
         print(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, "
               f"{sc.duration_s:g} s simulated in {r.wall_time_s:.2f} s", file=sys.stderr)

@@ -90,3 +90,19 @@ def test_identical_inputs_give_byte_identical_outputs(tmp_path):
         outs.append(out)
     for name in ("metrics.json", "timeseries_baseline.csv", "timeseries_acrc.csv", "timeseries_nn.csv"):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+
+
+def test_a_crashing_controller_is_reported_and_the_others_still_fly(tmp_path, monkeypatch, capsys):
+    from acrc_jsb import adaptive, cli
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("simulated bug in the network element")
+    monkeypatch.setattr(adaptive.NetworkApproximator, "__init__", broken)
+    out = tmp_path / "run"
+    code = cli.main(["run", "--scenario", "case1", "--out", str(out), "--no-plots"])
+    assert code == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["controllers"]["nn"]["status"] == "failed"
+    assert "simulated bug" in doc["controllers"]["nn"]["reason"]
+    assert doc["controllers"]["baseline"]["status"] == "ok" and doc["controllers"]["acrc"]["status"] == "ok"
+    assert "failed" in capsys.readouterr().out
