@@ -69,6 +69,15 @@ def closed_loop_costs(repeats=7, long_s=20.0):
     return {k: float(np.median(v)) for k, v in samples.items()}
 
 
+def _kernel_arrays(cheb, net):
+    """The interval bounds and recurrence buffer the compiled elements take as arguments."""
+    lo = np.array([iv[0] for iv in cheb.basis.intervals])
+    hi = np.array([iv[1] for iv in cheb.basis.intervals])
+    nlo = np.array([iv[0] for iv in net.intervals])
+    nhi = np.array([iv[1] for iv in net.intervals])
+    return lo, hi, np.zeros(cheb.basis.order + 1), nlo, nhi
+
+
 def _element_funcs(cheb, net, compiled):
     x = np.array([28.0, 0.05])
     s = np.array([1e-3, -1e-4])
@@ -84,11 +93,7 @@ def _element_funcs(cheb, net, compiled):
             net.evaluate(x)
             net.update(s, 0.01, mask)
         return c, n
-    lo = np.array([iv[0] for iv in cheb.basis.intervals])
-    hi = np.array([iv[1] for iv in cheb.basis.intervals])
-    tbuf = np.zeros(cheb.basis.order + 1)
-    nlo = np.array([iv[0] for iv in net.intervals])
-    nhi = np.array([iv[1] for iv in net.intervals])
+    lo, hi, tbuf, nlo, nhi = _kernel_arrays(cheb, net)
 
     def c():
         KN.chebyshev_element(x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf, s, mask,
@@ -105,11 +110,7 @@ def _inner_funcs(cheb, net, calls):
     x = np.array([28.0, 0.05])
     s = np.array([1e-3, -1e-4])
     mask, active, u = np.ones(2), np.zeros(2), np.zeros(2)
-    lo = np.array([iv[0] for iv in cheb.basis.intervals])
-    hi = np.array([iv[1] for iv in cheb.basis.intervals])
-    tbuf = np.zeros(cheb.basis.order + 1)
-    nlo = np.array([iv[0] for iv in net.intervals])
-    nhi = np.array([iv[1] for iv in net.intervals])
+    lo, hi, tbuf, nlo, nhi = _kernel_arrays(cheb, net)
 
     def c():
         KN.repeat_chebyshev_element(calls, x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf,

@@ -230,6 +230,17 @@ def _mask(mask, freeze, de_abs, thr_abs, u0, u1, active, de_limit=1.0):
 
 
 @njit(cache=True)
+def _active_error(s, active, dz):
+    """The matched error on the active channels, its norm, and the dead-zone (zero below dz)."""
+    s0 = s[0] * active[0]
+    s1 = s[1] * active[1]
+    ns = math.sqrt(s0 * s0 + s1 * s1)
+    if ns < dz:
+        return 0.0, 0.0, 0.0
+    return s0, s1, ns
+
+
+@njit(cache=True)
 def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, freeze, de_abs, thr_abs, active, u, dt,
                       de_limit=1.0, sigma=0.0, kappa=0.0, proj=0.0, dz=0.0):
     """The Chebyshev element alone: u = -Theta^T phi(x) (Eqs. 6, 9, 12), then Theta += dt Gamma phi
@@ -254,13 +265,7 @@ def chebyshev_element(xin, lo, hi, order, gamma, theta, phi, tbuf, s, mask, free
             acc += phi[k] * theta[k, j]
         u[j] = -acc
     _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active, de_limit)
-    s0 = s[0] * active[0]
-    s1 = s[1] * active[1]
-    ns = math.sqrt(s0 * s0 + s1 * s1)
-    if ns < dz:
-        s0 = 0.0
-        s1 = 0.0
-        ns = 0.0
+    s0, s1, ns = _active_error(s, active, dz)
     leak = sigma + kappa * ns
     ss = 0.0
     for k in range(nb):
@@ -307,13 +312,7 @@ def network_element(xin, lo, hi, a_act, V, W, xbar, sbar, dsig, z, gw, gv, kappa
             acc += sbar[h] * W[h, j]
         u[j] = -acc
     _mask(mask, freeze, de_abs, thr_abs, u[0], u[1], active, de_limit)
-    s0 = s[0] * active[0]
-    s1 = s[1] * active[1]
-    ns = math.sqrt(s0 * s0 + s1 * s1)
-    if ns < dz:
-        s0 = 0.0
-        s1 = 0.0
-        ns = 0.0
+    s0, s1, ns = _active_error(s, active, dz)
     leak = kappa * ns + sigma
     # V update uses W before its own update (as the numpy reference does)
     for h in range(n2):
