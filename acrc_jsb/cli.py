@@ -57,7 +57,7 @@ def cmd_reproduce(args):
     import dataclasses
     import os
 
-    from . import claims, results, runner, scenario, timing
+    from . import claims, results, runner, scenario
     from .metrics import summarize
 
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
@@ -80,7 +80,10 @@ def cmd_reproduce(args):
             r = runner.fly(dataclasses.replace(sc, settings=st), "acrc", dp=dp)
             rms[n] = summarize(r.timeseries)["altitude_error_rms_m"]
         found.append(claims.order_claim(case, rms))
-    costs = timing.element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
+    from .bench import element_costs
+
+    raw = element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
+    costs = {"chebyshev": raw["chebyshev_numpy"], "network": raw["network_numpy"]}   # as the paper: plain code
     found.append(claims.speed_claim(costs))
     text = claims.markdown(found, "# The paper's claims, measured\n\nWritten by `acrc-jsb reproduce`; "
                                   "figures and metrics of each case in `case1/` and `case2/`.")
