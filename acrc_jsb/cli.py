@@ -163,12 +163,14 @@ def cmd_list(args):
     from . import airframe, scenario
 
     print("scenarios:")
-    for name in scenario.list_scenarios():
+    names = scenario.list_scenarios()
+    width = max(len(n) for n in names)
+    for name in names:
         try:
             desc = scenario.load(name).description
         except AcrcError as exc:
             desc = f"(invalid: {exc})"
-        print(f"  {name:12s} {desc}")
+        print(f"  {name:{width}s}  {desc}")
     print("aircraft in the repository:")
     for name in airframe.list_aircraft(repo_only=True):
         print(f"  {name}")
@@ -208,7 +210,8 @@ def cmd_design(args):
 
 
 def build_parser():
-    p = argparse.ArgumentParser(prog="acrc-jsb", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="acrc-jsb", description="Retrofit a baseline autopilot with an adaptive "
+                                "Chebyshev element (or a neural network) and fly it in JSBSim.")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="fly a scenario with one or more controllers")
