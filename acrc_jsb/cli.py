@@ -282,6 +282,11 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("acrc-jsb: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # the reader (head, less) closed the pipe: nothing more to say
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
