@@ -31,7 +31,6 @@ import math
 
 import numpy as np
 
-from . import properties as P
 from . import reference_model as RM
 from .chebyshev import SeparableBasis
 from .errors import field_error
