@@ -110,7 +110,8 @@ def case_claims(case, runs):
         late = df.time_s.to_numpy() >= df.time_s.iloc[-1] - 20
         if case == "case1":
             off = not np.any(tq)
-            out.append(Claim(case, "ACRC's elevator adaptive signal moves actively while its throttle signal stays nearly constant",
+            out.append(Claim(case, "ACRC's elevator adaptive signal moves actively while its throttle signal "
+                                   "stays nearly constant",
                              f"range of u_ad: elevator {np.ptp(el):.3f} deg, throttle {np.ptp(tq):.4f}"
                              + (" (the throttle channel is off by default, see README: undecided)" if off else ""),
                              None if off else (np.ptp(el) > 0.1 and np.ptp(tq) < 0.01)))
