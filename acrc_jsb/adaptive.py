@@ -33,7 +33,7 @@ import numpy as np
 
 from . import reference_model as RM
 from .chebyshev import SeparableBasis
-from .errors import field_error
+from .errors import field_error, unknown_key
 from .filters import FirstOrderLag
 
 CHANNELS = ("elevator", "throttle")
@@ -75,14 +75,10 @@ INPUTS = {"Vt": "airspeed_mps", "q": "q_radps", "alpha": "alpha_rad", "theta": "
 
 
 def _check(source, prefix, settings, defaults):
-    import difflib
-
     out = dict(defaults)
     for k, v in settings.items():
         if k not in defaults:
-            near = difflib.get_close_matches(k, defaults, n=1)
-            hint = f"did you mean {near[0]!r}?" if near else f"allowed: {', '.join(defaults)}"
-            raise field_error(source, prefix + k, v, f"unknown key; {hint}")
+            raise unknown_key(source, prefix + k, v, defaults)
         d = defaults[k]
         if isinstance(d, bool):
             if not isinstance(v, bool):
@@ -274,7 +270,7 @@ class Retrofit:
         self.freeze = bool(cfg["freeze_when_saturated"])
         self.inputs = [INPUTS[n] for n in cfg["inputs"]]
 
-    def reset(self, scenario, dp, initial_trim, sim, autopilot):
+    def reset(self, scenario, dp, sim):
         self.model = RM.build(dp.airframe, self.dt_s, float(self.cfg["k_obs"]))
         self.L = self.model.matched_gain()
         self.filter = FirstOrderLag(float(self.cfg["lambda"]), self.dt_s, len(RM.STATES))

@@ -24,12 +24,11 @@ Profile keys (all optional; units in the names):
 from __future__ import annotations
 
 import copy
-import difflib
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import AircraftError, field_error
+from .errors import AircraftError, did_you_mean, field_error, unknown_key
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 REPO_AIRCRAFT = REPO_ROOT / "aircraft"
@@ -103,9 +102,7 @@ def _merge(base, over, source, prefix=""):
     out = copy.deepcopy(base)
     for key, val in over.items():
         if key not in base:
-            near = difflib.get_close_matches(key, base, n=1)
-            hint = f"did you mean {near[0]!r}?" if near else f"allowed: {', '.join(base)}"
-            raise field_error(source, prefix + key, val, f"unknown profile key; {hint}", AircraftError)
+            raise unknown_key(source, prefix + key, val, base, what="unknown profile key", cls=AircraftError)
         if isinstance(base[key], dict) and key not in ("set", "gains", "acrc", "nn"):
             if not isinstance(val, dict):
                 raise field_error(source, prefix + key, val, "must be a table", AircraftError)
@@ -164,8 +161,7 @@ def find(name, aircraft_dir=None):
             return Airframe(name=name, source=source, root=root, aircraft_dir=folder, xml_path=xml,
                             profile=profile, profile_source=psrc)
     known = sorted(list_aircraft(aircraft_dir))
-    near = difflib.get_close_matches(name, known, n=1)
-    hint = f"did you mean {near[0]!r}? " if near else ""
+    hint = did_you_mean(name, known)
     raise AircraftError(f"{searched[0]}: aircraft = {name!r}: not found in {', '.join(searched)}; {hint}"
                         f"the repository has: {', '.join(list_aircraft(None, repo_only=True)) or 'none'}")
 

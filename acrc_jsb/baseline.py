@@ -57,15 +57,13 @@ class BaselineGains:
     speed_integral_limit_norm: float = 0.5
 
     def with_overrides(self, overrides, source="gains"):
-        from .errors import field_error
+        from .errors import did_you_mean, field_error
 
         names = {f.name for f in fields(self)}
         for key, val in overrides.items():
             if key not in names:
-                import difflib
-
-                near = difflib.get_close_matches(key, names, n=1)
-                hint = f" (did you mean {near[0]!r}?)" if near else ""
+                near = did_you_mean(key, sorted(names)).strip()
+                hint = f" ({near})" if near else ""
                 raise field_error(source, key, val, f"unknown baseline gain{hint}")
             if isinstance(getattr(self, key), bool) != isinstance(val, bool) or not isinstance(val, (int, float)):
                 raise field_error(source, key, val, f"must be a {type(getattr(self, key)).__name__}")

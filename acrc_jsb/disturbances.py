@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import properties as P
-from .errors import AircraftError, field_error
+from .errors import AircraftError, field_error, unknown_key
 from .units import M_PER_FT
 
 _NUM = (int, float)
@@ -62,15 +62,11 @@ IN_PER_M = 1.0 / 0.0254
 
 
 def _check(source, prefix, table, schema, required=()):
-    import difflib
-
     if not isinstance(table, dict):
         raise field_error(source, prefix.rstrip("."), table, "must be a table")
     for k, v in table.items():
         if k not in schema:
-            near = difflib.get_close_matches(k, schema, n=1)
-            hint = f"did you mean {near[0]!r}?" if near else f"allowed: {', '.join(schema)}"
-            raise field_error(source, prefix + k, v, f"unknown key; {hint}")
+            raise unknown_key(source, prefix + k, v, schema)
         rng = schema[k]
         if rng is None and k != "direction":
             if not isinstance(v, dict):

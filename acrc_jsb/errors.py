@@ -32,3 +32,17 @@ class OutputError(AcrcError):
 def field_error(source, field, value, allowed, cls=ScenarioError):
     """Build the project's one-line message: ``source: field = value: allowed``."""
     return cls(f"{source}: {field} = {value!r}: {allowed}")
+
+
+def did_you_mean(name, known):
+    """``"did you mean 'x'? "`` for the nearest of ``known``, or ``""`` when none is near."""
+    import difflib
+
+    near = difflib.get_close_matches(str(name), list(known), n=1)
+    return f"did you mean {near[0]!r}? " if near else ""
+
+
+def unknown_key(source, field, value, known, what="unknown key", allowed="allowed", cls=ScenarioError):
+    """The error for a key that is not in ``known``: the nearest key, or the list of them."""
+    hint = did_you_mean(field.rsplit(".", 1)[-1], known).strip() or f"{allowed}: {', '.join(known)}"
+    return field_error(source, field, value, f"{what}; {hint}", cls)

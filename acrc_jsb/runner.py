@@ -330,7 +330,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
     cols = BASE_COLUMNS + (tuple(adaptive.columns) if adaptive is not None else ())
     log = np.full((n_steps + 1, len(cols)), np.nan)
     if adaptive is not None:
-        adaptive.reset(scenario, dp, tp, sim, autopilot)
+        adaptive.reset(scenario, dp, sim)
     from . import disturbances as DS
 
     cond = scenario.conditions or DS.Conditions()

@@ -6,13 +6,12 @@ problem is reported as ``file: field = value: what is allowed`` (:class:`Scenari
 """
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import AcrcError, ScenarioError, field_error
+from .errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 CONTROLLERS = ("baseline", "acrc", "nn")
@@ -103,9 +102,7 @@ def check_table(source, prefix, table, schema):
         raise field_error(source, prefix.rstrip("."), table, "must be a table")
     for key, val in table.items():
         if key not in schema:
-            near = difflib.get_close_matches(key, schema, n=1)
-            hint = f"did you mean {near[0]!r}?" if near else f"allowed keys: {', '.join(schema)}"
-            raise field_error(source, prefix + key, val, f"unknown key; {hint}")
+            raise unknown_key(source, prefix + key, val, schema, allowed="allowed keys")
         typ, lo, hi, _ = schema[key]
         if typ is _NUM:
             if isinstance(val, bool) or not isinstance(val, _NUM):
@@ -134,8 +131,7 @@ def resolve(name_or_path):
     cand = SCENARIO_DIR / f"{name_or_path}.toml"
     if not cand.is_file():
         known = list_scenarios()
-        near = difflib.get_close_matches(str(name_or_path), known, n=1)
-        hint = f"did you mean {near[0]!r}? " if near else ""
+        hint = did_you_mean(name_or_path, known)
         raise ScenarioError(f"{SCENARIO_DIR}: scenario = {str(name_or_path)!r}: no such scenario; "
                             f"{hint}allowed: {', '.join(known)} or a path to a .toml file")
     return cand
@@ -254,8 +250,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         raise field_error(source, src_field, run, f"name at least one of {', '.join(CONTROLLERS)}")
     for c in run:
         if c not in CONTROLLERS:
-            near = difflib.get_close_matches(str(c), CONTROLLERS, n=1)
-            hint = f"did you mean {near[0]!r}? " if near else ""
+            hint = did_you_mean(c, CONTROLLERS)
             raise field_error(source, src_field, c, f"unknown controller; {hint}allowed: {', '.join(CONTROLLERS)}")
     if len(set(run)) != len(run):
         raise field_error(source, src_field, run, "names a controller twice")
