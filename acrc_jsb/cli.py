@@ -21,8 +21,9 @@ def _controllers(text):
 
 
 def cmd_run(args):
-    from . import results, runner, scenario
-    from .jsbsim_adapter import Simulator
+    from .outputs import results
+    from .studies import runner, scenario
+    from .sim.jsbsim_adapter import Simulator
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
@@ -57,8 +58,9 @@ def cmd_reproduce(args):
     import dataclasses
     import os
 
-    from . import claims, results, runner, scenario
-    from .metrics import summarize
+    from .studies import claims, runner, scenario
+    from .outputs import results
+    from .outputs.metrics import summarize
 
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
     for case in ("case1", "case2"):
@@ -80,7 +82,7 @@ def cmd_reproduce(args):
             r = runner.fly(dataclasses.replace(sc, settings=st), "acrc", dp=dp)
             rms[n] = summarize(r.timeseries)["altitude_error_rms_m"]
         found.append(claims.order_claim(case, rms))
-    from .bench import element_costs
+    from .studies.bench import element_costs
 
     raw = element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
     costs = {"chebyshev": raw["chebyshev_numpy"], "network": raw["network_numpy"]}   # as the paper: plain code
@@ -96,7 +98,7 @@ def cmd_reproduce(args):
 
 
 def cmd_regression(args):
-    from . import regression
+    from .studies import regression
 
     failed = False
     for case in regression.CASES:
@@ -113,7 +115,7 @@ def cmd_regression(args):
 
 
 def cmd_bench(args):
-    from . import bench
+    from .studies import bench
 
     doc = bench.run(quick=args.quick)
     print(bench.table(doc))
@@ -124,7 +126,7 @@ def cmd_bench(args):
 
 
 def cmd_sweep(args):
-    from . import scenario, sweep
+    from .studies import scenario, sweep
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
@@ -146,7 +148,7 @@ def cmd_sweep(args):
 
 
 def cmd_trim(args):
-    from .jsbsim_adapter import Simulator
+    from .sim.jsbsim_adapter import Simulator
 
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
@@ -160,7 +162,8 @@ def cmd_trim(args):
 
 
 def cmd_list(args):
-    from . import airframe, scenario
+    from .sim import airframe
+    from .studies import scenario
 
     print("scenarios:")
     names = scenario.list_scenarios()
@@ -182,7 +185,8 @@ def cmd_list(args):
 
 
 def cmd_design(args):
-    from . import design, runner, scenario
+    from .control import design
+    from .studies import runner, scenario
 
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     dp = runner.design_point(sc)

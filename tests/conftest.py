@@ -9,13 +9,13 @@ RIG_DIR = TESTS / "data" / "aircraft"
 
 @pytest.fixture(scope="session")
 def nominal_scenario():
-    from acrc_jsb import scenario
+    from acrc_jsb.studies import scenario
 
     return scenario.load("nominal")
 
 
 @pytest.fixture(scope="session")
 def design(nominal_scenario):
-    from acrc_jsb import runner
+    from acrc_jsb.studies import runner
 
     return runner.design_point(nominal_scenario)

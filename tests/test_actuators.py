@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from acrc_jsb import properties as P
-from acrc_jsb.jsbsim_adapter import Simulator
+from acrc_jsb.sim import properties as P
+from acrc_jsb.sim.jsbsim_adapter import Simulator
 
 from .conftest import RIG_DIR
 

@@ -3,8 +3,10 @@ and the retrofit flown on the paper's cases."""
 import numpy as np
 import pytest
 
-from acrc_jsb import adaptive as AD
-from acrc_jsb import metrics, reference_model, runner, scenario
+from acrc_jsb.control import adaptive as AD
+from acrc_jsb.outputs import metrics
+from acrc_jsb.control import reference_model
+from acrc_jsb.studies import runner, scenario
 
 
 def fly_scalar_plant(sign, duration_s, a=-1.0, b=2.0, d=0.7, dt=0.001):

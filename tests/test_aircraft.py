@@ -5,9 +5,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from acrc_jsb import design as D
+from acrc_jsb.control import design as D
 from acrc_jsb.errors import AircraftError, TrimError
-from acrc_jsb.jsbsim_adapter import AIRCRAFT_DIR, Simulator
+from acrc_jsb.sim.jsbsim_adapter import AIRCRAFT_DIR, Simulator
 
 XML = AIRCRAFT_DIR / "bwb_uav" / "bwb_uav.xml"
 
@@ -82,7 +82,7 @@ def test_unknown_aircraft_names_the_folder_and_the_choices():
 
 
 def test_unknown_property_is_an_error_not_a_new_property():
-    from acrc_jsb.properties import Prop
+    from acrc_jsb.sim.properties import Prop
 
     sim = Simulator()
     with pytest.raises(AircraftError, match="fcs/elevatr-cmd-norm"):

@@ -1,11 +1,13 @@
 """Other airframes: stock JSBSim aircraft of different layouts flown with their profiles and an
-automatically designed baseline (acrc_jsb.design.auto_gains)."""
+automatically designed baseline (acrc_jsb.control.design.auto_gains)."""
 import numpy as np
 import pytest
 
-from acrc_jsb import airframe, metrics, runner, scenario
+from acrc_jsb.sim import airframe
+from acrc_jsb.outputs import metrics
+from acrc_jsb.studies import runner, scenario
 from acrc_jsb.errors import AircraftError, ScenarioError
-from acrc_jsb.jsbsim_adapter import Simulator
+from acrc_jsb.sim.jsbsim_adapter import Simulator
 
 STOCK = ["c172x", "J3Cub"]      # tricycle / tailwheel, both high-wing singles with piston engines
 

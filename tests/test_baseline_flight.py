@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from acrc_jsb import metrics, runner, scenario
+from acrc_jsb.outputs import metrics
+from acrc_jsb.studies import runner, scenario
 
 
 @pytest.fixture(scope="module")

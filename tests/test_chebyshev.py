@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from numpy.polynomial import chebyshev as C
 
-from acrc_jsb.chebyshev import SeparableBasis, chebyshev_t, from_unit_interval, nodes, to_unit_interval
-from acrc_jsb.filters import FirstOrderLag, zoh
+from acrc_jsb.control.chebyshev import SeparableBasis, chebyshev_t, from_unit_interval, nodes, to_unit_interval
+from acrc_jsb.control.filters import FirstOrderLag, zoh
 
 
 @pytest.mark.parametrize("t", np.linspace(-1, 1, 17))

@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pandas as pd
 
-from acrc_jsb import claims
+from acrc_jsb.studies import claims
 
 
 def series(err_peak, dv, alpha_dev, el_dev, u_el=None, u_thr=None, tau=10.0):

@@ -41,7 +41,7 @@ def test_run_writes_the_contract(case2_out):
 
 
 def test_metrics_match_the_written_timeseries(case2_out):
-    from acrc_jsb.metrics import summarize
+    from acrc_jsb.outputs.metrics import summarize
 
     out, _ = case2_out
     doc = json.loads((out / "metrics.json").read_text())

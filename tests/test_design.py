@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.signal import StateSpace, lsim
 
-from acrc_jsb import design as D
-from acrc_jsb.baseline import BaselineGains
+from acrc_jsb.control import design as D
+from acrc_jsb.control.baseline import BaselineGains
 
 
 def test_nominal_closed_loop_is_stable(design):

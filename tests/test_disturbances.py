@@ -4,8 +4,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from acrc_jsb import adaptive as AD
-from acrc_jsb import metrics, runner, scenario
+from acrc_jsb.control import adaptive as AD
+from acrc_jsb.outputs import metrics
+from acrc_jsb.studies import runner, scenario
 from acrc_jsb.errors import AircraftError, ScenarioError
 
 SCENARIOS = ["turbulence", "wind", "gust", "sensor_noise", "fault_elevator_effectiveness", "fault_elevator_stuck",

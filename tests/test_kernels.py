@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from acrc_jsb import kernels, runner, scenario
+from acrc_jsb.control import kernels
+from acrc_jsb.studies import runner, scenario
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed (pip install -e '.[fast]')")
 

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from acrc_jsb import metrics
+from acrc_jsb.outputs import metrics
 
 
 def test_altitude_metrics_on_a_known_signal():

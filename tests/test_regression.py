@@ -4,7 +4,7 @@ Regenerate on purpose with `acrc-jsb regression --update`, and say why in the co
 """
 import pytest
 
-from acrc_jsb import regression
+from acrc_jsb.studies import regression
 
 
 @pytest.mark.slow

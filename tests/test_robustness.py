@@ -6,9 +6,10 @@ import sys
 import numpy as np
 import pytest
 
-from acrc_jsb import results, runner, scenario
+from acrc_jsb.outputs import results
+from acrc_jsb.studies import runner, scenario
 from acrc_jsb.errors import OutputError
-from acrc_jsb.jsbsim_adapter import Simulator
+from acrc_jsb.sim.jsbsim_adapter import Simulator
 
 
 def cli(*args):
@@ -93,7 +94,8 @@ def test_identical_inputs_give_byte_identical_outputs(tmp_path):
 
 
 def test_a_crashing_controller_is_reported_and_the_others_still_fly(tmp_path, monkeypatch, capsys):
-    from acrc_jsb import adaptive, cli
+    from acrc_jsb.control import adaptive
+    from acrc_jsb import cli
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("simulated bug in the network element")

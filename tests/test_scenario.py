@@ -1,7 +1,7 @@
 """Scenario loading and validation: each problem is one line naming file, field, value, allowed."""
 import pytest
 
-from acrc_jsb import scenario
+from acrc_jsb.studies import scenario
 from acrc_jsb.errors import ScenarioError
 
 BASE = {"duration_s": 10.0, "design_point": {"altitude_m": 200.0, "speed_kmh": 120.0},

@@ -9,7 +9,7 @@ import time
 import pandas as pd
 import pytest
 
-from acrc_jsb import scenario, sweep
+from acrc_jsb.studies import scenario, sweep
 from acrc_jsb.errors import OutputError, ScenarioError
 
 ALT = [600.0, 1400.0]

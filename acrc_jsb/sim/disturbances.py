@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import properties as P
-from .errors import AircraftError, field_error, unknown_key
-from .units import M_PER_FT
+from ..errors import AircraftError, field_error, unknown_key
+from ..units import M_PER_FT
 
 _NUM = (int, float)
 TURBULENCE = {"severity": (1, 7), "windspeed_20ft_mps": (0.0, 50.0), "seed": (0, 2**31 - 1)}

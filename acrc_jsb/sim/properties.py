@@ -5,7 +5,7 @@ when writing. Nothing outside :mod:`acrc_jsb.jsbsim_adapter` names a JSBSim prop
 """
 from dataclasses import dataclass
 
-from .units import M_PER_FT, RAD_PER_DEG, W_PER_HP
+from ..units import M_PER_FT, RAD_PER_DEG, W_PER_HP
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,10 @@ import json
 import os
 from pathlib import Path
 
-from . import results, runner, scenario
+from ..outputs import results
+from . import runner, scenario
 
-REFERENCE_DIR = Path(__file__).resolve().parent.parent / "tests" / "reference"
+REFERENCE_DIR = Path(__file__).resolve().parents[2] / "tests" / "reference"
 CASES = ("case1", "case2")
 KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m")
 REL_TOL = 0.02       # 2 % of the reference ...

@@ -16,14 +16,14 @@ Loops (all SI inside; commands normalised as JSBSim's ``fcs/*-cmd-norm``, 1 = 30
 
 ``thr0, theta0, de0, da0, dr0`` are the trim at the design point, never the trim of the condition
 being flown (the paper's cases: the autopilot knows only its nominal design). The gains and how
-they were chosen are in :mod:`acrc_jsb.design` and the README.
+they were chosen are in :mod:`acrc_jsb.control.design` and the README.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
 
-from .units import wrap_deg
+from ..units import wrap_deg
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class BaselineGains:
     """Gains in SI per normalised command (elevator, aileron, rudder: 1 = the profile's full scale).
 
     The defaults are the hand design for the paper's UAV at 200 m / 120 km/h. Signs follow the laws
-    in the module docstring; an automatic design for another airframe (``acrc_jsb.design.auto_gains``)
+    in the module docstring; an automatic design for another airframe (``acrc_jsb.control.design.auto_gains``)
     may make a gain negative where that airframe's control convention is the opposite.
     """
 
@@ -57,7 +57,7 @@ class BaselineGains:
     speed_integral_limit_norm: float = 0.5
 
     def with_overrides(self, overrides, source="gains"):
-        from .errors import did_you_mean, field_error
+        from ..errors import did_you_mean, field_error
 
         names = {f.name for f in fields(self)}
         for key, val in overrides.items():

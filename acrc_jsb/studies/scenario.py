@@ -11,9 +11,9 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
+from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 CONTROLLERS = ("baseline", "acrc", "nn")
 
 
@@ -210,7 +210,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise field_error(source, "rates.control_hz", control_hz,
                           f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
-    from . import airframe as AF
+    from ..sim import airframe as AF
 
     ac_name = aircraft if aircraft is not None else str(doc.get("aircraft", "bwb_uav"))
     ac_dir = aircraft_dir if aircraft_dir is not None else doc.get("aircraft_dir")
@@ -258,17 +258,17 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for k in ("acrc", "nn"):     # the airframe's defaults first, the scenario's settings over them
         settings[k] = {**af.profile["retrofit"].get(k, {}), **settings[k]}
     check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
-    from .baseline import BaselineGains
+    from ..control.baseline import BaselineGains
 
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
-    from .adaptive import chebyshev_settings, network_settings
+    from ..control.adaptive import chebyshev_settings, network_settings
 
     chebyshev_settings(source, settings["acrc"])
     network_settings(source, settings["nn"])
     for c in ("acrc", "nn"):     # the approximators' input intervals default to the airframe's
         if "intervals" not in settings[c] and settings[c].get("inputs", ["Vt", "q"]) == ["Vt", "q"]:
             settings[c]["intervals"] = default_intervals(af.profile, design)
-    from .disturbances import parse as parse_conditions
+    from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
     for k, f in enumerate(conditions.faults):

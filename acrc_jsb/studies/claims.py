@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import summarize
+from ..outputs.metrics import summarize
 
 NAMES = {"baseline": "baseline", "acrc": "ACRC", "nn": "network"}
 TIE = 0.01            # a lead of less than 1 % is a tie, not a win

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import AcrcError, OutputError, ScenarioError
+from ..errors import AcrcError, OutputError, ScenarioError
 
 METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
                "airspeed_max_dev_kmh", "alpha_max_dev_deg")
@@ -75,7 +75,7 @@ def _design(source, aircraft, aircraft_dir):
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     """Fly one cell; return its record (never raises for a flight that cannot be flown)."""
     from . import runner, scenario
-    from .metrics import summarize
+    from ..outputs.metrics import summarize
 
     t0 = time.perf_counter()
     rec = {k: cell[k] for k in ("key", "altitude_m", "speed_kmh", "controller", "seed")}

@@ -1,6 +1,6 @@
 """Side-by-side timing: interleaved repeats and medians, so that ratios hold on a noisy machine.
 
-Used by the benchmarks (:mod:`acrc_jsb.bench`), and through them by ``acrc-jsb reproduce`` for the
+Used by the benchmarks (:mod:`acrc_jsb.studies.bench`), and through them by ``acrc-jsb reproduce`` for the
 paper's computation claim (its Table 2 times the function approximation modules alone).
 """
 from __future__ import annotations

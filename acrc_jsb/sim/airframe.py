@@ -16,7 +16,7 @@ Profile keys (all optional; units in the names):
     [design_point] altitude_m, speed_kmh: where the baseline is designed
     [envelope]    altitude_m = [lo, hi], speed_kmh = [lo, hi], alpha_deg = [lo, hi]
     [chebyshev]   vt_mps = [lo, hi], q_radps = [lo, hi]: the approximator's input intervals
-    [baseline]    design = "auto" (from the linearization, acrc_jsb.design.auto_gains) or "fixed"
+    [baseline]    design = "auto" (from the linearization, acrc_jsb.control.design.auto_gains) or "fixed"
                   (the hand design in acrc_jsb.baseline); [baseline.gains] overrides either
     [retrofit]    [retrofit.acrc] and [retrofit.nn]: this airframe's defaults for the adaptive
                   elements (the scenario's [controllers.acrc] / [controllers.nn] still win)
@@ -28,9 +28,9 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import AircraftError, did_you_mean, field_error, unknown_key
+from ..errors import AircraftError, did_you_mean, field_error, unknown_key
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+REPO_ROOT = Path(__file__).resolve().parents[2]
 REPO_AIRCRAFT = REPO_ROOT / "aircraft"
 REPO_SYSTEMS = REPO_ROOT / "systems"
 

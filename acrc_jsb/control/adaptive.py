@@ -33,7 +33,7 @@ import numpy as np
 
 from . import reference_model as RM
 from .chebyshev import SeparableBasis
-from .errors import field_error, unknown_key
+from ..errors import field_error, unknown_key
 from .filters import FirstOrderLag
 
 CHANNELS = ("elevator", "throttle")

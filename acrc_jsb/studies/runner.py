@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from . import properties as P
-from .baseline import BaselineAutopilot, BaselineGains, BaselineOutput, DesignTrim, Measurements
-from .design import LinearAirframe, airframe_model
-from .jsbsim_adapter import Simulator, TrimPoint
-from .units import DEG_PER_RAD, KMH_PER_MPS, MPS_PER_KMH
+from ..sim import properties as P
+from ..control.baseline import BaselineAutopilot, BaselineGains, BaselineOutput, DesignTrim, Measurements
+from ..control.design import LinearAirframe, airframe_model
+from ..sim.jsbsim_adapter import Simulator, TrimPoint
+from ..units import DEG_PER_RAD, KMH_PER_MPS, MPS_PER_KMH
 
 BASE_COLUMNS = (
     "time_s", "altitude_m", "altitude_cmd_m", "altitude_error_m", "airspeed_kmh", "airspeed_cmd_kmh",
@@ -94,7 +94,7 @@ def baseline_gains(scenario, dp: DesignPoint):
     prof = scenario.profile.get("baseline", {"design": "fixed", "gains": {}})
     gains = BaselineGains()
     if prof["design"] == "auto":
-        from .design import auto_gains
+        from ..control.design import auto_gains
 
         gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
     gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile: baseline.gains")
@@ -248,7 +248,7 @@ def _loop_compiled(scenario, sim, autopilot, sched, adaptive, log, n_steps, time
     Per step, Python only reads the 18 JSBSim nodes (in JSBSim's units), calls the kernel once,
     writes the four commands when the controller ran, and steps JSBSim.
     """
-    from . import kernels as KN
+    from ..control import kernels as KN
 
     reads = [sim.node(p).get_double_value for p in sim.state_props]
     to_si = np.array([p.to_si for p in sim.state_props])
@@ -312,8 +312,8 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
     (:mod:`acrc_jsb.kernels`) or the Python reference; by default the compiled one where numba is
     installed. Both give the same timeseries.
     """
-    from . import adaptive as AD
-    from . import kernels as KN
+    from ..control import adaptive as AD
+    from ..control import kernels as KN
 
     wall0 = time.perf_counter()
     if dp is None:
@@ -331,7 +331,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, compiled
     log = np.full((n_steps + 1, len(cols)), np.nan)
     if adaptive is not None:
         adaptive.reset(scenario, dp, sim)
-    from . import disturbances as DS
+    from ..sim import disturbances as DS
 
     cond = scenario.conditions or DS.Conditions()
     DS.start(sim, cond)

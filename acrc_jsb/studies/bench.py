@@ -25,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import adaptive as AD
-from . import kernels as KN
-from . import results, runner, scenario
-from .jsbsim_adapter import Simulator
-from .metrics import summarize
+from ..control import adaptive as AD
+from ..control import kernels as KN
+from ..outputs import results
+from . import runner, scenario
+from ..sim.jsbsim_adapter import Simulator
+from ..outputs.metrics import summarize
 from .timing import interleaved
 
 
@@ -190,7 +191,7 @@ def whole_run(plots=True):
         results.write_run(out, sc, runs, plots=False)
         t2 = time.perf_counter()
         if plots:
-            from . import plotting
+            from ..outputs import plotting
 
             plotting.save_all({r.controller: r.timeseries for r in runs}, out, sc.name)
         t3 = time.perf_counter()

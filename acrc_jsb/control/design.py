@@ -238,7 +238,7 @@ def auto_gains(air: LinearAirframe, speed_mps, base: BaselineGains | None = None
     """
     import dataclasses
 
-    from .units import STANDARD_GRAVITY_MPS2
+    from ..units import STANDARD_GRAVITY_MPS2
 
     base = base or BaselineGains()
     A, B = air.A, air.B

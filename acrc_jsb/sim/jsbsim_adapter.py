@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import properties as P
-from .errors import AircraftError, SimulationError, TrimError
-from .units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
+from ..errors import AircraftError, SimulationError, TrimError
+from ..units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
 from . import airframe as AF
-from .units import RAD_PER_DEG
+from ..units import RAD_PER_DEG
 
 REPO_ROOT = AF.REPO_ROOT
 AIRCRAFT_DIR = AF.REPO_AIRCRAFT

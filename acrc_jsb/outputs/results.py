@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 from . import plotting
-from .errors import OutputError
+from ..errors import OutputError
 from .metrics import summarize
 
 

@@ -1,0 +1,1 @@
+"""The plant: the JSBSim adapter, the property catalogue, airframes and profiles, disturbances and faults."""

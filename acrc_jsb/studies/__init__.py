@@ -1,0 +1,1 @@
+"""What is flown and how: scenarios, the runner, sweeps, claims, regression, benchmarks."""
