@@ -85,7 +85,8 @@ def cmd_reproduce(args):
     from .studies.bench import element_costs
 
     raw = element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
-    costs = {"chebyshev": raw["chebyshev_numpy"], "network": raw["network_numpy"]}   # as the paper: plain code
+    tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone
+    costs = {"chebyshev": raw[f"chebyshev_{tag}"], "network": raw[f"network_{tag}"]}
     found.append(claims.speed_claim(costs))
     text = claims.markdown(found, "# The paper's claims, measured\n\nWritten by `acrc-jsb reproduce`; "
                                   "figures and metrics of each case in `case1/` and `case2/`.")

@@ -3,17 +3,16 @@ and the retrofit flown on the paper's cases."""
 import numpy as np
 import pytest
 
-from acrc_jsb.control import adaptive as AD
-from acrc_jsb.outputs import metrics
 from acrc_jsb.control import reference_model
+from acrc_jsb.control.element import make
+from acrc_jsb.outputs import metrics
 from acrc_jsb.studies import runner, scenario
 
 
 def fly_scalar_plant(sign, duration_s, a=-1.0, b=2.0, d=0.7, dt=0.001):
     """x_dot = a x + b (u + d), d unknown; model x_L_dot = a x_L; e = x - x_L; s = e / b (the matched
     part for a scalar plant); law Theta_dot = sign gamma phi s with u_ad = -Theta^T phi."""
-    cfg = AD.chebyshev_settings("test", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 3, "gamma": [20.0, 20.0]})
-    approx = AD.ChebyshevApproximator(cfg)
+    approx = make("acrc", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 3, "gamma": [20.0, 20.0]})
     x = xl = 0.0
     for _ in range(int(duration_s / dt)):
         u_ad = approx.evaluate(np.array([0.0, 0.0]))[0]
@@ -35,8 +34,7 @@ def test_the_papers_sign_diverges_on_the_same_plant():
 
 
 def test_network_weight_law_uses_the_true_gradient():
-    cfg = AD.network_settings("test", {"hidden": 4, "v_init_std": 0.5, "seed": 3})
-    net = AD.NetworkApproximator(cfg)
+    net = make("nn", {"hidden": 4, "v_init_std": 0.5, "seed": 3})
     net.W[:] = np.random.default_rng(0).normal(size=net.W.shape)
     x = np.array([30.0, 0.2])
     s = np.array([0.3, -0.2])
@@ -60,7 +58,8 @@ def test_network_weight_law_uses_the_true_gradient():
     assert np.allclose(analytic, num, rtol=1e-5, atol=1e-8)
     # and the law applies exactly that (kappa = 0, gains 1, no linearisation term at z = 0 is not
     # assumed: the W step subtracts sigma_bar' V^T x_bar as the Calise form does)
-    net.kappa, net.gv, net.gw = 0.0, 1.0, 0.0
+    r = net.record[0]
+    r.kappa, r.gamma_v, r.gamma_w = 0.0, 1.0, 0.0
     objective()
     V0 = net.V.copy()
     net.update(s, 1.0, np.ones(2))
@@ -73,14 +72,15 @@ def test_pseudo_inverse_of_the_real_b(design):
     assert np.allclose(model.b_pinv @ b, np.eye(2), atol=1e-9)      # b has full column rank
     L = model.matched_gain()
     assert np.allclose(L @ b, np.eye(2), atol=1e-9)                  # the matched projection keeps b
-    assert np.max(np.linalg.eigvals(model.A - model.k_obs * np.eye(7)).real) < 0   # Assumption 2
+    n = len(model.states)
+    assert np.max(np.linalg.eigvals(model.A - model.k_obs * np.eye(n)).real) < 0   # Assumption 2
 
 
 def test_unknown_acrc_key_is_rejected():
     from acrc_jsb.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"controllers.acrc.gama = 3: unknown key; did you mean 'gamma'"):
-        AD.chebyshev_settings("case.toml", {"gama": 3})
+        make("acrc", {"gama": 3}, source="case.toml")
 
 
 @pytest.mark.slow

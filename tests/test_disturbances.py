@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from acrc_jsb.control import adaptive as AD
+from acrc_jsb.control.element import make
 from acrc_jsb.outputs import metrics
 from acrc_jsb.studies import runner, scenario
 from acrc_jsb.errors import AircraftError, ScenarioError
@@ -97,8 +97,7 @@ def test_bad_disturbance_and_fault_documents(doc, message):
 
 
 def cheb(**kw):
-    cfg = AD.chebyshev_settings("t", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 2, **kw})
-    a = AD.ChebyshevApproximator(cfg)
+    a = make("acrc", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]], "order": 2, **kw})
     a.evaluate(np.array([0.3, -0.2]))
     return a
 
@@ -136,12 +135,11 @@ def test_dead_zone_stops_adaptation_on_small_errors():
 
 
 def test_network_robust_options():
-    cfg = AD.network_settings("t", {"sigma": 1.0, "kappa": 0.0, "projection_max_norm": 0.4})
-    n = AD.NetworkApproximator(cfg)
+    n = make("nn", {"sigma": 1.0, "kappa": 0.0, "projection_max_norm": 0.4})
     n.forward(np.array([30.0, 0.0]))
     v0 = n.V.copy()
     n.update(np.zeros(2), 0.01, np.ones(2))
-    assert np.allclose(n.V, v0 * (1 - 0.01 * n.gv * 1.0))
+    assert np.allclose(n.V, v0 * (1 - 0.01 * n.record[0].gamma_v * 1.0))
     for _ in range(300):
         n.forward(np.array([30.0, 0.0]))
         n.update(np.array([1.0, -1.0]), 0.05, np.ones(2))

@@ -40,23 +40,24 @@ def test_the_envelope_reason_names_the_quantity():
     assert env.reason(1.0, 100.0, 30.0, 0.0) == ""
 
 
-@pytest.mark.parametrize("compiled", [False, True])
-def test_an_interrupted_flight_keeps_what_it_flew(design, monkeypatch, compiled):
+def test_an_interrupted_flight_keeps_what_it_flew(design, monkeypatch):
     sc = scenario.load("case1")
-    calls = {"n": 0}
-    real = Simulator.step
+    real = Simulator.reader
 
-    def step(self):
-        calls["n"] += 1
-        if calls["n"] == 1000:
-            raise KeyboardInterrupt
-        real(self)
-    monkeypatch.setattr(Simulator, "step", step)
-    r = runner.fly(sc, "acrc", dp=design, compiled=compiled)
-    assert r.status == "interrupted" and "interrupted by the user" in r.reason
-    n_trim = calls["n"] - 999           # steps taken by the trims before the flight
-    assert len(r.timeseries) > 500 and np.isfinite(r.timeseries.altitude_m).all()
-    assert n_trim > 0
+    def reader(self):
+        read = real(self)
+        calls = {"n": 0}
+
+        def interrupted_at_the_800th_step():
+            calls["n"] += 1
+            if calls["n"] == 801:          # the first read sets the step up, then one per step
+                raise KeyboardInterrupt
+            return read()
+        return interrupted_at_the_800th_step
+    monkeypatch.setattr(Simulator, "reader", reader)
+    r = runner.fly(sc, "acrc", dp=design)
+    assert r.status == "interrupted" and "interrupted by the user at t = 7.99 s" in r.reason
+    assert len(r.timeseries) == 799 and np.isfinite(r.timeseries.altitude_m).all()
 
 
 def test_partial_results_are_marked_and_never_replace_a_finished_run(design, tmp_path):
@@ -94,12 +95,12 @@ def test_identical_inputs_give_byte_identical_outputs(tmp_path):
 
 
 def test_a_crashing_controller_is_reported_and_the_others_still_fly(tmp_path, monkeypatch, capsys):
-    from acrc_jsb.control import adaptive
     from acrc_jsb import cli
+    from acrc_jsb.control import network
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("simulated bug in the network element")
-    monkeypatch.setattr(adaptive.NetworkApproximator, "__init__", broken)
+    monkeypatch.setattr(network.NetworkElement, "__init__", broken)
     out = tmp_path / "run"
     code = cli.main(["run", "--scenario", "case1", "--out", str(out), "--no-plots"])
     assert code == 0

@@ -17,13 +17,20 @@ Loops (all SI inside; commands normalised as JSBSim's ``fcs/*-cmd-norm``, 1 = 30
 ``thr0, theta0, de0, da0, dr0`` are the trim at the design point, never the trim of the condition
 being flown (the paper's cases: the autopilot knows only its nominal design). The gains and how
 they were chosen are in :mod:`acrc_jsb.control.design` and the README.
+
+The law is written once, :func:`autopilot_law`, on an ``AUTOPILOT`` record (gains, trim, state
+and outputs by name); the compiled control step (:mod:`acrc_jsb.control.step`) and
+:class:`BaselineAutopilot` both call it.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 
-from ..units import wrap_deg
+import numpy as np
+
+from .jit import arg, njit, records
+from .signals import COMMAND, MEAS
 
 
 @dataclass(frozen=True)
@@ -89,96 +96,107 @@ class DesignTrim:
         return cls(tp.theta_rad, tp.elevator_norm, tp.aileron_norm, tp.rudder_norm, tp.throttle_norm)
 
 
-@dataclass
-class Measurements:
-    """What the autopilot measures, SI."""
 
-    altitude_m: float = 0.0
-    climb_rate_mps: float = 0.0
-    airspeed_mps: float = 0.0
-    theta_rad: float = 0.0
-    q_radps: float = 0.0
-    phi_rad: float = 0.0
-    p_radps: float = 0.0
-    psi_rad: float = 0.0
-    r_radps: float = 0.0
-    alpha_rad: float = 0.0
+GAIN_FIELDS = tuple(f.name for f in fields(BaselineGains))
+TRIM_FIELDS = ("theta0_rad", "elevator0_norm", "aileron0_norm", "rudder0_norm", "throttle0_norm")
+STATE_FIELDS = ("int_h_m_s", "int_v_m", "h_ref_m", "r_lowpass_radps", "initialised")
+OUTPUT_FIELDS = ("throttle_norm", "elevator_norm", "aileron_norm", "rudder_norm", "theta_cmd_rad", "phi_cmd_rad")
+# gains (booleans as 1.0 / 0.0), the design trim, the step, the autopilot's own states, its outputs
+AUTOPILOT = np.dtype([(n, np.float64) for n in GAIN_FIELDS + TRIM_FIELDS + ("dt_s",) + STATE_FIELDS + OUTPUT_FIELDS])
 
 
-@dataclass
-class BaselineState:
-    """The autopilot's own states: two integrators and the washout filter."""
-
-    int_h_m_s: float = 0.0
-    int_v_m: float = 0.0
-    h_ref_m: float = 0.0
-    r_lowpass_radps: float = 0.0
-    initialised: bool = False
-
-
-@dataclass
-class BaselineOutput:
-    throttle_norm: float = 0.0
-    elevator_norm: float = 0.0
-    aileron_norm: float = 0.0
-    rudder_norm: float = 0.0
-    theta_cmd_rad: float = 0.0
-    phi_cmd_rad: float = 0.0
-
-
+@njit
 def _clip(x, lo, hi):
     return lo if x < lo else hi if x > hi else x
 
 
-@dataclass
-class BaselineAutopilot:
-    """Fixed-gain classical autopilot; :meth:`step` is called once per control period."""
+@njit
+def autopilot_law(ap_rec, m_rec, cmd_rec):
+    """One control period of the baseline (the laws of the module docstring), outputs in ``ap``.
 
-    gains: BaselineGains
-    trim: DesignTrim
-    dt_s: float
-    state: BaselineState = field(default_factory=BaselineState)
+    ``ap_rec``: AUTOPILOT record (gains, trim, state, outputs); ``m_rec``: what it measures (MEAS);
+    ``cmd_rec``: the altitude, airspeed and heading commands (COMMAND).
+    """
+    ap = ap_rec[0]
+    m = m_rec[0]
+    cmd = cmd_rec[0]
+    dt = ap.dt_s
+    if ap.initialised == 0.0:
+        ap.r_lowpass_radps = m.r_radps
+        ap.h_ref_m = cmd.altitude_m
+        ap.initialised = 1.0
+    # speed -> throttle (PI), the integrator clamped so that its contribution stays bounded
+    e_v = cmd.airspeed_mps - m.airspeed_mps
+    thr = ap.throttle0_norm + ap.k_v_per_mps * e_v
+    if ap.speed_integrator != 0.0:
+        lim = ap.speed_integral_limit_norm / ap.ki_v_per_m if ap.ki_v_per_m > 0 else 0.0
+        ap.int_v_m = _clip(ap.int_v_m + e_v * dt, -lim, lim)
+        thr += ap.ki_v_per_m * ap.int_v_m
+    # altitude -> pitch attitude (PI on the prefiltered command, climb-rate damping)
+    ap.h_ref_m += dt / (ap.altitude_cmd_tau_s + dt) * (cmd.altitude_m - ap.h_ref_m)
+    e_h = ap.h_ref_m - m.altitude_m
+    d_theta = ap.k_h_rad_per_m * e_h - ap.k_hdot_rad_per_mps * m.climb_rate_mps
+    if ap.altitude_integrator != 0.0:
+        lim = ap.altitude_integral_limit_rad / ap.ki_h_rad_per_m_s if ap.ki_h_rad_per_m_s > 0 else 0.0
+        ap.int_h_m_s = _clip(ap.int_h_m_s + e_h * dt, -lim, lim)
+        d_theta += ap.ki_h_rad_per_m_s * ap.int_h_m_s
+    d_theta = _clip(d_theta, -ap.theta_cmd_limit_rad, ap.theta_cmd_limit_rad)
+    theta_cmd = ap.theta0_rad + d_theta
+    # pitch attitude -> elevator, pitch-rate damping (positive elevator is nose down)
+    de = ap.elevator0_norm - ap.k_theta * (theta_cmd - m.theta_rad) + ap.k_q_s * m.q_radps
+    # heading -> bank -> aileron, the heading error wrapped to [-180, 180) deg
+    e_psi = math.radians((math.degrees(cmd.heading_rad - m.psi_rad) + 180.0) % 360.0 - 180.0)
+    phi_cmd = _clip(ap.k_psi * e_psi, -ap.phi_cmd_limit_rad, ap.phi_cmd_limit_rad)
+    da = ap.aileron0_norm + ap.k_phi * (phi_cmd - m.phi_rad) - ap.k_p_s * m.p_radps
+    # yaw damper on washed-out yaw rate: r_w = r - lowpass(r)
+    ap.r_lowpass_radps += dt / (ap.washout_tau_s + dt) * (m.r_radps - ap.r_lowpass_radps)
+    dr = ap.rudder0_norm + ap.k_r_s * (m.r_radps - ap.r_lowpass_radps)
+    ap.throttle_norm = thr
+    ap.elevator_norm = de
+    ap.aileron_norm = da
+    ap.rudder_norm = dr
+    ap.theta_cmd_rad = theta_cmd
+    ap.phi_cmd_rad = phi_cmd
+
+
+def pack(gains: BaselineGains, trim: DesignTrim, dt_s, out=None):
+    """Fill an AUTOPILOT record (a fresh one, or ``out``) with the gains and trim; states zeroed."""
+    rec = records(AUTOPILOT) if out is None else out
+    r = rec[0]
+    for name in GAIN_FIELDS:
+        setattr(r, name, float(getattr(gains, name)))
+    for name, value in zip(TRIM_FIELDS, (trim.theta_rad, trim.elevator_norm, trim.aileron_norm, trim.rudder_norm,
+                                         trim.throttle_norm)):
+        setattr(r, name, value)
+    r.dt_s = dt_s
+    for name in STATE_FIELDS + OUTPUT_FIELDS:
+        setattr(r, name, 0.0)
+    return rec
+
+
+class BaselineAutopilot:
+    """The fixed-gain classical autopilot as an object: gains, trim and its AUTOPILOT record.
+
+    :meth:`step` runs :func:`autopilot_law` once from Python (the runner's compiled step calls the
+    same law on its own copy of the record).
+    """
+
+    def __init__(self, gains: BaselineGains, trim: DesignTrim, dt_s):
+        self.gains, self.trim, self.dt_s = gains, trim, float(dt_s)
+        self.record = pack(gains, trim, self.dt_s)
+        self._m = records(MEAS)
+        self._cmd = records(COMMAND)
 
     def reset(self):
-        self.state = BaselineState()
+        pack(self.gains, self.trim, self.dt_s, self.record)
 
-    def step(self, m: Measurements, h_cmd_m, v_cmd_mps, psi_cmd_rad, out: BaselineOutput):
-        g, t, s, dt = self.gains, self.trim, self.state, self.dt_s
-        if not s.initialised:
-            s.r_lowpass_radps = m.r_radps
-            s.h_ref_m = h_cmd_m
-            s.initialised = True
-        # speed -> throttle (PI)
-        e_v = v_cmd_mps - m.airspeed_mps
-        if g.speed_integrator:
-            lim = g.speed_integral_limit_norm / g.ki_v_per_m if g.ki_v_per_m > 0 else 0.0
-            s.int_v_m = _clip(s.int_v_m + e_v * dt, -lim, lim)
-        thr = t.throttle_norm + g.k_v_per_mps * e_v + (g.ki_v_per_m * s.int_v_m if g.speed_integrator else 0.0)
-        # altitude -> pitch attitude (PI + climb-rate damping)
-        s.h_ref_m += dt / (g.altitude_cmd_tau_s + dt) * (h_cmd_m - s.h_ref_m)
-        e_h = s.h_ref_m - m.altitude_m
-        if g.altitude_integrator:
-            lim = g.altitude_integral_limit_rad / g.ki_h_rad_per_m_s if g.ki_h_rad_per_m_s > 0 else 0.0
-            s.int_h_m_s = _clip(s.int_h_m_s + e_h * dt, -lim, lim)
-        d_theta = g.k_h_rad_per_m * e_h - g.k_hdot_rad_per_mps * m.climb_rate_mps
-        if g.altitude_integrator:
-            d_theta += g.ki_h_rad_per_m_s * s.int_h_m_s
-        d_theta = _clip(d_theta, -g.theta_cmd_limit_rad, g.theta_cmd_limit_rad)
-        theta_cmd = t.theta_rad + d_theta
-        # pitch attitude -> elevator, pitch-rate damping
-        de = t.elevator_norm - g.k_theta * (theta_cmd - m.theta_rad) + g.k_q_s * m.q_radps
-        # heading -> bank -> aileron
-        e_psi = math.radians(wrap_deg(math.degrees(psi_cmd_rad - m.psi_rad)))
-        phi_cmd = _clip(g.k_psi * e_psi, -g.phi_cmd_limit_rad, g.phi_cmd_limit_rad)
-        da = t.aileron_norm + g.k_phi * (phi_cmd - m.phi_rad) - g.k_p_s * m.p_radps
-        # yaw damper on washed-out yaw rate: r_w = r - lowpass(r)
-        a = dt / (g.washout_tau_s + dt)
-        s.r_lowpass_radps += a * (m.r_radps - s.r_lowpass_radps)
-        dr = t.rudder_norm + g.k_r_s * (m.r_radps - s.r_lowpass_radps)
-        out.throttle_norm = thr
-        out.elevator_norm = de
-        out.aileron_norm = da
-        out.rudder_norm = dr
-        out.theta_cmd_rad = theta_cmd
-        out.phi_cmd_rad = phi_cmd
-        return out
+    def step(self, measurements, altitude_cmd_m, airspeed_cmd_mps, heading_cmd_rad):
+        """One control period from a mapping of measurements (MEAS names, SI); returns the outputs."""
+        m = self._m[0]
+        for name in MEAS.names:
+            setattr(m, name, float(measurements.get(name, 0.0)))
+        c = self._cmd[0]
+        c.altitude_m, c.airspeed_mps, c.heading_rad = altitude_cmd_m, airspeed_cmd_mps, heading_cmd_rad
+        autopilot_law(arg(self.record), arg(self._m), arg(self._cmd))
+        r = self.record[0]
+        return {name: float(getattr(r, name)) for name in OUTPUT_FIELDS}

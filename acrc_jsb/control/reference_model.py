@@ -50,6 +50,7 @@ class ErrorModel:
     Bd: np.ndarray         # discrete [B, k I]
     P: np.ndarray          # (A - kI)^T P + P (A - kI) = -Q
     dt_s: float
+    states: tuple = STATES
 
     def matched_gain(self):
         """L = (b^T P b)^-1 b^T P: the control-space (matched) part of a state error."""
@@ -59,6 +60,13 @@ class ErrorModel:
     @property
     def b_pinv(self):
         return np.linalg.pinv(self.b)
+
+
+def trim_state(states, trim):
+    """The design trim of each model state (the point the deviations are taken about)."""
+    values = {"Vt_mps": trim.airspeed_mps, "alpha_rad": trim.alpha_rad, "theta_rad": trim.theta_rad, "q_radps": 0.0,
+              "h_m": 0.0, "rpm": trim.engine_rpm, "de_norm": trim.elevator_norm, "thr_norm": trim.throttle_norm}
+    return np.array([values[s] for s in states])
 
 
 def build(airframe: D.LinearAirframe, dt_s, k_obs=0.1):

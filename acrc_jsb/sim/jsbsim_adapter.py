@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import properties as P
+from ..control.signals import MEASUREMENTS
 from ..errors import AircraftError, SimulationError, TrimError
 from ..units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
@@ -144,9 +145,10 @@ class Simulator:
                          "rudder": P.Prop(cmds["rudder"], "norm", "norm", 1.0, "rudder command")}
         for prop in list(self.positions.values()) + self.throttle_cmds + list(self.commands.values()):
             self.node(prop)                # every profile property must exist: fail now, clearly
-        # the measurement vector, in the order of properties.STATE, with this airframe's positions
-        self.state_props = P.STATE[:12] + tuple(self.positions[k] for k in (
-            "throttle", "elevator_left", "elevator_right", "aileron_left", "aileron_right", "rudder"))
+        # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
+        # this airframe's surface positions
+        self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]
+                              for name in MEASUREMENTS)
 
     # --- properties ---------------------------------------------------------------------------
     def node(self, prop: P.Prop):
@@ -186,6 +188,36 @@ class Simulator:
             return set_
         return lambda v: set_(v * k)
 
+    def reader(self):
+        """A function returning every measured property (JSBSim's units) as one tuple.
+
+        The tuple is built by an explicit display of the node getters, generated once: measured
+        here it costs 1.2 us for 18 properties, against 2.9 us for a comprehension over them.
+        """
+        getters = {f"g{i}": self.node(p).get_double_value for i, p in enumerate(self.measured)}
+        src = "def read():\n    return (" + ", ".join(f"{g}()" for g in getters) + ",)\n"
+        exec(src, getters)      # noqa: S102 - generated from our own names only
+        return getters["read"]
+
+    def to_si(self):
+        """The factor of each measured property from JSBSim's unit to SI."""
+        return np.array([p.to_si for p in self.measured])
+
+    def command_writer(self):
+        """``write(throttle, elevator, aileron, rudder)``: the four normalised commands."""
+        thr = self.throttle_setter()
+        de, da, dr = (self.node(self.commands[c]).set_double_value for c in ("elevator", "aileron", "rudder"))
+
+        def write(t, e, a, r):
+            thr(t)
+            de(e)
+            da(a)
+            dr(r)
+        return write
+
+    def raise_stopped(self):
+        raise SimulationError(f"{self.xml_path}: JSBSim stopped at t = {self.time_s:.3f} s")
+
     # --- running ------------------------------------------------------------------------------
     def run_ic(self):
         try:
@@ -198,7 +230,7 @@ class Simulator:
 
     def step(self):
         if not self.fdm.run():
-            raise SimulationError(f"{self.xml_path}: JSBSim stopped at t = {self.time_s:.3f} s")
+            self.raise_stopped()
 
     @property
     def time_s(self):

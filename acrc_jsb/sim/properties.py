@@ -65,8 +65,17 @@ IC_HEADING = _p("ic/psi-true-deg", "deg", "rad", RAD_PER_DEG, "initial heading")
 IC_TERRAIN = _p("ic/terrain-elevation-ft", "ft", "m", M_PER_FT, "terrain elevation")
 ENGINE_SET_RUNNING = _p("propulsion/set-running", "flag", "flag", 1.0, "-1 starts every engine")
 
-STATE = (ALTITUDE, AIRSPEED, CLIMB_RATE, ALPHA, BETA, P_RATE, Q_RATE, R_RATE, PHI, THETA, PSI,
-         ENGINE_RPM, THROTTLE_POS, ELEVATOR_LEFT_POS, ELEVATOR_RIGHT_POS, AILERON_LEFT_POS,
-         AILERON_RIGHT_POS, RUDDER_POS)
+# what the controllers measure (acrc_jsb.control.signals.MEASUREMENTS); the surface and throttle
+# positions are the profile's (acrc_jsb.sim.airframe), these are the paper's UAV's
+MEASURED = {
+    "altitude_m": ALTITUDE, "airspeed_mps": AIRSPEED, "climb_rate_mps": CLIMB_RATE, "alpha_rad": ALPHA,
+    "beta_rad": BETA, "p_radps": P_RATE, "q_radps": Q_RATE, "r_radps": R_RATE, "phi_rad": PHI, "theta_rad": THETA,
+    "psi_rad": PSI, "engine_rpm": ENGINE_RPM, "throttle_pos_norm": THROTTLE_POS,
+    "elevator_left_rad": ELEVATOR_LEFT_POS, "elevator_right_rad": ELEVATOR_RIGHT_POS,
+    "aileron_left_rad": AILERON_LEFT_POS, "aileron_right_rad": AILERON_RIGHT_POS, "rudder_rad": RUDDER_POS}
+# the profile's [surfaces] key of each position measurement
+POSITION_KEYS = {"throttle_pos_norm": "throttle", "elevator_left_rad": "elevator_left",
+                 "elevator_right_rad": "elevator_right", "aileron_left_rad": "aileron_left",
+                 "aileron_right_rad": "aileron_right", "rudder_rad": "rudder"}
 CONTROLS = (THROTTLE_CMD, ELEVATOR_CMD, AILERON_CMD, RUDDER_CMD)
 TRIMS = (PITCH_TRIM_CMD, ROLL_TRIM_CMD, YAW_TRIM_CMD)

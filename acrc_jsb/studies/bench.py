@@ -3,8 +3,8 @@
 1. a raw JSBSim ``run()`` step of the UAV, no Python work around it;
 2. a closed-loop step with the baseline alone, with baseline + ACRC and with baseline + network
    (everything a run does per step, logging included);
-3. each adaptive element alone, one evaluation plus one update, at its default size, compiled
-   (numba) and numpy;
+3. each adaptive element alone, one evaluation plus one update, at its default size, called
+   through its methods from Python and inside a compiled loop;
 4. cost against size, Chebyshev order 1-10 and network hidden size 5-40, with each size's case-1
    and case-2 altitude-error RMS;
 5. a whole ``acrc-jsb run --scenario case2``, split into simulation, writing and plotting;
@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..control import adaptive as AD
-from ..control import kernels as KN
+from ..control.acrc import acrc_evaluate, acrc_update
+from ..control.jit import COMPILED, MODE, njit
+from ..control.network import nn_evaluate, nn_update
 from ..outputs import results
 from . import runner, scenario
 from ..sim.jsbsim_adapter import Simulator
@@ -70,84 +71,66 @@ def closed_loop_costs(repeats=7, long_s=20.0):
     return {k: float(np.median(v)) for k, v in samples.items()}
 
 
-def _kernel_arrays(cheb, net):
-    """The interval bounds and recurrence buffer the compiled elements take as arguments."""
-    lo = np.array([iv[0] for iv in cheb.basis.intervals])
-    hi = np.array([iv[1] for iv in cheb.basis.intervals])
-    nlo = np.array([iv[0] for iv in net.intervals])
-    nhi = np.array([iv[1] for iv in net.intervals])
-    return lo, hi, np.zeros(cheb.basis.order + 1), nlo, nhi
+def make_elements(order=None, hidden=None):
+    """The two elements at their defaults (or the given size), on the paper's inputs."""
+    from ..control.element import make
+
+    return (make("acrc", {} if order is None else {"order": order}, source="bench"),
+            make("nn", {} if hidden is None else {"hidden": hidden}, source="bench"))
 
 
-def _element_funcs(cheb, net, compiled):
-    x = np.array([28.0, 0.05])
-    s = np.array([1e-3, -1e-4])
-    mask = np.ones(2)
-    active = np.zeros(2)
-    u = np.zeros(2)
-    if not compiled:
-        def c():
-            cheb.evaluate(x)
-            cheb.update(s, 0.01, mask)
-
-        def n():
-            net.evaluate(x)
-            net.update(s, 0.01, mask)
-        return c, n
-    lo, hi, tbuf, nlo, nhi = _kernel_arrays(cheb, net)
-
-    def c():
-        KN.chebyshev_element(x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf, s, mask,
-                             True, 0.0, 0.2, active, u, 0.01, 1.0, 0.0, 0.0, 0.0, 0.0)
-
-    def n():
-        KN.network_element(x, nlo, nhi, net.a, net.V, net.W, net.xbar, net.sbar, net.dsig, net.z, net.gw, net.gv,
-                           net.kappa, s, mask, True, 0.0, 0.2, active, u, 0.01, 1.0, 0.0, 0.0, 0.0)
-    return c, n
+@njit
+def repeat_acrc(n, el, x, s, active, u, dt):
+    """n evaluations + updates of the Chebyshev element in compiled code, without call overhead."""
+    acc = 0.0
+    for _ in range(n):
+        acrc_evaluate(el, x, u)
+        acc += acrc_update(el, s, active, dt)
+    return acc
 
 
-def _inner_funcs(cheb, net, calls):
-    """Element costs inside compiled code: one call runs ``calls`` evaluations + updates."""
-    x = np.array([28.0, 0.05])
-    s = np.array([1e-3, -1e-4])
-    mask, active, u = np.ones(2), np.zeros(2), np.zeros(2)
-    lo, hi, tbuf, nlo, nhi = _kernel_arrays(cheb, net)
-
-    def c():
-        KN.repeat_chebyshev_element(calls, x, lo, hi, cheb.basis.order, cheb.gamma, cheb.theta, cheb.basis.phi, tbuf,
-                                    s, mask, active, u, 0.01)
-
-    def n():
-        KN.repeat_network_element(calls, x, nlo, nhi, net.a, net.V, net.W, net.xbar, net.sbar, net.dsig, net.z,
-                                  net.gw, net.gv, net.kappa, s, mask, active, u, 0.01)
-    return c, n
+@njit
+def repeat_nn(n, el, x, s, active, u, dt):
+    """n evaluations + updates of the network element in compiled code."""
+    acc = 0.0
+    for _ in range(n):
+        nn_evaluate(el, x, u)
+        acc += nn_update(el, s, active, dt)
+    return acc
 
 
 def element_costs(calls=2000, repeats=15, order=None, hidden=None):
-    """Seconds per evaluate+update: {'chebyshev', 'network'} x {'numpy', 'compiled', 'inner'}.
+    """Seconds per evaluate + update: ``chebyshev_called`` and ``network_called`` through the
+    elements' methods from Python (what a Python harness pays per call), and, where compiled,
+    ``chebyshev_inner`` and ``network_inner`` inside a compiled loop (the element's own cost, as
+    a flight computer running compiled code would pay it, and as the paper's Simulink profiler
+    timed its modules)."""
+    x = np.array([28.0, 0.05])
+    s = np.array([1e-3, -1e-4])
+    active = np.ones(2)
+    cheb, net = make_elements(order, hidden)
 
-    ``numpy`` and ``compiled`` are called once per evaluation from Python, so they include the
-    call overhead a Python harness pays; ``inner`` runs the evaluations in a compiled loop, the
-    element's own cost, as a flight computer running compiled code would pay it (and as the
-    paper's Simulink profiler timed its modules).
-    """
-    cc = {} if order is None else {"order": order}
-    nc = {} if hidden is None else {"hidden": hidden}
-    funcs = {}
-    for compiled in ((False, True) if KN.AVAILABLE else (False,)):
-        cheb = AD.ChebyshevApproximator(AD.chebyshev_settings("bench", cc))
-        net = AD.NetworkApproximator(AD.network_settings("bench", nc))
-        c, n = _element_funcs(cheb, net, compiled)
-        tag = "compiled" if compiled else "numpy"
-        funcs[f"chebyshev_{tag}"] = c
-        funcs[f"network_{tag}"] = n
-    out = interleaved(funcs, calls=calls, repeats=repeats)
-    if KN.AVAILABLE:
-        inner = 200
-        cheb = AD.ChebyshevApproximator(AD.chebyshev_settings("bench", cc))
-        net = AD.NetworkApproximator(AD.network_settings("bench", nc))
-        c, n = _inner_funcs(cheb, net, inner)
-        t = interleaved({"chebyshev_inner": c, "network_inner": n}, calls=max(1, calls // inner), repeats=repeats)
+    def c():
+        cheb.evaluate(x)
+        cheb.update(s, 0.01, active)
+
+    def n():
+        net.evaluate(x)
+        net.update(s, 0.01, active)
+    out = {f"{k}_called": v for k, v in interleaved({"chebyshev": c, "network": n}, calls=calls,
+                                                    repeats=repeats).items()}
+    if COMPILED:
+        inner = 5000            # one sample: 5000 evaluations + updates, about 1 ms
+        cheb, net = make_elements(order, hidden)
+        u = np.zeros(2)
+        ca, na = np.asarray(cheb.record), np.asarray(net.record)
+
+        def ci():
+            repeat_acrc(inner, ca, x, s, active, u, 0.01)
+
+        def ni():
+            repeat_nn(inner, na, x, s, active, u, 0.01)
+        t = interleaved({"chebyshev_inner": ci, "network_inner": ni}, calls=1, repeats=max(25, repeats * 2))
         out.update({k: v / inner for k, v in t.items()})
     return out
 
@@ -166,7 +149,7 @@ def size_sweep(orders, hiddens, calls, repeats):
             out[c] = summarize(r.timeseries)["altitude_error_rms_m"]
         return out
 
-    tag = "inner" if KN.AVAILABLE else "numpy"
+    tag = "inner" if COMPILED else "called"
     for n in orders:
         cost = element_costs(calls, repeats, order=n)
         r = rms("acrc", "order", n)
@@ -234,23 +217,19 @@ def run(quick=False):
     sweep = size_sweep((1, 5, 10) if quick else range(1, 11), (5, 40) if quick else (5, 10, 20, 40), calls, reps)
     whole = whole_run()
     par = sweep_throughput(quick)
-    tag = "inner" if KN.AVAILABLE else "numpy"
+    tag = "inner" if COMPILED else "called"
     ratios = {
         "closed_loop_baseline_over_raw": loop["baseline"] / loop["raw"],
         "closed_loop_acrc_over_raw": loop["acrc"] / loop["raw"],
         "closed_loop_nn_over_raw": loop["nn"] / loop["raw"],
         "nn_element_over_chebyshev_element": elements[f"network_{tag}"] / elements[f"chebyshev_{tag}"],
-        "nn_element_over_chebyshev_element_numpy": elements["network_numpy"] / elements["chebyshev_numpy"],
+        "nn_element_over_chebyshev_element_called_from_python": elements["network_called"] / elements["chebyshev_called"],
         "sweep_parallel_efficiency_2_workers": par["parallel_efficiency"],
     }
-    if KN.AVAILABLE:
-        ratios["nn_element_over_chebyshev_element_called_from_python"] = (
-            elements["network_compiled"] / elements["chebyshev_compiled"])
-        ratios["chebyshev_numpy_over_compiled_inner"] = elements["chebyshev_numpy"] / elements["chebyshev_inner"]
     return {
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
                     "processor": platform.processor() or platform.machine(),
-                    "kernels": "numba" if KN.AVAILABLE else "numpy", "cores": os.cpu_count(), "quick": quick},
+                    "kernels": MODE, "cores": os.cpu_count(), "quick": quick},
         "closed_loop_step_us": {k: v * 1e6 for k, v in loop.items()},
         "element_us": {k: v * 1e6 for k, v in elements.items()},
         "size_sweep": sweep,

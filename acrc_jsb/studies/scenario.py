@@ -261,13 +261,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     from ..control.baseline import BaselineGains
 
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
-    from ..control.adaptive import chebyshev_settings, network_settings
+    from ..control import element as EL
 
-    chebyshev_settings(source, settings["acrc"])
-    network_settings(source, settings["nn"])
-    for c in ("acrc", "nn"):     # the approximators' input intervals default to the airframe's
-        if "intervals" not in settings[c] and settings[c].get("inputs", ["Vt", "q"]) == ["Vt", "q"]:
-            settings[c]["intervals"] = default_intervals(af.profile, design)
+    for c in ("acrc", "nn"):     # every element table is checked, flown or not
+        EL.settings(EL.element_class(c), source, f"controllers.{c}.", settings[c], af.profile, design.speed_kmh)
     from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))

@@ -1,0 +1,160 @@
+"""The adaptive-element interface: what the built-in ``acrc`` and ``nn`` elements, and any element
+brought from outside the package, implement.
+
+The retrofit's error machinery (:mod:`acrc_jsb.control.retrofit`) runs the linear model of Eq. 13
+beside the plant, filters the error (Eqs. 14-16) and projects it onto the controls; an element
+only maps its inputs to increments and adapts on that projected error. Each control step the
+harness calls, in this order:
+
+1. ``u = element.evaluate(x)``: ``x`` the element's inputs (SI, in the order of the ``inputs``
+   setting, e.g. airspeed [m/s] and pitch rate [rad/s]); returns the increments ``u`` in control
+   units, ``[elevator (normalised, 1 = full scale), throttle (0-1)]``, before the channel mask.
+   The paper's element is ``u_ad = -b+ f_hat(x)`` (Eq. 3) with ``f_hat`` its approximator.
+2. the harness decides which channels may adapt: ``active[j]`` is 1 where channel ``j`` is
+   enabled (``channels``) and, with ``freeze_when_saturated``, its total command is inside its
+   limits; 0 otherwise.
+3. ``element.update(s, dt, active)``: ``s`` the matched filtered error in the same control units,
+   ``dt`` the control period [s]; adapt on the active channels only.
+
+and for the logs ``element.n_params`` and ``element.param_norm()``. An element declares its own
+settings in ``SETTINGS`` (a dict of :mod:`acrc_jsb.schema` fields, validated like the built-in ones,
+given under ``[controllers.NAME]`` of a scenario) and in ``LEARNING_RATES`` the settings that
+``acrc-jsb margins`` multiplies. An element without a compiled kernel runs on the
+interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays compiled,
+the element is called from Python.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..schema import Boolean, ListOf, Number, Table, Text, interval
+
+CHANNELS = ("elevator", "throttle")
+# element inputs: setting name -> what is measured (acrc_jsb.control.signals.MEASUREMENTS)
+INPUTS = {"Vt": "airspeed_mps", "q": "q_radps", "alpha": "alpha_rad", "theta": "theta_rad"}
+# compiled-kernel capacities (fixed-size memory of the compiled step, like a flight program's)
+MAX_INPUTS = 4
+# kernel kinds: no retrofit, the two built-in compiled elements, an element called from Python
+KIND_NONE, KIND_ACRC, KIND_NN, KIND_PYTHON = 0, 1, 2, 3
+
+RETROFIT_SETTINGS = {
+    "inputs": ListOf(default=["Vt", "q"], item=Text(choices=tuple(INPUTS)), min_len=1, max_len=MAX_INPUTS,
+                     unique=True, doc="what the element approximates on (the paper: Vt and q)"),
+    "intervals": ListOf(item=interval(None), min_len=1, max_len=MAX_INPUTS, unit="SI of each input",
+                        doc="each input's [low, high], mapped to [-1, 1] (Eq. 9) and clamped; default: the "
+                            "airframe profile's (Vt 0.6-1.4 x the design speed, q +-0.6 rad/s)"),
+    "lambda": Number(10.0, lo=0.0, above=True, hi=1000.0, unit="rad/s",
+                     doc="the error filter W(s) = lambda/(s + lambda), Eqs. 15-16 (the paper: 10)"),
+    "error_signal": Text("error", choices=("error", "error_rate"),
+                         doc="what W(s) filters: the error x_T - x_L (the project's reading) or its rate, "
+                             "y_T dot - y_L dot (Eq. 15 as printed)"),
+    "channels": ListOf(default=["elevator"], item=Text(choices=CHANNELS), min_len=1, max_len=2, unique=True,
+                       doc="the commands the increment is added to"),
+    "freeze_when_saturated": Boolean(True, doc="no adaptation on a channel while its total command is at a stop"),
+    "k_obs": Number(0.1, lo=0.0, above=True, hi=100.0, unit="rad/s",
+                    doc="output injection k (x_T - x_L) of the series-parallel linear model"),
+    "delay_s": Number(0.0, lo=0.0, hi=0.5, unit="s",
+                      doc="a pure delay on the adaptive increment (what acrc-jsb margins searches)"),
+}
+
+
+class AdaptiveElement:
+    """Base class of an adaptive element (see the module docstring for the protocol).
+
+    Subclasses set ``SETTINGS`` (their own keys; the retrofit's keys above are shared by all and
+    handed over as ``retrofit``), ``LEARNING_RATES`` and, for a compiled kernel, ``KIND``.
+    """
+
+    SETTINGS: dict = {}
+    LEARNING_RATES: tuple = ()
+    KIND = KIND_PYTHON
+    description = ""
+
+    def __init__(self, settings: dict, retrofit: dict):
+        self.settings = settings
+        self.retrofit = retrofit
+        self.u = np.zeros(2)
+
+    @classmethod
+    def check_settings(cls, source, prefix, settings, retrofit):
+        """Cross-field checks beyond the declared ranges (raise the project's one-line error)."""
+
+    @property
+    def n_params(self) -> int:
+        raise NotImplementedError
+
+    def evaluate(self, x) -> np.ndarray:
+        raise NotImplementedError
+
+    def update(self, s, dt, active) -> None:
+        raise NotImplementedError
+
+    def param_norm(self) -> float:
+        raise NotImplementedError
+
+
+def schema_for(element_cls):
+    """The whole ``[controllers.NAME]`` table of an element: the retrofit's keys and its own."""
+    return Table(fields={**RETROFIT_SETTINGS, **element_cls.SETTINGS})
+
+
+# the built-in elements, by the controller name a scenario or the command line uses
+BUILTIN = {"acrc": ("acrc_jsb.control.acrc", "ChebyshevElement"),
+           "nn": ("acrc_jsb.control.network", "NetworkElement")}
+
+
+def element_class(name):
+    """The element class a controller name stands for (``acrc``, ``nn``)."""
+    import importlib
+
+    module, cls = BUILTIN[name]
+    return getattr(importlib.import_module(module), cls)
+
+
+def default_interval(input_name, profile, design_speed_kmh):
+    """An input's interval where a scenario gives none: the airframe profile's."""
+    import math
+
+    cheb = profile["chebyshev"]
+    if input_name == "Vt":
+        vt = cheb["vt_mps"]
+        if vt is None:
+            v = design_speed_kmh / 3.6
+            vt = [0.6 * v, 1.4 * v]
+        return [float(vt[0]), float(vt[1])]
+    if input_name == "q":
+        return [float(x) for x in cheb["q_radps"]]
+    if input_name == "alpha":
+        return [math.radians(x) for x in profile["envelope"]["alpha_deg"]]
+    return [-0.5, 0.5]                   # theta, rad
+
+
+def settings(cls, source, prefix, table, profile, design_speed_kmh):
+    """Validate a ``[controllers.NAME]`` table for element ``cls``; return (own, retrofit) settings.
+
+    Intervals left out default to the airframe profile's, one per input.
+    """
+    from ..errors import field_error
+
+    full = schema_for(cls).validate(source, prefix, table)
+    retro = {k: full[k] for k in RETROFIT_SETTINGS if k in full}
+    own = {k: full[k] for k in cls.SETTINGS}
+    if "intervals" not in retro:
+        retro["intervals"] = [default_interval(n, profile, design_speed_kmh) for n in retro["inputs"]]
+    elif len(retro["intervals"]) != len(retro["inputs"]):
+        raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
+    cls.check_settings(source, prefix, own, retro)
+    return own, retro
+
+
+def make(name, table=None, profile=None, design_speed_kmh=120.0, source="<settings>"):
+    """An element by controller name from a settings table (as under ``[controllers.NAME]``).
+
+    Without ``intervals`` in the table, ``profile`` (an airframe profile) supplies them; the
+    paper's UAV's are used where no profile is given.
+    """
+    if profile is None:
+        profile = {"chebyshev": {"vt_mps": [20.0, 45.0], "q_radps": [-0.6, 0.6]}, "envelope": {"alpha_deg": [-15, 20]}}
+    cls = element_class(name)
+    own, retro = settings(cls, source, f"controllers.{name}.", dict(table or {}), profile, design_speed_kmh)
+    return cls(own, retro)

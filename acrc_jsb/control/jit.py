@@ -1,0 +1,136 @@
+"""One implementation of every law: compiled by numba where it is installed, plain Python where not.
+
+Every control law of the project (baseline, retrofit error machinery, Chebyshev and network
+elements) is written once, as a small function decorated with :func:`njit` that works on named
+records (numpy structured arrays of shape ``(1,)``, see :func:`records`) and plain vectors. With
+numba (``pip install -e '.[fast]'``) the functions are compiled and the whole control step is one
+compiled call per simulation step; without it, or with ``ACRC_JSB_KERNEL=python``, the very same
+functions run interpreted (much slower, same numbers: ``tests/test_step.py``).
+
+Compiled code is cached once per user, never inside the package (which may be read-only):
+``$ACRC_JSB_CACHE_DIR``, else ``$XDG_CACHE_HOME/acrc-jsb``, else ``~/.cache/acrc-jsb``, in a
+sub-folder named by a hash of this package's control sources, so that a changed law is never
+served from a stale cache (numba itself does not notice changes in the functions a cached function
+calls). Setting ``NUMBA_CACHE_DIR`` yourself overrides all of this.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REQUESTED = os.environ.get("ACRC_JSB_KERNEL", "auto")
+
+
+def _source_hash():
+    h = hashlib.sha256()
+    for p in sorted(HERE.glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir():
+    """The per-user folder the compiled kernels are cached in (created on first use)."""
+    base = os.environ.get("ACRC_JSB_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+        base = str(Path(xdg) / "acrc-jsb")
+    return Path(base) / f"numba-{_source_hash()}"
+
+
+def _numba():
+    if REQUESTED == "python":
+        return None
+    try:
+        if "NUMBA_CACHE_DIR" not in os.environ:
+            os.environ["NUMBA_CACHE_DIR"] = str(cache_dir())
+        import numba
+
+        if numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
+            numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
+        return numba
+    except ImportError:
+        return None
+
+
+_nb = _numba()
+COMPILED = _nb is not None
+MODE = "numba" if COMPILED else "python"
+
+
+def njit(func):
+    """Compile ``func`` with numba (cached) where numba is installed; return it unchanged where not."""
+    if not COMPILED:
+        return func
+    return _nb.njit(cache=True)(func)
+
+
+def records(dtype, n=1):
+    """A zeroed structured array of ``n`` records with attribute access to its fields.
+
+    The laws take such arrays (``rec[0].field``); a recarray keeps that working when they run as
+    plain Python, and numba compiles it as an ordinary structured array.
+    """
+    return np.zeros(n, dtype).view(np.recarray)
+
+
+def arg(rec):
+    """A record array as a law takes it from Python: a plain structured array where compiled (numba
+    types a recarray far more slowly), the recarray itself where the laws run as Python."""
+    return np.asarray(rec) if COMPILED else rec
+
+
+def fast_call(func, *args):
+    """``func`` (compiled) as a direct call for these argument types, skipping numba's dispatch.
+
+    The dispatcher resolves the argument types on every call (about 1 us for the control step's
+    arguments, measured); the compiled entry point of one signature does not. The arguments given
+    here fix the signature; later calls must pass the same types. Plain Python: ``func`` itself.
+    """
+    if not COMPILED:
+        return func
+    sig = tuple(_nb.typeof(a) for a in args)
+    func.compile(sig)
+    try:
+        return func.overloads[sig].entry_point
+    except (AttributeError, KeyError):      # a numba without this internal: the dispatcher still works
+        return func
+
+
+_announced = set()
+
+
+def ensure_compiled(func, args, what, stream=None):
+    """Compile (or load from the cache) ``func`` for ``args`` before anything is timed.
+
+    Where the cache does not hold it yet, one line on stderr says that this takes a while, once
+    per process. Returns the seconds it took.
+    """
+    if not COMPILED:
+        return 0.0
+    stream = stream if stream is not None else sys.stderr
+    sig = tuple(_nb.typeof(a) for a in args)
+    if sig in func.overloads:
+        return 0.0
+    marker = Path(os.environ["NUMBA_CACHE_DIR"]) / f"{func.__name__}.ready"
+    first = not marker.exists()
+    if first and what not in _announced:
+        _announced.add(what)
+        print(f"acrc-jsb: compiling {what} once (about 10 s; cached in "
+              f"{marker.parent})", file=stream, flush=True)
+    t0 = time.perf_counter()
+    func.compile(sig)
+    took = time.perf_counter() - t0
+    if first:
+        try:
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.write_text(f"{took:.1f} s\n")
+        except OSError:
+            pass             # a read-only home: compile again next time, nothing else lost
+    return took

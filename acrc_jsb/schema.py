@@ -1,0 +1,236 @@
+"""Declared schemas: every input table's keys, types, units, ranges and defaults, in one place each.
+
+A :class:`Table` declares the fields of one input table (a scenario's ``[initial]``, an adaptive
+element's settings, a suite, a profile section); :meth:`Table.check` validates a document against
+it and fills the defaults, raising the project's one-line error (``file: field = value: what is
+allowed``) on the first problem. The same declarations generate the key reference in
+``docs/scenarios.md`` (:func:`markdown`) and the documents the property-based tests draw.
+
+Why a schema of our own rather than a validation library: the declarations stay plain data that
+the documentation and the tests read, the messages keep the project's one-line form, and it costs
+no dependency (pydantic would add one and its messages would need rewriting anyway).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from .errors import ScenarioError, did_you_mean
+
+REQUIRED = object()          # a field with this default must be given
+ABSENT = object()            # an optional field without a default: left out of the result
+
+
+def _show(value, limit=60):
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+class Invalid(Exception):
+    """Raised by a field's check: what is allowed (the caller adds file, field and value)."""
+
+
+@dataclass(frozen=True)
+class Field:
+    default: object = ABSENT
+    doc: str = ""
+    unit: str = ""
+
+    def check(self, value):
+        raise NotImplementedError
+
+    def describe(self):
+        return ""
+
+    @property
+    def required(self):
+        return self.default is REQUIRED
+
+
+@dataclass(frozen=True)
+class Number(Field):
+    lo: float | None = None
+    hi: float | None = None
+    integer: bool = False
+    above: bool = False            # lo is exclusive: the value must be greater than lo
+
+    def check(self, value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise Invalid("must be a whole number" if self.integer else "must be a number")
+        if not math.isfinite(value):
+            raise Invalid("must be finite")
+        if self.integer and int(value) != value:
+            raise Invalid("must be a whole number")
+        if (self.lo is not None and (value <= self.lo if self.above else value < self.lo)) or \
+                (self.hi is not None and value > self.hi):
+            raise Invalid(f"allowed {self.describe_range()}")
+        return int(value) if self.integer else float(value)
+
+    def describe_range(self):
+        lo = "-inf" if self.lo is None else format(self.lo, "g")
+        hi = "inf" if self.hi is None else format(self.hi, "g")
+        if self.above:
+            return f"above {lo}" + ("" if self.hi is None else f" up to {hi}")
+        return f"{lo} to {hi}"
+
+    def describe(self):
+        return ("whole number" if self.integer else "number") + f", {self.describe_range()}"
+
+
+@dataclass(frozen=True)
+class Boolean(Field):
+    def check(self, value):
+        if not isinstance(value, bool):
+            raise Invalid("must be true or false")
+        return value
+
+    def describe(self):
+        return "true or false"
+
+
+@dataclass(frozen=True)
+class Text(Field):
+    choices: tuple = ()
+    pattern: str = ""              # a regular expression the whole text must match
+    pattern_doc: str = ""
+    max_len: int = 200
+
+    def check(self, value):
+        if not isinstance(value, str):
+            raise Invalid("must be a string" + (f": one of {', '.join(self.choices)}" if self.choices else ""))
+        if self.choices and value not in self.choices:
+            hint = did_you_mean(value, self.choices)
+            raise Invalid(f"{hint}allowed: {', '.join(self.choices)}")
+        if len(value) > self.max_len:
+            raise Invalid(f"at most {self.max_len} characters")
+        if self.pattern and not re.fullmatch(self.pattern, value):
+            raise Invalid(self.pattern_doc or f"must match {self.pattern}")
+        return value
+
+    def describe(self):
+        if self.choices:
+            return "one of " + ", ".join(f"`{c}`" for c in self.choices)
+        return "text" + (f" ({self.pattern_doc})" if self.pattern_doc else "")
+
+
+@dataclass(frozen=True)
+class ListOf(Field):
+    item: Field = None
+    min_len: int = 0
+    max_len: int = 1000
+    increasing: bool = False       # strictly increasing items (an interval [low, high])
+    unique: bool = False
+
+    def check(self, value):
+        if not isinstance(value, list):
+            raise Invalid("must be a list")
+        if not self.min_len <= len(value) <= self.max_len:
+            n = self.min_len if self.min_len == self.max_len else f"{self.min_len} to {self.max_len}"
+            raise Invalid(f"must have {n} items")
+        out = []
+        for i, v in enumerate(value):
+            try:
+                out.append(self.item.check(v))
+            except Invalid as exc:
+                raise Invalid(f"item {i} ({_show(v)}) {exc}") from None
+        if self.increasing and any(b <= a for a, b in zip(out, out[1:])):
+            raise Invalid("must increase: [low, high] with high > low")
+        if self.unique and len(set(map(repr, out))) != len(out):
+            raise Invalid("names an item twice")
+        return out
+
+    def describe(self):
+        n = f"{self.min_len}" if self.min_len == self.max_len else f"{self.min_len}-{self.max_len}"
+        extra = ", increasing" if self.increasing else ""
+        return f"list of {n} ({self.item.describe()}{extra})"
+
+
+def interval(default, lo=None, hi=None, doc="", unit=""):
+    """A ``[low, high]`` pair of numbers within [lo, hi]."""
+    return ListOf(default=default, item=Number(lo=lo, hi=hi), min_len=2, max_len=2, increasing=True, doc=doc,
+                  unit=unit)
+
+
+@dataclass(frozen=True)
+class Table(Field):
+    fields: dict = field(default_factory=dict)
+    open_keys: bool = False        # keys beyond the declared ones are passed through unchecked
+
+    def check(self, value):        # a nested table checked without a source: used by ListOf
+        if not isinstance(value, dict):
+            raise Invalid("must be a table")
+        return self.validate("", "", value)
+
+    def describe(self):
+        return "table"
+
+    def validate(self, source, prefix, doc, fill=True, cls=ScenarioError):
+        """Check ``doc`` (a dict) against the fields; return it with the defaults filled in."""
+        if not isinstance(doc, dict):
+            raise cls(f"{source}: {prefix.rstrip('.') or 'document'} = {_show(doc)}: must be a table")
+        out = {}
+        for key, val in doc.items():
+            f = self.fields.get(key)
+            if f is None:
+                if self.open_keys:
+                    out[key] = val
+                    continue
+                hint = did_you_mean(key, self.fields).strip() or f"allowed keys: {', '.join(self.fields)}"
+                raise cls(f"{source}: {prefix}{key} = {_show(val)}: unknown key; {hint}")
+            if isinstance(f, Table):
+                out[key] = f.validate(source, f"{prefix}{key}.", val, fill, cls)
+                continue
+            if isinstance(f, ListOf) and isinstance(f.item, Table) and isinstance(val, list):
+                if not f.min_len <= len(val) <= f.max_len:
+                    raise cls(f"{source}: {prefix}{key} = {_show(val)}: must have {f.min_len} to {f.max_len} items")
+                out[key] = [f.item.validate(source, f"{prefix}{key}[{i}].", v, fill, cls) for i, v in enumerate(val)]
+                continue
+            try:
+                out[key] = f.check(val)
+            except Invalid as exc:
+                raise cls(f"{source}: {prefix}{key} = {_show(val)}: {exc}") from None
+        for key, f in self.fields.items():
+            if key in out:
+                continue
+            if f.required:
+                raise cls(f"{source}: {prefix}{key} = None: is required")
+            if fill and isinstance(f, Table):
+                out[key] = f.validate(source, f"{prefix}{key}.", {}, fill, cls)
+            elif fill and f.default is not ABSENT:
+                out[key] = _copy(f.default)
+        return out
+
+    def defaults(self):
+        return self.validate("defaults", "", {})
+
+
+def _copy(v):
+    return [_copy(x) for x in v] if isinstance(v, list) else dict(v) if isinstance(v, dict) else v
+
+
+def markdown(table: Table, title, prefix=""):
+    """The key reference of a table as a Markdown table (for docs/scenarios.md)."""
+    rows = [f"#### `{title}`", "", "| key | type and allowed values | unit | default | meaning |",
+            "| --- | --- | --- | --- | --- |"]
+    subs = []
+    for key, f in table.fields.items():
+        if isinstance(f, Table):
+            subs.append((key, f))
+            continue
+        default = "required" if f.required else "-" if f.default is ABSENT else f"`{_toml(f.default)}`"
+        rows.append(f"| `{prefix}{key}` | {f.describe()} | {f.unit or '-'} | {default} | {f.doc} |")
+    text = "\n".join(rows) + "\n"
+    for key, f in subs:
+        text += "\n" + markdown(f, f"{title}.{key}" if title else key)
+    return text
+
+
+def _toml(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return format(v, "g") if isinstance(v, float) else str(v)
