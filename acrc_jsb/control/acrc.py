@@ -63,9 +63,7 @@ def acrc_update(el_rec, s, active, dt):
         norm2 += theta[k, 0] * theta[k, 0] + theta[k, 1] * theta[k, 1]
     f = robust.projection_factor(norm2, el.projection_max_norm)
     if f != 1.0:
-        for k in range(nb):
-            theta[k, 0] *= f
-            theta[k, 1] *= f
+        robust.scale(theta, nb, 2, f)
         norm2 = el.projection_max_norm * el.projection_max_norm
     el.norm2 = norm2
     return norm2

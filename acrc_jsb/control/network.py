@@ -92,12 +92,8 @@ def nn_update(el_rec, s, active, dt):
             norm2 += V[i, h] * V[i, h]
     f = robust.projection_factor(norm2, el.projection_max_norm)
     if f != 1.0:
-        for h in range(n2 + 1):
-            W[h, 0] *= f
-            W[h, 1] *= f
-        for i in range(n1 + 1):
-            for h in range(n2):
-                V[i, h] *= f
+        robust.scale(W, n2 + 1, 2, f)
+        robust.scale(V, n1 + 1, n2, f)
         norm2 = el.projection_max_norm * el.projection_max_norm
     el.norm2 = norm2
     return norm2

@@ -40,3 +40,11 @@ def projection_factor(norm2, bound):
     if bound > 0.0 and norm2 > bound * bound:
         return bound / math.sqrt(norm2)
     return 1.0
+
+
+@njit
+def scale(a, rows, cols, f):
+    """a[:rows, :cols] *= f: the projection's scaling of one parameter matrix."""
+    for i in range(rows):
+        for j in range(cols):
+            a[i, j] *= f
