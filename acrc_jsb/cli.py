@@ -156,9 +156,13 @@ def cmd_trim(args):
     d = tp.as_dict()
     print(f"trim of {args.aircraft} at {args.altitude_m:g} m, {args.speed_kmh:g} km/h (level, wings level)")
     for key, unit in (("alpha_deg", "deg"), ("theta_deg", "deg"), ("elevator_deg", "deg, TE down"),
-                      ("throttle_norm", "0-1"), ("engine_rpm", "rpm"), ("power_kw", "kW"),
+                      ("throttle_norm", "0-1"), ("engine_rpm", "rpm"), ("power_kw", "kW, used"),
+                      ("power_available_kw", "kW, at full throttle here"),
                       ("aileron_deg", "deg"), ("rudder_deg", "deg"), ("bank_deg", "deg")):
-        print(f"  {key:15s} {d[key]:10.4f}  [{unit}]")
+        if d[key] is None:
+            print(f"  {key:18s} {'-':>10s}  [{unit}: this aircraft's files do not compute it]")
+        else:
+            print(f"  {key:18s} {d[key]:10.4f}  [{unit}]")
     return 0
 
 
@@ -185,32 +189,93 @@ def cmd_list(args):
     return 0
 
 
+MODE_LABELS = {"short_period": "short period", "phugoid": "phugoid", "propeller": "propeller (rpm)",
+               "altitude": "altitude", "dutch_roll": "Dutch roll", "roll": "roll subsidence", "spiral": "spiral",
+               "heading": "heading"}
+
+
+def _mode_text(m):
+    lam = m["eigenvalue"]
+    if abs(lam.imag) > 1e-6:
+        return f"wn {m['wn_radps']:7.3f} rad/s  zeta {m['zeta']:6.3f}"
+    if abs(lam.real) < 1e-4:
+        return f"{lam.real:+.2e} /s  (neutral)"
+    kind = "stable" if lam.real < 0 else "UNSTABLE"
+    return f"{lam.real:+8.4f} /s  (time constant {1 / abs(lam.real):.2f} s, {kind})"
+
+
+def _margin_text(name, m):
+    gm_up, gm_lo = m["gain_margin_db"], m["lower_gain_margin_db"]
+    up = "beyond x100" if gm_up == float("inf") else f"+{gm_up:.1f} dB"
+    lo = "any smaller gain" if gm_lo == float("inf") else f"-{gm_lo:.1f} dB"
+    gains = f"stable for loop gains from {lo} to {up}"
+    if not m["crossover_radps"] == m["crossover_radps"]:        # NaN: no crossover
+        return f"  {name:26s} loop gain below 1 at every frequency (no crossover, no phase margin); {gains}"
+    return (f"  {name:26s} phase margin {m['phase_margin_deg']:5.1f} deg at {m['crossover_radps']:.2f} rad/s, "
+            f"delay margin {m['delay_margin_s'] * 1000:.0f} ms; {gains}")
+
+
 def cmd_design(args):
+    import json
+
     from .control import design
-    from .studies import runner, scenario
+    from .studies import fidelity, runner, scenario
 
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     dp = runner.design_point(sc)
     gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
+    tp = dp.trim.as_dict()
     print(f"aircraft: {sc.aircraft}, baseline design: {sc.profile['baseline']['design']}")
-    print(f"design point: {sc.design_point.altitude_m:g} m, {sc.design_point.speed_kmh:g} km/h "
-          f"(alpha {dp.trim.as_dict()['alpha_deg']:.2f} deg, throttle {dp.trim.throttle_norm:.3f})")
+    print(f"design point: {sc.design_point.altitude_m:g} m, {sc.design_point.speed_kmh:g} km/h: alpha "
+          f"{tp['alpha_deg']:.2f} deg, elevator {tp['elevator_deg']:.2f} deg, throttle {dp.trim.throttle_norm:.3f}")
     print("gains:")
     for k, v in vars(gains).items():
-        print(f"  {k:28s} {v}")
+        print(f"  {k:28s} {v:.4g}" if isinstance(v, float) else f"  {k:28s} {v}")
+    modes = design.named_modes(dp.airframe)
+    print("open-loop modes of the airframe (the propeller's rpm a state):")
+    for key in ("short_period", "phugoid", "propeller", "altitude", "dutch_roll", "roll", "spiral", "heading"):
+        if key in modes:
+            print(f"  {MODE_LABELS[key]:18s} {_mode_text(modes[key])}")
     A, _ = design.closed_loop(dp.airframe, gains)
-    print("open-loop airframe modes (wn [rad/s], zeta):")
-    for lam, wn, z in design.eigen_summary(dp.airframe.A):
-        if wn > 1e-3:
-            print(f"  {lam.real:9.4f} {lam.imag:+9.4f}j  wn {wn:7.3f}  zeta {z:6.3f}")
-    print("closed-loop modes:")
-    for lam, wn, z in design.eigen_summary(A):
-        print(f"  {lam.real:9.4f} {lam.imag:+9.4f}j  wn {wn:7.3f}  zeta {z:6.3f}")
-    print("loop margins, each loop broken at its actuator input:")
-    for act, m in design.loop_margins(dp.airframe, gains).items():
-        print(f"  {act:9s} phase margin {m['phase_margin_deg']:7.1f} deg at {m['crossover_radps']:.2f} rad/s, "
-              f"delay margin {m['delay_margin_s'] * 1000:.0f} ms, "
-              f"gain margin +{m['gain_margin_db']:.1f} dB / -{m['lower_gain_margin_db']:.1f} dB")
+    print("closed-loop modes with the baseline (wn [rad/s], zeta):")
+    rows = [(wn, z) for lam, wn, z in design.eigen_summary(A) if lam.imag >= 0]
+    print("  " + ", ".join(f"{wn:.3g}/{z:.2f}" for wn, z in rows))
+    print("loop margins, each loop broken at its actuator input, the others closed:")
+    margins = design.loop_margins(dp.airframe, gains)
+    for act, label in (("thr_norm", "throttle (speed)"), ("de_norm", "elevator (pitch, altitude)"),
+                       ("da_norm", "aileron (bank, heading)"), ("dr_norm", "rudder (yaw damper)")):
+        print(_margin_text(label, margins[act]))
+    check = None
+    if not args.no_check:
+        check = fidelity.report(sc, dp, gains)
+        print("the linear model against the nonlinear one (longitudinal controls fixed, wings held level; "
+              f"bounds: wn within {check['bounds']['wn_relative']:.0%}, zeta within {check['bounds']['zeta_absolute']}):")
+        for key in ("phugoid", "short_period"):
+            m = check["modes"][key]
+
+            def f(x):
+                return "not identified" if x is None else f"wn {x['wn_radps']:.3f} zeta {x['zeta']:.3f}"
+            print(f"  {MODE_LABELS[key]:13s} linear {f(m['linear'])}; nonlinear {f(m['nonlinear'])} "
+                  f"({'within' if m['eigenvalue_within_bounds'] else 'outside'} the bounds); the same fit of the "
+                  f"linear response {f(m['linear_fit'])} ({'within' if m['fit_within_bounds'] else 'outside'})")
+        st = check["throttle_step"]
+        print(f"  throttle step {fidelity.STEP_THROTTLE}: airspeed change at "
+              + ", ".join(f"{t:g} s {n:+.3f} / {lv:+.3f} m/s" for t, n, lv in
+                          zip(st["times_s"], st["nonlinear_dv_mps"], st["linear_dv_mps"]))
+              + f" (nonlinear / linear; largest difference {max(st['error_over_peak']):.0%} of the peak change, "
+                f"{'within' if st['within_bounds'] else 'outside'} {check['bounds']['step_relative']:.0%})")
+    if args.json:
+        doc = {"aircraft": sc.aircraft, "design_point": {"altitude_m": sc.design_point.altitude_m,
+                                                         "speed_kmh": sc.design_point.speed_kmh},
+               "trim": tp, "gains": {k: v for k, v in vars(gains).items()},
+               "open_loop_modes": modes, "margins": margins}
+        if check is not None:
+            doc["modes"] = check["modes"]
+            doc["throttle_step"] = check["throttle_step"]
+        from .outputs.results import write_json
+
+        write_json(args.json, doc)
+        print(f"written to {args.json}")
     return 0
 
 
@@ -269,6 +334,9 @@ def build_parser():
     d.add_argument("--scenario", default="nominal")
     d.add_argument("--aircraft")
     d.add_argument("--aircraft-dir")
+    d.add_argument("--json", help="also write gains, margins and the modes (linear and identified) to this file")
+    d.add_argument("--no-check", action="store_true",
+                   help="skip the check of the linear model against the nonlinear one (about 5 s)")
     d.set_defaults(func=cmd_design)
     return p
 

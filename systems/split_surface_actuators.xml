@@ -16,8 +16,9 @@
     trailing edge down, right aileron trailing edge up);
     fcs/rudder-cmd-norm + fcs/yaw-trim-cmd-norm, 1 = 30 deg, positive = trailing edge left;
     fcs/throttle-cmd-norm, through a first-order lag of 10 rad/s (servo and engine response), [0, 1],
-    to fcs/throttle-actuator-pos-norm; the engine sees that times fault/engine-power-factor in
-    fcs/throttle-pos-norm.
+    to fcs/throttle-actuator-pos-norm; the engine sees that times propulsion/power-available-norm
+    (the altitude lapse times fault/engine-power-factor, systems/normally_aspirated_engine.xml,
+    included first) in fcs/throttle-pos-norm.
   Surface positions: fcs/<surface>-pos-deg and fcs/<surface>-pos-rad, each trailing edge down
   positive (rudder: trailing edge left).
 -->
@@ -30,6 +31,9 @@
   <property value="1">fault/elevator-left-effectiveness</property>
   <property value="1">fault/elevator-right-effectiveness</property>
   <property value="1">fault/engine-power-factor</property>
+  <!-- The fraction of rated power available, 1 unless an engine system computes it (the paper's UAV:
+       systems/normally_aspirated_engine.xml, the altitude lapse times the fault hook). -->
+  <property value="1">propulsion/power-available-norm</property>
 
   <channel name="Pitch">
     <summer name="fcs/elevator-sum-norm">
@@ -141,7 +145,7 @@
     </actuator>
     <pure_gain name="fcs/throttle-engine-norm">
       <input>fcs/throttle-actuator-pos-norm</input>
-      <gain>fault/engine-power-factor</gain>
+      <gain>propulsion/power-available-norm</gain>
       <output>fcs/throttle-pos-norm</output>
     </pure_gain>
   </channel>

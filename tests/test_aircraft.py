@@ -108,10 +108,10 @@ def test_linearized_modes_are_stable_with_short_period_and_phugoid(design):
     assert np.all(ev_lat.real < 0.01)
 
 
-def test_linearization_restores_the_time_step():
+def test_jsbsims_linearization_restores_the_time_step():
     sim = Simulator()
     sim.trim(200, 120)
-    sim.linearize()
+    sim.linearize_jsbsim()
     t0 = sim.time_s
     sim.step()
     assert sim.time_s - t0 == pytest.approx(0.01)

@@ -1,15 +1,16 @@
 """The baseline's design model: the airframe linearized at the design point, closed by the baseline.
 
-:func:`airframe_model` reduces JSBSim's linearization to the states the autopilot and the retrofit
-use, in SI deviation coordinates about the design trim, and adds the actuators that JSBSim's
-linearization bypasses (surfaces 20/(s + 20), throttle 10/(s + 10)).
+:func:`airframe_model` takes the airframe's rows of the linearization
+(:mod:`acrc_jsb.sim.linearization`: finite differences of the nonlinear model, the propeller's rpm a
+state), in SI deviation coordinates about the design trim; :func:`closed_loop` adds the actuators
+that the linearization bypasses (surfaces 20/(s + 20), throttle 10/(s + 10)).
 :func:`closed_loop` closes it with the baseline's linear laws (limits inactive), giving the nominal
 closed loop: the reference the retrofit makes the plant follow (Eq. 5 and 13 of the paper).
 :func:`loop_margins` breaks each loop at its actuator input and reports gain and phase margins.
 
 State order of the closed loop (all deviations from the design trim):
-``Vt [m/s], alpha, theta, q, h [m], beta, phi, p, psi, r, de, thr, da, dr, int_h, int_v, r_lp,
-h_ref [m]``.
+``Vt [m/s], alpha, theta, q, h [m], beta, phi, p, psi, r, rpm, de, thr, da, dr, int_h, int_v,
+r_lp, h_ref [m]``.
 Inputs: ``h_cmd [m], V_cmd [m/s], psi_cmd [rad]`` deviations.
 """
 from __future__ import annotations
@@ -20,45 +21,43 @@ import numpy as np
 
 from .baseline import BaselineGains
 
-AIRFRAME_STATES = ("Vt", "Alpha", "Theta", "Q", "Alt", "Beta", "Phi", "P", "Psi", "R")
+AIRFRAME_STATES = ("Vt", "Alpha", "Theta", "Q", "Alt", "Beta", "Phi", "P", "Psi", "R", "Rpm")
 STATE_NAMES = ("Vt_mps", "alpha_rad", "theta_rad", "q_radps", "h_m", "beta_rad", "phi_rad", "p_radps",
-               "psi_rad", "r_radps", "de_norm", "thr_norm", "da_norm", "dr_norm", "int_h_m_s", "int_v_m",
+               "psi_rad", "r_radps", "rpm", "de_norm", "thr_norm", "da_norm", "dr_norm", "int_h_m_s", "int_v_m",
                "r_lp_radps", "h_ref_m")
 IDX = {n: i for i, n in enumerate(STATE_NAMES)}
+N_AIR = len(AIRFRAME_STATES)
 SURFACE_LAG_RADPS = 20.0     # the paper's 20/(s + 20)
 THROTTLE_LAG_RADPS = 10.0    # systems/split_surface_actuators.xml
 
 
 @dataclass
 class LinearAirframe:
-    """Airframe A (10 x 10) and B (10 x 4: thr, da, de, dr) in SI deviation coordinates."""
+    """Airframe A (11 x 11, :data:`AIRFRAME_STATES`, the propeller's rpm last) and B (11 x 4:
+    throttle, aileron, elevator, rudder positions, normalised) in SI deviation coordinates."""
 
     A: np.ndarray
     B: np.ndarray
 
+    def quasi_static(self):
+        """(A, B) on the first ten states with the rpm at its steady state (residualised): how the
+        throttle acts on the airframe once the propeller has spun up, for the loop-by-loop design."""
+        k = AIRFRAME_STATES.index("Rpm")
+        keep = [i for i in range(N_AIR) if i != k]
+        a22 = self.A[k, k]
+        if not a22 < 0:
+            raise ValueError(f"the propeller's rpm mode is not stable (A[rpm, rpm] = {a22:g} /s)")
+        A = self.A[np.ix_(keep, keep)] - np.outer(self.A[keep, k], self.A[k, keep]) / a22
+        B = self.B[keep] - np.outer(self.A[keep, k], self.B[k]) / a22
+        return A, B
 
-def airframe_model(A_jsb, B_jsb, names, inputs):
-    """Pick the airframe rows and columns out of JSBSim's (SI-converted) linearization.
 
-    Propeller shaft speeds (``Rpm0``, ``Rpm1``, ...) are eliminated. Where an rpm mode is stable
-    and fast beside the airframe (a piston engine with its propeller), it is residualised: its
-    steady state is substituted, so that the throttle acts on the airframe through it,
-    A_r = A11 - A12 A22^-1 A21, B_r = B1 - A12 A22^-1 B2. Where it is not (JSBSim's electric engine
-    gives a meaningless, slightly unstable rpm row whose thrust effect already sits in B), the rows
-    are dropped.
-    """
+def airframe_model(A_lin, B_lin, names, inputs):
+    """The airframe's rows and columns of a linearization (:func:`acrc_jsb.sim.linearization.linearize`),
+    in the order of :data:`AIRFRAME_STATES` and (throttle, aileron, elevator, rudder)."""
     idx = [names.index(n) for n in AIRFRAME_STATES]
-    rpm = [i for i, n in enumerate(names) if n.startswith("Rpm")]
     order = [inputs.index(n) for n in ("ThtlCmd", "DaCmd", "DeCmd", "DrCmd")]
-    A11 = A_jsb[np.ix_(idx, idx)]
-    B1 = B_jsb[np.ix_(idx, order)]
-    if rpm:
-        A22 = A_jsb[np.ix_(rpm, rpm)]
-        if np.max(np.linalg.eigvals(A22).real) < -1e-2:
-            A12 = A_jsb[np.ix_(idx, rpm)]
-            K = A12 @ np.linalg.inv(A22)
-            return LinearAirframe(A=A11 - K @ A_jsb[np.ix_(rpm, idx)], B=B1 - K @ B_jsb[np.ix_(rpm, order)])
-    return LinearAirframe(A=A11, B=B1)
+    return LinearAirframe(A=A_lin[np.ix_(idx, idx)], B=B_lin[np.ix_(idx, order)])
 
 
 def closed_loop(air: LinearAirframe, g: BaselineGains):
@@ -68,11 +67,11 @@ def closed_loop(air: LinearAirframe, g: BaselineGains):
     Bc = np.zeros((n, 3))
     i = IDX
     # airframe driven by actuator positions (thr, da, de, dr columns of B)
-    A[:10, :10] = air.A
-    A[:10, i["thr_norm"]] = air.B[:, 0]
-    A[:10, i["da_norm"]] = air.B[:, 1]
-    A[:10, i["de_norm"]] = air.B[:, 2]
-    A[:10, i["dr_norm"]] = air.B[:, 3]
+    A[:N_AIR, :N_AIR] = air.A
+    A[:N_AIR, i["thr_norm"]] = air.B[:, 0]
+    A[:N_AIR, i["da_norm"]] = air.B[:, 1]
+    A[:N_AIR, i["de_norm"]] = air.B[:, 2]
+    A[:N_AIR, i["dr_norm"]] = air.B[:, 3]
     K = controller_matrices(air, g)
     # actuators: pos_dot = w (cmd - pos)
     for act, w in (("thr_norm", THROTTLE_LAG_RADPS), ("da_norm", SURFACE_LAG_RADPS),
@@ -98,7 +97,7 @@ def controller_matrices(air: LinearAirframe, g: BaselineGains):
     row = lambda: np.zeros(n)  # noqa: E731
     # climb rate, linear: hdot = row of A for h (V (theta - alpha) plus small terms)
     hdot = np.zeros(n)
-    hdot[:10] = air.A[i["h_m"], :10]
+    hdot[:N_AIR] = air.A[i["h_m"], :N_AIR]
     u_x = {k: row() for k in ("thr_norm", "da_norm", "de_norm", "dr_norm")}
     u_r = {k: np.zeros(3) for k in u_x}
     # speed: thr = Kv (Vc - V) + KiV int_v
@@ -213,6 +212,54 @@ def eigen_summary(A):
     return rows
 
 
+LONGITUDINAL = ("Vt", "Alpha", "Theta", "Q", "Alt", "Rpm")
+LATERAL = ("Beta", "Phi", "P", "Psi", "R")
+
+
+def _mode(lam):
+    wn = float(abs(lam))
+    return {"eigenvalue": complex(lam), "wn_radps": wn, "zeta": float(-lam.real / wn) if wn > 0 else 1.0}
+
+
+def named_modes(air: LinearAirframe):
+    """The open-loop airframe's modes by name: {name: {"eigenvalue", "wn_radps", "zeta"}}.
+
+    Longitudinal (Vt, alpha, theta, q, h, rpm): the faster oscillatory pair is the short period,
+    the slower the phugoid; the real mode near the propeller's A[rpm, rpm] is the propeller; the
+    one nearest zero is the altitude mode. Lateral (beta, phi, p, psi, r): the oscillatory pair is
+    the Dutch roll, the fastest real mode the roll subsidence, the next the spiral (negative:
+    stable); the one nearest zero is the heading. A pair that is not oscillatory where one is
+    expected is named by its slowest root.
+    """
+    out = {}
+    lon = [AIRFRAME_STATES.index(n) for n in LONGITUDINAL]
+    ev = sorted(np.linalg.eigvals(air.A[np.ix_(lon, lon)]), key=abs)
+    osc = sorted([e for e in ev if e.imag > 1e-6], key=abs)
+    real = sorted([e for e in ev if abs(e.imag) <= 1e-6], key=abs)
+    if len(osc) >= 2:
+        out["phugoid"], out["short_period"] = _mode(osc[0]), _mode(osc[-1])
+    elif len(osc) == 1:
+        out["short_period"] = _mode(osc[0])
+    if real:
+        out["altitude"] = _mode(real[0])
+    k = AIRFRAME_STATES.index("Rpm")
+    if len(real) > 1:
+        out["propeller"] = _mode(min(real[1:], key=lambda e: abs(e.real - air.A[k, k])))
+    lat = [AIRFRAME_STATES.index(n) for n in LATERAL]
+    ev = sorted(np.linalg.eigvals(air.A[np.ix_(lat, lat)]), key=abs)
+    osc = [e for e in ev if e.imag > 1e-6]
+    real = sorted([e for e in ev if abs(e.imag) <= 1e-6], key=abs)
+    if osc:
+        out["dutch_roll"] = _mode(max(osc, key=abs))
+    if real:
+        out["heading"] = _mode(real[0])
+    if len(real) >= 3:
+        out["spiral"], out["roll"] = _mode(real[1]), _mode(real[-1])
+    elif len(real) == 2:
+        out["roll"] = _mode(real[1])
+    return out
+
+
 def auto_gains(air: LinearAirframe, speed_mps, base: BaselineGains | None = None):
     """Design the baseline's gains from the linearization at the design point, loop by loop.
 
@@ -241,7 +288,7 @@ def auto_gains(air: LinearAirframe, speed_mps, base: BaselineGains | None = None
     from ..units import STANDARD_GRAVITY_MPS2
 
     base = base or BaselineGains()
-    A, B = air.A, air.B
+    A, B = air.quasi_static()          # the loop-by-loop design sees the propeller at steady state
     ia, iq = AIRFRAME_STATES.index("Alpha"), AIRFRAME_STATES.index("Q")
     iv, ip, ir = AIRFRAME_STATES.index("Vt"), AIRFRAME_STATES.index("P"), AIRFRAME_STATES.index("R")
     ib = AIRFRAME_STATES.index("Beta")

@@ -48,8 +48,15 @@ RETROFIT_SETTINGS = {
     "error_signal": Text("error", choices=("error", "error_rate"),
                          doc="what W(s) filters: the error x_T - x_L (the project's reading) or its rate, "
                              "y_T dot - y_L dot (Eq. 15 as printed)"),
+    "throttle_direction": Text("rpm", choices=("rpm", "quasi_static"),
+                               doc="where the throttle increment is taken to act in the matched projection: on "
+                                   "the propeller's rpm (where it structurally acts) or on the airframe once the "
+                                   "propeller has spun up"),
     "channels": ListOf(default=["elevator"], item=Text(choices=CHANNELS), min_len=1, max_len=2, unique=True,
                        doc="the commands the increment is added to"),
+    "channel_rates": ListOf(default=[1.0, 1.0], item=Number(lo=0.0, hi=100.0), min_len=2, max_len=2,
+                            unit="1", doc="a factor on the learning rate of each channel (elevator, throttle): "
+                                          "the matched error of channel j is scaled by it before the element adapts"),
     "freeze_when_saturated": Boolean(True, doc="no adaptation on a channel while its total command is at a stop"),
     "k_obs": Number(0.1, lo=0.0, above=True, hi=100.0, unit="rad/s",
                     doc="output injection k (x_T - x_L) of the series-parallel linear model"),

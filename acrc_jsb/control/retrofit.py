@@ -40,7 +40,7 @@ RETROFIT = np.dtype([
     ("elevator_limit_norm", F8), ("delay_steps", F8), ("delay_head", F8), ("started", F8), ("n_inputs", F8),
     ("param_norm", F8), ("h0_m", F8), ("v0_mps", F8), ("i_h", F8), ("i_vt", F8), ("i_alpha", F8),
     ("mask", F8, (2,)), ("active", F8, (2,)), ("u", F8, (2,)), ("u_applied", F8, (2,)), ("increment", F8, (2,)),
-    ("s", F8, (2,)), ("u0", F8, (2,)), ("x", F8, (MAX_INPUTS,)), ("input_index", F8, (MAX_INPUTS,)),
+    ("s", F8, (2,)), ("channel_rate", F8, (2,)), ("u0", F8, (2,)), ("x", F8, (MAX_INPUTS,)), ("input_index", F8, (MAX_INPUTS,)),
     ("source", F8, (MAX_STATES, 2)), ("source_gain", F8, (MAX_STATES, 2)), ("source_offset", F8, (MAX_STATES,)),
     ("Ad", F8, (MAX_STATES, MAX_STATES)), ("Bd", F8, (MAX_STATES, MAX_STATES + 2)), ("L", F8, (2, MAX_STATES)),
     ("xT", F8, (MAX_STATES,)), ("xL", F8, (MAX_STATES,)), ("e", F8, (MAX_STATES,)), ("ef", F8, (MAX_STATES,)),
@@ -77,7 +77,7 @@ def retrofit_errors(rf_rec, m):
         acc = 0.0
         for i in range(n):
             acc += rf.L[j, i] * rf.sig[i]
-        rf.s[j] = acc
+        rf.s[j] = rf.channel_rate[j] * acc
     for i in range(int(rf.n_inputs)):
         rf.x[i] = m[int(rf.input_index[i])]
 
@@ -189,6 +189,7 @@ class Retrofit:
         r.h0_m, r.v0_mps = h0_m, v0_mps
         r.i_h, r.i_vt, r.i_alpha = (model.states.index(s) for s in ("h_m", "Vt_mps", "alpha_rad"))
         r.mask[:] = [1.0 if ch in st["channels"] else 0.0 for ch in CHANNELS]
+        r.channel_rate[:] = st["channel_rates"]
         ide, ithr = model.states.index("de_norm"), model.states.index("thr_norm")
         r.u0[:] = [x0[ide], x0[ithr]]
         r.n_inputs = len(st["inputs"])

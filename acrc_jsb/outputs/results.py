@@ -6,6 +6,8 @@ when complete, so an existing output folder is never replaced by a partial resul
 from __future__ import annotations
 
 import json
+import math
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -13,6 +15,34 @@ from pathlib import Path
 from . import plotting
 from ..errors import OutputError
 from .metrics import summarize
+
+
+def strict(x):
+    """``x`` with every NaN and infinity replaced by None, so that strict JSON parsers read it."""
+    if isinstance(x, dict):
+        return {k: strict(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [strict(v) for v in x]
+    if isinstance(x, complex):
+        return {"re": strict(x.real), "im": strict(x.imag)}
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if hasattr(x, "item") and not isinstance(x, (str, bytes)):     # numpy scalars
+        return strict(x.item())
+    return x
+
+
+def dumps(doc):
+    """Strict JSON text (no NaN, no infinity), indented."""
+    return json.dumps(strict(doc), indent=2, allow_nan=False) + "\n"
+
+
+def write_json(path, doc):
+    """Write ``doc`` as strict JSON, atomically (a temporary file renamed into place)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(dumps(doc))
+    os.replace(tmp, path)
 
 
 def check_destination(out_dir, force):
@@ -55,7 +85,7 @@ def write_run(out_dir, scenario, results, plots=True, force=True, partial=False)
         for r in results:
             r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.9g")
         doc = metrics_document(scenario, results, partial)
-        (tmp / "metrics.json").write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n")
+        (tmp / "metrics.json").write_text(dumps(doc))
         if plots:
             runs = {r.controller: r.timeseries for r in results if len(r.timeseries)}
             plotting.save_all(runs, tmp, scenario.name)

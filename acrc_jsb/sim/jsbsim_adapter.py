@@ -68,6 +68,7 @@ class TrimPoint:
     power_w: float
     phi_rad: float
     full_scale_deg: float = 30.0     # degrees of a unit normalised surface command
+    power_available_w: float | None = None   # at full throttle, where the model computes it
 
     @property
     def airspeed_kmh(self):
@@ -82,6 +83,7 @@ class TrimPoint:
             "rudder_deg": self.rudder_norm * self.full_scale_deg,
             "throttle_norm": self.throttle_norm, "engine_rpm": self.engine_rpm,
             "power_kw": self.power_w / 1000.0, "bank_deg": self.phi_rad * DEG_PER_RAD,
+            "power_available_kw": None if self.power_available_w is None else self.power_available_w / 1000.0,
         }
 
 
@@ -292,7 +294,8 @@ class Simulator:
             theta_rad=self.get(P.THETA), elevator_norm=elevator, aileron_norm=aileron,
             rudder_norm=rudder, throttle_norm=self.get(self.throttle_cmds[0]),
             engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI),
-            full_scale_deg=self.full_scale_deg)
+            full_scale_deg=self.full_scale_deg,
+            power_available_w=self.get(P.POWER_AVAILABLE) if self.has(P.POWER_AVAILABLE) else None)
 
     def set_throttle(self, value):
         for prop in self.throttle_cmds:
@@ -322,12 +325,23 @@ class Simulator:
             self.set(trim, 0.0)
 
     def linearize(self):
-        """JSBSim's linearization about the current (trimmed) state, in SI units.
+        """The airframe linearized about the current (trimmed) state, SI, the propeller's rpm a state.
 
-        Returns ``(A, B, state_names, input_names)``. States are JSBSim's fixed set, converted: Vt
-        m/s, angles rad, rates rad/s, rpm, altitude m; inputs are the four normalised commands.
-        The actuators are bypassed (JSBSim perturbs the commands straight through), and the
-        executive's time step, which the linearization leaves at zero, is restored.
+        Returns ``(A, B, state_names, input_names)`` (:mod:`acrc_jsb.sim.linearization`: finite
+        differences of the nonlinear model; states Vt m/s, angles rad, rates rad/s, altitude m, rpm;
+        inputs the four normalised commands, actuators bypassed). The model is left at the trim.
+        """
+        from .linearization import linearize
+
+        with _quiet_stdout():
+            return linearize(self)
+
+    def linearize_jsbsim(self):
+        """JSBSim's own ``FGLinearization`` about the current state, in SI units, for comparison.
+
+        Its rpm row is meaningless and its airspeed column carries the propeller steady-state
+        solver's tolerance (:mod:`acrc_jsb.sim.linearization`). The executive's time step, which it
+        leaves at zero, is restored.
         """
         with _quiet_stdout():
             lin = self._jsbsim.FGLinearization(self.fdm)

@@ -150,7 +150,7 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
                              scenario.profile, scenario.design_point.speed_kmh)
     retrofit = Retrofit(cls(own, retro), retro, dt_s)
-    model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]))
+    model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]), retro["throttle_direction"])
     t = dp.trim
     x0 = RM.trim_state(model.states, t)
     limit_norm = min(1.0, float(sim.profile["surfaces"]["limit_deg"]) / sim.full_scale_deg)

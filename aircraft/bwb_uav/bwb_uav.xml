@@ -143,7 +143,9 @@
     </tank>
   </propulsion>
 
-  <!-- Actuators: every surface 20/(s + 20), +-30 deg, +-60 deg/s (the paper); throttle lag. -->
+  <!-- The piston engine's power lapse with altitude and its fuel burn (systems/normally_aspirated_engine.xml),
+       then the actuators: every surface 20/(s + 20), +-30 deg, +-60 deg/s (the paper); throttle lag. -->
+  <system file="normally_aspirated_engine"/>
   <system file="split_surface_actuators"/>
 
   <aerodynamics>

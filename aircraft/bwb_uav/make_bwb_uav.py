@@ -41,7 +41,7 @@ MTOW_KG = 55.0
 WING_AREA_M2 = 2.2
 MAC_M = 0.75                      # mean aerodynamic chord of a tapered BWB planform, > S/b = 0.733
 ASPECT_RATIO = SPAN_M**2 / WING_AREA_M2
-FUEL_KG = 2.0                     # ~40 min at ~3 kW cruise shaft power, bsfc ~0.6 kg/kWh (2-stroke)
+FUEL_KG = 2.0                     # the paper's 40 min at the nominal cruise's 2.79 kW: BSFC 1.075 kg/kWh (systems/normally_aspirated_engine.xml)
 PAYLOAD_KG = MTOW_KG - EMPTY_MASS_KG - FUEL_KG
 # Inertia from the geometry with Roskam's non-dimensional radii of gyration (Airplane Design
 # Part V, single-engine propeller aircraft: Rx 0.25, Ry 0.34, Rz 0.39):
@@ -379,7 +379,9 @@ def model_xml():
     </tank>
   </propulsion>
 
-  <!-- Actuators: every surface 20/(s + 20), +-30 deg, +-60 deg/s (the paper); throttle lag. -->
+  <!-- The piston engine's power lapse with altitude and its fuel burn (systems/normally_aspirated_engine.xml),
+       then the actuators: every surface 20/(s + 20), +-30 deg, +-60 deg/s (the paper); throttle lag. -->
+  <system file="normally_aspirated_engine"/>
   <system file="split_surface_actuators"/>
 
 """

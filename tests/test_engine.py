@@ -1,0 +1,59 @@
+"""The engine: a normally aspirated piston engine's loss of power with altitude and its fuel burn
+(systems/normally_aspirated_engine.xml around JSBSim's electric engine)."""
+import re
+from pathlib import Path
+
+import pytest
+
+from acrc_jsb.sim import properties as P
+from acrc_jsb.sim.jsbsim_adapter import Simulator
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def full_throttle_power_w(altitude_m):
+    """Shaft power with the throttle at its stop, propeller spun up, at this altitude."""
+    sim = Simulator()
+    sim.trim(altitude_m, 110.0)
+    sim.move_trim_to_commands()
+    sim.set_throttle(1.0)
+    for _ in range(100):
+        sim.step()
+    return sim.get(P.ENGINE_POWER), sim.get(P.POWER_AVAILABLE)
+
+
+def test_full_throttle_power_at_3000_m_is_that_of_a_normally_aspirated_engine():
+    sea, sea_avail = full_throttle_power_w(0.0)
+    high, high_avail = full_throttle_power_w(3000.0)
+    assert 0.62 <= high / sea <= 0.78                        # Gagg and Farrar: 0.71
+    assert sea == pytest.approx(13970.0, rel=1e-3)            # the paper's Table 1 at sea level
+    assert high == pytest.approx(high_avail, rel=1e-3) and sea == pytest.approx(sea_avail, rel=1e-3)  # it climbs a little
+
+
+def test_fuel_is_burned_and_the_mass_falls_in_flight():
+    sim = Simulator()
+    sim.trim(200.0, 120.0)
+    sim.move_trim_to_commands()
+    m0, f0 = sim.get(P.MASS), sim.get(P.FUEL)
+    for _ in range(1000):            # 10 s at the nominal cruise
+        sim.step()
+    burned = f0 - sim.get(P.FUEL)
+    # BSFC 1.075 kg/kWh at about 2.8 kW: 8.4 g in 10 s
+    assert burned == pytest.approx(1.075 * sim.get(P.ENGINE_POWER) / 1000 * 10 / 3600, rel=0.03)
+    assert m0 - sim.get(P.MASS) == pytest.approx(burned, rel=1e-6)
+
+
+def test_trimming_burns_no_fuel():
+    sim = Simulator()
+    sim.trim(200.0, 120.0)
+    f0 = sim.get(P.FUEL)
+    sim.trim(1000.0, 100.0)
+    assert sim.get(P.FUEL) == pytest.approx(f0, abs=2e-3)   # only the 1 s spin-up flies
+
+
+def test_the_rated_power_in_the_system_is_the_engine_files():
+    engine = (ROOT / "aircraft" / "bwb_uav" / "Engines" / "bwb_uav_engine.xml").read_text()
+    system = (ROOT / "systems" / "normally_aspirated_engine.xml").read_text()
+    watts = float(re.search(r'<power unit="WATTS">\s*([\d.]+)', engine).group(1))
+    hp = float(re.search(r'<property value="([\d.]+)">propulsion/rated-power-hp', system).group(1))
+    assert hp * 745.699872 == pytest.approx(watts, rel=1e-4)
