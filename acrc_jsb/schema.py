@@ -156,6 +156,7 @@ def interval(default, lo=None, hi=None, doc="", unit=""):
 class Table(Field):
     fields: dict = field(default_factory=dict)
     open_keys: bool = False        # keys beyond the declared ones are passed through unchecked
+    omit_when_absent: bool = False  # absent: left out of the result (else filled with its defaults)
 
     def check(self, value):        # a nested table checked without a source: used by ListOf
         if not isinstance(value, dict):
@@ -191,11 +192,12 @@ class Table(Field):
             except Invalid as exc:
                 raise cls(f"{source}: {prefix}{key} = {_show(val)}: {exc}") from None
         for key, f in self.fields.items():
+            if key not in out and f.required:
+                raise cls(f"{source}: {prefix}{key} = None: is required")
+        for key, f in self.fields.items():
             if key in out:
                 continue
-            if f.required:
-                raise cls(f"{source}: {prefix}{key} = None: is required")
-            if fill and isinstance(f, Table):
+            if fill and isinstance(f, Table) and not f.omit_when_absent:
                 out[key] = f.validate(source, f"{prefix}{key}.", {}, fill, cls)
             elif fill and f.default is not ABSENT:
                 out[key] = _copy(f.default)

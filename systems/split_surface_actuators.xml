@@ -31,6 +31,8 @@
   <property value="1">fault/elevator-left-effectiveness</property>
   <property value="1">fault/elevator-right-effectiveness</property>
   <property value="1">fault/engine-power-factor</property>
+  <!-- the aircraft's pitch-damping coefficient Cmq is multiplied by this (a loss of pitch damping) -->
+  <property value="1">fault/pitch-damping-factor</property>
   <!-- The fraction of rated power available, 1 unless an engine system computes it (the paper's UAV:
        systems/normally_aspirated_engine.xml, the altitude lapse times the fault hook). -->
   <property value="1">propulsion/power-available-norm</property>

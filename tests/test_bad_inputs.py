@@ -6,8 +6,8 @@ from acrc_jsb import cli
 
 GOOD = '''duration_s = 5.0
 [initial]
-altitude_offset_m = 0.0
-speed_factor = 1.0
+altitude_above_design_m = 0.0
+speed_factor_of_design = 1.0
 '''
 
 # (scenario text, extra command-line arguments, expected fragment of the one-line message)
@@ -18,12 +18,16 @@ CORPUS = [
     ("duration_s = -5.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n", [], "duration_s = -5.0: allowed 0.1 to 36000"),
     ("[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n", [], "duration_s = None: is required"),
     ("duration_s = 5.0\n", [], "initial = None: is required"),
-    ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\n", [], "initial.speed_kmh = None: is required (or speed_factor)"),
-    ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\nspeed_factor = 1.0\n", [],
-     "initial.speed_factor = 1.0: give speed_kmh or speed_factor, not both"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\n", [], "initial.speed_kmh = None: is required (or speed_factor_of_design)"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\nspeed_factor_of_design = 1.0\n", [],
+     "initial.speed_factor_of_design = 1.0: give speed_kmh or speed_factor_of_design, not both"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\nspeed_factor = 1.0\n", [],
+     "initial.speed_factor = 1.0: renamed: use speed_factor_of_design"),
+    (GOOD + "[[commands]]\ntime_s = 1.0\naltitude_offset_m = 20.0\n", [],
+     "commands[0].altitude_offset_m = 20.0: renamed: use altitude_change_m (relative to the initial altitude)"),
     (GOOD + "[rates]\nsim_hz = 100\ncontrol_hz = 33\n", [], "rates.control_hz = 33.0: sim_hz (100) must be a whole multiple"),
     (GOOD + "[rates]\nsim_hz = 5\n", [], "rates.sim_hz = 5: allowed 20 to 1000"),
-    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_offset_m = 20.0\n", [], "commands[0].time_s = 9.0: must not exceed duration_s"),
+    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_change_m = 20.0\n", [], "commands[0].time_s = 9.0: must not exceed duration_s"),
     (GOOD + "[[commands]]\ntime_s = 1.0\nheading = 30.0\n", [], "commands[0].heading = 30.0: unknown key; did you mean 'heading_deg'?"),
     (GOOD + "[controllers]\nrun = ['baseline', 'acrc', 'lqr']\n", [], "controllers.run = 'lqr': unknown controller"),
     (GOOD + "[controllers]\nrun = ['baseline', 'baseline']\n", [], "names a controller twice"),

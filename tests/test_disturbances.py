@@ -73,7 +73,7 @@ def test_sensor_noise_reaches_the_controller_not_the_log(design):
 
 
 def test_a_fault_the_airframe_cannot_have_is_refused(design):
-    doc = {"aircraft": "c172x", "duration_s": 5.0, "initial": {"altitude_offset_m": 0.0, "speed_factor": 1.0},
+    doc = {"aircraft": "c172x", "duration_s": 5.0, "initial": {"altitude_above_design_m": 0.0, "speed_factor_of_design": 1.0},
            "faults": [{"time_s": 1.0, "kind": "engine_power", "factor": 0.5}]}
     sc = scenario.from_document(doc, "c172_fault.toml")
     with pytest.raises(AircraftError, match="fault 'engine_power' needs the property 'fault/engine-power-factor'"):
@@ -91,7 +91,7 @@ def test_a_fault_the_airframe_cannot_have_is_refused(design):
     ({"faults": [{"time_s": 1.0, "kind": "engine_power", "factor": 1.5}]}, r"faults\[0\].factor = 1.5: allowed 0 to 1"),
 ])
 def test_bad_disturbance_and_fault_documents(doc, message):
-    base = {"duration_s": 10.0, "initial": {"altitude_offset_m": 0.0, "speed_factor": 1.0}}
+    base = {"duration_s": 10.0, "initial": {"altitude_above_design_m": 0.0, "speed_factor_of_design": 1.0}}
     with pytest.raises(ScenarioError, match=message):
         scenario.from_document({**base, **doc}, "bad.toml")
 

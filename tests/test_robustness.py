@@ -17,7 +17,7 @@ def cli(*args):
 
 
 def test_a_diverging_controller_is_stopped_and_reported_while_others_run(design, tmp_path):
-    doc = {"duration_s": 40.0, "initial": {"altitude_offset_m": 2800.0, "speed_factor": 0.79},
+    doc = {"duration_s": 40.0, "initial": {"altitude_above_design_m": 2800.0, "speed_factor_of_design": 0.79},
            "controllers": {"run": ["baseline", "acrc"], "acrc": {"gamma": [400.0, 400.0]}}}
     sc = scenario.from_document(doc, "diverge.toml")
     base = runner.fly(sc, "baseline", dp=design)

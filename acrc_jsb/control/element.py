@@ -110,12 +110,47 @@ BUILTIN = {"acrc": ("acrc_jsb.control.acrc", "ChebyshevElement"),
            "nn": ("acrc_jsb.control.network", "NetworkElement")}
 
 
-def element_class(name):
-    """The element class a controller name stands for (``acrc``, ``nn``)."""
-    import importlib
+ENTRY_POINT_GROUP = "acrc_jsb.elements"
 
-    module, cls = BUILTIN[name]
-    return getattr(importlib.import_module(module), cls)
+
+def element_class(name, source="<controllers>", field="controllers.run"):
+    """The element class a controller name stands for: ``acrc``, ``nn``, an element registered by an
+    installed package under the entry-point group ``acrc_jsb.elements``, or ``module:Class``."""
+    import importlib
+    from importlib import metadata
+
+    from ..errors import did_you_mean, field_error
+
+    if name in BUILTIN:
+        module, attr = BUILTIN[name]
+        return getattr(importlib.import_module(module), attr)
+    try:
+        registered = {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+    except Exception:                      # a broken installation's metadata: only the other ways
+        registered = {}
+    if name in registered:
+        try:
+            cls = registered[name].load()
+        except Exception as exc:
+            raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
+                                                   f"{type(exc).__name__}: {exc}") from None
+    elif ":" in name:
+        module, _, attr = name.partition(":")
+        try:
+            mod = importlib.import_module(module)
+        except Exception as exc:           # an import error, or any error the module raises on import
+            raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
+                                                   f"{exc}") from None
+        cls = getattr(mod, attr, None)
+        if cls is None:
+            raise field_error(source, field, name, f"module {module!r} has no {attr!r}")
+    else:
+        known = ["baseline", *BUILTIN, *registered]
+        raise field_error(source, field, name, f"unknown controller; {did_you_mean(name, known)}allowed: "
+                                               f"{', '.join(known)}, or module:Class of an adaptive element")
+    if not (isinstance(cls, type) and issubclass(cls, AdaptiveElement)):
+        raise field_error(source, field, name, "is not a subclass of acrc_jsb.control.element.AdaptiveElement")
+    return cls
 
 
 def default_interval(input_name, profile, design_speed_kmh):

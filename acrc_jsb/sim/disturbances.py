@@ -23,9 +23,11 @@ Scenario keys (all optional):
     kind = "cg_shift", shift_m = 0.05                          (aft positive; moves the payload)
     kind = "mass_change", delta_kg = -3.0                      (the payload)
     kind = "engine_power", factor = 0.5                        (fraction of the power available)
+    kind = "pitch_damping", factor = 0.3                       (Cmq times this: a loss of pitch damping)
 
-Faults act through properties the airframe must have: ``fault/elevator-<side>-effectiveness`` and
-``fault/engine-power-factor`` (declared by ``systems/split_surface_actuators.xml``), the
+Faults act through properties the airframe must have: ``fault/elevator-<side>-effectiveness``,
+``fault/engine-power-factor`` and ``fault/pitch-damping-factor`` (declared by
+``systems/split_surface_actuators.xml``), the
 actuators' ``fcs/elevator-<side>-actuator/malfunction/fail_stuck``, and the first point mass; an
 airframe without them is told so when the run starts.
 """
@@ -56,6 +58,7 @@ FAULTS = {
     "cg_shift": {"time_s": (0.0, 1e6), "shift_m": (-1.0, 1.0)},
     "mass_change": {"time_s": (0.0, 1e6), "delta_kg": (-1e4, 1e4)},
     "engine_power": {"time_s": (0.0, 1e6), "factor": (0.0, 1.0)},
+    "pitch_damping": {"time_s": (0.0, 1e6), "factor": (0.0, 1.0)},
 }
 LB_PER_KG = 2.2046226218
 IN_PER_M = 1.0 / 0.0254
@@ -201,8 +204,9 @@ def _fault_action(sim, f):
 
         def act():
             sim.set(need[0], 1.0)
-    elif kind == "engine_power":
-        need = [_prop("fault/engine-power-factor", "engine power available")]
+    elif kind in ("engine_power", "pitch_damping"):
+        need = [_prop("fault/engine-power-factor" if kind == "engine_power" else "fault/pitch-damping-factor",
+                      "engine power available" if kind == "engine_power" else "pitch damping")]
 
         def act():
             sim.set(need[0], float(f["factor"]))

@@ -11,10 +11,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import schema as S
 from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
-CONTROLLERS = ("baseline", "acrc", "nn")
+CONTROLLERS = ("baseline", "acrc", "nn")          # the built-in ones; elements may also be module:Class
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,7 @@ class Scenario:
     settings: dict = field(default_factory=dict)   # per controller: its [controllers.NAME] table
     profile: dict = field(default_factory=dict)    # the airframe's profile (acrc_jsb.airframe)
     conditions: object = None                       # disturbances and faults (acrc_jsb.disturbances)
+    warnings: tuple = ()                            # flown as written, but worth a line on stderr
 
     @property
     def dt_s(self):
@@ -62,63 +64,70 @@ class Scenario:
 
 
 # --- the schema -----------------------------------------------------------------------------------
-# field: (type, lower, upper, required). Bounds are inclusive; None means unbounded.
-_NUM = (int, float)
-_TOP = {
-    "name": (str, None, None, False),
-    "description": (str, None, None, False),
-    "aircraft": (str, None, None, False),
-    "aircraft_dir": (str, None, None, False),
-    "duration_s": (_NUM, 0.1, 36000.0, True),
-    "rates": (dict, None, None, False),
-    "design_point": (dict, None, None, False),
-    "initial": (dict, None, None, True),
-    "commands": (list, None, None, False),
-    "controllers": (dict, None, None, False),
-    "disturbances": (dict, None, None, False),
-    "faults": (list, None, None, False),
-}
-_RATES = {"sim_hz": (_NUM, 20.0, 1000.0, False), "control_hz": (_NUM, 1.0, 1000.0, False)}
-_POINT = {"altitude_m": (_NUM, -400.0, 20000.0, True), "speed_kmh": (_NUM, 1.0, 3000.0, True),
-          "heading_deg": (_NUM, -360.0, 360.0, False)}
-# Conditions and commands may be stated absolutely (altitude_m, speed_kmh) or relative to the
-# airframe's design point (altitude_offset_m, speed_factor), so any airframe can fly a case.
-_RELATIVE = {"altitude_offset_m": (_NUM, -5000.0, 20000.0, False), "speed_factor": (_NUM, 0.1, 10.0, False)}
-_INITIAL = {**{k: (t, lo, hi, False) for k, (t, lo, hi, _) in _POINT.items()}, **_RELATIVE}
-_COMMAND = {"time_s": (_NUM, 0.0, None, True), "altitude_m": (_NUM, -400.0, 20000.0, False),
-            "speed_kmh": (_NUM, 1.0, 3000.0, False), "heading_deg": (_NUM, -360.0, 360.0, False), **_RELATIVE}
-_CONTROLLERS = {"run": (list, None, None, False), **{c: (dict, None, None, False) for c in CONTROLLERS}}
-
-
-def _type_name(t):
-    if t is _NUM:
-        return "a number"
-    return {str: "a string", dict: "a table", list: "a list", bool: "true or false"}.get(t, str(t))
-
-
-def check_table(source, prefix, table, schema):
-    """Check keys, types and bounds of one TOML table against ``schema``; return it."""
-    if not isinstance(table, dict):
-        raise field_error(source, prefix.rstrip("."), table, "must be a table")
-    for key, val in table.items():
-        if key not in schema:
-            raise unknown_key(source, prefix + key, val, schema, allowed="allowed keys")
-        typ, lo, hi, _ = schema[key]
-        if typ is _NUM:
-            if isinstance(val, bool) or not isinstance(val, _NUM):
-                raise field_error(source, prefix + key, val, "must be a number")
-            if not math.isfinite(val):
-                raise field_error(source, prefix + key, val, "must be finite")
-            if (lo is not None and val < lo) or (hi is not None and val > hi):
-                raise field_error(source, prefix + key, val,
-                                  f"allowed {format(lo, 'g') if lo is not None else '-inf'} to "
-                                  f"{format(hi, 'g') if hi is not None else 'inf'}")
-        elif not isinstance(val, typ) or (typ is not bool and isinstance(val, bool)):
-            raise field_error(source, prefix + key, val, f"must be {_type_name(typ)}")
-    for key, (_, _, _, required) in schema.items():
-        if required and key not in table:
-            raise field_error(source, prefix + key, None, "is required")
-    return table
+IDENTIFIER = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
+IDENTIFIER_DOC = "letters, digits, '_', '.', '-', at most 64, not a path"
+ALTITUDE = dict(lo=-400.0, hi=20000.0, unit="m")
+SPEED = dict(lo=1.0, hi=3000.0, unit="km/h")
+HEADING = dict(lo=-360.0, hi=360.0, unit="deg")
+RATES = S.Table(fields={
+    "sim_hz": S.Number(100.0, lo=20.0, hi=1000.0, unit="Hz", doc="JSBSim's rate"),
+    "control_hz": S.Number(S.ABSENT, lo=1.0, hi=1000.0, unit="Hz",
+                           doc="the controllers' rate, sim_hz divided by a whole number (default: sim_hz)"),
+})
+POINT = S.Table(fields={
+    "altitude_m": S.Number(S.REQUIRED, doc="altitude above mean sea level", **ALTITUDE),
+    "speed_kmh": S.Number(S.REQUIRED, doc="true airspeed", **SPEED),
+    "heading_deg": S.Number(0.0, doc="true heading", **HEADING),
+})
+INITIAL = S.Table(fields={
+    "altitude_m": S.Number(doc="altitude above mean sea level (or altitude_above_design_m)", **ALTITUDE),
+    "altitude_above_design_m": S.Number(lo=-5000.0, hi=20000.0, unit="m",
+                                        doc="altitude relative to the design point's (a case any airframe can fly)"),
+    "speed_kmh": S.Number(doc="true airspeed (or speed_factor_of_design)", **SPEED),
+    "speed_factor_of_design": S.Number(lo=0.1, hi=10.0, unit="1", doc="true airspeed as a multiple of the design point's"),
+    "heading_deg": S.Number(0.0, doc="true heading", **HEADING),
+})
+COMMAND = S.Table(fields={
+    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at most duration_s)"),
+    "altitude_m": S.Number(doc="commanded altitude above mean sea level", **ALTITUDE),
+    "altitude_change_m": S.Number(lo=-20000.0, hi=20000.0, unit="m",
+                                  doc="commanded altitude relative to the initial altitude (+30: 30 m above where "
+                                      "the flight started)"),
+    "speed_kmh": S.Number(doc="commanded true airspeed", **SPEED),
+    "speed_factor_of_initial": S.Number(lo=0.1, hi=10.0, unit="1",
+                                        doc="commanded airspeed as a multiple of the initial airspeed"),
+    "heading_deg": S.Number(doc="commanded true heading", **HEADING),
+    "heading_change_deg": S.Number(lo=-360.0, hi=360.0, unit="deg", doc="commanded heading relative to the initial"),
+})
+CONTROLLERS_TABLE = S.Table(open_keys=True, fields={
+    "run": S.ListOf(default=["baseline"], item=S.Text(max_len=200), max_len=16,
+                    doc="the controllers flown, in order: baseline, acrc, nn, or module:Class of an element"),
+})
+TOP = S.Table(fields={
+    "name": S.Text(S.ABSENT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC,
+                   doc="the scenario's name (default: the file's); it names the output folder under runs/"),
+    "description": S.Text("", max_len=500, doc="one line on what is flown"),
+    "aircraft": S.Text("bwb_uav", pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
+    "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first)"),
+    "duration_s": S.Number(S.REQUIRED, lo=0.1, hi=36000.0, unit="s", doc="how long to fly"),
+    "rates": RATES,
+    "design_point": S.Table(fields=POINT.fields, omit_when_absent=True,
+                            doc="where the baseline is designed (default: the airframe profile's)"),
+    "initial": S.Table(default=S.REQUIRED, fields=INITIAL.fields),
+    "commands": S.ListOf(default=[], item=COMMAND, max_len=10000, doc="piecewise-constant commands"),
+    "controllers": CONTROLLERS_TABLE,
+    "disturbances": S.Table(open_keys=True, fields={}, omit_when_absent=True, doc="acrc_jsb/sim/disturbances.py"),
+    "faults": S.ListOf(default=[], item=S.Table(open_keys=True, fields={}), max_len=100,
+                       doc="acrc_jsb/sim/disturbances.py"),
+})
+# keys of earlier versions, and what replaced them (the old relative keys were relative to the
+# design point even in commands, which flew a "+30 m step" at 2000 m to 230 m)
+RENAMED = {"initial": {"altitude_offset_m": "altitude_above_design_m", "speed_factor": "speed_factor_of_design"},
+           "commands": {"altitude_offset_m": "altitude_change_m (relative to the initial altitude) or altitude_m",
+                        "speed_factor": "speed_factor_of_initial (relative to the initial airspeed) or speed_kmh"}}
+# a command this far from the initial condition is flown, with a warning on stderr
+WARN_ALTITUDE_CHANGE_M = 1000.0
+WARN_SPEED_CHANGE_KMH = 40.0
 
 
 def resolve(name_or_path):
@@ -149,122 +158,144 @@ def with_duration(sc, duration_s):
                                conditions=dataclasses.replace(sc.conditions, faults=faults))
 
 
-def default_intervals(profile, design):
-    """Chebyshev (and network) input intervals from the profile: Vt and q; Vt defaults to
-    0.6 to 1.4 times the design speed."""
-    vt = profile["chebyshev"]["vt_mps"]
-    if vt is None:
-        v = design.speed_kmh / 3.6
-        vt = [0.6 * v, 1.4 * v]
-    return [list(map(float, vt)), list(map(float, profile["chebyshev"]["q_radps"]))]
-
-
 def list_scenarios():
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-def _resolve(source, prefix, table, design, need):
-    """Absolute or design-point-relative altitude and speed of a table (None where absent)."""
-    out = {}
-    for abs_key, rel_key, rel in (("altitude_m", "altitude_offset_m", lambda v: design.altitude_m + v),
-                                  ("speed_kmh", "speed_factor", lambda v: design.speed_kmh * v)):
-        if abs_key in table and rel_key in table:
-            raise field_error(source, prefix + rel_key, table[rel_key], f"give {abs_key} or {rel_key}, not both")
-        if abs_key in table:
-            out[abs_key] = float(table[abs_key])
-        elif rel_key in table:
-            out[abs_key] = round(float(rel(table[rel_key])), 9)
-        elif need:
-            raise field_error(source, prefix + abs_key, None, f"is required (or {rel_key})")
-        else:
-            out[abs_key] = None
-    return out
+def _either(source, prefix, table, abs_key, rel_key, rel, need):
+    if abs_key in table and rel_key in table:
+        raise field_error(source, prefix + rel_key, table[rel_key], f"give {abs_key} or {rel_key}, not both")
+    if abs_key in table:
+        return float(table[abs_key])
+    if rel_key in table:
+        return round(float(rel(table[rel_key])), 9)
+    if need:
+        raise field_error(source, prefix + abs_key, None, f"is required (or {rel_key})")
+    return None
 
 
-def _point(source, prefix, table):
-    check_table(source, prefix, table, _POINT)
-    return FlightPoint(float(table["altitude_m"]), float(table["speed_kmh"]), float(table.get("heading_deg", 0.0)))
+def _renamed(source, prefix, table, renamed):
+    for old, new in renamed.items():
+        if old in table:
+            raise field_error(source, prefix + old, table[old], f"renamed: use {new}")
 
 
 def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None):
     """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it."""
     path = resolve(name_or_path)
     source = str(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{source}: cannot be read: {exc}") from None
+    doc = read_toml(path, ScenarioError)
     return from_document(doc, source, default_name=path.stem, controllers=controllers, aircraft=aircraft,
                          aircraft_dir=aircraft_dir)
 
 
+def read_toml(path, cls=ScenarioError):
+    """A TOML file as a dict; every problem reading or parsing it is one line of ``cls``."""
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise cls(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise cls(f"{path}: not valid TOML: nested too deeply") from None
+    except UnicodeDecodeError as exc:
+        raise cls(f"{path}: cannot be read: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise cls(f"{path}: cannot be read: {exc.strerror or exc}") from None
+
+
 def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,
                   aircraft_dir=None):
-    check_table(source, "", doc, _TOP)
-    rates = check_table(source, "rates.", doc.get("rates", {}), _RATES)
-    sim_hz = float(rates.get("sim_hz", 100.0))
-    control_hz = float(rates.get("control_hz", sim_hz))
+    from ..control import element as EL
+    from ..sim import airframe as AF
+
+    if isinstance(doc, dict):
+        for key in ("initial",):
+            if isinstance(doc.get(key), dict):
+                _renamed(source, f"{key}.", doc[key], RENAMED[key])
+        for k, item in enumerate(doc.get("commands", []) if isinstance(doc.get("commands"), list) else []):
+            if isinstance(item, dict):
+                _renamed(source, f"commands[{k}].", item, RENAMED["commands"])
+    d = TOP.validate(source, "", doc)
+    sim_hz = float(d["rates"]["sim_hz"])
+    control_hz = float(d["rates"].get("control_hz", sim_hz))
     ratio = sim_hz / control_hz
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise field_error(source, "rates.control_hz", control_hz,
                           f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
-    from ..sim import airframe as AF
-
-    ac_name = aircraft if aircraft is not None else str(doc.get("aircraft", "bwb_uav"))
-    ac_dir = aircraft_dir if aircraft_dir is not None else doc.get("aircraft_dir")
+    ac_name = aircraft if aircraft is not None else d["aircraft"]
+    ac_dir = aircraft_dir if aircraft_dir is not None else d.get("aircraft_dir")
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
         raise ScenarioError(f"{source}: aircraft = {ac_name!r}: {exc}") from None
-    if "design_point" in doc:
-        design = _point(source, "design_point.", doc["design_point"])
+    if "design_point" in d:
+        p = d["design_point"]
+        design = FlightPoint(p["altitude_m"], p["speed_kmh"], p["heading_deg"])
     else:
-        d = af.design_point
-        design = FlightPoint(float(d["altitude_m"]), float(d["speed_kmh"]), 0.0)
-    check_table(source, "initial.", doc["initial"], _INITIAL)
-    ini = _resolve(source, "initial.", doc["initial"], design, need=True)
-    initial = FlightPoint(ini["altitude_m"], ini["speed_kmh"], float(doc["initial"].get("heading_deg", 0.0)))
-    duration = float(doc["duration_s"])
-    steps = []
-    raw = doc.get("commands", [])
-    for k, item in enumerate(raw):
-        check_table(source, f"commands[{k}].", item, _COMMAND)
-        if float(item["time_s"]) > duration:
-            raise field_error(source, f"commands[{k}].time_s", item["time_s"],
-                              f"must not exceed duration_s ({duration:g})")
-        c = _resolve(source, f"commands[{k}].", item, design, need=False)
-        steps.append(CommandStep(float(item["time_s"]), c["altitude_m"], c["speed_kmh"],
-                                 float(item["heading_deg"]) if "heading_deg" in item else None))
+        p = af.design_point
+        design = FlightPoint(float(p["altitude_m"]), float(p["speed_kmh"]), 0.0)
+    ini = d["initial"]
+    initial = FlightPoint(
+        _either(source, "initial.", ini, "altitude_m", "altitude_above_design_m", lambda v: design.altitude_m + v, True),
+        _either(source, "initial.", ini, "speed_kmh", "speed_factor_of_design", lambda v: design.speed_kmh * v, True),
+        ini["heading_deg"])
+    duration = float(d["duration_s"])
+    steps, warnings = [], []
+    env = af.profile["envelope"]
+    for k, item in enumerate(d["commands"]):
+        prefix = f"commands[{k}]."
+        if item["time_s"] > duration:
+            raise field_error(source, prefix + "time_s", item["time_s"], f"must not exceed duration_s ({duration:g})")
+        h = _either(source, prefix, item, "altitude_m", "altitude_change_m", lambda v: initial.altitude_m + v, False)
+        v = _either(source, prefix, item, "speed_kmh", "speed_factor_of_initial", lambda f: initial.speed_kmh * f, False)
+        psi = _either(source, prefix, item, "heading_deg", "heading_change_deg", lambda c: initial.heading_deg + c, False)
+        steps.append(CommandStep(float(item["time_s"]), h, v, psi))
+        if h is not None and not env["altitude_m"][0] <= h <= env["altitude_m"][1]:
+            warnings.append(f"{source}: {prefix}: altitude {h:g} m is outside {ac_name}'s envelope "
+                            f"{env['altitude_m']} m: it will end as diverged")
+        if v is not None and not env["speed_kmh"][0] <= v <= env["speed_kmh"][1]:
+            warnings.append(f"{source}: {prefix}: airspeed {v:g} km/h is outside {ac_name}'s envelope "
+                            f"{env['speed_kmh']} km/h: it will end as diverged")
+        if h is not None and abs(h - initial.altitude_m) > WARN_ALTITUDE_CHANGE_M:
+            warnings.append(f"{source}: {prefix}: altitude {h:g} m is {h - initial.altitude_m:+g} m from the initial "
+                            f"{initial.altitude_m:g} m (more than {WARN_ALTITUDE_CHANGE_M:g} m; for a step relative to "
+                            "the start use altitude_change_m)")
+        if v is not None and abs(v - initial.speed_kmh) > WARN_SPEED_CHANGE_KMH:
+            warnings.append(f"{source}: {prefix}: airspeed {v:g} km/h is {v - initial.speed_kmh:+g} km/h from the "
+                            f"initial {initial.speed_kmh:g} km/h (more than {WARN_SPEED_CHANGE_KMH:g} km/h)")
     times = [c.time_s for c in steps]
     if times != sorted(times):
         raise field_error(source, "commands", times, "time_s must not decrease from one step to the next")
-    ctl = check_table(source, "controllers.", doc.get("controllers", {}), _CONTROLLERS)
-    run = ctl.get("run", ["baseline"])
-    if controllers is not None:
-        run, src_field = list(controllers), "--controllers"
-    else:
-        src_field = "controllers.run"
+    ctl = d["controllers"]
+    run, src_field = (list(controllers), "--controllers") if controllers is not None else (ctl["run"], "controllers.run")
     if not run:
-        raise field_error(source, src_field, run, f"name at least one of {', '.join(CONTROLLERS)}")
-    for c in run:
-        if c not in CONTROLLERS:
-            hint = did_you_mean(c, CONTROLLERS)
-            raise field_error(source, src_field, c, f"unknown controller; {hint}allowed: {', '.join(CONTROLLERS)}")
+        raise field_error(source, src_field, run, "name at least one controller (baseline, acrc, nn, ...)")
     if len(set(run)) != len(run):
         raise field_error(source, src_field, run, "names a controller twice")
-    settings = {k: dict(ctl.get(k, {})) for k in CONTROLLERS}
-    for k in ("acrc", "nn"):     # the airframe's defaults first, the scenario's settings over them
-        settings[k] = {**af.profile["retrofit"].get(k, {}), **settings[k]}
+    for c in run:
+        if c != "baseline":
+            EL.element_class(c, source, src_field)          # a known element, or one that can be imported
+    tables = {k: v for k, v in ctl.items() if k != "run"}
+    for k, v in tables.items():
+        if not isinstance(v, dict):
+            raise field_error(source, f"controllers.{k}", v, "must be a table")
+    settings = {"baseline": dict(tables.get("baseline", {}))}
+    for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"]:
+        # the airframe's defaults first, the scenario's settings over them
+        settings[name] = {**af.profile["retrofit"].get(name, {}), **tables.get(name, {})}
+    for k in tables:
+        if k not in settings:
+            hint = did_you_mean(k, list(settings))
+            raise field_error(source, f"controllers.{k}", tables[k], f"a table for a controller that is not flown "
+                              f"or known; {hint}known: {', '.join(settings)}")
     check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
     from ..control.baseline import BaselineGains
 
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
-    from ..control import element as EL
-
-    for c in ("acrc", "nn"):     # every element table is checked, flown or not
-        EL.settings(EL.element_class(c), source, f"controllers.{c}.", settings[c], af.profile, design.speed_kmh)
+    for c in settings:                 # every element table is checked, flown or not
+        if c != "baseline":
+            EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.", settings[c],
+                        af.profile, design.speed_kmh)
     from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
@@ -272,7 +303,29 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if f["time_s"] > duration:
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")
     return Scenario(
-        name=str(doc.get("name", default_name)), source=source, description=str(doc.get("description", "")),
+        name=str(d.get("name", _identifier(default_name))), source=source, description=d["description"],
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,
         sim_hz=sim_hz, control_hz=control_hz, duration_s=duration, design_point=design, initial=initial,
-        commands=tuple(steps), controllers=tuple(run), settings=settings, conditions=conditions)
+        commands=tuple(steps), controllers=tuple(run), settings=settings, conditions=conditions,
+        warnings=tuple(warnings))
+
+
+def _identifier(name):
+    """A file's stem as a scenario name: characters outside IDENTIFIER replaced by '_'."""
+    import re
+
+    out = re.sub(r"[^A-Za-z0-9_.-]", "_", str(name))[:64].lstrip(".-_") or "scenario"
+    return out
+
+
+def check_table(source, prefix, table, schema):
+    """Check the keys and types of a small table given as {key: (type, lo, hi, required)}."""
+    if not isinstance(table, dict):
+        raise field_error(source, prefix.rstrip("."), table, "must be a table")
+    for key, val in table.items():
+        if key not in schema:
+            raise unknown_key(source, prefix + key, val, schema, allowed="allowed keys")
+        typ = schema[key][0]
+        if not isinstance(val, typ):
+            raise field_error(source, prefix + key, val, f"must be a {'table' if typ is dict else typ.__name__}")
+    return table

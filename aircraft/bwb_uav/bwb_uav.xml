@@ -782,6 +782,7 @@
             </table>
         </product>
       </function>
+      <!-- fault/pitch-damping-factor (1 when healthy) scales Cmq: a loss of pitch damping. -->
       <function name="aero/coefficient/Cm_q">
         <description>Pitch damping</description>
         <product>
@@ -789,6 +790,7 @@
           <property>metrics/cbarw-ft</property>
           <property>aero/ci2vel</property>
           <property>velocities/q-aero-rad_sec</property>
+          <property>fault/pitch-damping-factor</property>
           <value>-3.6</value>
         </product>
       </function>

@@ -267,8 +267,10 @@ def aerodynamics_xml():
                f"           Cmq {CM_Q} (book set), Cmde {CM_DE} total, half per elevator. -->\n")
     out.append(fn("aero/coefficient/Cm_alpha", "Pitch due to alpha", [qs, "metrics/cbarw-ft"],
                   table1(alpha, a, cm).replace("\n", "\n    ")))
+    out.append("      <!-- fault/pitch-damping-factor (1 when healthy) scales Cmq: a loss of pitch damping. -->\n")
     out.append(fn("aero/coefficient/Cm_q", "Pitch damping", [qs, "metrics/cbarw-ft", "aero/ci2vel",
-                                                             "velocities/q-aero-rad_sec", value(CM_Q)]))
+                                                             "velocities/q-aero-rad_sec", "fault/pitch-damping-factor",
+                                                             value(CM_Q)]))
     for side in ("left", "right"):
         out.append(fn(f"aero/coefficient/Cm_de_{side}", f"Pitch due to the {side} elevator",
                       [qs, "metrics/cbarw-ft", f"fcs/elevator-{side}-pos-rad", lat_eff,
