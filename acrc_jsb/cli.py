@@ -20,6 +20,25 @@ def _controllers(text):
     return items
 
 
+def _settings_overrides(items):
+    """``--set acrc.gamma=[1, 1]`` (repeatable) as {controller: {key: value}}, values read as TOML."""
+    import tomllib
+
+    out = {}
+    for item in items or []:
+        name, eq, value = item.partition("=")
+        ctl, dot, key = name.strip().partition(".")
+        if not eq or not dot or not ctl or not key:
+            raise ScenarioError(f"--set = {item!r}: give CONTROLLER.KEY=VALUE, for example acrc.gamma=[1.0, 1.0]")
+        try:
+            v = tomllib.loads(f"v = {value.strip()}")["v"]
+        except (tomllib.TOMLDecodeError, RecursionError):
+            raise ScenarioError(f"--set = {item!r}: the value {value.strip()!r} is not a TOML value "
+                                "(a number, true/false, a quoted string or a [list])") from None
+        out.setdefault(ctl, {})[key] = v
+    return out
+
+
 def cmd_run(args):
     from .outputs import results
     from .studies import runner, scenario
@@ -145,6 +164,84 @@ def cmd_sweep(args):
     ok = sum(1 for r in records if r.get("status") == "ok")
     print(f"{len(records)} cells ({ok} ok) in {time.perf_counter() - t0:.1f} s; written to {out}: sweep.csv, "
           f"heat maps, worst.md")
+    return 0
+
+
+def cmd_evaluate(args):
+    from .studies import evaluation
+
+    controllers = _controllers(args.controllers) if args.controllers else ["baseline", "acrc", "nn"]
+    out = Path(args.out) if args.out else Path("runs") / f"evaluate_{Path(args.suite).stem}"
+    t0 = time.perf_counter()
+    df, v = evaluation.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
+                           scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force,
+                           settings=_settings_overrides(args.set))
+    print(f"{len(df)} flights in {time.perf_counter() - t0:.1f} s; written to {out}: summary.csv, summary.md, suite.png")
+    for c, r in v.items():
+        print(f"  {c}: {'HARM' if r['harm'] else 'no harm'}: {r['completed']} of {r['flights']} flights completed "
+              f"where the baseline did; worst RMS ratio {r['worst_ratio']:.3f} ({r['worst_flight']}), median "
+              f"{r['median_ratio']:.3f}")
+    return 1 if any(r["harm"] for r in v.values()) else 0
+
+
+def cmd_margins(args):
+    from .outputs.results import write_json
+    from .studies import margins, suite as SU
+
+    controllers = _controllers(args.controllers) if args.controllers else ["acrc", "nn"]
+    if args.scenario and args.suite:
+        raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
+    t0 = time.perf_counter()
+    if args.suite:
+        out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
+        per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
+                                   scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
+        print(f"written to {out}: margins.md, margins.json, margins.csv")
+    else:
+        s = SU.single(args.scenario or "case2")
+        todo = margins.tasks_of(s, controllers)
+        for c in controllers:       # a known element before anything flies
+            from .control.element import element_class
+
+            element_class(c, s.source, "--controllers")
+        recs = []
+        for t in todo:
+            recs.append(margins.search(t))
+        per, verdict = margins.summary(recs)
+        for r in recs:
+            if r.get("status") != "ok":
+                print(f"  {r['controller']} {r['margin']}: {r['status']}: {r.get('reason', '')}")
+        if args.json:
+            write_json(args.json, {"scenario": s.name, "margins": per, "verdict": verdict,
+                                   "aims": {"gain": margins.TARGET_GAIN, "delay_s": margins.TARGET_DELAY_S}})
+    for c, per_c in per.items():
+        for scen, m in per_c.items():
+            g = m.get("gain", float("nan"))
+            d = m.get("delay_s", float("nan"))
+            print(f"  {c:6s} {scen:30s} gain margin {'>= ' if m.get('gain_bounded') else ''}{g:.3g}, "
+                  f"delay margin {'>= ' if m.get('delay_s_bounded') else ''}{d * 1000:.0f} ms")
+    for c, v in verdict.items():
+        print(f"  {c}: smallest gain margin {v['min_gain']:.3g} (aim {margins.TARGET_GAIN:g}: "
+              f"{'met' if v['gain_aim_met'] else 'NOT met'}), smallest delay margin {v['min_delay_s'] * 1000:.0f} ms "
+              f"(aim {margins.TARGET_DELAY_S * 1000:.0f}: {'met' if v['delay_aim_met'] else 'NOT met'})")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    if args.json and args.suite:
+        write_json(args.json, {"suite": args.suite, "margins": per, "verdict": verdict})
+    return 0
+
+
+def cmd_tune(args):
+    from .studies import tuning
+
+    elements = _controllers(args.controllers) if args.controllers else ["acrc", "nn"]
+    out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
+    t0 = time.perf_counter()
+    result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
+                        scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
+    for e, (df, best, how) in result.items():
+        print(f"  {e}: {best['candidate']} ({how}; {int(df.feasible.sum())} of {len(df)} feasible; mean ratio "
+              f"{best['mean_ratio']:.3f}, worst {best['worst_ratio']:.3f})")
+    print(f"({time.perf_counter() - t0:.0f} s) written to {out}: tuning.md, candidates.csv, tuned.toml")
     return 0
 
 
@@ -321,6 +418,40 @@ def build_parser():
     sw.add_argument("--aircraft")
     sw.add_argument("--aircraft-dir")
     sw.set_defaults(func=cmd_sweep)
+    ev = sub.add_parser("evaluate", help="fly an evaluation suite with every controller; verdicts on harm")
+    ev.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path (default: default)")
+    ev.add_argument("--controllers", help="comma-separated (default baseline,acrc,nn; the baseline is always flown)")
+    ev.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
+    ev.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
+    ev.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler (default 5)")
+    ev.add_argument("--out", help="output folder (default runs/evaluate_<suite>)")
+    ev.add_argument("--resume", action="store_true", help="finish an interrupted evaluation in --out")
+    ev.add_argument("--force", action="store_true", help="start again in an existing --out")
+    ev.add_argument("--set", action="append", metavar="CONTROLLER.KEY=VALUE",
+                    help="override a controller setting in every scenario (repeatable), e.g. acrc.order=3")
+    ev.set_defaults(func=cmd_evaluate)
+    mg = sub.add_parser("margins", help="the adaptive loop's gain and time-delay margins, by bisection in simulation")
+    mg.add_argument("--scenario", help="one scenario (default case2)")
+    mg.add_argument("--suite", help="every scenario of a suite instead (written to --out)")
+    mg.add_argument("--controllers", help="comma-separated adaptive elements (default acrc,nn)")
+    mg.add_argument("--json", help="also write the margins to this file")
+    mg.add_argument("--workers", type=int, default=2, help="with --suite: local Dask worker processes (0: serial)")
+    mg.add_argument("--scheduler", help="with --suite: address of an existing Dask scheduler")
+    mg.add_argument("--scheduler-timeout", type=float, default=5.0)
+    mg.add_argument("--out", help="with --suite: output folder (default runs/margins_<suite>)")
+    mg.add_argument("--resume", action="store_true")
+    mg.add_argument("--force", action="store_true")
+    mg.set_defaults(func=cmd_margins)
+    tu = sub.add_parser("tune", help="tune both adaptive elements by one protocol on a suite's tuning part")
+    tu.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path (default: default)")
+    tu.add_argument("--controllers", help="comma-separated elements (default acrc,nn)")
+    tu.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
+    tu.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    tu.add_argument("--scheduler-timeout", type=float, default=5.0)
+    tu.add_argument("--out", help="output folder (default runs/tune_<suite>)")
+    tu.add_argument("--resume", action="store_true")
+    tu.add_argument("--force", action="store_true")
+    tu.set_defaults(func=cmd_tune)
     t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)
     t.add_argument("--speed-kmh", type=float, required=True)

@@ -96,3 +96,25 @@ def test_retrofit_beats_the_baseline_and_stays_bounded(case, design):
     assert np.all(np.isfinite(norm)) and norm[-1] < 1.0
     last = norm[len(norm) // 2:]
     assert last.max() - last.min() < 0.05 * max(last.max(), 1e-6) + 1e-3   # settled in the second half
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["case1", "case2"])
+def test_the_papers_two_channels_fly(case):
+    """Elevator and throttle both adapting (the paper's Fig. 12): altitude-error RMS within 5 % of the
+    elevator-only retrofit's, airspeed deviation no larger than the baseline's."""
+    import dataclasses
+
+    sc = scenario.load(case)
+    dp = runner.design_point(sc)
+    base = metrics.summarize(runner.fly(sc, "baseline", dp=dp).timeseries)
+    for c in ("acrc", "nn"):
+        one = metrics.summarize(runner.fly(sc, c, dp=dp).timeseries)
+        st = {k: dict(v) for k, v in sc.settings.items()}
+        st[c]["channels"] = ["elevator", "throttle"]
+        r = runner.fly(dataclasses.replace(sc, settings=st), c, dp=dp)
+        two = metrics.summarize(r.timeseries)
+        assert r.status == "ok"
+        assert two["altitude_error_rms_m"] <= 1.05 * one["altitude_error_rms_m"], (c, two, one)
+        assert two["airspeed_max_dev_kmh"] <= base["airspeed_max_dev_kmh"], (c, two, base)
+        assert abs(r.timeseries.u_ad_throttle_norm).max() > 1e-4            # the throttle channel did act

@@ -18,7 +18,10 @@ def cli(*args):
 
 def test_a_diverging_controller_is_stopped_and_reported_while_others_run(design, tmp_path):
     doc = {"duration_s": 40.0, "initial": {"altitude_above_design_m": 2800.0, "speed_factor_of_design": 0.79},
-           "controllers": {"run": ["baseline", "acrc"], "acrc": {"gamma": [400.0, 400.0]}}}
+           # the protections off, so that an absurd learning rate can drive the aircraft out of its envelope
+           "controllers": {"run": ["baseline", "acrc"], "acrc": {
+               "gamma": [400.0, 400.0], "authority_deg": 30.0, "input_filter_radps": 0.0,
+               "alpha_protection_deg": [-90.0, 90.0], "airspeed_protection_kmh": [1.0, 0.5]}}}
     sc = scenario.from_document(doc, "diverge.toml")
     base = runner.fly(sc, "baseline", dp=design)
     bad = runner.fly(sc, "acrc", dp=design)

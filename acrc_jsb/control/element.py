@@ -43,6 +43,10 @@ RETROFIT_SETTINGS = {
     "intervals": ListOf(item=interval(None), min_len=1, max_len=MAX_INPUTS, unit="SI of each input",
                         doc="each input's [low, high], mapped to [-1, 1] (Eq. 9) and clamped; default: the "
                             "airframe profile's (Vt 0.6-1.4 x the design speed, q +-0.6 rad/s)"),
+    "input_filter_radps": Number(1.0, lo=0.0, hi=1000.0, unit="rad/s",
+                                 doc="a first-order low-pass on the element's inputs at this bandwidth (0: none): "
+                                     "what the element may learn as a function of them is then slower than the "
+                                     "short period"),
     "lambda": Number(10.0, lo=0.0, above=True, hi=1000.0, unit="rad/s",
                      doc="the error filter W(s) = lambda/(s + lambda), Eqs. 15-16 (the paper: 10)"),
     "error_signal": Text("error", choices=("error", "error_rate"),
@@ -54,9 +58,23 @@ RETROFIT_SETTINGS = {
                                    "propeller has spun up"),
     "channels": ListOf(default=["elevator"], item=Text(choices=CHANNELS), min_len=1, max_len=2, unique=True,
                        doc="the commands the increment is added to"),
-    "channel_rates": ListOf(default=[1.0, 1.0], item=Number(lo=0.0, hi=100.0), min_len=2, max_len=2,
+    "channel_rates": ListOf(default=[1.0, 0.1], item=Number(lo=0.0, hi=100.0), min_len=2, max_len=2,
                             unit="1", doc="a factor on the learning rate of each channel (elevator, throttle): "
                                           "the matched error of channel j is scaled by it before the element adapts"),
+    "authority_deg": Number(8.0, lo=0.0, hi=90.0, unit="deg",
+                            doc="the elevator increment is held within +-this (bounded authority: it can take no "
+                                "more than this from the baseline); no adaptation while it is held there"),
+    "authority_throttle": Number(1.0, lo=0.0, hi=1.0, unit="0-1", doc="the same for the throttle increment"),
+    "alpha_protection_deg": ListOf(item=Number(lo=-90.0, hi=90.0), min_len=2, max_len=2, increasing=True,
+                                   unit="deg", doc="the alpha range where the linear model holds: beyond it the "
+                                   "elevator increment that would take alpha further out fades away (default: the "
+                                   "profile's envelope alpha range narrowed by 5 deg below and 8 deg above)"),
+    "alpha_protection_band_deg": Number(3.0, lo=0.1, hi=30.0, unit="deg",
+                                        doc="the alpha over which that increment fades to nothing"),
+    "airspeed_protection_kmh": ListOf(item=Number(lo=0.0, hi=3000.0), min_len=2, max_len=2, unit="km/h",
+                                      doc="[start, zero]: below start no adaptation on the elevator and the nose-up "
+                                          "increment fades, to nothing at zero (default: 1.15 and 1.05 times the "
+                                          "profile's minimum speed)"),
     "freeze_when_saturated": Boolean(True, doc="no adaptation on a channel while its total command is at a stop"),
     "k_obs": Number(0.1, lo=0.0, above=True, hi=100.0, unit="rad/s",
                     doc="output injection k (x_T - x_L) of the series-parallel linear model"),
@@ -183,6 +201,15 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     own = {k: full[k] for k in cls.SETTINGS}
     if "intervals" not in retro:
         retro["intervals"] = [default_interval(n, profile, design_speed_kmh) for n in retro["inputs"]]
+    if "airspeed_protection_kmh" not in retro:
+        v_min = float(profile["envelope"]["speed_kmh"][0])
+        retro["airspeed_protection_kmh"] = [1.15 * v_min, 1.05 * v_min]
+    elif not retro["airspeed_protection_kmh"][0] > retro["airspeed_protection_kmh"][1]:
+        raise field_error(source, prefix + "airspeed_protection_kmh", retro["airspeed_protection_kmh"],
+                          "[start, zero] with start above zero")
+    if "alpha_protection_deg" not in retro:
+        lo, hi = profile["envelope"]["alpha_deg"]
+        retro["alpha_protection_deg"] = [float(lo) + 5.0, float(hi) - 8.0]
     elif len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     cls.check_settings(source, prefix, own, retro)
@@ -196,7 +223,8 @@ def make(name, table=None, profile=None, design_speed_kmh=120.0, source="<settin
     paper's UAV's are used where no profile is given.
     """
     if profile is None:
-        profile = {"chebyshev": {"vt_mps": [20.0, 45.0], "q_radps": [-0.6, 0.6]}, "envelope": {"alpha_deg": [-15, 20]}}
+        profile = {"chebyshev": {"vt_mps": [20.0, 45.0], "q_radps": [-0.6, 0.6]},
+                   "envelope": {"alpha_deg": [-15.0, 20.0], "speed_kmh": [75.0, 160.0]}}
     cls = element_class(name)
     own, retro = settings(cls, source, f"controllers.{name}.", dict(table or {}), profile, design_speed_kmh)
     return cls(own, retro)

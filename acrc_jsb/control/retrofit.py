@@ -10,8 +10,9 @@ Each control step (:mod:`acrc_jsb.control.step` calls these in order, around the
    s = (b^T P b)^-1 b^T P e_f, the part of the filtered error the controls can cancel
    (Assumption 4, with the Lyapunov weighting of Eqs. 18-20); the element's inputs.
 2. the element: u = evaluate(x), then :func:`retrofit_saturation` (the increment through an
-   optional pure delay; a channel whose total command is at a stop does not adapt), then
-   update(s, dt, active).
+   optional pure delay; a channel whose total command is at a stop does not adapt; beyond the
+   alpha range where the linear model holds, the elevator increment that would take alpha further
+   out fades away and the channel does not adapt), then update(s, dt, active).
 3. :func:`retrofit_advance`: the linear model steps with the baseline's own command u_ec (Eq. 13),
    not u_ad, plus the output injection k (x_T - x_L) of :mod:`acrc_jsb.control.reference_model`.
 
@@ -32,15 +33,19 @@ from .element import CHANNELS, INPUTS, MAX_INPUTS
 from .jit import njit, records
 from .signals import MEAS_INDEX
 
+MEAS_INDEX_ALPHA = MEAS_INDEX["alpha_rad"]
+MEAS_INDEX_AIRSPEED = MEAS_INDEX["airspeed_mps"]
+
 MAX_STATES = 10          # capacity of the linear model in the compiled memory
 MAX_DELAY_STEPS = 1024   # the delay line: 0.5 s at up to 2000 Hz of control
 F8 = np.float64
 RETROFIT = np.dtype([
     ("n_states", F8), ("kind", F8), ("freeze", F8), ("error_rate", F8), ("lam", F8), ("a_f", F8), ("dt_s", F8),
     ("elevator_limit_norm", F8), ("delay_steps", F8), ("delay_head", F8), ("started", F8), ("n_inputs", F8),
-    ("param_norm", F8), ("h0_m", F8), ("v0_mps", F8), ("i_h", F8), ("i_vt", F8), ("i_alpha", F8),
+    ("param_norm", F8), ("airspeed_mps", F8), ("v_protect_mps", F8), ("v_zero_mps", F8), ("alpha_rad", F8), ("alpha_lo_rad", F8), ("alpha_hi_rad", F8), ("alpha_band_rad", F8),
+    ("h0_m", F8), ("v0_mps", F8), ("i_h", F8), ("i_vt", F8), ("i_alpha", F8),
     ("mask", F8, (2,)), ("active", F8, (2,)), ("u", F8, (2,)), ("u_applied", F8, (2,)), ("increment", F8, (2,)),
-    ("s", F8, (2,)), ("channel_rate", F8, (2,)), ("u0", F8, (2,)), ("x", F8, (MAX_INPUTS,)), ("input_index", F8, (MAX_INPUTS,)),
+    ("s", F8, (2,)), ("channel_rate", F8, (2,)), ("u0", F8, (2,)), ("authority", F8, (2,)), ("x", F8, (MAX_INPUTS,)), ("input_index", F8, (MAX_INPUTS,)), ("a_in", F8),
     ("source", F8, (MAX_STATES, 2)), ("source_gain", F8, (MAX_STATES, 2)), ("source_offset", F8, (MAX_STATES,)),
     ("Ad", F8, (MAX_STATES, MAX_STATES)), ("Bd", F8, (MAX_STATES, MAX_STATES + 2)), ("L", F8, (2, MAX_STATES)),
     ("xT", F8, (MAX_STATES,)), ("xL", F8, (MAX_STATES,)), ("e", F8, (MAX_STATES,)), ("ef", F8, (MAX_STATES,)),
@@ -59,7 +64,8 @@ def retrofit_errors(rf_rec, m):
     for i in range(n):             # each state: offset + gain m[source], or the mean of two measurements
         rf.xT[i] = (rf.source_offset[i] + rf.source_gain[i, 0] * m[int(rf.source[i, 0])]
                     + rf.source_gain[i, 1] * m[int(rf.source[i, 1])])
-    if rf.started == 0.0:                      # the model starts from the plant's state
+    first = rf.started == 0.0
+    if first:                                  # the model starts from the plant's state
         for i in range(n):
             rf.xL[i] = rf.xT[i]
         rf.started = 1.0
@@ -78,8 +84,11 @@ def retrofit_errors(rf_rec, m):
         for i in range(n):
             acc += rf.L[j, i] * rf.sig[i]
         rf.s[j] = rf.channel_rate[j] * acc
+    a_in = 0.0 if first else rf.a_in        # the inputs' low-pass filter, started at the measurement
     for i in range(int(rf.n_inputs)):
-        rf.x[i] = m[int(rf.input_index[i])]
+        rf.x[i] = a_in * rf.x[i] + (1.0 - a_in) * m[int(rf.input_index[i])]
+    rf.alpha_rad = m[MEAS_INDEX_ALPHA]
+    rf.airspeed_mps = m[MEAS_INDEX_AIRSPEED]
 
 
 @njit
@@ -101,6 +110,31 @@ def retrofit_saturation(rf_rec, elevator_cmd_norm, throttle_cmd_norm):
         rf.u_applied[1] = rf.u[1]
     rf.active[0] = rf.mask[0]
     rf.active[1] = rf.mask[1]
+    # bounded authority: the increment stays within +-authority of each channel; where it is held
+    # there, the channel does not adapt further (it could only wind up)
+    for j in range(2):
+        lim = rf.authority[j]
+        if rf.u_applied[j] > lim or rf.u_applied[j] < -lim:
+            rf.u_applied[j] = lim if rf.u_applied[j] > 0.0 else -lim
+            rf.active[j] = 0.0
+    # alpha protection: beyond the range where the linear model holds, the elevator increment that
+    # would take alpha further out fades to nothing over alpha_band, and the channel does not adapt
+    a = rf.alpha_rad
+    if a > rf.alpha_hi_rad or a < rf.alpha_lo_rad:
+        rf.active[0] = 0.0
+        over = (a - rf.alpha_hi_rad) if a > rf.alpha_hi_rad else (rf.alpha_lo_rad - a)
+        fade = 1.0 - over / rf.alpha_band_rad
+        fade = 0.0 if fade < 0.0 else fade
+        if (a > rf.alpha_hi_rad and rf.u_applied[0] < 0.0) or (a < rf.alpha_lo_rad and rf.u_applied[0] > 0.0):
+            rf.u_applied[0] *= fade
+    # airspeed protection: near the minimum speed, no nose-up increment (it would trade speed for
+    # altitude towards the stall); it fades from v_protect to nothing at v_zero
+    v = rf.airspeed_mps
+    if v < rf.v_protect_mps:
+        rf.active[0] = 0.0
+        if rf.u_applied[0] < 0.0:
+            fade = (v - rf.v_zero_mps) / (rf.v_protect_mps - rf.v_zero_mps)
+            rf.u_applied[0] *= 0.0 if fade < 0.0 else fade
     if rf.freeze != 0.0:
         if abs(elevator_cmd_norm + rf.u_applied[0]) >= rf.elevator_limit_norm:
             rf.active[0] = 0.0
@@ -113,11 +147,20 @@ def retrofit_saturation(rf_rec, elevator_cmd_norm, throttle_cmd_norm):
 
 @njit
 def retrofit_advance(rf_rec, elevator_cmd_norm, throttle_cmd_norm):
-    """Step 3: x_L[k+1] = Ad x_L + Bd [u_ec - u_ec0; x_T] (Eq. 13 with the output injection)."""
+    """Step 3: x_L[k+1] = Ad x_L + Bd [sat(u_ec) - u_ec0; x_T] (Eq. 13 with the output injection).
+
+    The baseline's command is limited as the actuators limit it (elevator to its stops, throttle to
+    0-1) before it drives the model: a model driven by an unlimited command predicts what the
+    aircraft cannot do (a speed step that saturates the throttle at zero took the model's airspeed
+    to 28 km/h while the aircraft flew at 90, and the element pitched the aircraft into a stall
+    chasing it; suite_speed_steps)."""
     rf = rf_rec[0]
     n = int(rf.n_states)
-    rf.w[0] = elevator_cmd_norm - rf.u0[0]
-    rf.w[1] = throttle_cmd_norm - rf.u0[1]
+    lim = rf.elevator_limit_norm
+    de = -lim if elevator_cmd_norm < -lim else lim if elevator_cmd_norm > lim else elevator_cmd_norm
+    thr = 0.0 if throttle_cmd_norm < 0.0 else 1.0 if throttle_cmd_norm > 1.0 else throttle_cmd_norm
+    rf.w[0] = de - rf.u0[0]
+    rf.w[1] = thr - rf.u0[1]
     for i in range(n):
         rf.w[2 + i] = rf.xT[i]
     for i in range(n):
@@ -180,6 +223,7 @@ class Retrofit:
         r.freeze = float(bool(st["freeze_when_saturated"]))
         r.error_rate = 1.0 if st["error_signal"] == "error_rate" else 0.0
         r.lam = float(st["lambda"])
+        r.a_in = float(np.exp(-st["input_filter_radps"] * self.dt_s)) if st["input_filter_radps"] > 0 else 0.0
         r.a_f = float(np.exp(-r.lam * self.dt_s))
         r.dt_s = self.dt_s
         r.elevator_limit_norm = float(elevator_limit_norm)
@@ -187,9 +231,14 @@ class Retrofit:
         if r.delay_steps >= MAX_DELAY_STEPS:
             raise ValueError(f"delay_s = {st['delay_s']}: more than {MAX_DELAY_STEPS - 1} control steps")
         r.h0_m, r.v0_mps = h0_m, v0_mps
+        lo, hi = st["alpha_protection_deg"]
+        r.alpha_lo_rad, r.alpha_hi_rad = math.radians(lo), math.radians(hi)
+        r.alpha_band_rad = math.radians(st["alpha_protection_band_deg"])
+        r.v_protect_mps, r.v_zero_mps = (x / 3.6 for x in st["airspeed_protection_kmh"])
         r.i_h, r.i_vt, r.i_alpha = (model.states.index(s) for s in ("h_m", "Vt_mps", "alpha_rad"))
         r.mask[:] = [1.0 if ch in st["channels"] else 0.0 for ch in CHANNELS]
         r.channel_rate[:] = st["channel_rates"]
+        r.authority[:] = [st["authority_deg"] / full_scale_deg, st["authority_throttle"]]
         ide, ithr = model.states.index("de_norm"), model.states.index("thr_norm")
         r.u0[:] = [x0[ide], x0[ithr]]
         r.n_inputs = len(st["inputs"])

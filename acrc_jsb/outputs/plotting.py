@@ -80,3 +80,42 @@ def save_all(runs, out_dir, scenario_name):
             plt.close(fig)
             written.append(path.name)
     return written
+
+
+def close(fig):
+    plt.close(fig)
+
+
+def suite_figure(df, controllers, harm_ratio, title=""):
+    """Each retrofit's altitude-error RMS over the baseline's, per scenario: the median of its
+    flights as a bar, the range as a line, flights not completed as a red x; 1 and the harm
+    threshold drawn across."""
+    import numpy as np
+
+    retro = [c for c in controllers if c != "baseline"]
+    names = list(dict.fromkeys(df.scenario))
+    fig, ax = plt.subplots(figsize=(max(7.5, 0.9 * len(names) + 2), 4.6), dpi=110)
+    width = 0.8 / max(len(retro), 1)
+    for j, c in enumerate(retro):
+        st = _style(c)
+        for i, name in enumerate(names):
+            sub = df[(df.scenario == name) & (df.controller == c)]
+            r = sub.ratio_to_baseline.dropna()
+            x = i + (j - (len(retro) - 1) / 2) * width
+            if len(r):
+                ax.bar(x, r.median(), width * 0.9, color=st.get("color"), alpha=0.8,
+                       label=st.get("label", c) if i == 0 else None)
+                ax.plot([x, x], [r.min(), r.max()], color="k", lw=1.0)
+            base_ok = df[(df.scenario == name) & (df.controller == "baseline")].status.eq("ok").any()
+            if base_ok and (sub.status != "ok").any():
+                ax.plot(x, harm_ratio * 1.02, "rx", ms=9, mew=2, label="not completed" if i == 0 and j == 0 else None)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.axhline(harm_ratio, color="r", lw=0.8, ls="--", label=f"harm: {harm_ratio:g} x the baseline")
+    ax.set_xticks(np.arange(len(names)))
+    ax.set_xticklabels([n.replace("suite_", "") for n in names], rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("altitude-error RMS over the baseline's")
+    ax.set_title(title or "the controllers across the suite")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig

@@ -5,24 +5,26 @@ with its initial condition (and its commands' reference) moved to each grid poin
 as the scenario says (design point, baseline, retrofit, disturbances, faults). Tasks run on a local
 Dask cluster of worker processes, or on an existing cluster given its scheduler address.
 
-Every finished cell is appended at once to ``DIR/cells.jsonl`` (one JSON object a line, flushed and
-synced), so an interrupted sweep resumed with ``--resume`` loses no finished cell and repeats none.
+Every finished cell is appended at once to ``DIR/cells.jsonl`` (:class:`acrc_jsb.studies.tasks.Record`:
+one JSON object a line, flushed and synced), so an interrupted sweep resumed with ``--resume``
+loses no finished cell and repeats none.
 At the end the cells become ``DIR/sweep.csv`` (one row per cell, controller and seed), heat maps
 and ``DIR/worst.md``.
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
-import sys
 import time
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from . import tasks
 from ..errors import AcrcError, OutputError, ScenarioError
 
 METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
@@ -103,111 +105,71 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     return rec
 
 
-class Record:
-    """``cells.jsonl``: appended one finished cell at a time, read back on resume."""
-
-    def __init__(self, path):
-        self.path = Path(path)
-
-    def done(self):
-        if not self.path.exists():
-            return {}
-        out = {}
-        with open(self.path, encoding="utf-8") as f:
-            for line in f:
-                line = line.strip()
-                if not line:
-                    continue
-                try:
-                    rec = json.loads(line)
-                except json.JSONDecodeError:
-                    continue            # a line cut short by a kill: that cell is run again
-                out[rec["key"]] = rec
-        return out
-
-    def append(self, rec):
-        with open(self.path, "a", encoding="utf-8") as f:
-            f.write(json.dumps(rec, sort_keys=True) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-
-
-def _progress(done, total, t0, stream=sys.stderr):
-    el = time.perf_counter() - t0
-    rate = done / el if el > 0 else 0.0
-    left = (total - done) / rate if rate > 0 else float("nan")
-    bar = "#" * int(30 * done / max(total, 1))
-    stream.write(f"\r  [{bar:<30s}] {done}/{total} cells, {el:5.0f} s elapsed, "
-                 f"{left:5.0f} s left   " if math.isfinite(left) else f"\r  [{bar:<30s}] {done}/{total} cells")
-    stream.flush()
+Record = tasks.Record
 
 
 def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, scheduler=None, resume=False,
-        force=False, aircraft=None, aircraft_dir=None, progress=True):
+        force=False, aircraft=None, aircraft_dir=None, progress=True, scheduler_timeout=5.0):
     """Run (or resume) a sweep; return the list of records of every cell."""
     out = Path(out_dir)
     rec = Record(out / "cells.jsonl")
-    if out.exists() and not (resume or force):
-        raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
-                          "--force to start again (nothing was run)")
-    if out.exists() and force and not resume and rec.path.exists():
-        rec.path.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    spec = {"scenario": str(source), "aircraft": aircraft, "altitudes_m": altitudes, "speeds_kmh": speeds,
-            "controllers": list(controllers), "seeds": seeds}
-    spec_path = out / "sweep.json"
-    if resume and spec_path.exists():
-        old = json.loads(spec_path.read_text())
-        if old != spec:
-            raise OutputError(f"{spec_path}: --resume: this folder holds a different sweep ({old}); "
-                              "give the same grid, or a new --out")
-    spec_path.write_text(json.dumps(spec, indent=2) + "\n")
+    spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft, "altitudes_m": altitudes,
+            "speeds_kmh": speeds, "controllers": list(controllers), "seeds": seeds}
+    prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
-    done = rec.done()
-    todo = [c for c in todo_all if c["key"] not in done]
-    t0 = time.perf_counter()
-    total = len(todo_all)
-    n_done = total - len(todo)
-    if progress:
-        _progress(n_done, total, t0)
-    if todo:
-        if workers == 0 and scheduler is None:       # serial, in this process
-            for c in todo:
-                r = run_cell(source, aircraft, aircraft_dir, c)
-                rec.append(r)
-                done[r["key"]] = r
-                n_done += 1
-                if progress:
-                    _progress(n_done, total, t0)
-        else:
-            from dask.distributed import Client, LocalCluster, as_completed
-
-            cluster = None
-            if scheduler is None:
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=40)
-                client = Client(cluster)
-            else:
-                client = Client(scheduler)
-            try:
-                futures = [client.submit(run_cell, source, aircraft, aircraft_dir, c, key=c["key"], pure=False)
-                           for c in todo]
-                for fut in as_completed(futures):
-                    r = fut.result()
-                    rec.append(r)
-                    done[r["key"]] = r
-                    n_done += 1
-                    if progress:
-                        _progress(n_done, total, t0)
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
-    if progress:
-        sys.stderr.write("\n")
+    done = tasks.run(todo_all, functools.partial(_cell_task, source, aircraft, aircraft_dir), rec, workers=workers,
+                     scheduler=scheduler, scheduler_timeout=scheduler_timeout, progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     write_outputs(out, records, altitudes, speeds, controllers)
     return records
+
+
+# what a sweep writes, besides the heat maps: removed by --force
+OUTPUTS = ("cells.jsonl", "sweep.json", "sweep.csv", "worst.md", "heatmap_*.png")
+
+
+def _cell_task(source, aircraft, aircraft_dir, cell):
+    return run_cell(source, aircraft, aircraft_dir, cell)
+
+
+def prepare_folder(out, spec, spec_name, resume, force, outputs):
+    """The output folder of a resumable study: new, resumed (the same spec) or started again.
+
+    ``spec`` is what defines the study (written to ``spec_name``); resuming a folder that holds
+    another study, or one whose spec cannot be read, is a one-line error; ``force`` removes every
+    output the study writes (``outputs``, glob patterns) and nothing else.
+    """
+    spec_path = out / spec_name
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: --out = {str(out)!r}: is a file; give a folder")
+    if out.exists() and not (resume or force):
+        raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
+                          "--force to start again (nothing was run)")
+    if resume and out.exists():
+        if spec_path.exists():
+            try:
+                old = json.loads(spec_path.read_text(encoding="utf-8"))
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise OutputError(f"{spec_path}: --resume: cannot be read ({exc}); give a new --out, or --force "
+                                  "to start again") from None
+            if old != spec:
+                what = old.get("kind", "something else") if isinstance(old, dict) else "something else"
+                raise OutputError(f"{spec_path}: --resume: this folder holds a different study ({what}); give "
+                                  "the same arguments, or a new --out")
+        elif any(out.iterdir()):
+            raise OutputError(f"{out}: --resume: this folder was not written by this command ({spec_name} is "
+                              "missing); give a new --out")
+    if force and out.exists() and not resume:
+        if any(out.iterdir()) and not spec_path.exists():
+            raise OutputError(f"{out}: --force: this folder was not written by this command ({spec_name} is "
+                              "missing), so it is not removed; give a new --out")
+        for pattern in outputs:
+            for p in out.glob(pattern):
+                p.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    from ..outputs.results import write_json
+
+    write_json(spec_path, spec)
 
 
 def write_outputs(out, records, altitudes, speeds, controllers):

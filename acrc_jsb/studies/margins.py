@@ -1,0 +1,216 @@
+"""``acrc-jsb margins``: the adaptive loop's margins, found by bisection in simulation.
+
+Adaptive elements are nonlinear and time-varying, so the gain and phase margins of a linear design
+do not apply to them; adaptive-control verification (NASA's IRAC work; Nguyen, "Hybrid adaptive
+flight control"; shared/notes/adaptive.md) reports instead, per flight:
+
+* the **gain margin**: the smallest factor on the element's learning rates (its
+  ``LEARNING_RATES`` settings) at which the flight goes unstable, searched up to
+  :data:`GAIN_MAX`;
+* the **time-delay margin**: the smallest pure delay on the adaptive increment (the retrofit's
+  ``delay_s``) at which it goes unstable, searched up to :data:`DELAY_MAX_S`.
+
+A flight is unstable when it does not complete (it leaves the envelope, or fails), or when it ends
+in a limit cycle: a pitch-rate RMS over its last quarter above :data:`LIMIT_CYCLE_FACTOR` times the
+baseline's in the same window plus :data:`LIMIT_CYCLE_FLOOR_DEGPS`. The search assumes that once
+unstable, a flight stays unstable at larger factors and delays (checked at the ends of the range).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import suite as SU
+from . import tasks
+
+GAIN_MAX = 100.0
+DELAY_MAX_S = 0.5
+GAIN_TOLERANCE = 0.05          # relative, on the factor
+DELAY_TOLERANCE_S = 0.004
+LIMIT_CYCLE_FACTOR = 3.0
+LIMIT_CYCLE_FLOOR_DEGPS = 2.0
+TARGET_GAIN = 5.0              # the aims the defaults are held to
+TARGET_DELAY_S = 0.040
+OUTPUTS = ("tasks.jsonl", "margins.json", "margins.csv", "margins.md")
+
+
+def scaled(settings, element_cls, factor):
+    """The element's settings with every learning rate multiplied by ``factor``."""
+    out = dict(settings)
+    for k in element_cls.LEARNING_RATES:
+        v = out[k]
+        out[k] = [x * factor for x in v] if isinstance(v, list) else v * factor
+    return out
+
+
+def _last_quarter_q_rms(df):
+    n = len(df)
+    q = df["pitch_rate_degps"].to_numpy()[3 * n // 4:]
+    return float(np.sqrt(np.mean(q ** 2))) if len(q) else math.nan
+
+
+def unstable(run, baseline_q_rms):
+    """(is it unstable, why)."""
+    if run.status != "ok":
+        return True, f"{run.status}: {run.reason}"
+    qr = _last_quarter_q_rms(run.timeseries)
+    limit = LIMIT_CYCLE_FACTOR * baseline_q_rms + LIMIT_CYCLE_FLOOR_DEGPS
+    if qr > limit:
+        return True, f"limit cycle: pitch-rate RMS {qr:.1f} deg/s over the last quarter (limit {limit:.1f})"
+    return False, ""
+
+
+def search(task):
+    """One margin of one element in one flight: the bisection, as a task record."""
+    import time
+
+    from ..control.element import element_class
+    from ..errors import AcrcError
+    from . import runner
+
+    t0 = time.perf_counter()
+    rec = {k: task[k] for k in ("key", "scenario", "variant", "seed", "controller", "margin")}
+    try:
+        sc = SU.scenario_of(task)
+        dp = SU._design(task["source"])
+        base = runner.fly(sc, "baseline", dp=dp)
+        if base.status != "ok":
+            rec.update(status="baseline_did_not_complete", reason=base.reason)
+            return rec
+        bq = _last_quarter_q_rms(base.timeseries)
+        cls = element_class(task["controller"])
+        name = task["controller"]
+        own = dict(sc.settings[name])
+        from dataclasses import replace
+
+        def fly(value):
+            st = {k: dict(v) for k, v in sc.settings.items()}
+            if task["margin"] == "gain":
+                from ..control.element import settings as el_settings
+                own_full, _ = el_settings(cls, sc.source, f"controllers.{name}.", own, sc.profile,
+                                          sc.design_point.speed_kmh)
+                st[name] = {**own, **scaled({k: own_full[k] for k in cls.LEARNING_RATES}, cls, value)}
+            else:
+                st[name] = {**own, "delay_s": value}
+            return unstable(runner.fly(replace(sc, settings=st), name, dp=dp), bq)
+
+        if task["margin"] == "gain":
+            lo, hi, tol = 1.0, GAIN_MAX, lambda a, b: b / a - 1 <= GAIN_TOLERANCE
+            mid = lambda a, b: math.sqrt(a * b)   # noqa: E731
+        else:
+            lo, hi, tol = 0.0, DELAY_MAX_S, lambda a, b: b - a <= DELAY_TOLERANCE_S
+            mid = lambda a, b: 0.5 * (a + b)      # noqa: E731
+        flights = 0
+        bad, why = fly(lo)
+        flights += 1
+        if bad:                                   # unstable already at the nominal setting
+            rec.update(status="ok", margin_value=lo, bounded=False, reason=f"unstable at the nominal setting: {why}")
+        else:
+            bad, why = fly(hi)
+            flights += 1
+            if not bad:
+                rec.update(status="ok", margin_value=hi, bounded=True, reason=f"stable up to {hi:g}")
+            else:
+                last_why = why
+                while not tol(lo, hi):
+                    m = mid(lo, hi)
+                    bad, why = fly(m)
+                    flights += 1
+                    if bad:
+                        hi, last_why = m, why
+                    else:
+                        lo = m
+                rec.update(status="ok", margin_value=hi, bounded=False, reason=last_why)
+        rec["flights"] = flights
+    except AcrcError as exc:
+        rec.update(status="failed", reason=" ".join(str(exc).split()))
+    rec["wall_s"] = round(time.perf_counter() - t0, 3)
+    return rec
+
+
+def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
+    out = []
+    for e in suite.entries:
+        for variant in [v for v in e["variants"] if v in variants]:
+            seeds = suite.seeds[:1] if variant == "turbulent" else (0,)
+            for seed in seeds:
+                for c in controllers:
+                    for m in margins:
+                        out.append({"key": f"{e['label']}/{variant}/s{seed}/{c}/{m}", "scenario": e["label"],
+                                    "source": e["source"], "part": e["part"], "variant": variant, "seed": seed,
+                                    "controller": c, "margin": m, "duration_s": e.get("duration_s"),
+                                    "passes": None, "turbulence": suite.turbulence, "settings": {}})
+    return out
+
+
+def summary(records):
+    """{controller: {scenario: {"gain": value, "delay_s": value, ...}}} and the aims' verdicts."""
+    out = {}
+    for r in records:
+        if r.get("status") != "ok":
+            continue
+        e = out.setdefault(r["controller"], {}).setdefault(r["scenario"], {})
+        key = "gain" if r["margin"] == "gain" else "delay_s"
+        e[key] = r["margin_value"]
+        e[key + "_bounded"] = r.get("bounded", False)
+        e[key + "_reason"] = r.get("reason", "")
+    verdict = {}
+    for c, per in out.items():
+        g = [v["gain"] for v in per.values() if "gain" in v]
+        d = [v["delay_s"] for v in per.values() if "delay_s" in v]
+        verdict[c] = {"min_gain": min(g) if g else math.nan, "min_delay_s": min(d) if d else math.nan,
+                      "gain_aim_met": bool(g) and min(g) >= TARGET_GAIN,
+                      "delay_aim_met": bool(d) and min(d) >= TARGET_DELAY_S}
+    return out, verdict
+
+
+def markdown(records, per, verdict):
+    lines = ["# Adaptive-loop margins", "",
+             f"Gain margin: the smallest factor on the element's learning rates at which the flight goes unstable "
+             f"(searched up to {GAIN_MAX:g}; 'at least' where it never did). Time-delay margin: the smallest pure "
+             f"delay on the adaptive increment at which it goes unstable (searched up to {DELAY_MAX_S * 1000:.0f} ms). "
+             f"Aims: gain margin at least {TARGET_GAIN:g}, delay margin at least {TARGET_DELAY_S * 1000:.0f} ms, "
+             "in every scenario.", ""]
+    for c, v in verdict.items():
+        lines += [f"## {c}: smallest gain margin {v['min_gain']:.3g} ({'met' if v['gain_aim_met'] else 'NOT met'}), "
+                  f"smallest delay margin {v['min_delay_s'] * 1000:.0f} ms "
+                  f"({'met' if v['delay_aim_met'] else 'NOT met'})", "",
+                  "| scenario | gain margin | delay margin [ms] | what went unstable |", "| --- | --- | --- | --- |"]
+        for s, m in per.get(c, {}).items():
+            g = m.get("gain", math.nan)
+            d = m.get("delay_s", math.nan)
+            gtxt = f"at least {g:g}" if m.get("gain_bounded") else f"{g:.3g}"
+            dtxt = f"at least {d * 1000:.0f}" if m.get("delay_s_bounded") else f"{d * 1000:.0f}"
+            why = "; ".join(x for x in (m.get("gain_reason", "") if not m.get("gain_bounded") else "",
+                                        m.get("delay_s_reason", "") if not m.get("delay_s_bounded") else "") if x)
+            lines.append(f"| {s} | {gtxt} | {dtxt} | {why[:160]} |")
+        lines.append("")
+    bad = [r for r in records if r.get("status") != "ok"]
+    for r in bad:
+        lines.append(f"- {r['key']}: {r['status']}: {r.get('reason', '')}")
+    return "\n".join(lines) + "\n"
+
+
+def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=None, scheduler_timeout=5.0,
+        resume=False, force=False, progress=True):
+    import pandas as pd
+
+    from ..outputs.results import write_json
+    from .sweep import prepare_folder
+
+    s = SU.load(suite_name)
+    out = Path(out_dir)
+    spec = {"kind": "acrc-jsb margins", "suite": s.source, "controllers": list(controllers)}
+    prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
+    todo = tasks_of(s, controllers)
+    done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
+                     scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
+    records = [done[t["key"]] for t in todo]
+    per, verdict = summary(records)
+    write_json(out / "margins.json", {"suite": s.name, "margins": per, "verdict": verdict,
+                                      "aims": {"gain": TARGET_GAIN, "delay_s": TARGET_DELAY_S}})
+    pd.DataFrame(records).to_csv(out / "margins.csv", index=False, float_format="%.6g")
+    (out / "margins.md").write_text(markdown(records, per, verdict), encoding="utf-8")
+    return per, verdict

@@ -1,0 +1,199 @@
+"""Evaluation suites: which scenarios, in which variants and seeds, judged how.
+
+A suite is a TOML file (``scenarios/suites/NAME.toml``, or any path) listing scenarios; each is
+flown calm and with turbulence (``variants``), the turbulent variant over the suite's ``seeds``,
+by every controller. Every (scenario, variant, seed, controller) is one task
+(:mod:`acrc_jsb.studies.tasks`), flown by :func:`fly_task`. ``part`` splits the suite for the fair
+tuning (:mod:`acrc_jsb.studies.tuning`): ``tuning`` scenarios are what a tuning sees, ``held_out``
+what judges it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from .. import schema as S
+from ..errors import AcrcError, ScenarioError, did_you_mean
+
+SUITE_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "suites"
+VARIANTS = ("calm", "turbulent")
+PARTS = ("tuning", "held_out")
+MAX_SEEDS = 100
+TURBULENCE = S.Table(fields={
+    "severity": S.Number(4, lo=1, hi=7, integer=True, doc="MIL-F-8785C probability-of-exceedance row (4: moderate)"),
+    "windspeed_20ft_mps": S.Number(15.0, lo=0.0, hi=50.0, unit="m/s", doc="wind speed at 20 ft"),
+})
+ENTRY = S.Table(fields={
+    "scenario": S.Text(S.REQUIRED, max_len=4096, doc="a name in scenarios/ or a path to a scenario file"),
+    "part": S.Text("held_out", choices=PARTS, doc="what the tuning may see (tuning) and what judges it (held_out)"),
+    "variants": S.ListOf(default=list(VARIANTS), item=S.Text(choices=VARIANTS), min_len=1, max_len=2, unique=True,
+                         doc="calm, and with the suite's turbulence over its seeds"),
+    "duration_s": S.Number(S.ABSENT, lo=0.1, hi=36000.0, unit="s", doc="fly this long instead of the scenario's own"),
+    "passes": S.ListOf(item=S.ListOf(item=S.Number(lo=0.0), min_len=2, max_len=2, increasing=True), min_len=2,
+                       max_len=2, unit="s", doc="two time windows flying the same manoeuvre: the second scored "
+                                               "against the first (second_pass_over_first_pass)"),
+})
+SUITE = S.Table(fields={
+    "name": S.Text(S.ABSENT, pattern=r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", pattern_doc="an identifier"),
+    "description": S.Text("", max_len=500),
+    "seeds": S.ListOf(default=[1, 2, 3], item=S.Number(lo=0, hi=2**31 - 1, integer=True), min_len=1,
+                      max_len=MAX_SEEDS, unique=True, doc=f"the turbulent variant's seeds (at most {MAX_SEEDS})"),
+    "turbulence": TURBULENCE,
+    "scenarios": S.ListOf(S.REQUIRED, item=ENTRY, min_len=1, max_len=200),
+})
+METRICS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "airspeed_max_dev_kmh", "alpha_max_dev_deg",
+           "elevator_max_abs_deg")
+
+
+@dataclasses.dataclass(frozen=True)
+class Suite:
+    name: str
+    source: str
+    description: str
+    seeds: tuple
+    turbulence: dict
+    entries: tuple             # validated ENTRY tables, each with the scenario's resolved path
+
+
+def list_suites():
+    return sorted(p.stem for p in SUITE_DIR.glob("*.toml"))
+
+
+def resolve(name_or_path):
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"{p}: --suite = {str(name_or_path)!r}: no such file")
+        return p
+    cand = SUITE_DIR / f"{name_or_path}.toml"
+    if not cand.is_file():
+        known = list_suites()
+        raise ScenarioError(f"{SUITE_DIR}: --suite = {str(name_or_path)!r}: no such suite; "
+                            f"{did_you_mean(name_or_path, known)}allowed: {', '.join(known)} or a path to a .toml file")
+    return cand
+
+
+def load(name_or_path):
+    """Read and validate a suite, and every scenario it names."""
+    from . import scenario
+
+    path = resolve(name_or_path)
+    src = str(path)
+    d = SUITE.validate(src, "", scenario.read_toml(path))
+    entries = []
+    for k, e in enumerate(d["scenarios"]):
+        try:
+            sc = scenario.load(e["scenario"] if Path(e["scenario"]).suffix != ".toml" or Path(e["scenario"]).is_absolute()
+                               else str(path.parent / e["scenario"]))
+        except AcrcError as exc:
+            raise ScenarioError(f"{src}: scenarios[{k}].scenario = {e['scenario']!r}: {' '.join(str(exc).split())}") \
+                from None
+        if "duration_s" in e:
+            sc = scenario.with_duration(sc, e["duration_s"])
+        if "passes" in e and e["passes"][1][1] > sc.duration_s:
+            raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass ends after the "
+                                f"flight ({sc.duration_s:g} s)")
+        entries.append({**e, "source": sc.source, "label": sc.name})
+    labels = [e["label"] for e in entries]
+    if len(set(labels)) != len(labels):
+        raise ScenarioError(f"{src}: scenarios = {labels}: names a scenario twice")
+    return Suite(name=d.get("name", path.stem), source=src, description=d["description"], seeds=tuple(d["seeds"]),
+                 turbulence=d["turbulence"], entries=tuple(entries))
+
+
+def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
+    """Every (scenario, variant, seed, controller) of the suite as a task dict.
+
+    ``settings``: {controller: {key: value}} laid over each scenario's own settings (the tuning's
+    and the margins' candidates); ``tag`` makes the keys of such a variant unique.
+    """
+    out = []
+    for e in suite.entries:
+        if e["part"] not in parts:
+            continue
+        for variant in e["variants"]:
+            for seed in (suite.seeds if variant == "turbulent" else (0,)):
+                for c in controllers:
+                    key = f"{e['label']}/{variant}/s{seed}/{c}{tag}"
+                    out.append({"key": key, "scenario": e["label"], "source": e["source"], "part": e["part"],
+                                "variant": variant, "seed": seed, "controller": c,
+                                "duration_s": e.get("duration_s"), "passes": e.get("passes"),
+                                "turbulence": suite.turbulence, "settings": (settings or {}).get(c, {})})
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _design(source):
+    from . import runner, scenario
+
+    return runner.design_point(scenario.load(source))
+
+
+def scenario_of(task):
+    """The scenario a task flies: its duration, turbulence and seed, and its settings over the file's."""
+    from . import scenario
+
+    sc = scenario.load(task["source"])
+    if task.get("duration_s"):
+        sc = scenario.with_duration(sc, task["duration_s"])
+    cond = sc.conditions
+    seed = int(task["seed"])
+    if task["variant"] == "turbulent":
+        cond = dataclasses.replace(cond, turbulence={**task["turbulence"], "seed": seed})
+    if cond.sensor_noise and seed:
+        cond = dataclasses.replace(cond, sensor_noise=dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0))
+                                                           + seed))
+    settings = {k: dict(v) for k, v in sc.settings.items()}
+    c = task["controller"]
+    if c in settings:
+        settings[c].update(task.get("settings") or {})
+    return dataclasses.replace(sc, conditions=cond, settings=settings)
+
+
+def pass_ratio(df, passes):
+    """Altitude-error RMS in the second window over that in the first (< 1: it remembered)."""
+    t = df["time_s"].to_numpy()
+    e = df["altitude_error_m"].to_numpy()
+    rms = [float(np.sqrt(np.mean(e[(t >= lo) & (t < hi)] ** 2))) for lo, hi in passes]
+    return rms[1] / rms[0] if rms[0] > 0 else float("nan")
+
+
+def fly_task(task):
+    """Fly one task; return its record (never raises for a flight that cannot be flown)."""
+    import time
+
+    from ..outputs.metrics import summarize
+    from . import runner
+
+    t0 = time.perf_counter()
+    rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
+    try:
+        sc = scenario_of(task)
+        r = runner.fly(sc, task["controller"], dp=_design(task["source"]))
+        rec["status"], rec["reason"] = r.status, r.reason
+        if len(r.timeseries) > 1:
+            m = summarize(r.timeseries)
+            rec.update({k: m[k] for k in METRICS})
+            if task.get("passes") and r.status == "ok":
+                rec["second_pass_over_first_pass"] = pass_ratio(r.timeseries, task["passes"])
+    except AcrcError as exc:
+        rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
+        rec["reason"] = " ".join(str(exc).split())
+    except Exception as exc:          # a bug in an element: recorded, the others still fly
+        rec["status"], rec["reason"] = "failed", f"internal error: {exc!r}"
+    rec["wall_s"] = round(time.perf_counter() - t0, 3)
+    return rec
+
+
+def single(scenario_name, variants=("calm",)):
+    """A suite of one scenario (``acrc-jsb margins --scenario S``)."""
+    from . import scenario
+
+    sc = scenario.load(scenario_name)
+    entry = {"scenario": scenario_name, "part": "held_out", "variants": list(variants), "source": sc.source,
+             "label": sc.name}
+    return Suite(name=sc.name, source=sc.source, description=sc.description, seeds=(1,),
+                 turbulence=TURBULENCE.defaults(), entries=(entry,))

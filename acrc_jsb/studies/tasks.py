@@ -1,0 +1,162 @@
+"""Independent flights as Dask tasks, their results recorded one by one: shared by sweeps, the
+evaluation suite, the margins and the tuning.
+
+* :class:`Record`: an append-only JSON-lines file of finished tasks, each record flushed and
+  synced before the next; read back on ``--resume``. A torn last line (a kill in mid-write) is cut
+  off before anything is appended, and a line that is not a record of this kind is dropped (and
+  reported), so its task is flown again exactly once.
+* :func:`run`: every task not yet recorded, on local worker processes, an existing Dask cluster
+  (``scheduler``, reached within ``scheduler_timeout`` seconds or a one-line error), or serially in
+  this process (``workers = 0``); a progress bar on stderr where stderr is a terminal.
+
+A task is a dict with a unique ``"key"``; ``fn(task)`` returns its record (a JSON-able dict with
+that key), and must not raise for a flight that merely cannot be flown.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..errors import OutputError
+
+
+class Record:
+    """The JSON-lines file of finished tasks."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.dropped = 0
+
+    def done(self):
+        """{key: record} of every complete, valid line; repairs the file's tail first."""
+        if not self.path.exists():
+            return {}
+        raw = self.path.read_bytes()
+        if raw and not raw.endswith(b"\n"):            # torn by a kill mid-write: cut it off
+            cut = raw.rfind(b"\n") + 1
+            with open(self.path, "r+b") as f:
+                f.truncate(cut)
+                f.flush()
+                os.fsync(f.fileno())
+            raw = raw[:cut]
+            self.dropped += 1
+        out, bad = {}, 0
+        for line in raw.decode("utf-8", errors="replace").splitlines():
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                rec = None
+            if not isinstance(rec, dict) or not isinstance(rec.get("key"), str):
+                bad += 1
+                continue
+            out[rec["key"]] = rec
+        if bad:                                          # rewrite without them, atomically
+            tmp = self.path.with_name(f".{self.path.name}.tmp")
+            tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()), encoding="utf-8")
+            os.replace(tmp, self.path)
+            self.dropped += bad
+        return out
+
+    def append(self, rec):
+        from ..outputs.results import strict
+
+        line = json.dumps(strict(rec), sort_keys=True, allow_nan=False) + "\n"
+        with open(self.path, "a", encoding="utf-8") as f:
+            f.write(line)
+            f.flush()
+            os.fsync(f.fileno())
+
+
+class Progress:
+    """``[####    ] 12/40 done, 30 s elapsed, 70 s left`` on stderr, only where stderr is a terminal."""
+
+    def __init__(self, total, done=0, what="tasks", stream=None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.total, self.done, self.what = total, done, what
+        self.t0 = time.perf_counter()
+        self.start = done
+        self.show()
+
+    def show(self):
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        new = self.done - self.start
+        rate = new / el if el > 0 and new else 0.0
+        left = (self.total - self.done) / rate if rate > 0 else float("nan")
+        bar = "#" * int(30 * self.done / max(self.total, 1))
+        tail = f", {el:4.0f} s elapsed, {left:4.0f} s left" if math.isfinite(left) else ""
+        self.stream.write(f"\r  [{bar:<30s}] {self.done}/{self.total} {self.what}{tail}   ")
+        self.stream.flush()
+
+    def step(self):
+        self.done += 1
+        self.show()
+
+    def close(self):
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def client_for(workers, scheduler=None, scheduler_timeout=5.0):
+    """A Dask client: on an existing scheduler (reached within the timeout, or a one-line
+    OutputError naming it), or on a new local cluster of ``workers`` processes."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=scheduler_timeout), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise OutputError(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
+                              f"{scheduler_timeout:g} s ({type(exc).__name__}); start one with 'dask scheduler' "
+                              "or leave --scheduler out to use local workers") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=40)
+    return Client(cluster), cluster
+
+
+def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",
+        client=None):
+    """Run every task whose key ``record`` does not hold yet; return {key: record} of all tasks."""
+    done = record.done()
+    todo = [t for t in tasks if t["key"] not in done]
+    bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
+    if todo:
+        if workers == 0 and scheduler is None and client is None:
+            for t in todo:
+                rec = fn(t)
+                record.append(rec)
+                done[rec["key"]] = rec
+                if bar:
+                    bar.step()
+        else:
+            from dask.distributed import as_completed
+
+            own = client is None
+            cluster = None
+            if own:
+                client, cluster = client_for(workers, scheduler, scheduler_timeout)
+            try:
+                futures = [client.submit(fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
+                for fut in as_completed(futures):
+                    rec = fut.result()
+                    record.append(rec)
+                    done[rec["key"]] = rec
+                    if bar:
+                        bar.step()
+            finally:
+                if own:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+    if bar:
+        bar.close()
+    return {t["key"]: done[t["key"]] for t in tasks}
