@@ -74,44 +74,10 @@ def cmd_run(args):
 
 
 def cmd_reproduce(args):
-    import dataclasses
-    import os
-
-    from .studies import claims, runner, scenario
-    from .outputs import results
-    from .outputs.metrics import summarize
+    from .studies import reproduce
 
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
-    for case in ("case1", "case2"):
-        results.check_destination(out / case, args.force)
-    out.mkdir(parents=True, exist_ok=True)
-    found = []
-    orders = range(1, 11) if not args.quick else (1, 5, 6, 10)
-    for case in ("case1", "case2"):
-        sc = scenario.load(case, controllers=["baseline", "acrc", "nn"])
-        dp = runner.design_point(sc)
-        runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
-        doc = results.write_run(out / case, sc, runs, plots=not args.no_plots, force=args.force)
-        print(results.comparison_table(doc))
-        found += claims.case_claims(case, {r.controller: r.timeseries for r in runs})
-        rms = {}
-        for n in orders:
-            st = {k: dict(v) for k, v in sc.settings.items()}
-            st["acrc"]["order"] = n
-            r = runner.fly(dataclasses.replace(sc, settings=st), "acrc", dp=dp)
-            rms[n] = summarize(r.timeseries)["altitude_error_rms_m"]
-        found.append(claims.order_claim(case, rms))
-    from .studies.bench import element_costs
-
-    raw = element_costs(calls=500 if args.quick else 2000, repeats=7 if args.quick else 15)
-    tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone
-    costs = {"chebyshev": raw[f"chebyshev_{tag}"], "network": raw[f"network_{tag}"]}
-    found.append(claims.speed_claim(costs))
-    text = claims.markdown(found, "# The paper's claims, measured\n\nWritten by `acrc-jsb reproduce`; "
-                                  "figures and metrics of each case in `case1/` and `case2/`.")
-    tmp = out / ".claims.md.tmp"
-    tmp.write_text(text)
-    os.replace(tmp, out / "claims.md")
+    found = reproduce.run(out, quick=args.quick, plots=not args.no_plots, force=args.force)
     held = sum(1 for c in found if c.holds)
     print(f"{held} of {len(found)} claims hold; written to {out / 'claims.md'}")
     return 0
@@ -313,8 +279,6 @@ def _margin_text(name, m):
 
 
 def cmd_design(args):
-    import json
-
     from .control import design
     from .studies import fidelity, runner, scenario
 

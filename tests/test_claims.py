@@ -48,7 +48,21 @@ def test_order_and_speed_claims():
 def test_markdown_keeps_the_table_columns():
     text = claims.markdown([claims.Claim("case1", "a | b", "x | y", True)], "# t")
     row = [line for line in text.splitlines() if line.startswith("| case1")][0]
-    assert row.count("|") == 5
+    assert row.count("|") == 6           # case, configuration, claim, measured, verdict
+
+
+def test_suite_claims_on_par_and_improvement():
+    import pandas as pd
+
+    rows = [{"scenario": "s", "variant": "calm", "seed": k, "controller": c, "altitude_error_rms_m": v}
+            for k in range(3) for c, v in (("acrc", 1.0), ("nn", 1.005))]
+    v = {"acrc": {"harm": False, "median_ratio": 0.9, "better_than_baseline": 3, "flights": 3, "worst_ratio": 0.95,
+                  "worst_flight": "s"},
+         "nn": {"harm": True, "median_ratio": 0.9, "better_than_baseline": 3, "flights": 3, "worst_ratio": 1.2,
+                "worst_flight": "s"}}
+    got = claims.suite_claims(v, pd.DataFrame(rows), "t")
+    assert not got[0].holds                  # on par in RMS, but only one of them does harm
+    assert got[1].holds and not got[2].holds
 
 
 def test_reproduce_quick_writes_claims(tmp_path):
@@ -58,3 +72,5 @@ def test_reproduce_quick_writes_claims(tmp_path):
     text = (tmp_path / "claims.md").read_text()
     assert "1.7 times faster" in text and "orders above 5" in text
     assert (tmp_path / "case1" / "metrics.json").is_file() and (tmp_path / "case2" / "metrics.json").is_file()
+    assert (tmp_path / "paper_case2" / "metrics.json").is_file()
+    assert "| paper |" in text and "on par with the network" in text and "116.24" in text

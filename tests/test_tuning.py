@@ -28,3 +28,13 @@ def test_the_choice_is_the_best_feasible_candidate():
     df, best, how = tuning.choose(records, "acrc")
     assert best["candidate"] == labels[2] and "feasible" in how
     assert not df.set_index("candidate").loc[labels[0], "feasible"]
+
+
+def test_the_shipped_defaults_are_the_tunings_result():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    tuned = tomllib.loads((root / "docs" / "tuning" / "tuned.toml").read_text())["retrofit"]
+    profile = tomllib.loads((root / "aircraft" / "bwb_uav" / "profile.toml").read_text())["retrofit"]
+    assert profile == tuned

@@ -88,14 +88,17 @@ def close(fig):
 
 def suite_figure(df, controllers, harm_ratio, title=""):
     """Each retrofit's altitude-error RMS over the baseline's, per scenario: the median of its
-    flights as a bar, the range as a line, flights not completed as a red x; 1 and the harm
-    threshold drawn across."""
+    flights as a dot, every flight as a small mark, flights not completed as a red x at the top;
+    1 and the harm threshold drawn across. The axis is zoomed on the ratios, not started at 0."""
     import numpy as np
 
     retro = [c for c in controllers if c != "baseline"]
     names = list(dict.fromkeys(df.scenario))
     fig, ax = plt.subplots(figsize=(max(7.5, 0.9 * len(names) + 2), 4.6), dpi=110)
-    width = 0.8 / max(len(retro), 1)
+    width = 0.6 / max(len(retro), 1)
+    ratios = df[df.controller.isin(retro)].ratio_to_baseline.dropna()
+    top = max(harm_ratio + 0.03, float(ratios.max()) + 0.02 if len(ratios) else harm_ratio + 0.03)
+    bottom = max(0.0, float(ratios.min()) - 0.03) if len(ratios) else 0.0
     for j, c in enumerate(retro):
         st = _style(c)
         for i, name in enumerate(names):
@@ -103,19 +106,19 @@ def suite_figure(df, controllers, harm_ratio, title=""):
             r = sub.ratio_to_baseline.dropna()
             x = i + (j - (len(retro) - 1) / 2) * width
             if len(r):
-                ax.bar(x, r.median(), width * 0.9, color=st.get("color"), alpha=0.8,
-                       label=st.get("label", c) if i == 0 else None)
-                ax.plot([x, x], [r.min(), r.max()], color="k", lw=1.0)
+                ax.plot([x] * len(r), r, "_", color=st.get("color"), ms=8, alpha=0.6)
+                ax.plot(x, r.median(), "o", color=st.get("color"), ms=7, label=st.get("label", c) if i == 0 else None)
             base_ok = df[(df.scenario == name) & (df.controller == "baseline")].status.eq("ok").any()
             if base_ok and (sub.status != "ok").any():
-                ax.plot(x, harm_ratio * 1.02, "rx", ms=9, mew=2, label="not completed" if i == 0 and j == 0 else None)
+                ax.plot(x, top - 0.01, "rx", ms=9, mew=2, label="not completed" if i == 0 and j == 0 else None)
     ax.axhline(1.0, color="k", lw=0.8)
     ax.axhline(harm_ratio, color="r", lw=0.8, ls="--", label=f"harm: {harm_ratio:g} x the baseline")
+    ax.set_ylim(bottom, top)
     ax.set_xticks(np.arange(len(names)))
     ax.set_xticklabels([n.replace("suite_", "") for n in names], rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("altitude-error RMS over the baseline's")
     ax.set_title(title or "the controllers across the suite")
-    ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     return fig

@@ -38,61 +38,65 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import properties as P
-from ..errors import AircraftError, field_error, unknown_key
+from .. import schema as S
+from ..control.signals import MEAS_INDEX
+from ..errors import AircraftError, did_you_mean, field_error
 from ..units import M_PER_FT
 
-_NUM = (int, float)
-TURBULENCE = {"severity": (1, 7), "windspeed_20ft_mps": (0.0, 50.0), "seed": (0, 2**31 - 1)}
-WIND = {"north_mps": (-50.0, 50.0), "east_mps": (-50.0, 50.0), "down_mps": (-20.0, 20.0)}
-GUST = {"time_s": (0.0, 1e6), "magnitude_mps": (0.0, 50.0), "rise_s": (0.01, 60.0), "steady_s": (0.0, 600.0),
-        "fall_s": (0.01, 60.0), "direction": None}
-NOISE = {"seed": (0, 2**31 - 1), "altitude_m": (0, 100), "airspeed_mps": (0, 20), "climb_rate_mps": (0, 20),
-         "alpha_rad": (0, 0.5), "q_radps": (0, 1), "theta_rad": (0, 0.5), "p_radps": (0, 1), "r_radps": (0, 1),
-         "phi_rad": (0, 0.5), "psi_rad": (0, 0.5)}
-# noisy channels: their index in the measurement vector (acrc_jsb.properties.STATE order)
-NOISE_INDEX = {"altitude_m": 0, "airspeed_mps": 1, "climb_rate_mps": 2, "alpha_rad": 3, "p_radps": 5, "q_radps": 6,
-               "r_radps": 7, "phi_rad": 8, "theta_rad": 9, "psi_rad": 10}
+N = S.Number
+SEED = dict(lo=0, hi=2**31 - 1, integer=True)
+TURBULENCE = S.Table(fields={
+    "severity": N(S.REQUIRED, lo=1, hi=7, integer=True, doc="MIL-F-8785C probability-of-exceedance row: 3 light, "
+                                                            "4 moderate, 6 severe"),
+    "windspeed_20ft_mps": N(0.0, lo=0.0, hi=50.0, unit="m/s", doc="wind speed at 20 ft (the low-altitude intensity)"),
+    "seed": N(0, doc="atmosphere/randomseed: the same seed, the same series", **SEED),
+})
+WIND = S.Table(fields={
+    "north_mps": N(0.0, lo=-50.0, hi=50.0, unit="m/s", doc="steady wind towards the north"),
+    "east_mps": N(0.0, lo=-50.0, hi=50.0, unit="m/s", doc="steady wind towards the east"),
+    "down_mps": N(0.0, lo=-20.0, hi=20.0, unit="m/s", doc="steady wind downwards"),
+})
+GUST = S.Table(fields={
+    "time_s": N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="when the gust starts"),
+    "magnitude_mps": N(S.REQUIRED, lo=0.0, hi=50.0, unit="m/s", doc="its peak"),
+    "rise_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos rise"),
+    "steady_s": N(2.0, lo=0.0, hi=600.0, unit="s", doc="held at its peak"),
+    "fall_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos fall"),
+    "direction": S.ListOf(default=[0.0, 0.0, 1.0], item=N(lo=-1e3, hi=1e3), min_len=3, max_len=3,
+                          doc="body axes (x forward, z down), not all zero"),
+})
+# (the order fixes which draw each channel gets: the same seed gives the same noise)
+NOISE_CHANNELS = {"altitude_m": 100.0, "airspeed_mps": 20.0, "climb_rate_mps": 20.0, "alpha_rad": 0.5, "p_radps": 1.0,
+                  "q_radps": 1.0, "r_radps": 1.0, "phi_rad": 0.5, "theta_rad": 0.5, "psi_rad": 0.5}
+NOISE = S.Table(fields={"seed": N(0, doc="the noise's seed", **SEED), **{
+    k: N(0.0, lo=0.0, hi=hi, unit=k.rsplit("_", 1)[-1], doc=f"standard deviation on the measured {k.rsplit('_', 1)[0]}")
+    for k, hi in NOISE_CHANNELS.items()}})
+DISTURBANCES = S.Table(fields={
+    "turbulence": S.Table(fields=TURBULENCE.fields, omit_when_absent=True, doc="JSBSim's MIL-F-8785C (Dryden)"),
+    "wind": S.Table(fields=WIND.fields, omit_when_absent=True),
+    "gust": S.Table(fields=GUST.fields, omit_when_absent=True, doc="JSBSim's 1-cos gust"),
+    "sensor_noise": S.Table(fields=NOISE.fields, omit_when_absent=True,
+                            doc="seeded white noise on what the controllers measure (the timeseries log the truth)"),
+})
+# noisy channels: their index in the measurement vector
+NOISE_INDEX = {k: MEAS_INDEX[k] for k in NOISE_CHANNELS}
+WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at most duration_s)")
 FAULTS = {
-    "elevator_effectiveness": {"time_s": (0.0, 1e6), "factor": (0.0, 1.0), "side": ("both", "left", "right")},
-    "elevator_stuck": {"time_s": (0.0, 1e6), "side": ("left", "right")},
-    "cg_shift": {"time_s": (0.0, 1e6), "shift_m": (-1.0, 1.0)},
-    "mass_change": {"time_s": (0.0, 1e6), "delta_kg": (-1e4, 1e4)},
-    "engine_power": {"time_s": (0.0, 1e6), "factor": (0.0, 1.0)},
-    "pitch_damping": {"time_s": (0.0, 1e6), "factor": (0.0, 1.0)},
+    "elevator_effectiveness": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0, doc="what is left"),
+                                             "side": S.Text("both", choices=("both", "left", "right"))}),
+    "elevator_stuck": S.Table(fields={"time_s": WHEN, "side": S.Text(S.REQUIRED, choices=("left", "right"),
+                                                                     doc="it freezes where it is")}),
+    "cg_shift": S.Table(fields={"time_s": WHEN, "shift_m": N(S.REQUIRED, lo=-1.0, hi=1.0, unit="m",
+                                                             doc="aft positive: the payload moves")}),
+    "mass_change": S.Table(fields={"time_s": WHEN, "delta_kg": N(S.REQUIRED, lo=-1e4, hi=1e4, unit="kg",
+                                                                 doc="the payload's change")}),
+    "engine_power": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
+                                                                 doc="the fraction of the power available")}),
+    "pitch_damping": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
+                                                                  doc="Cmq times this: a loss of pitch damping")}),
 }
 LB_PER_KG = 2.2046226218
 IN_PER_M = 1.0 / 0.0254
-
-
-def _check(source, prefix, table, schema, required=()):
-    if not isinstance(table, dict):
-        raise field_error(source, prefix.rstrip("."), table, "must be a table")
-    for k, v in table.items():
-        if k not in schema:
-            raise unknown_key(source, prefix + k, v, schema)
-        rng = schema[k]
-        if rng is None and k != "direction":
-            if not isinstance(v, dict):
-                raise field_error(source, prefix + k, v, "must be a table, for example { key = value }")
-            continue
-        if k == "direction":
-            if not (isinstance(v, list) and len(v) == 3 and all(isinstance(x, _NUM) and not isinstance(x, bool) for x in v)
-                    and any(v)):
-                raise field_error(source, prefix + k, v, "must be a non-zero [x, y, z] in body axes")
-        elif isinstance(rng, tuple) and rng and isinstance(rng[0], str):
-            if v not in rng:
-                raise field_error(source, prefix + k, v, f"allowed: {', '.join(rng)}")
-        else:
-            if isinstance(v, bool) or not isinstance(v, _NUM) or not np.isfinite(v):
-                raise field_error(source, prefix + k, v, "must be a number")
-            if not rng[0] <= v <= rng[1]:
-                raise field_error(source, prefix + k, v, f"allowed {rng[0]:g} to {rng[1]:g}")
-            if k in ("seed", "severity") and int(v) != v:
-                raise field_error(source, prefix + k, v, "must be a whole number")
-    for k in required:
-        if k not in table:
-            raise field_error(source, prefix + k, None, "is required")
-    return table
 
 
 @dataclass(frozen=True)
@@ -110,12 +114,10 @@ class Conditions:
 
 def parse(source, disturbances, faults):
     """Validate the ``[disturbances]`` table and the ``[[faults]]`` list of a scenario."""
-    d = _check(source, "disturbances.", disturbances or {},
-               {"turbulence": None, "wind": None, "gust": None, "sensor_noise": None})
-    turb = _check(source, "disturbances.turbulence.", d["turbulence"], TURBULENCE, ("severity",)) if "turbulence" in d else None
-    wind = _check(source, "disturbances.wind.", d["wind"], WIND) if "wind" in d else None
-    gust = _check(source, "disturbances.gust.", d["gust"], GUST, ("time_s", "magnitude_mps")) if "gust" in d else None
-    noise = _check(source, "disturbances.sensor_noise.", d["sensor_noise"], NOISE) if "sensor_noise" in d else None
+    d = DISTURBANCES.validate(source, "disturbances.", disturbances or {})
+    g = d.get("gust")
+    if g is not None and not any(g["direction"]):
+        raise field_error(source, "disturbances.gust.direction", g["direction"], "must be a non-zero [x, y, z] in body axes")
     if not isinstance(faults, list):
         raise field_error(source, "faults", faults, "must be a list of tables ([[faults]])")
     out = []
@@ -125,12 +127,11 @@ def parse(source, disturbances, faults):
             raise field_error(source, prefix.rstrip("."), f, "must be a table")
         kind = f.get("kind")
         if kind not in FAULTS:
-            raise field_error(source, prefix + "kind", kind, f"allowed: {', '.join(FAULTS)}")
-        rest = {x: v for x, v in f.items() if x != "kind"}
-        req = [x for x in FAULTS[kind] if x != "side" or kind == "elevator_stuck"]
-        _check(source, prefix, rest, FAULTS[kind], req if kind != "elevator_effectiveness" else ("time_s", "factor"))
+            raise field_error(source, prefix + "kind", kind, f"{did_you_mean(str(kind), FAULTS)}allowed: {', '.join(FAULTS)}")
+        rest = FAULTS[kind].validate(source, prefix, {x: v for x, v in f.items() if x != "kind"})
         out.append({"kind": kind, **rest})
-    return Conditions(turb, wind, gust, noise, tuple(sorted(out, key=lambda f: f["time_s"])))
+    return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"),
+                      tuple(sorted(out, key=lambda f: f["time_s"])))
 
 
 def noise_array(cond: Conditions, n_rows):
@@ -139,7 +140,7 @@ def noise_array(cond: Conditions, n_rows):
         return None
     sn = cond.sensor_noise
     rng = np.random.default_rng(int(sn.get("seed", 0)))
-    out = np.zeros((n_rows, 18))
+    out = np.zeros((n_rows, len(MEAS_INDEX)))
     for name, col in NOISE_INDEX.items():       # fixed order: the same seed gives the same noise
         std = float(sn.get(name, 0.0))
         draw = rng.standard_normal(n_rows)

@@ -1,0 +1,75 @@
+"""``acrc-jsb reproduce``: the paper's claims, measured, in the project's defaults and in the paper's
+own configuration.
+
+* both cases flown by the three controllers twice: with the shipped defaults (``case1``,
+  ``case2``) and in the paper's configuration (``paper_case1``, ``paper_case2``: both channels, its
+  gains, none of the protections, a baseline without altitude integral action); each run written
+  as ``acrc-jsb run`` writes it, and the case claims judged on each;
+* the Chebyshev order swept 1-10 in both cases and in two state-dependent suite scenarios;
+* the evaluation suite (``--quick``: the quick one), for the claims only a suite decides: ACRC on
+  par with the network, both improving on the baseline;
+* the elements' cost, as the paper timed its function-approximation modules.
+
+Everything lands in ``DIR`` (default ``runs/reproduce``), the table in ``DIR/claims.md``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from . import claims, evaluation, runner, scenario
+
+CASES = (("defaults", "case1"), ("defaults", "case2"), ("paper", "paper_case1"), ("paper", "paper_case2"))
+ORDER_SCENARIOS = ("case1", "case2", "suite_cg_aft", "suite_pitch_damping")
+
+
+def order_sweep(name, orders):
+    from ..outputs.metrics import summarize
+
+    sc = scenario.load(name)
+    dp = runner.design_point(sc)
+    rms, status = {}, {}
+    for n in orders:
+        st = {k: dict(v) for k, v in sc.settings.items()}
+        st["acrc"]["order"] = n
+        r = runner.fly(dataclasses.replace(sc, settings=st), "acrc", dp=dp)
+        status[n] = r.status
+        rms[n] = summarize(r.timeseries)["altitude_error_rms_m"] if len(r.timeseries) > 1 else float("nan")
+    return rms, status
+
+
+def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
+    from ..outputs import results
+    from .bench import element_costs
+
+    out = Path(out_dir)
+    for _, name in CASES:
+        results.check_destination(out / name, force)
+    out.mkdir(parents=True, exist_ok=True)
+    found = []
+    for config, name in CASES:
+        sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])
+        dp = runner.design_point(sc)
+        runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
+        doc = results.write_run(out / name, sc, runs, plots=plots, force=force)
+        echo(results.comparison_table(doc))
+        case = name.replace("paper_", "")
+        found += claims.case_claims(case, {r.controller: r.timeseries for r in runs}, config)
+    orders = (1, 5, 6, 10) if quick else range(1, 11)
+    for name in ORDER_SCENARIOS[:2] if quick else ORDER_SCENARIOS:
+        rms, status = order_sweep(name, orders)
+        found.append(claims.order_claim(name, rms, status))
+    suite_name = "quick" if quick else "default"
+    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=False)
+    found += claims.suite_claims(verdicts, df, suite_name)
+    raw = element_costs(calls=500 if quick else 2000, repeats=7 if quick else 15)
+    tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone
+    found.append(claims.speed_claim({"chebyshev": raw[f"chebyshev_{tag}"], "network": raw[f"network_{tag}"]}))
+    text = claims.markdown(found, "# The paper's claims, measured\n\nWritten by `acrc-jsb reproduce`; each case's "
+                                  "figures and metrics in its folder (`case1/`, `paper_case1/`, ...), the suite in "
+                                  f"`suite_{suite_name}/`. Configuration `defaults`: the shipped settings; `paper`: "
+                                  "the paper's own (scenarios/paper_case*.toml).")
+    tmp = out / ".claims.md.tmp"
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(out / "claims.md")
+    return found
