@@ -68,8 +68,8 @@ class Number(Field):
         return int(value) if self.integer else float(value)
 
     def describe_range(self):
-        lo = "-inf" if self.lo is None else format(self.lo, "g")
-        hi = "inf" if self.hi is None else format(self.hi, "g")
+        lo = "-inf" if self.lo is None else _num(self.lo)
+        hi = "inf" if self.hi is None else _num(self.hi)
         if self.above:
             return f"above {lo}" + ("" if self.hi is None else f" up to {hi}")
         return f"{lo} to {hi}"
@@ -142,7 +142,7 @@ class ListOf(Field):
 
     def describe(self):
         n = f"{self.min_len}" if self.min_len == self.max_len else f"{self.min_len}-{self.max_len}"
-        extra = ", increasing" if self.increasing else ""
+        extra = (", increasing" if self.increasing else "") + (", no repeats" if self.unique else "")
         return f"list of {n} ({self.item.describe()}{extra})"
 
 
@@ -212,20 +212,41 @@ def _copy(v):
 
 
 def markdown(table: Table, title, prefix=""):
-    """The key reference of a table as a Markdown table (for docs/scenarios.md)."""
-    rows = [f"#### `{title}`", "", "| key | type and allowed values | unit | default | meaning |",
-            "| --- | --- | --- | --- | --- |"]
+    """The key reference of a table as a Markdown table (for docs/scenarios.md): a heading, the
+    table's doc (and whether it is required), one row per key, then each sub-table the same way."""
+    rows = [f"#### `{title}`", ""]
+    note = " ".join(x for x in (table.doc, "(required)" if table.required else "") if x)
+    if note:
+        rows += [_cell(note), ""]
+    leaves = []
     subs = []
     for key, f in table.fields.items():
         if isinstance(f, Table):
             subs.append((key, f))
             continue
         default = "required" if f.required else "-" if f.default is ABSENT else f"`{_toml(f.default)}`"
-        rows.append(f"| `{prefix}{key}` | {f.describe()} | {f.unit or '-'} | {default} | {f.doc} |")
-    text = "\n".join(rows) + "\n"
+        if isinstance(f, ListOf) and isinstance(f.item, Table):
+            n = f"{f.min_len}" if f.min_len == f.max_len else f"{f.min_len} to {f.max_len}"
+            kind = f"list of {n} tables, each a `[[{prefix}{key}]]`"
+        else:
+            kind = f.describe()
+        leaves.append(f"| `{prefix}{key}` | {_cell(kind)} | {_cell(f.unit or '-')} | {_cell(default)} | {_cell(f.doc)} |")
+    if leaves:
+        rows += ["| key | type and allowed values | unit | default | meaning |", "| --- | --- | --- | --- | --- |", *leaves]
+    text = "\n".join(rows).rstrip("\n") + "\n"
     for key, f in subs:
         text += "\n" + markdown(f, f"{title}.{key}" if title else key)
     return text
+
+
+def _cell(text):
+    """Text for a Markdown table cell: a '|' would end the cell, a line break the row."""
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def _num(x):
+    """A bound as written: whole numbers exactly (2147483647, not 2.14748e+09), others as %g."""
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else format(x, "g")
 
 
 def _toml(v):
