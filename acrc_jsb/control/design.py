@@ -6,7 +6,8 @@ state), in SI deviation coordinates about the design trim; :func:`closed_loop` a
 that the linearization bypasses (surfaces 20/(s + 20), throttle 10/(s + 10)).
 :func:`closed_loop` closes it with the baseline's linear laws (limits inactive), giving the nominal
 closed loop: the reference the retrofit makes the plant follow (Eq. 5 and 13 of the paper).
-:func:`loop_margins` breaks each loop at its actuator input and reports gain and phase margins.
+:func:`loop_margins` breaks each loop at its actuator input and reports its margins, computed by
+python-control.
 
 State order of the closed loop (all deviations from the design trim):
 ``Vt [m/s], alpha, theta, q, h [m], beta, phi, p, psi, r, rpm, de, thr, da, dr, int_h, int_v,
@@ -29,6 +30,10 @@ IDX = {n: i for i, n in enumerate(STATE_NAMES)}
 N_AIR = len(AIRFRAME_STATES)
 SURFACE_LAG_RADPS = 20.0     # the paper's 20/(s + 20)
 THROTTLE_LAG_RADPS = 10.0    # systems/split_surface_actuators.xml
+ACTUATOR_LAGS_RADPS = {"thr_norm": THROTTLE_LAG_RADPS, "da_norm": SURFACE_LAG_RADPS, "de_norm": SURFACE_LAG_RADPS,
+                       "dr_norm": SURFACE_LAG_RADPS}
+MARGIN_FREQUENCIES_RADPS = np.logspace(-3, 3, 3000)   # where the loops' crossovers are looked for
+GAIN_RANGE = 100.0           # gain margins beyond x100 (or below /100) are reported as inf
 
 
 @dataclass
@@ -74,8 +79,7 @@ def closed_loop(air: LinearAirframe, g: BaselineGains):
     A[:N_AIR, i["dr_norm"]] = air.B[:, 3]
     K = controller_matrices(air, g)
     # actuators: pos_dot = w (cmd - pos)
-    for act, w in (("thr_norm", THROTTLE_LAG_RADPS), ("da_norm", SURFACE_LAG_RADPS),
-                   ("de_norm", SURFACE_LAG_RADPS), ("dr_norm", SURFACE_LAG_RADPS)):
+    for act, w in ACTUATOR_LAGS_RADPS.items():
         row = i[act]
         A[row, :] += w * K["u_x"][act]
         Bc[row, :] += w * K["u_r"][act]
@@ -137,68 +141,59 @@ def controller_matrices(air: LinearAirframe, g: BaselineGains):
     return {"u_x": u_x, "u_r": u_r, "z_x": z_x, "z_r": z_r}
 
 
-def loop_margins(air: LinearAirframe, g: BaselineGains, w_radps=None):
+def loop_margins(air: LinearAirframe, g: BaselineGains):
     """Margins of each loop broken at its actuator input, every other loop closed.
 
-    The loop transfer at actuator ``k`` is L(s) = -(command of k) / (injected input of k).
-    Phase margin [deg] and crossover [rad/s] come from its frequency response; the gain margins
-    are exact: the factors by which that loop's gain can grow (``gain_margin_db``) or shrink
-    (``lower_gain_margin_db``, for loops that integrators make conditionally stable) before an
-    eigenvalue of the closed loop crosses into the right half-plane (inf: none up to x100; with
-    first-order actuators and no transport delay the continuous-time loops have no finite upper
-    gain margin, so the delay margin, phase margin over crossover, is the telling number).
+    Returns {actuator: {"phase_margin_deg", "crossover_radps", "delay_margin_s", "gain_margin_db",
+    "lower_gain_margin_db"}} for ``thr_norm``, ``da_norm``, ``de_norm``, ``dr_norm``. What is ours
+    is where each loop is broken (:func:`broken_loop`); the margins are python-control's
+    (:func:`control.stability_margins` on the loop's frequency response over
+    :data:`MARGIN_FREQUENCIES_RADPS`). Phase margin [deg] and crossover [rad/s] at the gain
+    crossover with the smallest phase margin; the delay margin [s], the smallest phase margin over
+    crossover of any crossover (the pure delay that brings it to -180 deg); the gain margins the
+    factors by which the loop's gain can grow (``gain_margin_db``) or shrink
+    (``lower_gain_margin_db``, for loops that integrators make conditionally stable) before the
+    closed loop goes unstable, inf where none is within :data:`GAIN_RANGE` (with first-order
+    actuators and no transport delay the continuous-time loops have no finite upper gain margin,
+    so the delay margin is the telling number). No crossover: phase margin and delay margin inf,
+    crossover NaN.
     """
-    if w_radps is None:
-        w_radps = np.logspace(-3, 3, 3000)
     A, _ = closed_loop(air, g)
     K = controller_matrices(air, g)
-    n = len(STATE_NAMES)
-    out = {}
-    for act, w_act in (("thr_norm", THROTTLE_LAG_RADPS), ("de_norm", SURFACE_LAG_RADPS),
-                       ("da_norm", SURFACE_LAG_RADPS), ("dr_norm", SURFACE_LAG_RADPS)):
-        r = IDX[act]
-        Ao = A.copy()
-        Ao[r, :] -= w_act * K["u_x"][act]      # remove this loop's feedback
-        b = np.zeros(n)
-        b[r] = w_act                            # inject w at the actuator input
-        c = K["u_x"][act]                       # what the controller would command
-        L = np.array([-(c @ np.linalg.solve(1j * w * np.eye(n) - Ao, b)) for w in w_radps])
-        res = _phase_margin(w_radps, np.abs(L), np.unwrap(np.angle(L)))
+    return {act: _margins(broken_loop(A, K, act)) for act in ACTUATOR_LAGS_RADPS}
 
-        def stable(k, Ao=Ao, b=b, c=c):
-            return np.max(np.linalg.eigvals(Ao + k * np.outer(b, c)).real) < 0
 
-        res["gain_margin_db"] = _gain_limit(stable, 1.0, 100.0)
-        res["lower_gain_margin_db"] = _gain_limit(stable, 1.0, 0.01)
-        out[act] = res
+def broken_loop(A, K, act):
+    """The loop transfer L(s) at actuator ``act``: -(what the controller commands it) / (an input
+    injected at its actuator input), from the closed loop ``A`` with that loop's feedback removed
+    and every other loop closed. ``K``: :func:`controller_matrices`."""
+    import control  # here, not at the top: it takes about a second to import, and every flight imports us
+
+    lag = ACTUATOR_LAGS_RADPS[act]
+    r = IDX[act]
+    open_loop = A.copy()
+    open_loop[r, :] -= lag * K["u_x"][act]
+    b = np.zeros((len(A), 1))
+    b[r, 0] = lag
+    return control.ss(open_loop, b, -K["u_x"][act][None, :], 0.0)
+
+
+def _margins(loop):
+    """The margins of one loop transfer (see :func:`loop_margins`)."""
+    import control
+
+    gm, pm_deg, _, _, wgc, _ = control.stability_margins(control.frequency_response(loop, MARGIN_FREQUENCIES_RADPS),
+                                                         returnall=True)
+    out = {"phase_margin_deg": float("inf"), "crossover_radps": float("nan"), "delay_margin_s": float("inf")}
+    if len(pm_deg):
+        k = int(np.argmin(pm_deg))
+        out.update(phase_margin_deg=float(pm_deg[k]), crossover_radps=float(wgc[k]),
+                   delay_margin_s=float(np.min(np.radians(pm_deg) / wgc)))
+    up = [k for k in gm if 1.0 < k <= GAIN_RANGE]
+    down = [k for k in gm if 1.0 / GAIN_RANGE <= k < 1.0]
+    out["gain_margin_db"] = float(20.0 * np.log10(min(up))) if up else float("inf")
+    out["lower_gain_margin_db"] = float(-20.0 * np.log10(max(down))) if down else float("inf")
     return out
-
-
-def _gain_limit(stable, k0, k_end, iters=40):
-    """|20 log10 k| of the first gain between k0 (stable) and k_end where stability is lost."""
-    if not stable(k0):
-        return 0.0
-    ks = np.geomspace(k0, k_end, 200)
-    bad = next((k for k in ks if not stable(k)), None)
-    if bad is None:
-        return float("inf")
-    lo, hi = k0, bad
-    for _ in range(iters):
-        mid = np.sqrt(lo * hi)
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return float(abs(20 * np.log10(np.sqrt(lo * hi))))
-
-
-def _phase_margin(w, mag, phase):
-    res = {"phase_margin_deg": float("inf"), "crossover_radps": float("nan"), "delay_margin_s": float("inf")}
-    cross = np.where((mag[:-1] >= 1) & (mag[1:] < 1))[0]
-    if cross.size:
-        k = cross[-1]
-        pm = (180.0 + np.degrees(phase[k]) + 180.0) % 360.0 - 180.0
-        res["phase_margin_deg"] = float(pm)
-        res["crossover_radps"] = float(w[k])
-        res["delay_margin_s"] = float(np.radians(pm) / w[k])
-    return res
 
 
 def eigen_summary(A):

@@ -3,13 +3,13 @@
 W(s) = lambda/(s + lambda) (the paper's Eqs. 15-16) becomes y[k+1] = a y[k] + (1 - a) u[k] with
 a = exp(-lambda dt): exact for an input held constant over each step, so the step response matches
 1 - exp(-lambda t) at every sample (a forward-Euler guess, a = 1 - lambda dt, would not, and goes
-unstable for lambda dt > 2). Linear models x_dot = A x + B u are discretized the same way with the
-matrix exponential of [[A, B], [0, 0]] dt.
+unstable for lambda dt > 2). Linear models x_dot = A x + B u are discretized the same way, by
+scipy's zero-order hold (the matrix exponential of [[A, B], [0, 0]] dt).
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
+from scipy.signal import cont2discrete
 
 
 class FirstOrderLag:
@@ -35,8 +35,5 @@ class FirstOrderLag:
 def zoh(A, B, dt_s):
     """(Ad, Bd) of x[k+1] = Ad x[k] + Bd u[k] for x_dot = A x + B u, u held over dt."""
     n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = A
-    M[:n, n:] = B
-    E = expm(M * dt_s)
-    return E[:n, :n].copy(), E[:n, n:].copy()
+    Ad, Bd, *_ = cont2discrete((A, B, np.zeros((0, n)), np.zeros((0, m))), dt_s, method="zoh")
+    return Ad, Bd
