@@ -3,25 +3,69 @@ brought from outside the package, implement.
 
 The retrofit's error machinery (:mod:`acrc_jsb.control.retrofit`) runs the linear model of Eq. 13
 beside the plant, filters the error (Eqs. 14-16) and projects it onto the controls; an element
-only maps its inputs to increments and adapts on that projected error. Each control step the
-harness calls, in this order:
+only maps its inputs to increments and adapts on that projected error. Everything around it (the
+model, the protections, the authority bound, the delay, the logs, the outputs, the studies) is the
+harness's and is the same for every element.
 
-1. ``u = element.evaluate(x)``: ``x`` the element's inputs (SI, in the order of the ``inputs``
-   setting, e.g. airspeed [m/s] and pitch rate [rad/s]); returns the increments ``u`` in control
-   units, ``[elevator (normalised, 1 = full scale), throttle (0-1)]``, before the channel mask.
-   The paper's element is ``u_ad = -b+ f_hat(x)`` (Eq. 3) with ``f_hat`` its approximator.
-2. the harness decides which channels may adapt: ``active[j]`` is 1 where channel ``j`` is
-   enabled (``channels``) and, with ``freeze_when_saturated``, its total command is inside its
-   limits; 0 otherwise.
-3. ``element.update(s, dt, active)``: ``s`` the matched filtered error in the same control units,
-   ``dt`` the control period [s]; adapt on the active channels only.
+**Naming an element.** A controller name, wherever the built-in ones go (``--controllers``, a
+scenario's ``[controllers] run``, the ``[controllers.NAME]`` table of its settings, ``--set
+NAME.KEY=VALUE``, the output files ``timeseries_NAME.csv``), stands for (:func:`element_class`):
 
-and for the logs ``element.n_params`` and ``element.param_norm()``. An element declares its own
-settings in ``SETTINGS`` (a dict of :mod:`acrc_jsb.schema` fields, validated like the built-in ones,
-given under ``[controllers.NAME]`` of a scenario) and in ``LEARNING_RATES`` the settings that
-``acrc-jsb margins`` multiplies. An element without a compiled kernel runs on the
-interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays compiled,
-the element is called from Python.
+* ``acrc`` or ``nn``, the built-in elements;
+* a short name that an installed package registers in the entry-point group
+  ``acrc_jsb.elements`` (in its ``pyproject.toml``: ``[project.entry-points."acrc_jsb.elements"]``
+  ``rbf = "rbf_element:RBFElement"``; ``examples/rbf_element`` does this);
+* ``module:Class``, any importable module (on ``sys.path`` or ``PYTHONPATH``; the Dask workers of
+  ``sweep``, ``evaluate`` and ``margins`` inherit the environment), e.g.
+  ``--controllers baseline,rbf_element:RBFElement`` and ``[controllers."rbf_element:RBFElement"]``.
+
+A scenario's table for such an element is accepted where the scenario flies it (its ``run`` list,
+or ``--controllers``).
+
+**Settings.** ``SETTINGS``, a dict of :mod:`acrc_jsb.schema` fields (``Number``, ``ListOf``,
+``Text``, ``Boolean``: type, unit, range, default, doc), declares the element's own keys; the
+machinery's keys (:data:`RETROFIT_SETTINGS`: ``inputs``, ``intervals``, ``k_obs``, ``channels``,
+``authority_deg``, ``delay_s``, ...) are accepted beside them in the same table. Both are validated
+like the built-in ones (an unknown key, a wrong type or a value out of range is the project's
+one-line error, exit status 2), and :meth:`AdaptiveElement.check_settings` may add cross-field
+checks. ``LEARNING_RATES`` names the settings (numbers, or lists of numbers) that ``acrc-jsb
+margins`` multiplies to find the gain margin. An element without a profile table gets the
+schema's machinery defaults (``k_obs`` 0.1 rad/s), not the ones the airframe profile ships for
+``acrc`` and ``nn`` (``[retrofit.acrc]``: ``k_obs`` 1): set them in the scenario's table.
+
+**The protocol.** For every flight the harness makes a new element, ``cls(settings, retrofit)``:
+``settings`` its own keys, ``retrofit`` the machinery's (defaults filled in; ``retrofit["inputs"]``
+the input names, ``retrofit["intervals"]`` one ``[low, high]`` per input in SI, the airframe
+profile's where the scenario gives none). Then, each control step (``control_hz``), in this order:
+
+1. ``u = element.evaluate(x)``. ``x``: a float array of the element's inputs, in the order of
+   ``inputs``, in SI (``Vt`` true airspeed [m/s], ``q`` pitch rate [rad/s], ``alpha`` [rad],
+   ``theta`` [rad]), as the controllers measure them (with the scenario's sensor noise) and
+   low-passed at ``input_filter_radps``; not mapped: mapping them onto ``intervals`` (e.g. to
+   [-1, 1], Eq. 9) is the element's. Returns ``u``, shape (2,), in control units: ``[elevator
+   (normalised: 1 = the airframe's full scale, 30 deg on the UAV; positive trailing edge down),
+   throttle (0-1)]``, both increments on the baseline's commands. The harness then delays
+   (``delay_s``), bounds (``authority_deg``, ``authority_throttle``), fades (alpha and airspeed
+   protection) and masks (``channels``) them before adding them to the baseline's commands.
+2. the harness decides which channels may adapt: ``active[j]`` is 1.0 where channel ``j`` is
+   enabled and not held by the authority bound, the protections, or (``freeze_when_saturated``)
+   a command at its stop; 0.0 otherwise.
+3. ``element.update(s, dt, active)``. ``s``: shape (2,), the matched filtered error
+   s = (b^T P b)^-1 b^T P e_f in the same control units as ``u`` (elevator normalised, throttle),
+   each channel already scaled by its ``channel_rates`` factor; e_f = W(s) e with e = x_T - x_L,
+   the plant minus the linear model (its rate with ``error_signal = "error_rate"``). ``dt``: the
+   control period [s]. Adapt on the active channels only. The sign
+   that makes the error decay, with ``u = -Theta^T phi(x)``, is ``Theta_dot = +Gamma phi s^T``
+   (derived in :mod:`acrc_jsb.control.retrofit`; the paper's printed minus is positive feedback).
+
+and for the logs ``element.n_params`` (int) and ``element.param_norm()`` (float, logged each step
+as ``adaptive_param_norm``; ``metrics.json`` adds both as ``adaptive_parameters`` and
+``adaptive_param_norm_final``). The arrays given are the element's to keep or change (copies).
+Anything random must come from a seeded setting (a setting named ``seed`` is shifted per seed of
+a sweep), so that the same inputs give the same outputs. An element without a compiled kernel
+runs on the interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays
+compiled and the element is called from Python (``examples/rbf_element``, 26 Gaussians in numpy:
+about 35 us per step, where the built-in elements cost about 0.2 us compiled).
 """
 from __future__ import annotations
 
@@ -87,7 +131,10 @@ class AdaptiveElement:
     """Base class of an adaptive element (see the module docstring for the protocol).
 
     Subclasses set ``SETTINGS`` (their own keys; the retrofit's keys above are shared by all and
-    handed over as ``retrofit``), ``LEARNING_RATES`` and, for a compiled kernel, ``KIND``.
+    handed over as ``retrofit``), ``LEARNING_RATES``, a one-line ``description`` and implement
+    ``n_params``, :meth:`evaluate`, :meth:`update` and :meth:`param_norm`; ``KIND`` is for the
+    built-in compiled kernels only. ``self.u`` is a (2,) array an element may return from
+    :meth:`evaluate`.
     """
 
     SETTINGS: dict = {}
@@ -106,15 +153,21 @@ class AdaptiveElement:
 
     @property
     def n_params(self) -> int:
+        """How many parameters the element adapts."""
         raise NotImplementedError
 
     def evaluate(self, x) -> np.ndarray:
+        """The increments u (2,) [elevator normalised, throttle 0-1] for the inputs x (SI, in the
+        order of ``inputs``)."""
         raise NotImplementedError
 
     def update(self, s, dt, active) -> None:
+        """Adapt on the matched error s (2,) [control units] over dt [s], on the channels where
+        active (2,) is 1.0; called after :meth:`evaluate` with the same step's inputs."""
         raise NotImplementedError
 
     def param_norm(self) -> float:
+        """The parameters' Euclidean norm (logged; its growth is how drift shows)."""
         raise NotImplementedError
 
 
@@ -210,7 +263,7 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     if "alpha_protection_deg" not in retro:
         lo, hi = profile["envelope"]["alpha_deg"]
         retro["alpha_protection_deg"] = [float(lo) + 5.0, float(hi) - 8.0]
-    elif len(retro["intervals"]) != len(retro["inputs"]):
+    if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     cls.check_settings(source, prefix, own, retro)
     return own, retro

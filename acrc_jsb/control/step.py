@@ -209,7 +209,9 @@ class Controller:
 
         Built-in elements (and the baseline alone): the compiled :func:`control_step`, called
         without numba's dispatch. Other elements: the compiled pieces around the element's Python
-        methods.
+        methods, called as :mod:`acrc_jsb.control.element` describes (copies of the inputs, the
+        matched error and the active channels; an increment that is not two numbers fails the
+        flight).
         """
         ctl, flat = self.memory()
         el = self.element
@@ -229,7 +231,7 @@ class Controller:
             if status != OK:
                 return float(status), 0.0, 0.0, 0.0, 0.0
             if control:
-                u[:] = el.evaluate(x.copy())
+                u[:] = np.reshape(el.evaluate(x.copy()), 2)      # two increments, never one broadcast
                 saturate(ctl)
                 el.update(s.copy(), dt, active.copy())
                 norm_view[0] = el.param_norm()

@@ -134,7 +134,7 @@ def _design(source):
 
 def scenario_of(task):
     """The scenario a task flies: its duration, turbulence and seed, and its settings over the file's."""
-    from . import scenario
+    from . import runner, scenario
 
     sc = scenario.load(task["source"])
     if task.get("duration_s"):
@@ -146,11 +146,23 @@ def scenario_of(task):
     if cond.sensor_noise and seed:
         cond = dataclasses.replace(cond, sensor_noise=dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0))
                                                            + seed))
-    settings = {k: dict(v) for k, v in sc.settings.items()}
-    c = task["controller"]
-    if c in settings:
-        settings[c].update(task.get("settings") or {})
-    return dataclasses.replace(sc, conditions=cond, settings=settings)
+    return runner.with_settings(dataclasses.replace(sc, conditions=cond), {task["controller"]: task.get("settings") or {}})
+
+
+def check(suite, controllers, settings=None):
+    """Before anything flies: every controller known and every setting valid, in every scenario of
+    the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
+    controller or key, a value out of range, or settings for a controller not flown, is the
+    project's one-line error."""
+    not_flown = [c for c in settings or {} if c not in controllers]
+    if not_flown:
+        raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
+                            f"{did_you_mean(not_flown[0], controllers)}flown: {', '.join(controllers)}")
+    seen = set()
+    for task in tasks_of(suite, controllers, settings=settings):
+        if (task["source"], task["controller"]) not in seen:
+            seen.add((task["source"], task["controller"]))
+            scenario_of(task)
 
 
 def pass_ratio(df, passes):

@@ -1,0 +1,89 @@
+"""A Python API for notebooks and scripts: load a scenario, change its settings, fly it, read the
+result as pandas DataFrames and dicts, and write it as ``acrc-jsb run`` does (``docs/api.md``).
+
+    from acrc_jsb import api
+
+    flight = api.Flight("case2", settings={"acrc": {"order": 5}}, controllers=["baseline", "acrc"])
+    result = flight.fly()
+    result.timeseries["acrc"]                      # DataFrame: the columns of timeseries_acrc.csv
+    result.metrics["acrc"]["altitude_error_rms_m"]   # dict: the entries of metrics.json
+    result.write("runs/case2_order5")
+
+A thin layer over :mod:`acrc_jsb.studies.scenario` (loading, validation, ``with_duration``),
+:mod:`acrc_jsb.studies.runner` (``with_settings``, ``fly_all``) and
+:mod:`acrc_jsb.outputs.results` (``metrics_document``, ``write_run``): the same flights, the same
+validation (a bad input raises :class:`acrc_jsb.errors.AcrcError` with the command line's one-line
+message) and the same files as the command line.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .outputs import results
+from .studies import runner
+from .studies import scenario as SC
+
+
+class Flight:
+    """A scenario ready to fly.
+
+    ``scenario``: a name in ``scenarios/`` or a path to a scenario file. ``settings``: {controller:
+    {key: value}} over the scenario's ``[controllers.NAME]`` tables (``{"acrc": {"order": 5}}``,
+    ``{"baseline": {"gains": {"k_theta": 3.0}}}``), validated like them. ``controllers``: the
+    controllers to fly instead of the scenario's ``run`` list (built-in names, an element's
+    registered name, or ``module:Class``). ``duration_s``: fly this long instead (events beyond it
+    dropped). ``aircraft``, ``aircraft_dir``: another airframe, as ``--aircraft`` and
+    ``--aircraft-dir``.
+    """
+
+    def __init__(self, scenario, settings=None, controllers=None, duration_s=None, aircraft=None, aircraft_dir=None):
+        sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        if duration_s is not None:
+            sc = SC.with_duration(sc, duration_s)
+        self.scenario = runner.with_settings(sc, settings or {})
+
+    @property
+    def controllers(self):
+        """The controllers :meth:`fly` flies, in order."""
+        return list(self.scenario.controllers)
+
+    def fly(self):
+        """Fly every controller, one after the other; return a :class:`Result`.
+
+        A controller that fails or diverges is recorded in its result (``status``, ``reason``)
+        and the others still fly, as with ``acrc-jsb run``. On Ctrl-C the interrupt is raised with
+        what was flown as its ``partial`` :class:`Result`.
+        """
+        flown = []
+        interrupt = runner.fly_all(self.scenario, flown)
+        if interrupt is not None:
+            interrupt.partial = Result(self.scenario, tuple(flown))
+            raise interrupt
+        return Result(self.scenario, tuple(flown))
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a :class:`Flight` flew: the scenario as flown and one
+    :class:`acrc_jsb.studies.runner.RunResult` per controller (``runs``)."""
+
+    scenario: SC.Scenario
+    runs: tuple
+
+    @property
+    def timeseries(self):
+        """{controller: DataFrame}, one row per simulation step, in the units of the timeseries
+        files (README, "Reading the outputs"); the adaptive columns (``u_ad_elevator_deg``, ...)
+        for the adaptive controllers."""
+        return {r.controller: r.timeseries for r in self.runs}
+
+    @property
+    def metrics(self):
+        """{controller: {metric: value}}: ``status`` and the metrics of ``metrics.json``."""
+        return results.metrics_document(self.scenario, list(self.runs))["controllers"]
+
+    def write(self, out_dir, plots=True, force=False):
+        """Write the timeseries, ``metrics.json`` and (``plots``) the figures into ``out_dir`` as
+        ``acrc-jsb run --out DIR`` does, all or nothing; an existing folder is replaced only with
+        ``force``. Returns the metrics document, with ``written_to``."""
+        return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)
