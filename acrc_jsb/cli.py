@@ -10,7 +10,34 @@ import sys
 import time
 from pathlib import Path
 
+from . import schema as S
 from .errors import AcrcError, ScenarioError
+
+# Every numeric command-line option, declared once: checked before anything runs. The bounds are
+# what the tool can do in one sitting, not physics: more than 100 seeds or 64 workers is a typo on
+# any machine this runs on; --duration-s has a scenario's duration_s bounds (10 h at most: 3.6 M
+# rows of timeseries, about 2 GB, is what one flight's memory can hold).
+OPTIONS = {
+    "altitude_m": S.Number(lo=-400.0, hi=30000.0, unit="m"),
+    "speed_kmh": S.Number(lo=0.0, above=True, hi=4000.0, unit="km/h"),
+    "duration_s": S.Number(lo=0.1, hi=36000.0, unit="s"),
+    "seeds": S.Number(lo=1, hi=100, integer=True),
+    "workers": S.Number(lo=0, hi=64, integer=True),
+    "scheduler_timeout": S.Number(lo=0.0, above=True, hi=600.0, unit="s"),
+    "repeats": S.Number(lo=1, hi=1000, integer=True),
+}
+
+
+def _check_options(args):
+    """The one-line error for the first numeric option outside :data:`OPTIONS`."""
+    for key, f in OPTIONS.items():
+        value = getattr(args, key, None)
+        if value is None or isinstance(value, str):          # absent, or a grid (sweep parses those)
+            continue
+        try:
+            f.check(value)
+        except S.Invalid as exc:
+            raise ScenarioError(f"--{key.replace('_', '-')} = {value!r}: {exc}") from None
 
 
 def _controllers(text):
@@ -39,38 +66,82 @@ def _settings_overrides(items):
     return out
 
 
+def _run_folder(sc, args):
+    """Where a run writes: ``--out``, or a folder of its own under ``runs/<scenario>/`` named by the
+    UTC time (``runs/<scenario>/latest`` points at the newest)."""
+    if args.out:
+        return Path(args.out), None
+    import datetime
+
+    base = Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H-%M-%SZ")
+    out, k = base / stamp, 1
+    while out.exists() or (out.parent / f".{out.name}.lock").exists():
+        k += 1
+        out = base / f"{stamp}-{k}"
+    return out, base
+
+
+def _point_latest(base, target):
+    """``base/latest`` -> ``target`` (a relative symbolic link, replaced atomically)."""
+    import os
+
+    link = base / "latest"
+    tmp = base / f".latest.{os.getpid()}"
+    try:
+        tmp.unlink(missing_ok=True)
+        os.symlink(target.name, tmp)
+        os.replace(tmp, link)
+    except OSError:                       # no symbolic links here: say it in a file instead
+        tmp.unlink(missing_ok=True)
+        (base / "latest.txt").write_text(target.name + "\n")
+
+
+def _command_line():
+    import shlex
+
+    return "acrc-jsb " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
 def cmd_run(args):
+    from .errors import exit_status_of_interrupt
     from .outputs import results
     from .studies import runner, scenario
-    from .sim.jsbsim_adapter import Simulator
 
-    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
+    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers is not None else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     if args.duration_s is not None:
         sc = scenario.with_duration(sc, args.duration_s)
-    out = Path(args.out) if args.out else Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
-    results.check_destination(out, args.force)
-    dp = runner.design_point(sc)
-    ini = sc.initial
-    Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s).trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
-    runs = []
-    for name in sc.controllers:
+    for w in sc.warnings:
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
+    out, base = _run_folder(sc, args)
+    dest = results.Destination(out, args.force)          # claimed before anything flies
+    flown, interrupt = [], None
+    try:
+        for p in dest.cleaned:
+            print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
+        interrupt = runner.fly_all(sc, flown, echo=lambda line: print(line, file=sys.stderr), progress=True)
+    except KeyboardInterrupt as exc:     # between two statements of the flight: what is in `flown` is kept
+        interrupt = exc
+    except BaseException:
+        dest.abandon()
+        raise
+    doc = None
+    while doc is None:                   # a signal before the writer held signals back: write again
         try:
-            r = runner.fly(sc, name, dp=dp)
-        except Exception as exc:            # one controller's failure does not stop the others
-            why = " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}"
-            r = runner.RunResult(controller=name, timeseries=runner.empty_timeseries(), status="failed",
-                                 reason=why)
-        runs.append(r)
-        print(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, "
-              f"{sc.duration_s:g} s simulated in {r.wall_time_s:.2f} s", file=sys.stderr)
-        if r.status == "interrupted":
-            break
-    partial = any(r.status == "interrupted" for r in runs)
-    doc = results.write_run(out, sc, runs, plots=not args.no_plots, force=args.force, partial=partial)
+            doc = results.write_run(dest, sc, runner.fill_not_flown(sc, flown), plots=not args.no_plots,
+                                    partial=interrupt is not None, command_line=_command_line())
+        except KeyboardInterrupt as exc:
+            interrupt = interrupt or exc
+            doc = getattr(exc, "written", None) or dest.written
+    if base is not None and interrupt is None:
+        _point_latest(base, Path(doc["written_to"]))
     print(results.comparison_table(doc))
     print(f"written to {doc['written_to']}")
-    return 130 if partial else 0
+    if interrupt is not None:
+        print(f"acrc-jsb: interrupted; what was flown is in {doc['written_to']}", file=sys.stderr)
+        return exit_status_of_interrupt(interrupt)
+    return 0
 
 
 def cmd_reproduce(args):
@@ -114,18 +185,25 @@ def cmd_bench(args):
 def cmd_sweep(args):
     from .studies import scenario, sweep
 
-    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers else None,
+    sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers is not None else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")
     speeds = sweep.parse_grid(args.speed_kmh, "--speed-kmh")
-    if args.seeds < 1:
-        raise ScenarioError(f"--seeds = {args.seeds}: at least 1")
-    if args.workers < 0:
-        raise ScenarioError(f"--workers = {args.workers}: 0 (serial, in this process) or more")
+    from .sim.airframe import check_in_envelope
+
+    for a in altitudes:
+        check_in_envelope(sc.profile, sc.aircraft, "--altitude-m", altitude_m=a)
+    for v in speeds:
+        check_in_envelope(sc.profile, sc.aircraft, "--speed-kmh", speed_kmh=v)
+    n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds
+    if n > sweep.MAX_FLIGHTS:
+        raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
+                            f"{sweep.MAX_FLIGHTS} (about an hour on two workers); make the grid coarser")
     out = Path(args.out) if args.out else Path("runs") / f"sweep_{sc.name}"
     t0 = time.perf_counter()
     records = sweep.run(sc.source, out, altitudes, speeds, sc.controllers, seeds=args.seeds, workers=args.workers,
-                        scheduler=args.scheduler, resume=args.resume, force=args.force, aircraft=args.aircraft,
+                        scheduler=args.scheduler, scheduler_timeout=args.scheduler_timeout, resume=args.resume,
+                        force=args.force, aircraft=args.aircraft,
                         aircraft_dir=args.aircraft_dir)
     ok = sum(1 for r in records if r.get("status") == "ok")
     print(f"{len(records)} cells ({ok} ok) in {time.perf_counter() - t0:.1f} s; written to {out}: sweep.csv, "
@@ -136,7 +214,7 @@ def cmd_sweep(args):
 def cmd_evaluate(args):
     from .studies import evaluation
 
-    controllers = _controllers(args.controllers) if args.controllers else ["baseline", "acrc", "nn"]
+    controllers = _controllers(args.controllers) if args.controllers is not None else ["baseline", "acrc", "nn"]
     out = Path(args.out) if args.out else Path("runs") / f"evaluate_{Path(args.suite).stem}"
     t0 = time.perf_counter()
     df, v = evaluation.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
@@ -154,7 +232,7 @@ def cmd_margins(args):
     from .outputs.results import write_json
     from .studies import margins, suite as SU
 
-    controllers = _controllers(args.controllers) if args.controllers else ["acrc", "nn"]
+    controllers = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
     t0 = time.perf_counter()
@@ -199,7 +277,7 @@ def cmd_margins(args):
 def cmd_tune(args):
     from .studies import tuning
 
-    elements = _controllers(args.controllers) if args.controllers else ["acrc", "nn"]
+    elements = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     t0 = time.perf_counter()
     result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
@@ -212,9 +290,12 @@ def cmd_tune(args):
 
 
 def cmd_trim(args):
+    from .sim.airframe import check_in_envelope
     from .sim.jsbsim_adapter import Simulator
 
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
+    check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m)
+    check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
     d = tp.as_dict()
     print(f"trim of {args.aircraft} at {args.altitude_m:g} m, {args.speed_kmh:g} km/h (level, wings level)")
@@ -246,9 +327,17 @@ def cmd_list(args):
     for name in airframe.list_aircraft(repo_only=True):
         print(f"  {name}")
     print("stock JSBSim aircraft with a built-in profile: " + ", ".join(sorted(airframe.BUILTIN)))
-    print("(any other JSBSim aircraft flies with the default profile: acrc-jsb list --all)")
+    print("(other powered fixed-wing JSBSim models can be tried with the default profile: acrc-jsb list --all)")
     if args.all:
-        print("all JSBSim aircraft: " + ", ".join(airframe.list_aircraft()))
+        stock = [n for n in airframe.list_aircraft() if n not in airframe.list_aircraft(repo_only=True)]
+        why = {n: airframe.why_not_flyable(n) for n in stock}
+        print("JSBSim models with an engine, lift and the three moments (may be tried with --aircraft; "
+              "a trim at the profile's design point decides):")
+        print("  " + ", ".join(n for n in stock if not why[n]))
+        print("JSBSim models the harness cannot fly:")
+        for n in stock:
+            if why[n]:
+                print(f"  {n}: {why[n]}")
     return 0
 
 
@@ -340,35 +429,49 @@ def cmd_design(args):
     return 0
 
 
+class _Help(argparse.HelpFormatter):
+    """Every option's real default in its help, where it has one and the help does not say it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "default" in text or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)" if text else "default: %(default)s"
+
+
+_HELP = {"formatter_class": _Help}
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="acrc-jsb", description="Retrofit a baseline autopilot with an adaptive "
                                 "Chebyshev element (or a neural network) and fly it in JSBSim.")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="fly a scenario with one or more controllers")
+    r = sub.add_parser("run", **_HELP, help="fly a scenario with one or more controllers")
     r.add_argument("--scenario", required=True, help="a name in scenarios/ or a path to a .toml file")
     r.add_argument("--controllers", help="comma-separated, overrides the scenario's list")
-    r.add_argument("--out", help="output folder (default runs/<scenario>)")
+    r.add_argument("--out", help="output folder (default: a new runs/<scenario>/<UTC time>/, or "
+                   "runs/<scenario>_<aircraft>/<UTC time>/ with --aircraft; <...>/latest points at the newest)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    r.add_argument("--force", action="store_true", help="replace an existing output folder")
+    r.add_argument("--force", action="store_true", help="replace an existing --out folder that acrc-jsb wrote")
     r.add_argument("--duration-s", type=float, help="fly this long instead of the scenario's duration_s")
     r.add_argument("--aircraft", help="fly this airframe instead of the scenario's (repo, --aircraft-dir or JSBSim's)")
     r.add_argument("--aircraft-dir", help="folder holding NAME/NAME.xml (and NAME/profile.toml)")
     r.set_defaults(func=cmd_run)
-    rp = sub.add_parser("reproduce", help="fly both paper cases, the order sweep and the timing; write claims.md")
+    rp = sub.add_parser("reproduce", **_HELP, help="fly both paper cases, the order sweep and the timing; write claims.md")
     rp.add_argument("--out", help="output folder (default runs/reproduce)")
     rp.add_argument("--no-plots", action="store_true")
     rp.add_argument("--force", action="store_true", help="replace existing case folders")
     rp.add_argument("--quick", action="store_true", help="orders 1, 5, 6, 10 only and shorter timing")
     rp.set_defaults(func=cmd_reproduce)
-    rg = sub.add_parser("regression", help="compare case 1 and 2 altitude-error metrics with tests/reference")
+    rg = sub.add_parser("regression", **_HELP, help="compare case 1 and 2 altitude-error metrics with tests/reference")
     rg.add_argument("--update", action="store_true", help="rewrite the reference metrics on purpose")
     rg.set_defaults(func=cmd_regression)
-    b = sub.add_parser("bench", help="costs side by side: raw JSBSim, closed loop, elements, sizes, a whole run")
+    b = sub.add_parser("bench", **_HELP, help="costs side by side: raw JSBSim, closed loop, elements, sizes, a whole run")
     b.add_argument("--quick", action="store_true", help="fewer repeats and sizes (a smoke test)")
     b.add_argument("--json", help="also write the results to this file")
     b.set_defaults(func=cmd_bench)
-    sw = sub.add_parser("sweep", help="fly a scenario over an altitude x speed grid on Dask")
+    sw = sub.add_parser("sweep", **_HELP, help="fly a scenario over an altitude x speed grid on Dask")
     sw.add_argument("--scenario", required=True)
     sw.add_argument("--altitude-m", required=True, help="lo:hi:n, for example 200:3500:8")
     sw.add_argument("--speed-kmh", required=True, help="lo:hi:n, for example 90:130:5")
@@ -376,57 +479,58 @@ def build_parser():
     sw.add_argument("--seeds", type=int, default=1, help="seeds per cell (turbulence, noise, network init)")
     sw.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
     sw.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
+    sw.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
     sw.add_argument("--out", help="output folder (default runs/sweep_<scenario>)")
     sw.add_argument("--resume", action="store_true", help="finish an interrupted sweep in --out")
     sw.add_argument("--force", action="store_true", help="start again in an existing --out")
     sw.add_argument("--aircraft")
     sw.add_argument("--aircraft-dir")
     sw.set_defaults(func=cmd_sweep)
-    ev = sub.add_parser("evaluate", help="fly an evaluation suite with every controller; verdicts on harm")
-    ev.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path (default: default)")
+    ev = sub.add_parser("evaluate", **_HELP, help="fly an evaluation suite with every controller; verdicts on harm")
+    ev.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path")
     ev.add_argument("--controllers", help="comma-separated (default baseline,acrc,nn; the baseline is always flown)")
     ev.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
     ev.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
-    ev.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler (default 5)")
+    ev.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
     ev.add_argument("--out", help="output folder (default runs/evaluate_<suite>)")
     ev.add_argument("--resume", action="store_true", help="finish an interrupted evaluation in --out")
     ev.add_argument("--force", action="store_true", help="start again in an existing --out")
     ev.add_argument("--set", action="append", metavar="CONTROLLER.KEY=VALUE",
                     help="override a controller setting in every scenario (repeatable), e.g. acrc.order=3")
     ev.set_defaults(func=cmd_evaluate)
-    mg = sub.add_parser("margins", help="the adaptive loop's gain and time-delay margins, by bisection in simulation")
+    mg = sub.add_parser("margins", **_HELP, help="the adaptive loop's gain and time-delay margins, by bisection in simulation")
     mg.add_argument("--scenario", help="one scenario (default case2)")
     mg.add_argument("--suite", help="every scenario of a suite instead (written to --out)")
     mg.add_argument("--controllers", help="comma-separated adaptive elements (default acrc,nn)")
     mg.add_argument("--json", help="also write the margins to this file")
     mg.add_argument("--workers", type=int, default=2, help="with --suite: local Dask worker processes (0: serial)")
     mg.add_argument("--scheduler", help="with --suite: address of an existing Dask scheduler")
-    mg.add_argument("--scheduler-timeout", type=float, default=5.0)
+    mg.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
     mg.add_argument("--out", help="with --suite: output folder (default runs/margins_<suite>)")
     mg.add_argument("--resume", action="store_true")
     mg.add_argument("--force", action="store_true")
     mg.set_defaults(func=cmd_margins)
-    tu = sub.add_parser("tune", help="tune both adaptive elements by one protocol on a suite's tuning part")
-    tu.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path (default: default)")
+    tu = sub.add_parser("tune", **_HELP, help="tune both adaptive elements by one protocol on a suite's tuning part")
+    tu.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path")
     tu.add_argument("--controllers", help="comma-separated elements (default acrc,nn)")
     tu.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
     tu.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    tu.add_argument("--scheduler-timeout", type=float, default=5.0)
+    tu.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
     tu.add_argument("--out", help="output folder (default runs/tune_<suite>)")
     tu.add_argument("--resume", action="store_true")
     tu.add_argument("--force", action="store_true")
     tu.set_defaults(func=cmd_tune)
-    t = sub.add_parser("trim", help="trim the aircraft in level flight and print the solution")
+    t = sub.add_parser("trim", **_HELP, help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)
     t.add_argument("--speed-kmh", type=float, required=True)
-    t.add_argument("--aircraft", default="bwb_uav")
+    t.add_argument("--aircraft", default="bwb_uav", help="a name in aircraft/, --aircraft-dir or JSBSim's")
     t.add_argument("--aircraft-dir", default=None, help="folder holding NAME/NAME.xml")
     t.set_defaults(func=cmd_trim)
-    ls = sub.add_parser("list", help="list the scenarios and aircraft")
+    ls = sub.add_parser("list", **_HELP, help="list the scenarios and aircraft")
     ls.add_argument("--all", action="store_true", help="also list every bundled JSBSim aircraft")
     ls.set_defaults(func=cmd_list)
-    d = sub.add_parser("design", help="print the baseline's gains, modes and loop margins at its design point")
-    d.add_argument("--scenario", default="nominal")
+    d = sub.add_parser("design", **_HELP, help="print the baseline's gains, modes and loop margins at its design point")
+    d.add_argument("--scenario", default="nominal", help="whose aircraft and design point")
     d.add_argument("--aircraft")
     d.add_argument("--aircraft-dir")
     d.add_argument("--json", help="also write gains, margins and the modes (linear and identified) to this file")
@@ -439,22 +543,32 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    from . import interrupts
+    from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
+
+    previous = interrupts.install()         # SIGTERM keeps what was flown, as Ctrl-C does
     try:
+        _check_options(args)
         return args.func(args)
     except AcrcError as exc:
         if args.debug:
             raise
         one_line = " ".join(str(exc).split())      # JSBSim's own messages may span lines
         print(f"acrc-jsb: error: {one_line}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("acrc-jsb: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_RUNTIME_FAULT if isinstance(exc, RuntimeFault) else EXIT_BAD_INPUT
+    except KeyboardInterrupt as exc:
+        from .errors import exit_status_of_interrupt
+
+        print("acrc-jsb: interrupted" + ("" if args.command not in ("sweep", "evaluate", "margins", "tune") else
+                                         "; what was finished is recorded: rerun with --resume"), file=sys.stderr)
+        return exit_status_of_interrupt(exc)
     except BrokenPipeError:          # the reader (head, less) closed the pipe: nothing more to say
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        interrupts.restore(previous)
 
 
 if __name__ == "__main__":

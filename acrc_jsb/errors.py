@@ -1,8 +1,19 @@
-"""The project's errors: one base type, one subclass per kind of problem.
+"""The project's errors: one base type, one subclass per kind of problem, and the exit statuses.
 
 Every message names the file, the field, the value and what is allowed, on one line, so that the
-command line can print it as it is and exit with status 2.
+command line can print it as it is. Exit statuses (README, "Exit statuses"):
+
+* 0: done; 1: done, and the result is a failure the command exists to find (evaluate: a retrofit
+  does harm; regression: a metric moved);
+* 2: bad input (:class:`AcrcError` but :class:`RuntimeFault`): nothing was flown, nothing written;
+* 3: a fault while running (:class:`RuntimeFault`: a write failed, JSBSim stopped, a scheduler
+  did not answer): what was complete is kept, nothing half-written is left in place;
+* 130 (SIGINT) and 143 (SIGTERM): interrupted; what was flown is kept in ``DIR.partial``.
 """
+EXIT_BAD_INPUT = 2
+EXIT_RUNTIME_FAULT = 3
+EXIT_SIGINT = 130
+EXIT_SIGTERM = 143
 
 
 class AcrcError(Exception):
@@ -27,6 +38,20 @@ class SimulationError(AcrcError):
 
 class OutputError(AcrcError):
     """An output folder cannot be written as asked (it exists, or it is not a folder)."""
+
+
+class RuntimeFault(AcrcError):
+    """Something failed while running, not in the input: a write (the disk is full, the folder
+    became read-only), the JSBSim executive, an unreachable scheduler. Exit status 3."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's KeyboardInterrupt so that every path that keeps what was flown
+    on Ctrl-C keeps it on SIGTERM too (exit status 143 instead of 130)."""
+
+
+def exit_status_of_interrupt(exc):
+    return EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
 
 
 def field_error(source, field, value, allowed, cls=ScenarioError):

@@ -88,3 +88,62 @@ def test_bad_profile_key_is_reported(tmp_path):
 def test_unknown_aircraft_in_a_scenario_names_the_scenario():
     with pytest.raises(ScenarioError, match=r"case1.toml: aircraft = 'c173': .*did you mean 'c172"):
         scenario.load("case1", aircraft="c173")
+
+
+def test_a_relative_users_folder_and_a_missing_one(tmp_path, monkeypatch):
+    import shutil
+
+    shutil.copytree(airframe.REPO_AIRCRAFT / "bwb_uav", tmp_path / "mine" / "bwb_uav")
+    monkeypatch.chdir(tmp_path)                 # JSBSim alone would read "mine" from its own root
+    assert Simulator("bwb_uav", "mine").trim(200.0, 120.0).airspeed_kmh == pytest.approx(120.0, abs=0.1)
+    with pytest.raises(AircraftError, match=r"aircraft_dir = 'nowhere': does not exist"):
+        airframe.find("bwb_uav", "nowhere")
+    (tmp_path / "a_file").write_text("x")
+    with pytest.raises(AircraftError, match=r"aircraft_dir = 'a_file': is not a folder"):
+        airframe.find("bwb_uav", "a_file")
+
+
+def test_a_stock_aircraft_writes_no_file_of_its_own(tmp_path, monkeypatch):
+    """The c172x's <output> element would create JSBout172B.csv in JSBSim's root (and, run from the
+    repository, in the working folder); nothing may appear anywhere but the output folder."""
+    import jsbsim
+    from pathlib import Path
+
+    root = Path(jsbsim.get_default_root_dir())
+    before = set(root.iterdir())
+    monkeypatch.chdir(tmp_path)
+    sim = Simulator("c172x")
+    sim.trim(1000.0, 180.0)
+    for _ in range(50):
+        sim.step()
+    assert set(root.iterdir()) == before and list(tmp_path.iterdir()) == []
+
+
+def test_profile_values_are_checked_against_the_schema(tmp_path):
+    d = tmp_path / "x"
+    d.mkdir()
+    (d / "x.xml").write_text("<fdm_config/>")
+    cases = {
+        '[design_point]\naltitude_m = "200"\n': r"design_point.altitude_m = '200': must be a number",
+        '[surfaces]\nrate_limit_degps = -60.0\n': r"surfaces.rate_limit_degps = -60.0: allowed above 0",
+        '[surfaces]\nrudder = "fcs/rudder"\n': r"surfaces.rudder = 'fcs/rudder': a JSBSim property name ending -deg",
+        '[engine.set]\n"fcs/mixture" = "rich"\n': r"engine.set.fcs/mixture = 'rich': must be a number",
+        '[design_point]\naltitude_m = 9000.0\n': r"design_point.altitude_m = 9000.0: must lie in envelope.altitude_m",
+        '[retrofit.acrc]\norder = 300\n': r"retrofit.acrc.order = 300: allowed 1 to 16",
+        '[retrofit.nnn]\nhidden = 3\n': r"retrofit = 'nnn': unknown controller; did you mean 'nn'",
+        '[envelope]\nspeed_kmh = [160.0, 75.0]\n': r"envelope.speed_kmh = \[160.0, 75.0\]: must increase",
+    }
+    for text, message in cases.items():
+        (d / "profile.toml").write_text(text)
+        with pytest.raises(AircraftError, match=message):
+            airframe.find("x", tmp_path)
+    (d / "profile.toml").write_bytes(b"[design_point]\naltitude_m = 1.0 # \xff\n")
+    with pytest.raises(AircraftError, match="not UTF-8"):
+        airframe.find("x", tmp_path)
+
+
+def test_list_all_separates_what_the_harness_can_fly():
+    assert airframe.why_not_flyable("c172x") == "" and airframe.why_not_flyable("bwb_uav") == ""
+    for name in ("ball", "mk82", "weather-balloon"):
+        assert airframe.why_not_flyable(name) == "no engine", name
+    assert airframe.why_not_flyable("ah1s") == "no ROLL axis"

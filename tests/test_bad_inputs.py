@@ -41,10 +41,31 @@ CORPUS = [
     (GOOD + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\n", [], "faults[0].factor = None: is required"),
     ("aircraft = 'c173'\n" + GOOD, [], "aircraft = 'c173': "),
     ("duration_s = 5.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 60.0\n", [],
-     "trim at altitude_m = 200, airspeed_kmh = 60: JSBSim finds no steady level flight there"),
+     "initial.speed_kmh = 60: outside bwb_uav's envelope, speed_kmh from 75 to 160 km/h"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = 4400.0\nspeed_kmh = 80.0\n", [],
+     "trim at altitude_m = 4400, airspeed_kmh = 80: JSBSim finds no steady level flight there"),
     ("duration_s = = 5\n", [], "not valid TOML"),
     (GOOD, ["--duration-s", "-3"], "--duration-s = -3.0: allowed 0.1 to 36000"),
     (GOOD, ["--controllers", ","], "--controllers = ',': give a comma-separated list"),
+    # classes found by the adversarial passes: names that are paths, nesting, types inside lists,
+    # sizes, the envelope, the rate, empty or missing command-line values
+    ('name = "../../x"\n' + GOOD, [], "name = '../../x': "),
+    ('name = "/some/folder"\n' + GOOD, [], "name = '/some/folder': "),
+    ("x = " + "[" * 2000 + "]" * 2000 + "\n", [], "not valid TOML"),
+    (GOOD + "[controllers.acrc]\nintervals = [['a', 1.0], [-1.0, 1.0]]\n", [], "item 0 (['a', 1.0]) item 0 ('a') must be a number"),
+    (GOOD + "[controllers.acrc]\ninputs = [1, 2]\n", [], "controllers.acrc.inputs = [1, 2]: item 0 (1) must be a string"),
+    (GOOD + "[controllers.acrc]\nintervals = [[20.0, 45.0]]\n", [], "controllers.acrc.intervals = [[20.0, 45.0]]: one [low, high] pair per input"),
+    (GOOD + "[controllers.acrc]\norder = 1000\n", [], "controllers.acrc.order = 1000: allowed 1 to 16"),
+    (GOOD + "[controllers.nn]\nhidden = 100000\n", [], "controllers.nn.hidden = 100000: allowed 1 to 64"),
+    (GOOD + "[controllers.acrc]\ngamma = ['3', 3.0]\n", [], "controllers.acrc.gamma = ['3', 3.0]: item 0 ('3') must be a number"),
+    (GOOD + "[controllers.baseline.gains]\nk_theta = 'two'\n", [], "k_theta = 'two'"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = -3000.0\nspeed_kmh = 120.0\n", [], "initial.altitude_m = -3000.0: allowed"),
+    ("duration_s = 5.0\n[initial]\naltitude_m = 4400.0\nspeed_kmh = 200.0\n", [],
+     "initial.speed_kmh = 200: outside bwb_uav's envelope"),
+    (GOOD + "[rates]\nsim_hz = 20\n", [], "at 20 Hz: JSBSim's trimmer finds no steady state at this rate, though it finds one at 100 Hz: the rate is the cause"),
+    (GOOD, ["--controllers", ""], "--controllers = '': give a comma-separated list"),
+    (GOOD, ["--duration-s", "nan"], "--duration-s = nan: must be finite"),
+    (GOOD, ["--aircraft-dir", "surely/not/here"], "aircraft_dir = 'surely/not/here': does not exist"),
 ]
 
 
@@ -84,3 +105,23 @@ def test_debug_shows_the_traceback(tmp_path):
     p.write_text("duraton_s = 1\n")
     with pytest.raises(Exception, match="duraton_s"):
         cli.main(["--debug", "run", "--scenario", str(p)])
+
+
+def test_what_a_relative_key_resolves_to_is_checked(tmp_path, capsys):
+    """A step written relative to the start is held to the absolute key's range; a gust after the
+    flight, a design point outside the envelope are refused."""
+    cases = {
+        GOOD.replace("altitude_above_design_m = 0.0", "altitude_above_design_m = 3000.0")
+        + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 19000.0\n":
+            "commands[0].altitude_change_m = 19000.0: resolves to altitude_m = 22200",
+        GOOD + "[disturbances]\ngust = { time_s = 5000.0, magnitude_mps = 3.0 }\n":
+            "disturbances.gust.time_s = 5000.0: must not exceed duration_s (5)",
+        GOOD + "[design_point]\naltitude_m = 15000.0\nspeed_kmh = 120.0\n":
+            "design_point.altitude_m = 15000: outside bwb_uav's envelope",
+    }
+    for text, message in cases.items():
+        path = tmp_path / "bad.toml"
+        path.write_text(text)
+        code = cli.main(["run", "--scenario", str(path), "--out", str(tmp_path / "out"), "--no-plots"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and message in err[0], err

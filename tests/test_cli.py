@@ -65,7 +65,8 @@ def test_trim_prints_the_solution():
 
 
 @pytest.mark.parametrize("args,message", [
-    (("trim", "--altitude-m", "200", "--speed-kmh", "60"), "airspeed_kmh = 60: JSBSim finds no steady level flight"),
+    (("trim", "--altitude-m", "200", "--speed-kmh", "60"), "--speed-kmh = 60: outside bwb_uav's envelope, speed_kmh from 75"),
+    (("trim", "--altitude-m", "4400", "--speed-kmh", "80"), "airspeed_kmh = 80: JSBSim finds no steady level flight"),
     (("run", "--scenario", "case9"), "scenario = 'case9': no such scenario"),
     (("run", "--scenario", "case2", "--controllers", "lqr"), "--controllers = 'lqr': unknown controller"),
     (("trim", "--altitude-m", "200", "--speed-kmh", "100", "--aircraft", "nope"), "aircraft = 'nope': not found"),

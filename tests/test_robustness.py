@@ -1,4 +1,5 @@
 """What happens when things go wrong: divergence, interruption, existing outputs, determinism."""
+import dataclasses
 import json
 import subprocess
 import sys
@@ -58,15 +59,22 @@ def test_an_interrupted_flight_keeps_what_it_flew(design, monkeypatch):
             return read()
         return interrupted_at_the_800th_step
     monkeypatch.setattr(Simulator, "reader", reader)
-    r = runner.fly(sc, "acrc", dp=design)
-    assert r.status == "interrupted" and "interrupted by the user at t = 7.99 s" in r.reason
+    with pytest.raises(KeyboardInterrupt) as caught:       # re-raised, carrying what was flown
+        runner.fly(sc, "acrc", dp=design)
+    r = caught.value.partial
+    assert r.status == "interrupted" and "interrupted at t = 7.99 s" in r.reason
     assert len(r.timeseries) == 799 and np.isfinite(r.timeseries.altitude_m).all()
+    results = []
+    interrupt = runner.fly_all(dataclasses.replace(sc, controllers=["baseline", "acrc", "nn"]), results)
+    assert isinstance(interrupt, KeyboardInterrupt)
+    assert [x.status for x in results] == ["interrupted", "interrupted", "interrupted"]
+    assert len(results[0].timeseries) == 799 and len(results[2].timeseries) == 0
 
 
 def test_partial_results_are_marked_and_never_replace_a_finished_run(design, tmp_path):
     sc = scenario.load("case1", controllers=["baseline"])
     r = runner.fly(sc, "baseline", dp=design)
-    r.status, r.reason = "interrupted", "interrupted by the user at t = 10.00 s"
+    r.status, r.reason = "interrupted", "interrupted at t = 10.00 s"
     doc = results.write_run(tmp_path / "case1", sc, [r], plots=False, partial=True)
     assert doc["written_to"].endswith("case1.partial")
     on_disk = json.loads((tmp_path / "case1.partial" / "metrics.json").read_text())

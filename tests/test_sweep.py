@@ -83,3 +83,67 @@ def test_sweep_arguments_and_folders_are_checked(tmp_path):
     (tmp_path / "x").mkdir()
     with pytest.raises(OutputError, match="pass --resume to finish it or --force"):
         sweep.run(scenario.load("case1").source, tmp_path / "x", [1000.0], [100.0], ["baseline"], workers=0)
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_a_worker_killed_half_way_through_a_sweep_on_a_real_scheduler(tmp_path):
+    """A Dask scheduler and two worker processes on the loopback address, as on a cluster; one
+    worker is killed half-way: the other finishes its cells, and every cell is recorded once."""
+    from pathlib import Path
+
+    dask = str(Path(sys.executable).with_name("dask"))
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
+                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        time.sleep(1.0)
+        workers = [subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                     "--no-dashboard", "--name", f"w{k}"],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                   for k in range(2)]
+        procs += workers
+        from dask.distributed import Client
+
+        with Client(address, timeout=30) as c:
+            c.wait_for_workers(2, timeout=60)
+        out = tmp_path / "sw"
+        p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", "case1",
+                              "--altitude-m", "400:2400:3", "--speed-kmh", "95:125:3", "--controllers",
+                              "baseline,acrc", "--scheduler", address, "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        cells_file = out / "cells.jsonl"
+        deadline = time.time() + 240
+        while time.time() < deadline and p.poll() is None:
+            if cells_file.exists() and len(cells_file.read_text().splitlines()) >= 6:
+                break
+            time.sleep(0.05)
+        os.killpg(workers[0].pid, signal.SIGKILL)          # half-way: 6 of 18 cells recorded
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+        keys = [json.loads(x)["key"] for x in cells_file.read_text().splitlines() if x.strip()]
+        assert len(keys) == 18 and len(set(keys)) == 18       # every cell, once
+        assert len(pd.read_csv(out / "sweep.csv")) == 18
+    finally:
+        for q in procs:
+            try:
+                os.killpg(q.pid, signal.SIGKILL) if q is not procs[0] else q.kill()
+            except ProcessLookupError:
+                pass
+            q.wait()
+
+
+def test_an_unreachable_scheduler_fails_in_seconds_and_leaves_nothing(tmp_path):
+    out = tmp_path / "sw"
+    r = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", "case1", "--altitude-m",
+                        "400:800:2", "--speed-kmh", "95:125:2", "--scheduler", f"tcp://127.0.0.1:{_free_port()}",
+                        "--scheduler-timeout", "2", "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 3 and "no Dask scheduler answered within 2 s" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()

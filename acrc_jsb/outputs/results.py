@@ -45,14 +45,144 @@ def write_json(path, doc):
     os.replace(tmp, path)
 
 
+MARKER = ".acrc-jsb"          # in every folder this tool writes: what --force may replace
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def written_by_us(folder):
+    """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation)."""
+    return (Path(folder) / MARKER).is_file()
+
+
+def mark(folder, kind):
+    """Mark ``folder`` as written by this tool (what ``--force`` may replace later)."""
+    from .. import __version__
+
+    (Path(folder) / MARKER).write_text(json.dumps({"tool": "acrc-jsb", "version": __version__, "kind": kind}) + "\n")
+
+
 def check_destination(out_dir, force):
-    """Refuse to replace an existing folder unless forced; refuse a file in the way always."""
+    """Refuse to replace an existing folder unless forced and written by this tool; a file in the
+    way always. Nothing is created."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a file; give a folder")
     if out_dir.exists() and not force:
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: already exists; pass --force to replace it "
                           "(nothing was run or written)")
+    if out_dir.exists() and force and any(out_dir.iterdir()) and not written_by_us(out_dir):
+        raise OutputError(f"{out_dir}: --force: this folder was not written by acrc-jsb (no {MARKER} in it), "
+                          "so it is not replaced; give another --out (nothing was run or written)")
+
+
+class Destination:
+    """An output folder claimed before anything is flown, written all at once at the end.
+
+    Claiming: the folder's parent is created (or the claim fails, with nothing flown); a lock file
+    beside the folder is created exclusively (of two runs into one folder exactly one wins; a lock
+    whose process has died is taken over); temporary folders of dead runs beside it are removed; the
+    temporary folder this run writes into is created now, so a read-only or full parent is found
+    before the flight. :meth:`commit` moves the temporary folder into place (``NAME`` or
+    ``NAME.partial``); :meth:`abandon` removes it. Folders follow the umask.
+    """
+
+    def __init__(self, out_dir, force=False, kind="run"):
+        out = Path(out_dir)
+        if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
+            raise OutputError(f"{out}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
+        self.out, self.force, self.kind = out, force, kind
+        self.cleaned, self.written = [], None     # written: the metrics document, once it has landed
+        check_destination(out, force)
+        parent = out.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
+                              f"{exc.strerror or exc} (nothing was run)") from None
+        if not parent.is_dir():
+            raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its parent is not a folder (nothing was run)")
+        self.lock = parent / f".{out.name}.lock"
+        self._take_lock()
+        try:
+            self._clean_dead()
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.{os.getpid()}.", dir=parent))
+            os.chmod(self.tmp, 0o777 & ~_umask())
+        except OSError as exc:
+            self.release()
+            raise OutputError(f"{parent}: --out = {str(out_dir)!r}: cannot write there: {exc.strerror or exc} "
+                              "(nothing was run)") from None
+
+    def _take_lock(self):
+        for _ in range(2):
+            try:
+                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+            except FileExistsError:
+                try:
+                    pid = int(self.lock.read_text().strip() or 0)
+                except (OSError, ValueError):
+                    pid = 0
+                if pid and _pid_alive(pid):
+                    raise OutputError(f"{self.out}: --out = {str(self.out)!r}: another acrc-jsb run (process {pid}) "
+                                      "is writing this folder; wait for it or give another --out") from None
+                self.lock.unlink(missing_ok=True)         # left by a run that died: take it over
+                continue
+            except OSError as exc:
+                raise OutputError(f"{self.out.parent}: --out = {str(self.out)!r}: cannot write there: "
+                                  f"{exc.strerror or exc} (nothing was run)") from None
+            with os.fdopen(fd, "w") as f:
+                f.write(f"{os.getpid()}\n")
+            return
+        raise OutputError(f"{self.out}: --out = {str(self.out)!r}: the folder's lock cannot be taken")
+
+    def _clean_dead(self):
+        """Remove the temporary folders that runs which died left beside the destination."""
+        for p in self.out.parent.glob(f".{self.out.name}.*"):
+            parts = p.name[len(self.out.name) + 2:].split(".")
+            if p.is_dir() and parts and parts[0].isdigit() and not _pid_alive(int(parts[0])):
+                shutil.rmtree(p, ignore_errors=True)
+                self.cleaned.append(p)
+
+    def commit(self, partial=False):
+        """Move the written folder into place; return where it landed."""
+        target = self.out.with_name(self.out.name + ".partial") if partial else self.out
+        mark(self.tmp, self.kind)
+        if target.exists():
+            if not target.is_dir() or (any(target.iterdir()) and not written_by_us(target)):
+                raise OutputError(f"{target}: is in the way and was not written by acrc-jsb; what was flown is kept "
+                                  f"in {self.tmp}")
+            old = target.with_name(f".{target.name}.{os.getpid()}.old")
+            target.rename(old)
+            self.tmp.rename(target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            self.tmp.rename(target)
+        self.release()
+        return target
+
+    def abandon(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        self.release()
+
+    def release(self):
+        try:
+            self.lock.unlink(missing_ok=True)
+        except OSError:
+            pass
 
 
 def metrics_document(scenario, results, partial=False):
@@ -69,40 +199,69 @@ def metrics_document(scenario, results, partial=False):
     return doc
 
 
-def write_run(out_dir, scenario, results, plots=True, force=True, partial=False):
-    """Write everything for one scenario run into ``out_dir`` atomically; return the metrics.
+def write_run(out_dir, scenario, results, plots=True, force=True, partial=False, command_line=None):
+    """Write everything for one scenario run, all or nothing; return the metrics document.
 
-    With ``partial`` (an interrupted run), ``metrics.json`` says ``"complete": false`` and the
-    folder's name gets a ``.partial`` suffix, so it can never be taken for a finished run.
+    ``out_dir`` is a :class:`Destination` claimed before the flight, or a path (claimed now). With
+    ``partial`` (an interrupted run), ``metrics.json`` says ``"complete": false`` and the folder is
+    ``NAME.partial``, so it can never be taken for a finished run. A write that fails (the disk is
+    full, the folder turned read-only) removes what it wrote and raises :class:`RuntimeFault`.
+    SIGINT and SIGTERM are held back while it writes and raised once it is done.
     """
-    out_dir = Path(out_dir)
-    if partial:
-        out_dir = out_dir.with_name(out_dir.name + ".partial")
-    check_destination(out_dir, force or partial)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    from ..interrupts import deferred, interrupt_for
+
+    dest = out_dir if isinstance(out_dir, Destination) else Destination(out_dir, force)
+    pending = []
+    with deferred(pending):            # a signal now is raised once everything is written
+        doc, target = _write(dest, dest.tmp, scenario, results, plots, partial, command_line)
+        doc["written_to"] = str(target)
+        dest.written = doc
+    if pending:
+        exc = interrupt_for(pending[0])
+        exc.written = doc                  # what was written, complete, before the signal is honoured
+        raise exc
+    return doc
+
+
+def _secondary(dest, what, make):
+    """Figures and the report: a bug in drawing them never costs what was flown (a warning, and the
+    folder without them); a failed write (OSError) is a failed write like any other."""
+    import sys
+
+    try:
+        return make()
+    except OSError:
+        raise
+    except Exception as exc:
+        print(f"acrc-jsb: warning: {dest.out}: {what}: {exc!r}", file=sys.stderr)
+        return None
+
+
+def _write(dest, tmp, scenario, results, plots, partial, command_line):
+    from ..errors import RuntimeFault
+    from . import report
+
     try:
         for r in results:
             r.timeseries.to_csv(tmp / f"timeseries_{r.controller}.csv", index=False, float_format="%.9g")
         doc = metrics_document(scenario, results, partial)
         (tmp / "metrics.json").write_text(dumps(doc))
+        figures = []
         if plots:
             runs = {r.controller: r.timeseries for r in results if len(r.timeseries)}
-            plotting.save_all(runs, tmp, scenario.name)
-        if out_dir.exists():
-            old = out_dir.parent / f".{out_dir.name}.old"
-            if old.exists():
-                shutil.rmtree(old)
-            out_dir.rename(old)
-            tmp.rename(out_dir)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(out_dir)
+            figures = _secondary(dest, "the figures were not drawn", lambda: plotting.save_all(
+                runs, tmp, scenario.name, condition=report.condition_text(scenario))) or []
+        _secondary(dest, "report.html was not written",
+                   lambda: report.write_report(tmp, doc, scenario, command_line or "(from Python)", figures))
+        target = dest.commit(partial)
+    except OSError as exc:
+        dest.abandon()
+        raise RuntimeFault(f"{dest.out}: the outputs cannot be written: {exc.strerror or exc}; nothing was left "
+                           "half-written") from None
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        dest.abandon()
         raise
-    doc["written_to"] = str(out_dir)
-    return doc
+    return doc, target
 
 
 def comparison_table(doc):

@@ -24,11 +24,12 @@ Profile keys (all optional; units in the names):
 from __future__ import annotations
 
 import copy
-import tomllib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import AircraftError, did_you_mean, field_error, unknown_key
+from .. import schema as S
+from ..errors import AircraftError, did_you_mean, field_error
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 REPO_AIRCRAFT = REPO_ROOT / "aircraft"
@@ -98,49 +99,131 @@ def _jsbsim_root():
     return Path(jsbsim.get_default_root_dir())
 
 
-def _merge(base, over, source, prefix=""):
+_PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
+_POSITION = _PROPERTY + r"-(deg|rad|norm)"
+
+
+def _property(doc, position=False):
+    return S.Text(doc=doc, pattern=_POSITION if position else _PROPERTY, max_len=200,
+                  pattern_doc="a JSBSim property name" + (" ending -deg, -rad or -norm" if position else ""))
+
+
+# One declaration of what a profile may hold (the module docstring says what each key means). The
+# ranges are what a JSBSim airframe can meaningfully have, not this UAV's: they catch a typo (a
+# speed in m/s where km/h belongs, a throttle of 30) and leave every real aircraft room.
+PROFILE_SCHEMA = S.Table(fields={
+    "name": S.Text(doc="the aircraft's name (informative)"),
+    "commands": S.Table(fields={
+        "throttle": S.ListOf(item=_property("throttle command"), min_len=1, max_len=16, unique=True,
+                             doc="one throttle command per engine"),
+        "elevator": _property("elevator command, -1 to 1"),
+        "aileron": _property("aileron command, -1 to 1"),
+        "rudder": _property("rudder command, -1 to 1")}),
+    "surfaces": S.Table(fields={
+        **{k: _property(f"{k.replace('_', ' ')} position to log", position=True)
+           for k in ("elevator_left", "elevator_right", "aileron_left", "aileron_right", "rudder", "throttle")},
+        "full_scale_deg": S.Number(lo=0.0, above=True, hi=90.0, unit="deg", doc="deflection of a unit command"),
+        "limit_deg": S.Number(lo=0.0, above=True, hi=90.0, unit="deg", doc="the surfaces' position limit"),
+        "rate_limit_degps": S.Number(lo=0.0, above=True, hi=5000.0, unit="deg/s", doc="their rate limit")}),
+    "engine": S.Table(fields={
+        "spin_up_throttle": S.Number(lo=0.0, hi=1.0, doc="throttle that spins the propeller up before the trim"),
+        "set": S.Table(open_keys=True, doc="JSBSim properties written before the engines start")}),
+    "design_point": S.Table(fields={
+        "altitude_m": S.Number(lo=-400.0, hi=30000.0, unit="m", doc="where the baseline is designed"),
+        "speed_kmh": S.Number(lo=0.0, above=True, hi=4000.0, unit="km/h", doc="its true airspeed")}),
+    "envelope": S.Table(fields={
+        "altitude_m": S.interval(None, -400.0, 30000.0, unit="m", doc="beyond it a run has diverged"),
+        "speed_kmh": S.interval(None, 0.0, 4000.0, unit="km/h", doc="beyond it a run has diverged"),
+        "alpha_deg": S.interval(None, -90.0, 90.0, unit="deg", doc="beyond it a run has diverged")}),
+    "chebyshev": S.Table(fields={
+        "vt_mps": S.interval(None, 0.0, 1200.0, unit="m/s", doc="the approximator's airspeed interval"),
+        "q_radps": S.interval(None, -10.0, 10.0, unit="rad/s", doc="its pitch-rate interval")}),
+    "baseline": S.Table(fields={
+        "design": S.Text(choices=("auto", "fixed"), doc="gains from the linearization, or the hand design"),
+        "gains": S.Table(open_keys=True, doc="gain overrides (acrc_jsb.control.baseline.BaselineGains)")}),
+    "retrofit": S.Table(open_keys=True, doc="[retrofit.NAME]: this airframe's defaults for element NAME"),
+})
+
+
+def _merge(base, over, prefix=""):
+    """``over`` (checked against the schema already) over ``base``; tables merge key by key."""
     out = copy.deepcopy(base)
     for key, val in over.items():
-        if key not in base:
-            raise unknown_key(source, prefix + key, val, base, what="unknown profile key", cls=AircraftError)
-        if isinstance(base[key], dict) and key not in ("set", "gains", "acrc", "nn"):
-            if not isinstance(val, dict):
-                raise field_error(source, prefix + key, val, "must be a table", AircraftError)
-            out[key] = _merge(base[key], val, source, prefix + key + ".")
+        if isinstance(out.get(key), dict) and isinstance(val, dict) and key not in ("set", "gains"):
+            out[key] = _merge(out[key], val, prefix + key + ".")
         else:
             out[key] = copy.deepcopy(val)
     return out
 
 
+def _checked(doc, source):
+    """A profile document checked against :data:`PROFILE_SCHEMA` (nothing filled in)."""
+    doc = copy.deepcopy(doc)
+    thr = doc.get("commands", {}).get("throttle") if isinstance(doc.get("commands"), dict) else None
+    if isinstance(thr, str):                       # one engine: a name instead of a list of one
+        doc["commands"]["throttle"] = [thr]
+    out = PROFILE_SCHEMA.validate(source, "", doc, fill=False, cls=AircraftError)
+    for table, what in (("engine.set", "a number"), ("baseline.gains", "a number or true/false")):
+        sect, key = table.split(".")
+        for name, val in out.get(sect, {}).get(key, {}).items():
+            ok = isinstance(val, (int, float)) and (not isinstance(val, float) or math.isfinite(val))
+            if not ok or (isinstance(val, bool) and table == "engine.set"):
+                raise field_error(source, f"{table}.{name}", val, f"must be {what}", AircraftError)
+    for name, val in out.get("retrofit", {}).items():
+        if not isinstance(val, dict):
+            raise field_error(source, f"retrofit.{name}", val, "must be a table of an element's settings",
+                              AircraftError)
+    return out
+
+
 def _check_profile(p, source):
-    for sect, key in (("design_point", "altitude_m"), ("design_point", "speed_kmh")):
-        v = p[sect][key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise field_error(source, f"{sect}.{key}", v, "must be a number", AircraftError)
-    for sect, key in (("envelope", "altitude_m"), ("envelope", "speed_kmh"), ("envelope", "alpha_deg"),
-                      ("chebyshev", "q_radps")):
-        v = p[sect][key]
-        if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v) and v[1] > v[0]):
-            raise field_error(source, f"{sect}.{key}", v, "must be [low, high] with high > low", AircraftError)
-    if p["baseline"]["design"] not in ("auto", "fixed"):
-        raise field_error(source, "baseline.design", p["baseline"]["design"], "allowed: auto, fixed", AircraftError)
-    thr = p["commands"]["throttle"]
-    if isinstance(thr, str):
-        p["commands"]["throttle"] = [thr]
+    """What the schema cannot say alone: the design point lies in the envelope."""
+    env, dp = p["envelope"], p["design_point"]
+    for key in ("altitude_m", "speed_kmh"):
+        lo, hi = env[key]
+        if not lo <= dp[key] <= hi:
+            raise field_error(source, f"design_point.{key}", dp[key], f"must lie in envelope.{key} = [{lo:g}, {hi:g}]",
+                              AircraftError)
     return p
 
 
+def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None, source=None):
+    """Refuse a flight condition outside the profile's envelope, naming the envelope."""
+    for key, value, unit in (("altitude_m", altitude_m, "m"), ("speed_kmh", speed_kmh, "km/h")):
+        if value is None:
+            continue
+        lo, hi = profile["envelope"][key]
+        if not lo <= value <= hi:
+            where = f"{source}: " if source else ""
+            raise AircraftError(f"{where}{field} = {value:g}: outside {aircraft}'s envelope, {key} from {lo:g} to "
+                                f"{hi:g} {unit} (its profile's [envelope])")
+
+
 def load_profile(name, folder, builtin=None):
+    from ..studies.scenario import read_toml
+
     path = folder / name / "profile.toml"
-    base = _merge(DEFAULTS, builtin or {}, f"built-in profile of {name}")
+    base = _merge(DEFAULTS, _checked(builtin or {}, f"built-in profile of {name}"))
     if path.is_file():
-        try:
-            doc = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as exc:
-            raise AircraftError(f"{path}: not valid TOML: {exc}") from None
+        doc = _checked(read_toml(path, AircraftError), str(path))
         doc.pop("name", None)
-        return _check_profile(_merge(base, doc, str(path)), str(path)), str(path)
+        prof = _check_profile(_merge(base, doc), str(path))
+        _check_retrofit(prof, str(path))
+        return prof, str(path)
     return _check_profile(base, "defaults"), ("built-in" if builtin else "defaults")
+
+
+def _check_retrofit(profile, source):
+    """Each [retrofit.NAME] table is a valid settings table of element NAME, named in this file."""
+    from ..control import element as EL
+    from ..errors import ScenarioError
+
+    try:
+        for name, table in profile["retrofit"].items():
+            cls = EL.element_class(name, source, "retrofit")
+            EL.settings(cls, source, f"retrofit.{name}.", table, profile, profile["design_point"]["speed_kmh"])
+    except ScenarioError as exc:           # the same message, as the aircraft's error it is
+        raise AircraftError(str(exc)) from None
 
 
 def find(name, aircraft_dir=None):
@@ -148,7 +231,12 @@ def find(name, aircraft_dir=None):
     searched = []
     candidates = []
     if aircraft_dir is not None:
-        candidates.append(("user", Path(aircraft_dir), REPO_ROOT))
+        user = Path(aircraft_dir).expanduser()
+        if not user.is_dir():
+            raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: "
+                                f"{'is not a folder' if user.exists() else 'does not exist'}; give the folder "
+                                "that holds NAME/NAME.xml")
+        candidates.append(("user", user.resolve(), REPO_ROOT))    # JSBSim would read a relative one from its root
     candidates.append(("repository", REPO_AIRCRAFT, REPO_ROOT))
     jroot = _jsbsim_root()
     candidates.append(("jsbsim", jroot / "aircraft", jroot))
@@ -175,3 +263,38 @@ def list_aircraft(aircraft_dir=None, repo_only=False):
         if f.is_dir():
             names.update(p.name for p in f.iterdir() if (p / f"{p.name}.xml").is_file())
     return sorted(names)
+
+
+NEEDED_AXES = ("LIFT", "PITCH", "ROLL", "YAW")
+
+
+def why_not_flyable(name, aircraft_dir=None):
+    """"" where the model has what the harness needs to trim and fly it (an engine for the trim's
+    throttle and the speed loop, lift and the three moments for the autopilot), else why not.
+    Read from the XML alone: a model that passes may still fail to trim at its design point."""
+    import xml.etree.ElementTree as ET
+
+    for folder in ([Path(aircraft_dir)] if aircraft_dir else []) + [REPO_AIRCRAFT, _jsbsim_root() / "aircraft"]:
+        xml = folder / name / f"{name}.xml"
+        if xml.is_file():
+            break
+    else:
+        return "not found"
+    try:
+        root = ET.parse(xml).getroot()
+    except ET.ParseError:
+        return "its XML does not parse"
+    if root.tag != "fdm_config":
+        return "not a JSBSim aircraft (no <fdm_config>)"
+    if not root.findall("propulsion/engine"):
+        return "no engine"
+    aero = root.find("aerodynamics")
+    if aero is not None and aero.get("file"):           # the aerodynamics in a file of their own
+        f = xml.parent / aero.get("file")
+        try:
+            aero = ET.parse(f if f.suffix == ".xml" else f.with_name(f.name + ".xml")).getroot()
+        except (OSError, ET.ParseError):
+            return f"its aerodynamics file {aero.get('file')} cannot be read"
+    axes = {a.get("name", "").upper() for a in (aero.findall("axis") if aero is not None else [])}
+    missing = [a for a in NEEDED_AXES if a not in axes]
+    return f"no {', '.join(missing)} axis" if missing else ""

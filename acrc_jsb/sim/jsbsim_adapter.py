@@ -34,22 +34,34 @@ def _jsbsim():
 
 @contextlib.contextmanager
 def _quiet_stdout():
-    """JSBSim prints from C++ straight to file descriptor 1; hide it unless debugging."""
+    """JSBSim prints from C++ to file descriptor 1, and (its Python module) through sys.stdout:
+    hide both unless debugging."""
     if os.environ.get("ACRC_JSB_DEBUG"):
         yield
         return
+    import contextlib
     import sys
 
     sys.stdout.flush()
     saved = os.dup(1)
     try:
-        with open(os.devnull, "w") as devnull:
+        with open(os.devnull, "w") as devnull, contextlib.redirect_stdout(devnull):
             os.dup2(devnull.fileno(), 1)
             yield
+            _flush_c_stdio()               # JSBSim's buffered std::cout, into the null device
     finally:
-        sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def _flush_c_stdio():
+    """fflush(NULL): what C++ wrote to a buffered stdout leaves now, not after stdout is restored."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError, TypeError):     # no C library by that name here: nothing to flush
+        pass
 
 
 @dataclass(frozen=True)
@@ -99,6 +111,9 @@ def position_prop(name, full_scale_deg, what):
     raise AircraftError(f"profile: surfaces.{what} = {name!r}: the property name must end in -deg, -rad or -norm")
 
 
+REFERENCE_DT_S = 0.01        # the rate every shipped scenario flies at, where the trims are known to work
+
+
 class Simulator:
     """A JSBSim executive with one aircraft loaded, at a fixed time step."""
 
@@ -130,7 +145,7 @@ class Simulator:
         if not ok:
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it "
                                 "(missing engine, propeller or system file?)")
-        self.fdm.disable_output()          # stock models may carry <output> elements: no files
+        self._silence_outputs()
         self.xml_path = af.xml_path
         self._pm = self.fdm.get_property_manager()
         self._nodes = {}
@@ -277,6 +292,12 @@ class Simulator:
             with _quiet_stdout():
                 self.fdm.do_trim(1)
         except self._jsbsim.TrimFailureError:
+            if self.dt_s > REFERENCE_DT_S * (1 + 1e-9) and self._trims_at(REFERENCE_DT_S, altitude_m, airspeed_kmh,
+                                                                          heading_deg):
+                raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
+                                f"{airspeed_kmh:g} at {1 / self.dt_s:g} Hz: JSBSim's trimmer finds no steady state "
+                                f"at this rate, though it finds one at {1 / REFERENCE_DT_S:g} Hz: the rate is the "
+                                f"cause; raise rates.sim_hz (towards {1 / REFERENCE_DT_S:g} Hz)") from None
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             "(outside the flight envelope: too slow to stay below stall, or beyond "
@@ -296,6 +317,26 @@ class Simulator:
             engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI),
             full_scale_deg=self.full_scale_deg,
             power_available_w=self.get(P.POWER_AVAILABLE) if self.has(P.POWER_AVAILABLE) else None)
+
+    def _silence_outputs(self):
+        """Stock models carry <output> elements (the c172x's JSBout172B.csv): JSBSim would create
+        their files in its own root at the first initial condition, disabled or not. Each is sent
+        to the null device, so a run writes nothing outside its output folder."""
+        import os
+
+        self.fdm.disable_output()
+        for k in range(64):
+            if not self.fdm.get_output_filename(k):
+                break
+            self.fdm.set_output_filename(k, os.devnull)
+
+    def _trims_at(self, dt_s, altitude_m, airspeed_kmh, heading_deg):
+        """Whether the same aircraft trims at the same condition at another step (a diagnosis)."""
+        try:
+            Simulator(self.aircraft, self.airframe.aircraft_dir, dt_s).trim(altitude_m, airspeed_kmh, heading_deg)
+        except TrimError:
+            return False
+        return True
 
     def set_throttle(self, value):
         for prop in self.throttle_cmds:

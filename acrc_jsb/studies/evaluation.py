@@ -143,9 +143,11 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     controllers = list(controllers)
     if "baseline" not in controllers:
         controllers = ["baseline", *controllers]          # the reference every verdict needs
+    SU.check(s, controllers, settings)
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb evaluate", "suite": s.source, "controllers": controllers, "parts": list(parts),
             "settings": settings or {}}
+    tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "suite.json", resume, force, OUTPUTS)
     todo = SU.tasks_of(s, controllers, parts, settings=settings)
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,

@@ -66,8 +66,7 @@ def search(task):
     """One margin of one element in one flight: the bisection, as a task record."""
     import time
 
-    from ..control.element import element_class
-    from ..errors import AcrcError
+    from ..errors import AcrcError, ScenarioError
     from . import runner
 
     t0 = time.perf_counter()
@@ -80,21 +79,16 @@ def search(task):
             rec.update(status="baseline_did_not_complete", reason=base.reason)
             return rec
         bq = _last_quarter_q_rms(base.timeseries)
-        cls = element_class(task["controller"])
         name = task["controller"]
-        own = dict(sc.settings[name])
-        from dataclasses import replace
+        cls, own, _ = runner.element_settings(sc, name)
+        if task["margin"] == "gain" and not cls.LEARNING_RATES:
+            raise ScenarioError(f"{sc.source}: controllers = {name!r}: declares no LEARNING_RATES, so it has no "
+                                "gain margin to search")
+        rates = {k: own[k] for k in cls.LEARNING_RATES}
 
         def fly(value):
-            st = {k: dict(v) for k, v in sc.settings.items()}
-            if task["margin"] == "gain":
-                from ..control.element import settings as el_settings
-                own_full, _ = el_settings(cls, sc.source, f"controllers.{name}.", own, sc.profile,
-                                          sc.design_point.speed_kmh)
-                st[name] = {**own, **scaled({k: own_full[k] for k in cls.LEARNING_RATES}, cls, value)}
-            else:
-                st[name] = {**own, "delay_s": value}
-            return unstable(runner.fly(replace(sc, settings=st), name, dp=dp), bq)
+            change = scaled(rates, cls, value) if task["margin"] == "gain" else {"delay_s": value}
+            return unstable(runner.fly(runner.with_settings(sc, {name: change}), name, dp=dp), bq)
 
         if task["margin"] == "gain":
             lo, hi, tol = 1.0, GAIN_MAX, lambda a, b: b / a - 1 <= GAIN_TOLERANCE
@@ -201,8 +195,10 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     from .sweep import prepare_folder
 
     s = SU.load(suite_name)
+    SU.check(s, controllers)
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb margins", "suite": s.source, "controllers": list(controllers)}
+    tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,

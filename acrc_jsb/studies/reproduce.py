@@ -60,7 +60,7 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
         rms, status = order_sweep(name, orders)
         found.append(claims.order_claim(name, rms, status))
     suite_name = "quick" if quick else "default"
-    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=False)
+    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=True)
     found += claims.suite_claims(verdicts, df, suite_name)
     raw = element_costs(calls=500 if quick else 2000, repeats=7 if quick else 15)
     tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone

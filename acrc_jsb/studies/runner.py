@@ -142,13 +142,44 @@ class Events:
         self.next_t = self.timed[self.k][0] if self.k < len(self.timed) else float("inf")
 
 
+def element_settings(scenario, controller):
+    """(element class, its own settings, the retrofit's) of an adaptive controller in this scenario:
+    its ``[controllers.NAME]`` table (empty for an element the scenario does not mention), validated,
+    with the defaults filled in."""
+    cls = EL.element_class(controller, scenario.source, "controllers")
+    own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
+                             scenario.profile, scenario.design_point.speed_kmh)
+    return cls, own, retro
+
+
+def with_settings(scenario, overrides):
+    """The scenario with ``overrides`` ({controller: {key: value}}, as ``--set`` gives them) laid over
+    its controllers' settings, each overridden table validated as the scenario's own are: an unknown
+    controller or key, or a value out of range, is the project's one-line error."""
+    import dataclasses
+
+    from ..errors import unknown_key
+
+    settings = {name: dict(table) for name, table in scenario.settings.items()}
+    for name, table in overrides.items():
+        settings.setdefault(name, {}).update(table)
+    out = dataclasses.replace(scenario, settings=settings)
+    for name in overrides:
+        if name != "baseline":
+            element_settings(out, name)
+            continue
+        for key, value in settings["baseline"].items():
+            if key != "gains":
+                raise unknown_key(scenario.source, f"controllers.baseline.{key}", value, ["gains"])
+        BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{scenario.source}: controllers.baseline.gains")
+    return out
+
+
 def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     """The retrofit of an adaptive controller, reset for this flight (None for the baseline)."""
     if controller == "baseline":
         return None
-    cls = EL.element_class(controller)
-    own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
-                             scenario.profile, scenario.design_point.speed_kmh)
+    cls, own, retro = element_settings(scenario, controller)
     retrofit = Retrofit(cls(own, retro), retro, dt_s)
     model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]), retro["throttle_direction"])
     t = dp.trim
@@ -158,12 +189,16 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     return retrofit
 
 
-def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt):
+def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt, progress=None):
     """The fixed-rate loop: read, step the controller, write the commands, step JSBSim.
 
     Returns (rows written, status, reason). Per step Python reads the measured properties into a
     tuple, makes one call into the control step and, on control steps, writes four commands.
+    ``progress`` (a :class:`acrc_jsb.studies.tasks.Progress` counting simulated seconds) is told
+    once per simulated second.
     """
+    tick = int(round(1.0 / dt))
+    next_tick = tick if progress is not None else n_steps + 2
     read = sim.reader()
     write = sim.command_writer()
     run = sim.fdm.run
@@ -188,6 +223,9 @@ def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt):
             write(thr, de, da, dr)
         if k == n_steps:
             break
+        if k >= next_tick:
+            progress.step()
+            next_tick += tick
         if not run():
             sim.raise_stopped()
     return n_steps + 1, "ok", ""
@@ -208,13 +246,18 @@ def timeseries(log, rows, adaptive):
     return df
 
 
-def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
+LONG_FLIGHT_S = 60.0         # a flight longer than this (simulated) shows a progress bar on a terminal
+
+
+def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress=False):
     """Fly one controller through the scenario; return a :class:`RunResult`.
 
-    ``baseline`` is the autopilot alone; an adaptive controller (``acrc``, ``nn``) adds its
-    element, whose increments are added to the baseline's elevator and throttle commands before
-    the actuators. The control step is compiled where numba is installed (compiled once and
-    cached, before the clock starts), interpreted where not; both give the same timeseries.
+    ``baseline`` is the autopilot alone; an adaptive controller (``acrc``, ``nn``, or an element
+    brought from outside, :func:`acrc_jsb.control.element.element_class`) adds its element, whose
+    increments are added to the baseline's elevator and throttle commands before the actuators.
+    The control step is compiled where numba is installed (compiled once and cached, before the
+    clock starts), interpreted where not; both give the same timeseries. With ``progress``, a flight
+    longer than a minute of simulated time shows a bar on stderr where stderr is a terminal.
     """
     from ..sim import disturbances as DS
 
@@ -240,12 +283,22 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
                       noise_on=noise is not None)
     log = new_log(n_steps + 1)
     noise = noise if noise is not None else np.zeros((1, len(sim.measured)))
+    interrupt, bar = None, None
+    if progress and scenario.duration_s > LONG_FLIGHT_S:
+        from .tasks import Progress
+
+        bar = Progress(int(scenario.duration_s), what=f"s simulated ({controller})")
+        bar = bar if bar.enabled else None
     try:
         rows, status, reason = _loop(sim, ctrl, sched, events, log, noise, n_steps, scenario.steps_per_control,
-                                     scenario.dt_s)
-    except KeyboardInterrupt:
+                                     scenario.dt_s, bar)
+    except KeyboardInterrupt as exc:        # Ctrl-C or SIGTERM: what was flown is kept, then re-raised
+        interrupt = exc
         rows = int(np.sum(~np.isnan(log["time_s"])))
-        status, reason = "interrupted", f"interrupted by the user at t = {rows * scenario.dt_s:.2f} s"
+        status, reason = "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
+    finally:
+        if bar is not None:
+            bar.close()
     if status == "diverged":
         m = ctrl.ctl[0].meas
         t = rows * scenario.dt_s
@@ -257,5 +310,56 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None):
     if retrofit is not None:
         extra.update({"adaptive_parameters": retrofit.element.n_params,
                       "adaptive_param_norm_final": retrofit.element.param_norm()})
-    return RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
-                     wall_time_s=time.perf_counter() - wall0, extra=extra)
+    result = RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
+                       wall_time_s=time.perf_counter() - wall0, extra=extra)
+    if interrupt is not None:
+        interrupt.partial = result
+        raise interrupt
+    return result
+
+
+def not_flown(controller, why):
+    """The result of a controller that did not fly (a failure of its own, or an interrupt before it)."""
+    status = "interrupted" if why.startswith("interrupted") else "failed"
+    return RunResult(controller=controller, timeseries=empty_timeseries(), status=status, reason=why)
+
+
+def fly_all(scenario, flown, echo=None, progress=False):
+    """Fly every controller of the scenario, one after the other, appending each result to the
+    caller's list ``flown`` as soon as it exists; a controller's own failure is recorded and the
+    others still fly. Returns None, or on Ctrl-C or SIGTERM the interrupt, with ``flown`` holding
+    what was flown (the interrupted flight's part included, the rest marked as not flown). The list
+    is the caller's so that nothing flown is lost even to a signal between two statements here."""
+    from ..errors import AcrcError
+
+    interrupt = None
+    try:
+        dp = design_point(scenario)
+        ini = scenario.initial         # untrimmable here: a bad input, found before anything flies
+        Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s).trim(ini.altitude_m, ini.speed_kmh,
+                                                                                ini.heading_deg)
+    except KeyboardInterrupt as exc:
+        dp, interrupt = None, exc
+    for name in scenario.controllers:
+        if interrupt is not None:
+            break
+        try:
+            r = fly(scenario, name, dp=dp, progress=progress)
+        except KeyboardInterrupt as exc:
+            interrupt = exc
+            r = getattr(exc, "partial", None) or not_flown(name, "interrupted before it flew")
+        except Exception as exc:            # one controller's failure does not stop the others
+            r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}")
+        flown.append(r)
+        if echo:
+            echo(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, {scenario.duration_s:g} s "
+                 f"simulated in {r.wall_time_s:.2f} s")
+    fill_not_flown(scenario, flown)
+    return interrupt
+
+
+def fill_not_flown(scenario, flown):
+    """Append a 'not flown' result for every controller of the scenario that ``flown`` lacks."""
+    have = {r.controller for r in flown}
+    flown.extend(not_flown(name, "interrupted before it flew") for name in scenario.controllers if name not in have)
+    return flown

@@ -153,9 +153,10 @@ def with_duration(sc, duration_s):
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and 0.1 <= duration_s <= 36000):
         raise ScenarioError(f"{sc.source}: --duration-s = {duration_s!r}: allowed 0.1 to 36000")
     faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= duration_s)
+    gust = sc.conditions.gust if sc.conditions.gust and sc.conditions.gust["time_s"] <= duration_s else None
     return dataclasses.replace(sc, duration_s=float(duration_s),
                                commands=tuple(c for c in sc.commands if c.time_s <= duration_s),
-                               conditions=dataclasses.replace(sc.conditions, faults=faults))
+                               conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust))
 
 
 def list_scenarios():
@@ -239,6 +240,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         _either(source, "initial.", ini, "altitude_m", "altitude_above_design_m", lambda v: design.altitude_m + v, True),
         _either(source, "initial.", ini, "speed_kmh", "speed_factor_of_design", lambda v: design.speed_kmh * v, True),
         ini["heading_deg"])
+    if "design_point" in d:
+        AF.check_in_envelope(af.profile, ac_name, "design_point.altitude_m", altitude_m=design.altitude_m, source=source)
+        AF.check_in_envelope(af.profile, ac_name, "design_point.speed_kmh", speed_kmh=design.speed_kmh, source=source)
+    AF.check_in_envelope(af.profile, ac_name, "initial.altitude_m", altitude_m=initial.altitude_m, source=source)
+    AF.check_in_envelope(af.profile, ac_name, "initial.speed_kmh", speed_kmh=initial.speed_kmh, source=source)
     duration = float(d["duration_s"])
     steps, warnings = [], []
     env = af.profile["envelope"]
@@ -249,6 +255,13 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         h = _either(source, prefix, item, "altitude_m", "altitude_change_m", lambda v: initial.altitude_m + v, False)
         v = _either(source, prefix, item, "speed_kmh", "speed_factor_of_initial", lambda f: initial.speed_kmh * f, False)
         psi = _either(source, prefix, item, "heading_deg", "heading_change_deg", lambda c: initial.heading_deg + c, False)
+        for key, value, rel_key in (("altitude_m", h, "altitude_change_m"), ("speed_kmh", v, "speed_factor_of_initial")):
+            if value is not None and rel_key in item:     # what a relative key resolves to: as if written
+                try:
+                    COMMAND.fields[key].check(value)
+                except S.Invalid as exc:
+                    raise field_error(source, prefix + rel_key, item[rel_key],
+                                      f"resolves to {key} = {value:g}, which is not allowed: {exc}") from None
         steps.append(CommandStep(float(item["time_s"]), h, v, psi))
         if h is not None and not env["altitude_m"][0] <= h <= env["altitude_m"][1]:
             warnings.append(f"{source}: {prefix}: altitude {h:g} m is outside {ac_name}'s envelope "
@@ -302,6 +315,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for k, f in enumerate(conditions.faults):
         if f["time_s"] > duration:
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")
+    if conditions.gust and conditions.gust["time_s"] > duration:
+        raise field_error(source, "disturbances.gust.time_s", conditions.gust["time_s"],
+                          f"must not exceed duration_s ({duration:g})")
     return Scenario(
         name=str(d.get("name", _identifier(default_name))), source=source, description=d["description"],
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,

@@ -31,6 +31,11 @@ METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_err
                "airspeed_max_dev_kmh", "alpha_max_dev_deg")
 
 
+# At most this many flights in one sweep: 20 000 flights of 80 s are about an hour on two workers;
+# a grid beyond it is a typo (a step of 0.1 km/h) more often than a plan.
+MAX_FLIGHTS = 20000
+
+
 def parse_grid(text, field):
     """``lo:hi:n`` -> n evenly spaced values (n = 1 gives lo)."""
     parts = text.split(":")
@@ -54,35 +59,43 @@ def cells(altitudes, speeds, controllers, seeds):
             for a in altitudes for v in speeds for c in controllers for s in range(seeds)]
 
 
-def _seeded(sc, seed):
-    """The scenario with every random thing shifted by the cell's seed."""
+def _seeded(sc, seed, controller):
+    """The scenario with every random thing shifted by the cell's seed: turbulence, sensor noise, and
+    the controller's own ``seed`` setting where its element has one (the network's random start)."""
+    from . import runner
+
     if seed == 0:
         return sc
     cond = sc.conditions
     turb = dict(cond.turbulence, seed=int(cond.turbulence.get("seed", 0)) + seed) if cond.turbulence else None
     noise = dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0)) + seed) if cond.sensor_noise else None
-    settings = {k: dict(v) for k, v in sc.settings.items()}
-    settings["nn"]["seed"] = int(settings["nn"].get("seed", 1)) + seed
-    return dataclasses.replace(sc, settings=settings,
-                               conditions=dataclasses.replace(cond, turbulence=turb, sensor_noise=noise))
+    sc = dataclasses.replace(sc, conditions=dataclasses.replace(cond, turbulence=turb, sensor_noise=noise))
+    if controller == "baseline":
+        return sc
+    cls, own, _ = runner.element_settings(sc, controller)
+    return runner.with_settings(sc, {controller: {"seed": own["seed"] + seed}}) if "seed" in cls.SETTINGS else sc
 
 
 @lru_cache(maxsize=8)
-def _design(source, aircraft, aircraft_dir):
+def _design(source, aircraft, aircraft_dir, controllers):
     from . import runner, scenario
 
-    return runner.design_point(scenario.load(source, aircraft=aircraft, aircraft_dir=aircraft_dir))
+    return runner.design_point(scenario.load(source, controllers=controllers, aircraft=aircraft,
+                                             aircraft_dir=aircraft_dir))
 
 
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
-    """Fly one cell; return its record (never raises for a flight that cannot be flown)."""
+    """Fly one cell; return its record (never raises for a flight that cannot be flown).
+
+    ``controllers``: the sweep's (a tuple), with which the scenario is loaded as the command line
+    loaded it (None: the scenario's own)."""
     from . import runner, scenario
     from ..outputs.metrics import summarize
 
     t0 = time.perf_counter()
     rec = {k: cell[k] for k in ("key", "altitude_m", "speed_kmh", "controller", "seed")}
     try:
-        sc = scenario.load(source, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        sc = scenario.load(source, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         ini = sc.initial
         dh = cell["altitude_m"] - ini.altitude_m
         sc = dataclasses.replace(
@@ -91,8 +104,8 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
                                                speed_kmh=None if c.speed_kmh is None else
                                                c.speed_kmh * cell["speed_kmh"] / ini.speed_kmh)
                            for c in sc.commands))
-        sc = _seeded(sc, int(cell["seed"]))
-        r = runner.fly(sc, cell["controller"], dp=_design(source, aircraft, aircraft_dir))
+        sc = _seeded(sc, int(cell["seed"]), cell["controller"])
+        r = runner.fly(sc, cell["controller"], dp=_design(source, aircraft, aircraft_dir, controllers))
         rec["status"] = r.status
         rec["reason"] = r.reason
         if len(r.timeseries):
@@ -115,10 +128,12 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     rec = Record(out / "cells.jsonl")
     spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft, "altitudes_m": altitudes,
             "speeds_kmh": speeds, "controllers": list(controllers), "seeds": seeds}
+    tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
-    done = tasks.run(todo_all, functools.partial(_cell_task, source, aircraft, aircraft_dir), rec, workers=workers,
-                     scheduler=scheduler, scheduler_timeout=scheduler_timeout, progress=progress, what="cells")
+    fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
+    done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
+                     progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     write_outputs(out, records, altitudes, speeds, controllers)
     return records
@@ -128,8 +143,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
 OUTPUTS = ("cells.jsonl", "sweep.json", "sweep.csv", "worst.md", "heatmap_*.png")
 
 
-def _cell_task(source, aircraft, aircraft_dir, cell):
-    return run_cell(source, aircraft, aircraft_dir, cell)
+def _cell_task(source, aircraft, aircraft_dir, controllers, cell):
+    return run_cell(source, aircraft, aircraft_dir, cell, controllers)
 
 
 def prepare_folder(out, spec, spec_name, resume, force, outputs):

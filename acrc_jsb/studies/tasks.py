@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import OutputError
+from ..errors import RuntimeFault
 
 
 class Record:
@@ -108,19 +108,27 @@ class Progress:
 
 def client_for(workers, scheduler=None, scheduler_timeout=5.0):
     """A Dask client: on an existing scheduler (reached within the timeout, or a one-line
-    OutputError naming it), or on a new local cluster of ``workers`` processes."""
+    RuntimeFault naming it), or on a new local cluster of ``workers`` processes."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
         try:
             return Client(scheduler, timeout=scheduler_timeout), None
         except (OSError, TimeoutError, ValueError) as exc:
-            raise OutputError(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
-                              f"{scheduler_timeout:g} s ({type(exc).__name__}); start one with 'dask scheduler' "
-                              "or leave --scheduler out to use local workers") from None
+            raise RuntimeFault(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
+                               f"{scheduler_timeout:g} s ({type(exc).__name__}); start one with 'dask scheduler' "
+                               "or leave --scheduler out to use local workers (nothing was run or written)") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            silence_logs=40)
     return Client(cluster), cluster
+
+
+def reach(scheduler, scheduler_timeout=5.0):
+    """Check, before a study writes anything, that ``--scheduler`` answers (a one-line
+    :class:`RuntimeFault` within the timeout otherwise), so a wrong address leaves no folder behind."""
+    if scheduler is not None:
+        client, _ = client_for(0, scheduler, scheduler_timeout)
+        client.close()
 
 
 def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",

@@ -170,6 +170,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb tune", "suite": s.source, "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()}}
+    tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "tune_spec.json", resume, force, OUTPUTS)
     todo = []
     for e in elements:

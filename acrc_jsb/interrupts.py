@@ -1,0 +1,65 @@
+"""Signals at any moment: SIGTERM raised like Ctrl-C, and sections that must finish once started.
+
+:func:`install` makes SIGTERM raise :class:`acrc_jsb.errors.Terminated` (a KeyboardInterrupt), so
+every path that keeps what was flown on Ctrl-C keeps it on SIGTERM too. :func:`deferred` holds
+both signals back while the outputs are written: a signal that arrives then is raised as soon as
+the writing is done, so a folder is never left half-written by an interrupt.
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+from .errors import Terminated
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def interrupt_for(signum):
+    """The exception a signal stands for."""
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _raise(signum, frame):
+    raise interrupt_for(signum)
+
+
+def install():
+    """SIGINT and SIGTERM raise KeyboardInterrupt and Terminated (main thread only); returns the
+    handlers they had, for :func:`restore`."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+    for s in SIGNALS:
+        signal.signal(s, _raise)
+    return old
+
+
+def restore(old):
+    for s, h in old.items():
+        signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def deferred(pending=None):
+    """Within the block, SIGINT and SIGTERM are recorded, not raised. Afterwards the first is raised,
+    or, where the caller passes a list as ``pending``, appended to it for the caller to raise."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    raise_after = pending is None
+    pending = [] if pending is None else pending
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+
+    def record(signum, frame):
+        pending.append(signum)
+    for s in SIGNALS:
+        signal.signal(s, record)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if pending and raise_after:
+        _raise(pending[0], None)
