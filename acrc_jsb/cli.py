@@ -442,6 +442,17 @@ class _Help(argparse.HelpFormatter):
 _HELP = {"formatter_class": _Help}
 
 
+def _study_options(parser, out_default, what, condition=""):
+    """The options every resumable study shares: where it runs, where it writes, resuming."""
+    parser.add_argument("--workers", type=int, default=2, help=f"{condition}local Dask worker processes (0: serial)")
+    parser.add_argument("--scheduler", help=f"{condition}address of an existing Dask scheduler, for example "
+                                            "tcp://host:8786")
+    parser.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
+    parser.add_argument("--out", help=f"{condition}output folder (default {out_default})")
+    parser.add_argument("--resume", action="store_true", help=f"finish an interrupted {what} in --out")
+    parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="acrc-jsb", description="Retrofit a baseline autopilot with an adaptive "
                                 "Chebyshev element (or a neural network) and fly it in JSBSim.")
@@ -477,24 +488,14 @@ def build_parser():
     sw.add_argument("--speed-kmh", required=True, help="lo:hi:n, for example 90:130:5")
     sw.add_argument("--controllers")
     sw.add_argument("--seeds", type=int, default=1, help="seeds per cell (turbulence, noise, network init)")
-    sw.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
-    sw.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
-    sw.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
-    sw.add_argument("--out", help="output folder (default runs/sweep_<scenario>)")
-    sw.add_argument("--resume", action="store_true", help="finish an interrupted sweep in --out")
-    sw.add_argument("--force", action="store_true", help="start again in an existing --out")
+    _study_options(sw, "runs/sweep_<scenario>", "sweep", "")
     sw.add_argument("--aircraft")
     sw.add_argument("--aircraft-dir")
     sw.set_defaults(func=cmd_sweep)
     ev = sub.add_parser("evaluate", **_HELP, help="fly an evaluation suite with every controller; verdicts on harm")
     ev.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path")
     ev.add_argument("--controllers", help="comma-separated (default baseline,acrc,nn; the baseline is always flown)")
-    ev.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
-    ev.add_argument("--scheduler", help="address of an existing Dask scheduler, for example tcp://host:8786")
-    ev.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
-    ev.add_argument("--out", help="output folder (default runs/evaluate_<suite>)")
-    ev.add_argument("--resume", action="store_true", help="finish an interrupted evaluation in --out")
-    ev.add_argument("--force", action="store_true", help="start again in an existing --out")
+    _study_options(ev, "runs/evaluate_<suite>", "evaluation", "")
     ev.add_argument("--set", action="append", metavar="CONTROLLER.KEY=VALUE",
                     help="override a controller setting in every scenario (repeatable), e.g. acrc.order=3")
     ev.set_defaults(func=cmd_evaluate)
@@ -503,22 +504,12 @@ def build_parser():
     mg.add_argument("--suite", help="every scenario of a suite instead (written to --out)")
     mg.add_argument("--controllers", help="comma-separated adaptive elements (default acrc,nn)")
     mg.add_argument("--json", help="also write the margins to this file")
-    mg.add_argument("--workers", type=int, default=2, help="with --suite: local Dask worker processes (0: serial)")
-    mg.add_argument("--scheduler", help="with --suite: address of an existing Dask scheduler")
-    mg.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
-    mg.add_argument("--out", help="with --suite: output folder (default runs/margins_<suite>)")
-    mg.add_argument("--resume", action="store_true")
-    mg.add_argument("--force", action="store_true")
+    _study_options(mg, "runs/margins_<suite>", "margin search", "with --suite: ")
     mg.set_defaults(func=cmd_margins)
     tu = sub.add_parser("tune", **_HELP, help="tune both adaptive elements by one protocol on a suite's tuning part")
     tu.add_argument("--suite", default="default", help="a name in scenarios/suites/ or a path")
     tu.add_argument("--controllers", help="comma-separated elements (default acrc,nn)")
-    tu.add_argument("--workers", type=int, default=2, help="local Dask worker processes (0: serial)")
-    tu.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    tu.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
-    tu.add_argument("--out", help="output folder (default runs/tune_<suite>)")
-    tu.add_argument("--resume", action="store_true")
-    tu.add_argument("--force", action="store_true")
+    _study_options(tu, "runs/tune_<suite>", "tuning", "")
     tu.set_defaults(func=cmd_tune)
     t = sub.add_parser("trim", **_HELP, help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=float, required=True)

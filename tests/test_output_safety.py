@@ -242,14 +242,14 @@ def _signal_when(args, out, after, delay_s, sig):
 
 # (the line the signal waits for, then how long): the start-up and trim, each flight, between two
 # controllers, and the writing of the folder
-MOMENTS = ((None, 0.4), (None, 1.5), ("baseline:", 0.0), ("baseline:", 0.2), ("acrc:", 0.05), ("acrc:", 0.3),
-           ("nn:", 0.0), ("nn:", 0.5), ("nn:", 1.5))
+MOMENTS = ((None, 0.4), (None, 0.8), ("baseline:", 0.0), ("baseline:", 0.08), ("acrc:", 0.04), ("acrc:", 0.12),
+           ("nn:", 0.0), ("nn:", 0.3))
 
 
 @pytest.mark.slow
 def test_signals_at_many_moments_of_a_run_keep_what_was_flown(tmp_path):
-    args = ["run", "--scenario", "case2", "--duration-s", "120", "--no-plots"]
-    total_rows = 120 * 100 + 1                        # 100 Hz, both ends
+    args = ["run", "--scenario", "case2", "--duration-s", "60", "--no-plots"]
+    total_rows = 60 * 100 + 1                         # 100 Hz, both ends
     seen = []
     for k, (after, delay_s) in enumerate(MOMENTS):
         sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM

@@ -130,20 +130,24 @@ WARN_ALTITUDE_CHANGE_M = 1000.0
 WARN_SPEED_CHANGE_KMH = 40.0
 
 
-def resolve(name_or_path):
-    """A scenario by name (``scenarios/NAME.toml``) or by path."""
+def resolve_file(name_or_path, folder, field, kind, known):
+    """A TOML file by name (``folder/NAME.toml``) or by path; the one-line error names ``field``
+    and the nearest of ``known``. Shared by scenarios and suites."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
-            raise ScenarioError(f"{p}: scenario = {str(name_or_path)!r}: no such file")
+            raise ScenarioError(f"{p}: {field} = {str(name_or_path)!r}: no such file")
         return p
-    cand = SCENARIO_DIR / f"{name_or_path}.toml"
+    cand = folder / f"{name_or_path}.toml"
     if not cand.is_file():
-        known = list_scenarios()
-        hint = did_you_mean(name_or_path, known)
-        raise ScenarioError(f"{SCENARIO_DIR}: scenario = {str(name_or_path)!r}: no such scenario; "
-                            f"{hint}allowed: {', '.join(known)} or a path to a .toml file")
+        raise ScenarioError(f"{folder}: {field} = {str(name_or_path)!r}: no such {kind}; "
+                            f"{did_you_mean(name_or_path, known)}allowed: {', '.join(known)} or a path to a .toml file")
     return cand
+
+
+def resolve(name_or_path):
+    """A scenario by name (``scenarios/NAME.toml``) or by path."""
+    return resolve_file(name_or_path, SCENARIO_DIR, "scenario", "scenario", list_scenarios())
 
 
 def with_duration(sc, duration_s):

@@ -63,17 +63,9 @@ def list_suites():
 
 
 def resolve(name_or_path):
-    p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ScenarioError(f"{p}: --suite = {str(name_or_path)!r}: no such file")
-        return p
-    cand = SUITE_DIR / f"{name_or_path}.toml"
-    if not cand.is_file():
-        known = list_suites()
-        raise ScenarioError(f"{SUITE_DIR}: --suite = {str(name_or_path)!r}: no such suite; "
-                            f"{did_you_mean(name_or_path, known)}allowed: {', '.join(known)} or a path to a .toml file")
-    return cand
+    from .scenario import resolve_file
+
+    return resolve_file(name_or_path, SUITE_DIR, "--suite", "suite", list_suites())
 
 
 def load(name_or_path):
