@@ -6,6 +6,7 @@ exit status 2; ``--debug`` shows the traceback instead.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -62,13 +63,17 @@ def _settings_overrides(items):
         except (tomllib.TOMLDecodeError, RecursionError):
             raise ScenarioError(f"--set = {item!r}: the value {value.strip()!r} is not a TOML value "
                                 "(a number, true/false, a quoted string or a [list])") from None
-        out.setdefault(ctl, {})[key] = v
+        if key.strip() in out.get(ctl, {}):
+            raise ScenarioError(f"--set = {item!r}: {ctl}.{key.strip()} is set twice; set it once")
+        out.setdefault(ctl, {})[key.strip()] = v
     return out
 
 
 def _run_folder(sc, args):
     """Where a run writes: ``--out``, or a folder of its own under ``runs/<scenario>/`` named by the
     UTC time (``runs/<scenario>/latest`` points at the newest)."""
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError("--out = '': give a folder")
     if args.out:
         return Path(args.out), None
     import datetime
@@ -83,10 +88,14 @@ def _run_folder(sc, args):
 
 
 def _point_latest(base, target):
-    """``base/latest`` -> ``target`` (a relative symbolic link, replaced atomically)."""
+    """``base/latest`` -> ``target`` (a relative symbolic link, replaced atomically). A ``latest``
+    that is not a link (a user's file or folder) is left alone, with a warning."""
     import os
 
     link = base / "latest"
+    if (link.exists() or link.is_symlink()) and not link.is_symlink():
+        print(f"acrc-jsb: warning: {link} is not a link this tool made, so it is left as it is", file=sys.stderr)
+        return
     tmp = base / f".latest.{os.getpid()}"
     try:
         tmp.unlink(missing_ok=True)
@@ -94,7 +103,9 @@ def _point_latest(base, target):
         os.replace(tmp, link)
     except OSError:                       # no symbolic links here: say it in a file instead
         tmp.unlink(missing_ok=True)
-        (base / "latest.txt").write_text(target.name + "\n")
+        note = base / "latest.txt"
+        if not note.exists() or note.read_text().strip().startswith(target.name[:4]):
+            note.write_text(target.name + "\n")
 
 
 def _command_line():
@@ -115,12 +126,14 @@ def cmd_run(args):
     for w in sc.warnings:
         print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     out, base = _run_folder(sc, args)
+    results.check_destination(out, args.force)           # a folder in the way: before the trims
+    dp = runner.preflight(sc)                            # bad input: before anything is written
     dest = results.Destination(out, args.force)          # claimed before anything flies
     flown, interrupt = [], None
     try:
         for p in dest.cleaned:
             print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
-        interrupt = runner.fly_all(sc, flown, echo=lambda line: print(line, file=sys.stderr), progress=True)
+        interrupt = runner.fly_all(sc, flown, echo=lambda line: print(line, file=sys.stderr), progress=True, dp=dp)
     except KeyboardInterrupt as exc:     # between two statements of the flight: what is in `flown` is kept
         interrupt = exc
     except BaseException:
@@ -174,6 +187,7 @@ def cmd_regression(args):
 def cmd_bench(args):
     from .studies import bench
 
+    _json_destination(args.json, args.force)
     doc = bench.run(quick=args.quick)
     print(bench.table(doc))
     if args.json:
@@ -183,6 +197,7 @@ def cmd_bench(args):
 
 
 def cmd_sweep(args):
+    _study_args(args)
     from .studies import scenario, sweep
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers is not None else None,
@@ -212,6 +227,7 @@ def cmd_sweep(args):
 
 
 def cmd_evaluate(args):
+    _study_args(args)
     from .studies import evaluation
 
     controllers = _controllers(args.controllers) if args.controllers is not None else ["baseline", "acrc", "nn"]
@@ -229,8 +245,19 @@ def cmd_evaluate(args):
 
 
 def cmd_margins(args):
+    if not args.suite:
+        given = [f"--{k.replace('_', '-')}" for k in ("out", "resume", "force", "workers", "scheduler",
+                                                       "scheduler_timeout") if getattr(args, k) is not None and getattr(args, k) is not False
+                 and not (k == "force" and args.json)]        # --force may replace the --json file
+        if given:
+            raise ScenarioError(f"{', '.join(given)} = given with --scenario: they apply to --suite only (a "
+                                "single scenario is searched here, in this process, and printed)")
+    _study_args(args)
     from .outputs.results import write_json
-    from .studies import margins, suite as SU
+    from .studies import margins
+    from .studies import suite as SU
+
+    _json_destination(args.json, args.force)
 
     controllers = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
     if args.scenario and args.suite:
@@ -247,6 +274,9 @@ def cmd_margins(args):
         for c in controllers:       # a known element before anything flies
             from .control.element import element_class
 
+            if c == "baseline":
+                raise ScenarioError("--controllers = 'baseline': the baseline is the reference, not an adaptive "
+                                    "element; give acrc, nn or module:Class of an element")
             element_class(c, s.source, "--controllers")
         recs = []
         for t in todo:
@@ -275,6 +305,7 @@ def cmd_margins(args):
 
 
 def cmd_tune(args):
+    _study_args(args)
     from .studies import tuning
 
     elements = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
@@ -371,6 +402,7 @@ def cmd_design(args):
     from .control import design
     from .studies import fidelity, runner, scenario
 
+    _json_destination(args.json, args.force)
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     dp = runner.design_point(sc)
     gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
@@ -429,6 +461,30 @@ def cmd_design(args):
     return 0
 
 
+class _Once(argparse._StoreAction):
+    """An option that takes a value, given at most once: a second one is an error, not a silent
+    replacement of the first."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault("_given_once", set())
+        if self.dest in seen:
+            parser.error(f"{option_string} given twice; give it once")
+        seen.add(self.dest)
+        super().__call__(parser, namespace, values, option_string)
+
+
+class _Parser(argparse.ArgumentParser):
+    """Errors of the command line itself in the project's one line, exit status 2."""
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.register("action", None, _Once)
+        self.register("action", "store", _Once)
+
+    def error(self, message):
+        self.exit(2, f"acrc-jsb: error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 class _Help(argparse.HelpFormatter):
     """Every option's real default in its help, where it has one and the help does not say it."""
 
@@ -444,17 +500,59 @@ _HELP = {"formatter_class": _Help}
 
 def _study_options(parser, out_default, what, condition=""):
     """The options every resumable study shares: where it runs, where it writes, resuming."""
-    parser.add_argument("--workers", type=int, default=2, help=f"{condition}local Dask worker processes (0: serial)")
+    parser.add_argument("--workers", type=int, help=f"{condition}local Dask worker processes (default 2; 0: serial)")
     parser.add_argument("--scheduler", help=f"{condition}address of an existing Dask scheduler, for example "
-                                            "tcp://host:8786")
-    parser.add_argument("--scheduler-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
+                                            "tcp://host:8786 (instead of --workers)")
+    parser.add_argument("--scheduler-timeout", type=float, help="seconds to reach --scheduler (default 5)")
     parser.add_argument("--out", help=f"{condition}output folder (default {out_default})")
     parser.add_argument("--resume", action="store_true", help=f"finish an interrupted {what} in --out")
     parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
 
 
+SCHEDULER_ADDRESS = r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?/?|[A-Za-z0-9.\-]+:\d+"
+
+
+def _json_destination(path, force):
+    """A ``--json FILE`` checked before the work: not a folder, its folder there, and not replacing
+    an existing file without --force."""
+    from .errors import OutputError
+
+    if path is None:
+        return
+    p = Path(path)
+    if not path.strip() or p.is_dir():
+        raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
+    if not p.parent.is_dir():
+        raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
+    if not os.access(p.parent, os.W_OK):
+        raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written (nothing was run)")
+    if p.exists() and not force:
+        raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
+
+
+def _study_args(args):
+    """The study options checked together (one line for a combination that cannot be meant) and
+    their defaults filled in: 2 workers, 5 s to reach a scheduler."""
+    import re
+
+    if args.scheduler is not None:
+        if not re.fullmatch(SCHEDULER_ADDRESS, args.scheduler):
+            raise ScenarioError(f"--scheduler = {args.scheduler!r}: give a Dask scheduler's address, for example "
+                                "tcp://127.0.0.1:8786")
+        if args.workers is not None:
+            raise ScenarioError(f"--workers = {args.workers}, --scheduler = {args.scheduler!r}: give one of them "
+                                "(the scheduler's own workers fly the tasks)")
+    elif args.scheduler_timeout is not None:
+        raise ScenarioError(f"--scheduler-timeout = {args.scheduler_timeout:g}: applies to --scheduler only")
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError("--out = '': give a folder")
+    args.workers = 2 if args.workers is None else args.workers
+    args.scheduler_timeout = 5.0 if args.scheduler_timeout is None else args.scheduler_timeout
+    return args
+
+
 def build_parser():
-    p = argparse.ArgumentParser(prog="acrc-jsb", description="Retrofit a baseline autopilot with an adaptive "
+    p = _Parser(prog="acrc-jsb", description="Retrofit a baseline autopilot with an adaptive "
                                 "Chebyshev element (or a neural network) and fly it in JSBSim.")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
@@ -481,6 +579,7 @@ def build_parser():
     b = sub.add_parser("bench", **_HELP, help="costs side by side: raw JSBSim, closed loop, elements, sizes, a whole run")
     b.add_argument("--quick", action="store_true", help="fewer repeats and sizes (a smoke test)")
     b.add_argument("--json", help="also write the results to this file")
+    b.add_argument("--force", action="store_true", help="replace an existing --json file")
     b.set_defaults(func=cmd_bench)
     sw = sub.add_parser("sweep", **_HELP, help="fly a scenario over an altitude x speed grid on Dask")
     sw.add_argument("--scenario", required=True)
@@ -525,6 +624,7 @@ def build_parser():
     d.add_argument("--aircraft")
     d.add_argument("--aircraft-dir")
     d.add_argument("--json", help="also write gains, margins and the modes (linear and identified) to this file")
+    d.add_argument("--force", action="store_true", help="replace an existing --json file")
     d.add_argument("--no-check", action="store_true",
                    help="skip the check of the linear model against the nonlinear one (about 5 s)")
     d.set_defaults(func=cmd_design)
@@ -558,6 +658,15 @@ def main(argv=None):
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:           # a write the checks could not foresee (the disk filled meanwhile)
+        if args.debug:
+            raise
+        where = exc.filename or "acrc-jsb"
+        print(f"acrc-jsb: error: {where}: {exc.strerror or exc} (a runtime fault; what was complete is kept)",
+              file=sys.stderr)
+        from .errors import EXIT_RUNTIME_FAULT as status
+
+        return status
     finally:
         interrupts.restore(previous)
 

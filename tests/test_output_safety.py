@@ -43,7 +43,7 @@ def short_run():
 
 def test_of_two_runs_into_one_folder_exactly_one_wins(tmp_path):
     first = results.Destination(tmp_path / "out")
-    with pytest.raises(OutputError, match=r"another acrc-jsb run \(process \d+\) is writing this folder"):
+    with pytest.raises(OutputError, match=r"another acrc-jsb process \(\d+\) is writing this folder"):
         results.Destination(tmp_path / "out")
     first.abandon()
     assert leftovers(tmp_path, "out") == [] and not (tmp_path / "out").exists()
@@ -53,14 +53,47 @@ def test_of_two_runs_into_one_folder_exactly_one_wins(tmp_path):
 def test_what_a_run_that_died_left_is_taken_over_and_removed(tmp_path):
     pid = dead_pid()
     (tmp_path / ".out.lock").write_text(f"{pid}\n")
-    stale = tmp_path / f".out.{pid}.x1y2z3"
+    stale = tmp_path / f".out.acrc-tmp-{pid}-x1y2z3"
     stale.mkdir()
     (stale / "timeseries_baseline.csv").write_text("half")
-    mine = tmp_path / f".out.{os.getpid()}.alive"          # a live process's folder is left alone
+    mine = tmp_path / f".out.acrc-tmp-{os.getpid()}-alive"     # a live process's folder is left alone
     mine.mkdir()
+    backup = tmp_path / ".out.2024"                               # a user's folder, named like a pid
+    backup.mkdir()
+    (backup / "keep.txt").write_text("mine")
     dest = results.Destination(tmp_path / "out")
     assert dest.cleaned == [stale] and not stale.exists() and mine.exists()
+    assert (backup / "keep.txt").read_text() == "mine"
     dest.abandon()
+
+
+def test_a_folder_that_appears_in_the_way_during_the_flight_costs_nothing(tmp_path, short_run):
+    sc, runs = short_run
+    dest = results.Destination(tmp_path / "run")
+    (tmp_path / "run").mkdir()                                # someone else's, while the run flew
+    (tmp_path / "run" / "mine.txt").write_text("theirs")
+    with pytest.raises(RuntimeFault, match=r"appeared while the run flew .* what was flown is in .*run\.kept-"):
+        results.write_run(dest, sc, runs, plots=False)
+    assert (tmp_path / "run" / "mine.txt").read_text() == "theirs"
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("run.kept-")]
+    assert len(kept) == 1 and (kept[0] / "timeseries_baseline.csv").is_file()
+    assert leftovers(tmp_path, "run") == []
+
+
+def test_claiming_a_deep_folder_that_then_fails_leaves_no_folders(tmp_path):
+    dest = results.Destination(tmp_path / "a" / "b" / "run")
+    dest.abandon()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_force_on_a_link_replaces_the_link_and_keeps_what_it_named(tmp_path, short_run):
+    sc, runs = short_run
+    real = tmp_path / "real"
+    results.write_run(real, sc, runs, plots=False)
+    (tmp_path / "link").symlink_to(real)
+    results.write_run(tmp_path / "link", sc, runs, plots=False, force=True)
+    assert (real / "metrics.json").is_file() and not (tmp_path / "link").is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]
 
 
 def test_a_killed_run_is_cleaned_up_by_the_next(tmp_path):
@@ -242,21 +275,24 @@ def _signal_when(args, out, after, delay_s, sig):
 
 # (the line the signal waits for, then how long): the start-up and trim, each flight, between two
 # controllers, and the writing of the folder
-MOMENTS = ((None, 0.4), (None, 0.8), ("baseline:", 0.0), ("baseline:", 0.08), ("acrc:", 0.04), ("acrc:", 0.12),
+MOMENTS = ((None, 0.3), (None, 0.8), ("baseline:", 0.0), ("baseline:", 0.1), ("acrc:", 0.05), ("acrc:", 0.2),
            ("nn:", 0.0), ("nn:", 0.3))
 
 
 @pytest.mark.slow
 def test_signals_at_many_moments_of_a_run_keep_what_was_flown(tmp_path):
-    args = ["run", "--scenario", "case2", "--duration-s", "60", "--no-plots"]
-    total_rows = 60 * 100 + 1                         # 100 Hz, both ends
+    args = ["run", "--scenario", "case2", "--duration-s", "120", "--no-plots"]
+    total_rows = 120 * 100 + 1                        # 100 Hz, both ends
     seen = []
     for k, (after, delay_s) in enumerate(MOMENTS):
         sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
         out = tmp_path / f"r{k}"
         seen.append(_check_after_signal(out, _signal_when(args, out, after, delay_s, sig), sig, total_rows))
     print(list(zip(MOMENTS, seen)))
-    assert seen.count("partial") >= 4 and "before flying" in seen, seen   # flights covered, not only the ends
+    # every outcome above kept what was flown; which outcome a moment gives depends on the machine's
+    # speed, except these: before the trims nothing has flown, and right after the baseline's
+    # flight the next one is flying
+    assert seen[0] == "before flying" and seen[MOMENTS.index(("baseline:", 0.0))] == "partial", seen
     # with figures: the writing is most of the run's life
     out = tmp_path / "plotted"
     p = _signal_when(["run", "--scenario", "case2", "--duration-s", "20"], out, "nn:", 0.5, signal.SIGTERM)

@@ -263,6 +263,11 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     if "alpha_protection_deg" not in retro:
         lo, hi = profile["envelope"]["alpha_deg"]
         retro["alpha_protection_deg"] = [float(lo) + 5.0, float(hi) - 8.0]
+        if not retro["alpha_protection_deg"][0] < retro["alpha_protection_deg"][1]:
+            raise field_error(source, prefix + "alpha_protection_deg", None,
+                              f"the default, the envelope's alpha_deg [{lo:g}, {hi:g}] narrowed by 5 and 8 deg, is "
+                              "empty (the element would never act); give alpha_protection_deg = [low, high], or "
+                              "widen the profile's envelope.alpha_deg")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     cls.check_settings(source, prefix, own, retro)

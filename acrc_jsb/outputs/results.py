@@ -80,6 +80,8 @@ def check_destination(out_dir, force):
     """Refuse to replace an existing folder unless forced and written by this tool; a file in the
     way always. Nothing is created."""
     out_dir = Path(out_dir)
+    if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a file; give a folder")
     if out_dir.exists() and not force:
@@ -90,15 +92,66 @@ def check_destination(out_dir, force):
                           "so it is not replaced; give another --out (nothing was run or written)")
 
 
+_HELD = {}          # lock files this process holds for its whole life (resumable studies)
+
+
+def take_lock(lock, out, hold_for_process=False):
+    """Create ``lock`` (beside the folder ``out``) exclusively, holding this process's id: of two
+    processes writing one folder exactly one wins. A lock whose process has died is taken over.
+    With ``hold_for_process``, it is released when this process exits (and this process may take
+    it again)."""
+    import atexit
+
+    lock = Path(lock)
+    if hold_for_process and str(lock) in _HELD:
+        return
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _pid_alive(pid):
+                raise OutputError(f"{out}: --out = {str(out)!r}: another acrc-jsb process ({pid}) is writing this "
+                                  "folder; wait for it or give another --out") from None
+            lock.unlink(missing_ok=True)         # left by a process that died: take it over
+            continue
+        except OSError as exc:
+            raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
+                              f"{exc.strerror or exc} (nothing was run)") from None
+        with os.fdopen(fd, "w") as f:
+            f.write(f"{os.getpid()}\n")
+        if hold_for_process:
+            _HELD[str(lock)] = True
+            atexit.register(lambda p=lock: p.unlink(missing_ok=True))
+        return
+    raise OutputError(f"{out}: --out = {str(out)!r}: the folder's lock cannot be taken")
+
+
+TMP_TAG = "acrc-tmp"          # .NAME.acrc-tmp-<pid>-XXXX: a run's temporary folder beside NAME
+
+
+def _missing_parents(folder):
+    """The folders above ``folder`` that do not exist yet, deepest first."""
+    out, p = [], Path(folder)
+    while not p.exists() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
+
+
 class Destination:
     """An output folder claimed before anything is flown, written all at once at the end.
 
     Claiming: the folder's parent is created (or the claim fails, with nothing flown); a lock file
     beside the folder is created exclusively (of two runs into one folder exactly one wins; a lock
-    whose process has died is taken over); temporary folders of dead runs beside it are removed; the
-    temporary folder this run writes into is created now, so a read-only or full parent is found
-    before the flight. :meth:`commit` moves the temporary folder into place (``NAME`` or
-    ``NAME.partial``); :meth:`abandon` removes it. Folders follow the umask.
+    whose process has died is taken over); temporary folders of dead runs beside it
+    (``.NAME.acrc-tmp-<pid>-*``) are removed; the temporary folder this run writes into is created
+    now, so a read-only or full parent is found before the flight. :meth:`commit` moves it into
+    place (``NAME`` or ``NAME.partial``); :meth:`abandon` removes it, and the parents the claim
+    created where they are still empty. Folders follow the umask.
     """
 
     def __init__(self, out_dir, force=False, kind="run"):
@@ -109,66 +162,65 @@ class Destination:
         self.cleaned, self.written = [], None     # written: the metrics document, once it has landed
         check_destination(out, force)
         parent = out.parent
+        self.created = _missing_parents(parent)
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
+            self._remove_created()
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
                               f"{exc.strerror or exc} (nothing was run)") from None
         if not parent.is_dir():
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its parent is not a folder (nothing was run)")
         self.lock = parent / f".{out.name}.lock"
-        self._take_lock()
+        try:
+            take_lock(self.lock, self.out)
+        except OutputError:
+            self._remove_created()
+            raise
         try:
             self._clean_dead()
-            self.tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.{os.getpid()}.", dir=parent))
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.{TMP_TAG}-{os.getpid()}-", dir=parent))
             os.chmod(self.tmp, 0o777 & ~_umask())
         except OSError as exc:
             self.release()
+            self._remove_created()
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: cannot write there: {exc.strerror or exc} "
                               "(nothing was run)") from None
 
-    def _take_lock(self):
-        for _ in range(2):
-            try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
-            except FileExistsError:
-                try:
-                    pid = int(self.lock.read_text().strip() or 0)
-                except (OSError, ValueError):
-                    pid = 0
-                if pid and _pid_alive(pid):
-                    raise OutputError(f"{self.out}: --out = {str(self.out)!r}: another acrc-jsb run (process {pid}) "
-                                      "is writing this folder; wait for it or give another --out") from None
-                self.lock.unlink(missing_ok=True)         # left by a run that died: take it over
-                continue
-            except OSError as exc:
-                raise OutputError(f"{self.out.parent}: --out = {str(self.out)!r}: cannot write there: "
-                                  f"{exc.strerror or exc} (nothing was run)") from None
-            with os.fdopen(fd, "w") as f:
-                f.write(f"{os.getpid()}\n")
-            return
-        raise OutputError(f"{self.out}: --out = {str(self.out)!r}: the folder's lock cannot be taken")
-
     def _clean_dead(self):
-        """Remove the temporary folders that runs which died left beside the destination."""
-        for p in self.out.parent.glob(f".{self.out.name}.*"):
-            parts = p.name[len(self.out.name) + 2:].split(".")
-            if p.is_dir() and parts and parts[0].isdigit() and not _pid_alive(int(parts[0])):
+        """Remove the temporary folders that runs which died left beside the destination (their
+        names carry the tag and the dead process's id; nothing else is touched)."""
+        head = f".{self.out.name}.{TMP_TAG}-"
+        for p in self.out.parent.glob(f"{head}*"):
+            pid = p.name[len(head):].split("-", 1)[0]
+            if p.is_dir() and not p.is_symlink() and pid.isdigit() and not _pid_alive(int(pid)):
                 shutil.rmtree(p, ignore_errors=True)
                 self.cleaned.append(p)
 
     def commit(self, partial=False):
-        """Move the written folder into place; return where it landed."""
+        """Move the written folder into place; return where it landed. Where a folder this tool did
+        not write has appeared in the way meanwhile, what was flown is kept beside it, under a
+        name of its own, and :class:`RuntimeFault` says where."""
+        from ..errors import RuntimeFault
+
         target = self.out.with_name(self.out.name + ".partial") if partial else self.out
         mark(self.tmp, self.kind)
-        if target.exists():
-            if not target.is_dir() or (any(target.iterdir()) and not written_by_us(target)):
-                raise OutputError(f"{target}: is in the way and was not written by acrc-jsb; what was flown is kept "
-                                  f"in {self.tmp}")
-            old = target.with_name(f".{target.name}.{os.getpid()}.old")
+        if target.is_symlink() or target.exists():
+            foreign = not target.is_symlink() and (not target.is_dir() or (any(target.iterdir()) and
+                                                                          not written_by_us(target)))
+            if foreign:
+                kept = _free_name(target)
+                self.tmp.rename(kept)
+                self.release()
+                raise RuntimeFault(f"{target}: appeared while the run flew and was not written by acrc-jsb, so it "
+                                   f"is left as it is; what was flown is in {kept}")
+            old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
             target.rename(old)
             self.tmp.rename(target)
-            shutil.rmtree(old, ignore_errors=True)
+            if old.is_symlink():                  # --force on a link: the link goes, what it named stays
+                old.unlink()
+            else:
+                shutil.rmtree(old, ignore_errors=True)
         else:
             self.tmp.rename(target)
         self.release()
@@ -177,12 +229,32 @@ class Destination:
     def abandon(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
         self.release()
+        self._remove_created()
+
+    def _remove_created(self):
+        for p in self.created:                    # deepest first; only where still empty
+            try:
+                p.rmdir()
+            except OSError:
+                break
 
     def release(self):
         try:
             self.lock.unlink(missing_ok=True)
         except OSError:
             pass
+
+
+def _free_name(target):
+    """``NAME.kept-<UTC time>`` beside ``target``, not taken yet."""
+    import datetime
+
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H-%M-%SZ")
+    cand, k = target.with_name(f"{target.name}.kept-{stamp}"), 1
+    while cand.exists() or cand.is_symlink():
+        k += 1
+        cand = target.with_name(f"{target.name}.kept-{stamp}-{k}")
+    return cand
 
 
 def metrics_document(scenario, results, partial=False):

@@ -204,13 +204,23 @@ def load_profile(name, folder, builtin=None):
 
     path = folder / name / "profile.toml"
     base = _merge(DEFAULTS, _checked(builtin or {}, f"built-in profile of {name}"))
+    if path.exists() and not path.is_file():
+        raise AircraftError(f"{path}: is not a file; a profile is a TOML file beside the XML")
     if path.is_file():
         doc = _checked(read_toml(path, AircraftError), str(path))
         doc.pop("name", None)
         prof = _check_profile(_merge(base, doc), str(path))
         _check_retrofit(prof, str(path))
+        _check_gains(prof, str(path))
         return prof, str(path)
     return _check_profile(base, "defaults"), ("built-in" if builtin else "defaults")
+
+
+def _check_gains(profile, source):
+    """[baseline.gains]: each a gain the baseline has, with a value it accepts."""
+    from ..control.baseline import BaselineGains
+
+    BaselineGains().with_overrides(profile["baseline"]["gains"], f"{source}: baseline.gains")
 
 
 def _check_retrofit(profile, source):

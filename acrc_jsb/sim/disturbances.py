@@ -190,6 +190,25 @@ def events(sim, cond: Conditions):
     return sorted(out, key=lambda e: e[0])
 
 
+def check(sim, cond: Conditions):
+    """Bad input found before anything flies: every fault's properties exist on this aircraft (by
+    building the actions), and the payload can lose what the mass changes take off it."""
+    events(sim, cond)
+    weight = _prop("inertia/pointmass-weight-lbs[0]", "payload weight")
+    payload_kg = sim.get(weight) / LB_PER_KG if sim.has(weight) else 0.0
+    left = payload_kg
+    for k, f in enumerate(cond.faults):
+        if f["kind"] == "mass_change":
+            left += float(f["delta_kg"])
+            if left < 0:
+                raise AircraftError(f"{sim.xml_path}: faults[{k}].delta_kg = {f['delta_kg']:g}: takes off more than "
+                                    f"the payload ({payload_kg:.3g} kg, point mass 0); allowed down to "
+                                    f"{-(left - float(f['delta_kg'])):.3g} kg")
+        elif f["kind"] == "cg_shift" and payload_kg <= 0:
+            raise AircraftError(f"{sim.xml_path}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
+                                "weight, which this aircraft does not have")
+
+
 def _fault_action(sim, f):
     kind = f["kind"]
     need = []

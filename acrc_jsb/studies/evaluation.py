@@ -146,11 +146,13 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     SU.check(s, controllers, settings)
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb evaluate", "suite": s.source, "controllers": controllers, "parts": list(parts),
-            "settings": settings or {}}
+            "settings": settings or {}, "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "suite.json", resume, force, OUTPUTS)
     todo = SU.tasks_of(s, controllers, parts, settings=settings)
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
+                     valid=lambda r: "status" in r and tasks.finite_or_none(
+                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s")),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
     records = [done[t["key"]] for t in todo]
     df = write_outputs(out, records, s, controllers)

@@ -15,6 +15,7 @@ Everything lands in ``DIR`` (default ``runs/reproduce``), the table in ``DIR/cla
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
 from . import claims, evaluation, runner, scenario
@@ -38,14 +39,47 @@ def order_sweep(name, orders):
     return rms, status
 
 
+def _check_folders(out, cases, suite_folder, force):
+    """Everything ``reproduce`` will write is checked before anything flies: ``out`` a folder of its
+    own, each case folder free (or, with --force, written by this tool), the suite's folder free or
+    this tool's, and claims.md not something else."""
+    from ..errors import OutputError
+    from ..outputs import results
+
+    if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
+        raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
+    for p in [out, *out.parents]:
+        if p.exists():
+            if not p.is_dir():
+                raise OutputError(f"{p}: --out = {str(out)!r}: is a file, not a folder (nothing was run)")
+            if not os.access(p, os.W_OK):
+                raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written (nothing was run)")
+            break
+    for name in cases:
+        results.check_destination(out / name, force)
+    suite = out / suite_folder
+    if suite.exists() and (not suite.is_dir() or (any(suite.iterdir()) and not results.written_by_us(suite))):
+        raise OutputError(f"{suite}: --out = {str(out)!r}: {suite_folder} is in the way and was not written by "
+                          "acrc-jsb; give another --out (nothing was run)")
+    claims = out / "claims.md"
+    if claims.exists() and not claims.is_file():
+        raise OutputError(f"{claims}: is not a file; give another --out (nothing was run)")
+
+
 def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     from ..outputs import results
     from .bench import element_costs
 
     out = Path(out_dir)
-    for _, name in CASES:
-        results.check_destination(out / name, force)
-    out.mkdir(parents=True, exist_ok=True)
+    suite_name = "quick" if quick else "default"
+    _check_folders(out, [name for _, name in CASES], f"suite_{suite_name}", force)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        from ..errors import OutputError
+
+        raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
+            from None
     found = []
     for config, name in CASES:
         sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])
@@ -59,7 +93,6 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     for name in ORDER_SCENARIOS[:2] if quick else ORDER_SCENARIOS:
         rms, status = order_sweep(name, orders)
         found.append(claims.order_claim(name, rms, status))
-    suite_name = "quick" if quick else "default"
     df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=True)
     found += claims.suite_claims(verdicts, df, suite_name)
     raw = element_costs(calls=500 if quick else 2000, repeats=7 if quick else 15)

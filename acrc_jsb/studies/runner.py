@@ -324,20 +324,32 @@ def not_flown(controller, why):
     return RunResult(controller=controller, timeseries=empty_timeseries(), status=status, reason=why)
 
 
-def fly_all(scenario, flown, echo=None, progress=False):
+def preflight(scenario):
+    """What is checked before anything flies or is written: the design point (trimmed and
+    linearized), the initial condition trimmed, the faults' properties and payload on this
+    aircraft. Returns the design point; a bad input raises the project's one-line error."""
+    from ..sim import disturbances as DS
+
+    dp = design_point(scenario)
+    ini = scenario.initial
+    sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
+    sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    DS.check(sim, scenario.conditions)
+    return dp
+
+
+def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     """Fly every controller of the scenario, one after the other, appending each result to the
     caller's list ``flown`` as soon as it exists; a controller's own failure is recorded and the
     others still fly. Returns None, or on Ctrl-C or SIGTERM the interrupt, with ``flown`` holding
     what was flown (the interrupted flight's part included, the rest marked as not flown). The list
-    is the caller's so that nothing flown is lost even to a signal between two statements here."""
+    is the caller's so that nothing flown is lost even to a signal between two statements here.
+    ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..errors import AcrcError
 
     interrupt = None
     try:
-        dp = design_point(scenario)
-        ini = scenario.initial         # untrimmable here: a bad input, found before anything flies
-        Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s).trim(ini.altitude_m, ini.speed_kmh,
-                                                                                ini.heading_deg)
+        dp = dp if dp is not None else preflight(scenario)
     except KeyboardInterrupt as exc:
         dp, interrupt = None, exc
     for name in scenario.controllers:

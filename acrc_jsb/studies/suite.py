@@ -96,6 +96,13 @@ def load(name_or_path):
                  turbulence=d["turbulence"], entries=tuple(entries))
 
 
+def inputs_digest(suite):
+    """The fingerprint of a suite's file and of every scenario it names (:func:`tasks.digest`)."""
+    from .tasks import digest
+
+    return digest([suite.source, *(e["source"] for e in suite.entries)])
+
+
 def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
     """Every (scenario, variant, seed, controller) of the suite as a task dict.
 

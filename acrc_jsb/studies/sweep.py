@@ -126,13 +126,21 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     """Run (or resume) a sweep; return the list of records of every cell."""
     out = Path(out_dir)
     rec = Record(out / "cells.jsonl")
-    spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft, "altitudes_m": altitudes,
-            "speeds_kmh": speeds, "controllers": list(controllers), "seeds": seeds}
+    from ..sim import airframe as AF
+    from . import scenario as SC
+
+    sc = SC.load(source, controllers=tuple(controllers), aircraft=aircraft, aircraft_dir=aircraft_dir)
+    af = AF.find(sc.aircraft, sc.aircraft_dir)
+    spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft,
+            "aircraft_dir": str(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
+            "controllers": list(controllers), "seeds": seeds,
+            "inputs_sha256": tasks.digest([source, af.xml_path, af.xml_path.with_name("profile.toml")])}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
+                     valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",)),
                      progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     write_outputs(out, records, altitudes, speeds, controllers)
@@ -152,39 +160,63 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
 
     ``spec`` is what defines the study (written to ``spec_name``); resuming a folder that holds
     another study, or one whose spec cannot be read, is a one-line error; ``force`` removes every
-    output the study writes (``outputs``, glob patterns) and nothing else.
+    output the study writes (``outputs``, glob patterns) and nothing else, and only in a folder this
+    tool wrote (its marker). The folder is locked for this process's life: a second study into it,
+    resumed or not, is refused while this one runs. Nothing is created before every check passed.
     """
+    from ..outputs import results as R
+
+    try:
+        return _prepare(R, Path(out), spec, spec_name, resume, force, outputs)
+    except OSError as exc:
+        raise OutputError(f"{out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
+                          "(nothing was run)") from None
+
+
+def _prepare(R, out, spec, spec_name, resume, force, outputs):
     spec_path = out / spec_name
+    if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
+        raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out = {str(out)!r}: is a file; give a folder")
     if out.exists() and not (resume or force):
         raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
                           "--force to start again (nothing was run)")
+    if out.exists() and spec_path.exists() and not spec_path.is_file():
+        raise OutputError(f"{spec_path}: is not a file; give a new --out")
     if resume and out.exists():
         if spec_path.exists():
             try:
                 old = json.loads(spec_path.read_text(encoding="utf-8"))
-            except (ValueError, UnicodeDecodeError) as exc:
-                raise OutputError(f"{spec_path}: --resume: cannot be read ({exc}); give a new --out, or --force "
-                                  "to start again") from None
+            except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+                raise OutputError(f"{spec_path}: --resume: cannot be read ({type(exc).__name__}); give a new --out, "
+                                  "or --force to start again") from None
             if old != spec:
                 what = old.get("kind", "something else") if isinstance(old, dict) else "something else"
-                raise OutputError(f"{spec_path}: --resume: this folder holds a different study ({what}); give "
-                                  "the same arguments, or a new --out")
+                changed = [k for k in spec if isinstance(old, dict) and old.get(k) != spec[k]]
+                raise OutputError(f"{spec_path}: --resume: this folder holds a different study ({what}; differs "
+                                  f"in {', '.join(changed) or 'kind'}); give the same arguments and input files, "
+                                  "or a new --out")
         elif any(out.iterdir()):
             raise OutputError(f"{out}: --resume: this folder was not written by this command ({spec_name} is "
                               "missing); give a new --out")
+    if force and out.exists() and not resume and any(out.iterdir()):
+        if not (spec_path.is_file() and R.written_by_us(out)):
+            raise OutputError(f"{out}: --force: this folder was not written by this command (no {spec_name} and "
+                              f"{R.MARKER} in it), so nothing in it is removed; give a new --out")
+    parent = out.parent
+    if parent.exists() and not parent.is_dir():
+        raise OutputError(f"{parent}: --out = {str(out)!r}: its parent is not a folder (nothing was run)")
+    parent.mkdir(parents=True, exist_ok=True)
+    R.take_lock(parent / f".{out.name}.lock", out, hold_for_process=True)
     if force and out.exists() and not resume:
-        if any(out.iterdir()) and not spec_path.exists():
-            raise OutputError(f"{out}: --force: this folder was not written by this command ({spec_name} is "
-                              "missing), so it is not removed; give a new --out")
         for pattern in outputs:
             for p in out.glob(pattern):
-                p.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    from ..outputs.results import write_json
-
-    write_json(spec_path, spec)
+                if p.is_file():
+                    p.unlink()
+    out.mkdir(exist_ok=True)
+    R.mark(out, spec.get("kind", "study"))
+    R.write_json(spec_path, spec)
 
 
 def write_outputs(out, records, altitudes, speeds, controllers):

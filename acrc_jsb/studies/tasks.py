@@ -21,7 +21,33 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import RuntimeFault
+from ..errors import OutputError, RuntimeFault
+
+
+def _refuse(token):
+    raise ValueError(token)
+
+
+def _parse(line):
+    """A record line as a dict with a string key, or None."""
+    try:
+        rec = json.loads(line, parse_constant=_refuse)
+    except (ValueError, RecursionError):
+        return None
+    return rec if isinstance(rec, dict) and isinstance(rec.get("key"), str) else None
+
+
+def _matches(rec, task):
+    """The record is its task's: every plain value they both hold is the same."""
+    if task is None:
+        return False
+    return all(rec[k] == v for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
+
+
+def finite_or_none(rec, keys):
+    """A study's check of its record's numbers: each of ``keys`` absent, null or a finite number."""
+    return all(rec.get(k) is None or (isinstance(rec[k], (int, float)) and not isinstance(rec[k], bool)
+                                      and math.isfinite(rec[k])) for k in keys) and isinstance(rec.get("status", ""), str)
 
 
 class Record:
@@ -31,10 +57,18 @@ class Record:
         self.path = Path(path)
         self.dropped = 0
 
-    def done(self):
-        """{key: record} of every complete, valid line; repairs the file's tail first."""
+    def done(self, tasks=None, valid=None):
+        """{key: record} of every complete, valid line; repairs the file first.
+
+        A line is dropped (and its task flown again) when it is torn, not JSON (NaN and infinities
+        included: the writer never writes them), nested beyond reason, not a table with a string
+        ``key``, or, given ``tasks``, when its key is none of theirs or one of its values disagrees
+        with its task's (the same altitude, controller, seed...), or ``valid(record)`` is false.
+        """
         if not self.path.exists():
             return {}
+        if not self.path.is_file():
+            raise OutputError(f"{self.path}: --resume: is not a file; give a new --out, or --force to start again")
         raw = self.path.read_bytes()
         if raw and not raw.endswith(b"\n"):            # torn by a kill mid-write: cut it off
             cut = raw.rfind(b"\n") + 1
@@ -44,15 +78,14 @@ class Record:
                 os.fsync(f.fileno())
             raw = raw[:cut]
             self.dropped += 1
+        by_key = {t["key"]: t for t in tasks} if tasks is not None else None
         out, bad = {}, 0
         for line in raw.decode("utf-8", errors="replace").splitlines():
             if not line.strip():
                 continue
-            try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:
-                rec = None
-            if not isinstance(rec, dict) or not isinstance(rec.get("key"), str):
+            rec = _parse(line)
+            if rec is None or (by_key is not None and not _matches(rec, by_key.get(rec["key"]))) or \
+                    (valid is not None and not valid(rec)):
                 bad += 1
                 continue
             out[rec["key"]] = rec
@@ -123,6 +156,18 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
     return Client(cluster), cluster
 
 
+def digest(paths):
+    """A short fingerprint of input files (their names and bytes): a study's spec holds it, so that
+    --resume refuses a folder whose scenario, suite or aircraft files have changed since."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for p in sorted({str(x) for x in paths}):
+        h.update(p.encode() + b"\0")
+        h.update(Path(p).read_bytes() if Path(p).is_file() else b"(absent)")
+    return h.hexdigest()[:16]
+
+
 def reach(scheduler, scheduler_timeout=5.0):
     """Check, before a study writes anything, that ``--scheduler`` answers (a one-line
     :class:`RuntimeFault` within the timeout otherwise), so a wrong address leaves no folder behind."""
@@ -132,9 +177,10 @@ def reach(scheduler, scheduler_timeout=5.0):
 
 
 def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",
-        client=None):
-    """Run every task whose key ``record`` does not hold yet; return {key: record} of all tasks."""
-    done = record.done()
+        client=None, valid=None):
+    """Run every task whose key ``record`` does not hold yet (as a valid record of that task);
+    return {key: record} of all tasks."""
+    done = record.done(tasks, valid)
     todo = [t for t in tasks if t["key"] not in done]
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
     if todo:

@@ -166,10 +166,18 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     from ..outputs.results import write_json  # noqa: F401
     from .sweep import prepare_folder
 
+    from ..errors import ScenarioError, did_you_mean
+
+    for e in elements:
+        if e not in GRID["size"]:
+            raise ScenarioError(f"--controllers = {e!r}: the tuning grid covers {', '.join(GRID['size'])} only "
+                                f"(their sizes: order, hidden); {did_you_mean(e, GRID['size'])}"
+                                "another element is tuned by hand, or by adding its grid here")
     s = SU.load(suite_name)
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb tune", "suite": s.source, "elements": list(elements), "grid": {
-        k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()}}
+        k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
+        "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "tune_spec.json", resume, force, OUTPUTS)
     todo = []
