@@ -247,8 +247,9 @@ def cmd_evaluate(args):
 def cmd_margins(args):
     if not args.suite:
         given = [f"--{k.replace('_', '-')}" for k in ("out", "resume", "force", "workers", "scheduler",
-                                                       "scheduler_timeout") if getattr(args, k) is not None and getattr(args, k) is not False
-                 and not (k == "force" and args.json)]        # --force may replace the --json file
+                                                       "scheduler_timeout")
+                 if getattr(args, k) is not None and getattr(args, k) is not False]      # 0 workers is given
+        given = [g for g in given if not (g == "--force" and args.json)]   # --force may replace the --json file
         if given:
             raise ScenarioError(f"{', '.join(given)} = given with --scenario: they apply to --suite only (a "
                                 "single scenario is searched here, in this process, and printed)")
