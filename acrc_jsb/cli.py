@@ -439,8 +439,8 @@ def cmd_design(args):
             def f(x):
                 return "not identified" if x is None else f"wn {x['wn_radps']:.3f} zeta {x['zeta']:.3f}"
             print(f"  {MODE_LABELS[key]:13s} linear {f(m['linear'])}; nonlinear {f(m['nonlinear'])} "
-                  f"({'within' if m['eigenvalue_within_bounds'] else 'outside'} the bounds); the same fit of the "
-                  f"linear response {f(m['linear_fit'])} ({'within' if m['fit_within_bounds'] else 'outside'})")
+                  f"({'within' if m['eigenvalue_within_bounds'] else 'outside'} the bounds); the same identification on the "
+                  f"linear model's response {f(m['linear_fit'])} ({'within' if m['fit_within_bounds'] else 'outside'})")
         st = check["throttle_step"]
         print(f"  throttle step {fidelity.STEP_THROTTLE}: airspeed change at "
               + ", ".join(f"{t:g} s {n:+.3f} / {lv:+.3f} m/s" for t, n, lv in

@@ -5,30 +5,32 @@ error of that model is an error the element is told to "correct". Here the nonli
 trimmed at the design point and flown with the longitudinal controls fixed and the wings held
 level by the baseline's bank loop and yaw damper (heading free):
 
-* a throttle pulse: the airspeed's damped oscillation, fitted with a damped sinusoid (plus a slow
-  drift), is the phugoid;
-* an elevator pulse: the pitch rate's damped oscillation after the pulse is the short period;
+* a throttle pulse, whose free response after it is dominated by the phugoid;
+* an elevator pulse, whose free response after it is dominated by the short period;
 * a throttle step: the airspeed change 1, 3 and 10 s after it (each difference relative to the
   response's largest change: the airspeed swings through zero with the phugoid).
 
+The modes are identified from the free response (after the pulse has ended and the actuator has
+followed) of eight measured states at once (airspeed, alpha, theta, q, beta, phi, p, r) by the
+eigensystem realization algorithm (Juang and Pappa, "An eigensystem realization algorithm for modal
+parameter identification and model reduction", J. Guidance 8(5), 1985): a Hankel matrix of the
+responses, its leading singular vectors, and the eigenvalues of the realised state matrix. Each
+mode is the oscillatory eigenvalue nearest the linear model's, the median over three model orders.
 The linear model is put through the same test: the airframe (with the propeller's rpm) closed by
-the same lateral laws, with the actuators; its eigenvalues, and the same fits of its own responses
-to the same pulses. The bounds the tests hold it to: natural frequency within 10 %, damping within
-0.03, the step response within 15 %.
+the same lateral laws, with the actuators; its eigenvalues, and the same identification of its own
+responses to the same pulses, which must give back its eigenvalues (it does, to 0.001 in damping):
+the method carries no bias of its own. The bounds the tests hold the eigenvalues to: natural
+frequency within 10 %, damping within 0.03, the step response within 15 %.
 
-Why the wings are held: stick-fixed, the propeller's torque rolls the aircraft after a throttle
-change and the spiral mode leaks into the airspeed; a single damped sinusoid fitted to that
-response found a phugoid damping of 0.11-0.12 where the longitudinal model's is 0.139, which
-looked like a model error and is not (the coupled linear model, flown the same way, gives 0.12
-too). Why the short period is also fitted on the linear model's own response: the propeller's
-gyroscopic moment couples the short period (7.3 rad/s) to the Dutch roll (9.5 rad/s); a single
-damped sinusoid fitted to the pitch rate then reads a damping 0.08 above the eigenvalue's, on the
-linear model as on the nonlinear one.
+Why several states and not one damped sinusoid: the propeller's gyroscopic moment couples the short
+period (7.3 rad/s) to the Dutch roll (9.8 rad/s), and a single damped sinusoid fitted to the pitch
+rate read a short-period damping 0.07 above the eigenvalue's, on the linear model as on the
+nonlinear one. Why the wings are held: stick-fixed, the propeller's torque rolls the aircraft after
+a throttle change and the spiral mode leaks into the airspeed.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import curve_fit
 from scipy.signal import StateSpace, lsim
 
 from ..control import design as D
@@ -39,32 +41,56 @@ PULSE = {"throttle": (0.05, 1.0), "elevator": (0.02, 0.2)}    # (size [norm], le
 STEP_THROTTLE = 0.02
 STEP_TIMES_S = (1.0, 3.0, 10.0)
 BOUNDS = {"wn_relative": 0.10, "zeta_absolute": 0.03, "step_relative": 0.15}
+# the measured states the identification reads, as named in the linear model
+MEASURED = (("Vt", P.AIRSPEED), ("Alpha", P.ALPHA), ("Theta", P.THETA), ("Q", P.Q_RATE),
+            ("Beta", P.BETA), ("Phi", P.PHI), ("P", P.P_RATE), ("R", P.R_RATE))
+ERA_ORDERS = (8, 10, 12)
+# per mode: the free-response window after the pulse [s from its end], the sampling step [s] and
+# the Hankel matrix's block rows (a window of several periods of the mode, rows about a third of it)
+ERA_SETTINGS = {"short_period": {"window_s": (0.01, 2.0), "sample_s": 0.01, "rows": 60},
+                "phugoid": {"window_s": (4.0, 89.0), "sample_s": 0.1, "rows": 150}}
 
 
-def _damped(t, a, zeta, wn, phase, c, drift):
-    wd = wn * np.sqrt(max(1.0 - zeta * zeta, 1e-9))
-    return c + drift * t + a * np.exp(-zeta * wn * t) * np.cos(wd * t + phase)
-
-
-def fit_damped_sinusoid(t, y, wn_guess, zeta_guess=0.2):
-    """(wn [rad/s], zeta) of c + d t + a exp(-zeta wn t) cos(wd t + phase) fitted to y(t)."""
-    t = np.asarray(t, float) - t[0]
+def era_eigenvalues(y, dt_s, order, rows):
+    """Continuous-time eigenvalues [1/s] realised by the eigensystem realization algorithm from
+    the free response ``y`` (samples x outputs, spaced ``dt_s``): Hankel matrices H0 and H1 (the
+    same shifted one sample), H0 = U S V', A = S^-1/2 U' H1 V S^-1/2, lambda = ln(eig A) / dt."""
     y = np.asarray(y, float)
-    amp = 0.5 * (np.max(y) - np.min(y)) or 1e-6
-    best = None
-    for phase in np.linspace(-np.pi, np.pi, 8, endpoint=False):      # a few starts: the fit is not convex
-        try:
-            p, _ = curve_fit(_damped, t, y, p0=[amp, zeta_guess, wn_guess, phase, float(np.mean(y)), 0.0],
-                             bounds=([-np.inf, 0.0, 0.2 * wn_guess, -10, -np.inf, -np.inf],
-                                     [np.inf, 0.99, 5.0 * wn_guess, 10, np.inf, np.inf]), maxfev=20000)
-        except RuntimeError:
-            continue
-        err = float(np.sum((_damped(t, *p) - y) ** 2))
-        if best is None or err < best[0]:
-            best = (err, p)
-    if best is None:
-        raise RuntimeError("no damped sinusoid fits the response")
-    return float(best[1][2]), float(best[1][1])
+    n, m = y.shape
+    cols = n - rows
+    if cols < order or rows * m < order:
+        raise ValueError(f"{n} samples are too few for order {order} with {rows} rows")
+    h0 = np.column_stack([y[i:i + rows].reshape(-1) for i in range(cols - 1)])
+    h1 = np.column_stack([y[i + 1:i + 1 + rows].reshape(-1) for i in range(cols - 1)])
+    u, s, vt = np.linalg.svd(h0, full_matrices=False)
+    s = s[:order]
+    if s[-1] <= 1e-12 * s[0]:
+        order = int(np.sum(s > 1e-12 * s[0]))
+        s = s[:order]
+    w = np.diag(s ** -0.5)
+    a = w @ u[:, :order].T @ h1 @ vt[:order].T @ w
+    return np.log(np.linalg.eigvals(a).astype(complex)) / dt_s
+
+
+def identify_mode(y, dt_s, guess, rows, orders=ERA_ORDERS):
+    """{wn_radps, zeta} of the mode of the free response ``y`` nearest ``guess`` ({wn_radps, zeta}):
+    at each model order the oscillatory eigenvalue nearest the guess (in the complex plane, relative
+    to its size), then the median over the orders. Each output is scaled to unit spread first (the
+    states have different units). None where no order realises an oscillatory mode."""
+    y = np.asarray(y, float)
+    spread = np.std(y, axis=0)
+    y = y[:, spread > 0] / spread[spread > 0]
+    z0 = guess["wn_radps"] * complex(-guess["zeta"], np.sqrt(max(1.0 - guess["zeta"] ** 2, 0.0)))
+    found = []
+    for order in orders:
+        lam = [z for z in era_eigenvalues(y, dt_s, order, rows) if z.imag > 1e-6 and np.isfinite(z)]
+        if lam:
+            found.append(min(lam, key=lambda z: abs(z - z0)))
+    if not found:
+        return None
+    wn = float(np.median([abs(z) for z in found]))
+    zeta = float(np.median([-z.real / abs(z) for z in found]))
+    return {"wn_radps": wn, "zeta": zeta}
 
 
 def _trimmed(scenario, dp):
@@ -77,27 +103,27 @@ def _trimmed(scenario, dp):
 
 def _fly_open_loop(sim, gains, channel, duration_s, shape):
     """Longitudinal controls fixed but for ``shape(t)`` on one of them, wings held level by the bank
-    loop and the yaw damper of ``gains``; returns t, airspeed, pitch rate."""
+    loop and the yaw damper of ``gains``; returns t [s] and the MEASURED states' deviations from
+    their values at t = 0 (samples x states, SI)."""
     prop = sim.throttle_cmds[0] if channel == "throttle" else sim.commands["elevator"]
     base = sim.get(prop)
     da0, dr0 = sim.get(sim.commands["aileron"]), sim.get(sim.commands["rudder"])
     dt = sim.dt_s
     n = int(round(duration_s / dt))
-    t, v, q = np.empty(n), np.empty(n), np.empty(n)
+    t, y = np.arange(n) * dt, np.empty((n, len(MEASURED)))
     r_lp = sim.get(P.R_RATE)
     for k in range(n):
-        tk = k * dt
         if channel == "throttle":
-            sim.set_throttle(base + shape(tk))
+            sim.set_throttle(base + shape(t[k]))
         else:
-            sim.set(prop, base + shape(tk))
+            sim.set(prop, base + shape(t[k]))
         r = sim.get(P.R_RATE)
         r_lp += dt / (gains.washout_tau_s + dt) * (r - r_lp)
         sim.set(sim.commands["aileron"], da0 - gains.k_phi * sim.get(P.PHI) - gains.k_p_s * sim.get(P.P_RATE))
         sim.set(sim.commands["rudder"], dr0 + gains.k_r_s * (r - r_lp))
-        t[k], v[k], q[k] = tk, sim.get(P.AIRSPEED), sim.get(P.Q_RATE)
+        y[k] = [sim.get(prop_) for _, prop_ in MEASURED]
         sim.step()
-    return t, v, q
+    return t, y - y[0]
 
 
 def test_loop(air, gains):
@@ -152,10 +178,11 @@ def test_modes(air, gains):
 
 
 def _linear_response(air, gains, channel, t, u):
+    """The linear test loop's response to ``u(t)`` on ``channel``: the MEASURED states' deviations."""
     A, B = test_loop(air, gains)
     col = 0 if channel == "elevator" else 1
     _, y, _ = lsim(StateSpace(A, B[:, [col]], np.eye(len(A)), np.zeros((len(A), 1))), u, t)
-    return y
+    return y[:, [D.AIRFRAME_STATES.index(name) for name, _ in MEASURED]]
 
 
 def _pulse(channel):
@@ -163,34 +190,34 @@ def _pulse(channel):
     return lambda tk: size if 1.0 <= tk < 1.0 + length - 1e-9 else 0.0
 
 
-def _windows(channel, t):
-    length = PULSE[channel][1]
-    if channel == "throttle":
-        return t >= 5.0                          # after the pulse and the propeller's own transient
-    return (t >= 1.0 + length + 0.15) & (t <= 1.0 + length + 2.0)   # after the actuator has followed
+def _free_response(mode, channel, t, y):
+    """The samples of ``y`` in the mode's window after the pulse, at its sampling step."""
+    lo, hi = ERA_SETTINGS[mode]["window_s"]
+    end = 1.0 + PULSE[channel][1]
+    m = (t >= end + lo - 1e-9) & (t <= end + hi + 1e-9)
+    step = max(1, int(round(ERA_SETTINGS[mode]["sample_s"] / (t[1] - t[0]))))
+    return y[m][::step], step * (t[1] - t[0])
 
 
 def identified_modes(scenario, dp, gains, guess):
-    """The phugoid and the short period fitted to the pulse responses, nonlinear and linear.
+    """The phugoid and the short period identified from the pulse responses, nonlinear and linear.
 
     Returns {"nonlinear": {mode: {wn_radps, zeta}}, "linear_fit": {...}}: the same pulses, the
-    same lateral laws, the same fits, on the nonlinear model and on the linear one.
+    same lateral laws, the same identification, on the nonlinear model and on the linear one.
     """
     out = {"nonlinear": {}, "linear_fit": {}}
-    for mode, channel, duration, signal in (("phugoid", "throttle", 90.0, 0), ("short_period", "elevator", 4.0, 3)):
+    for mode, channel, duration in (("phugoid", "throttle", 90.0), ("short_period", "elevator", 3.5)):
         shape = _pulse(channel)
-        t, v, q = _fly_open_loop(_trimmed(scenario, dp), gains, channel, duration, shape)
-        m = _windows(channel, t)
-        y = v if signal == 0 else q
-        if np.ptp(y[m]) < 1e-5 * max(1.0, float(np.max(np.abs(y)))):
+        t, y = _fly_open_loop(_trimmed(scenario, dp), gains, channel, duration, shape)
+        free, dt_s = _free_response(mode, channel, t, y)
+        rows = ERA_SETTINGS[mode]["rows"]
+        if np.ptp(free[:, [name for name, _ in MEASURED].index("Q")]) < 1e-7:
             # no response: for one, a pulse smaller than the elevator's hysteresis (JSBSim's c172x)
             out["nonlinear"][mode] = out["linear_fit"][mode] = None
             continue
-        wn, z = fit_damped_sinusoid(t[m], y[m], guess[mode]["wn_radps"], guess[mode]["zeta"])
-        out["nonlinear"][mode] = {"wn_radps": wn, "zeta": z}
-        yl = _linear_response(dp.airframe, gains, channel, t, np.array([shape(tk) for tk in t]))[:, signal]
-        wn, z = fit_damped_sinusoid(t[m], yl[m], guess[mode]["wn_radps"], guess[mode]["zeta"])
-        out["linear_fit"][mode] = {"wn_radps": wn, "zeta": z}
+        out["nonlinear"][mode] = identify_mode(free, dt_s, guess[mode], rows)
+        yl = _linear_response(dp.airframe, gains, channel, t, np.array([shape(tk) for tk in t]))
+        out["linear_fit"][mode] = identify_mode(_free_response(mode, channel, t, yl)[0], dt_s, guess[mode], rows)
     return out
 
 
@@ -198,13 +225,14 @@ def throttle_step(scenario, dp, gains):
     """Airspeed change [m/s] at STEP_TIMES_S after a throttle step, nonlinear and linear."""
     def shape(tk):
         return STEP_THROTTLE if tk >= 1.0 else 0.0
-    t, v, _ = _fly_open_loop(_trimmed(scenario, dp), gains, "throttle", max(STEP_TIMES_S) + 1.0, shape)
-    nonlinear = [float(np.interp(1.0 + ts, t, v) - v[0]) for ts in STEP_TIMES_S]
-    y = _linear_response(dp.airframe, gains, "throttle", t, np.array([shape(tk) for tk in t]))
-    linear = [float(np.interp(1.0 + ts, t, y[:, D.AIRFRAME_STATES.index("Vt")])) for ts in STEP_TIMES_S]
+    t, y = _fly_open_loop(_trimmed(scenario, dp), gains, "throttle", max(STEP_TIMES_S) + 1.0, shape)
+    v = y[:, 0]
+    nonlinear = [float(np.interp(1.0 + ts, t, v)) for ts in STEP_TIMES_S]
+    yl = _linear_response(dp.airframe, gains, "throttle", t, np.array([shape(tk) for tk in t]))
+    linear = [float(np.interp(1.0 + ts, t, yl[:, 0])) for ts in STEP_TIMES_S]
     # the response swings through zero with the phugoid (the aircraft climbs at about the same
     # speed), so each difference is taken relative to its largest change, not to its own value
-    peak = float(np.max(np.abs(v - v[0])))
+    peak = float(np.max(np.abs(v)))
     errors = [abs(lv - nv) / peak for lv, nv in zip(linear, nonlinear)]
     return {"times_s": list(STEP_TIMES_S), "nonlinear_dv_mps": nonlinear, "linear_dv_mps": linear,
             "peak_dv_mps": peak, "error_over_peak": errors}
@@ -221,8 +249,9 @@ def report(scenario, dp, gains):
     """The linear model against the nonlinear one, as ``acrc-jsb design --json`` writes it:
     ``{"modes": {mode: {"linear": {wn_radps, zeta}, "nonlinear": {...}, "linear_fit": {...},
     "eigenvalue_within_bounds", "fit_within_bounds"}}, "throttle_step": {...}, "bounds": {...}}``.
-    ``linear`` is the eigenvalue of the linear test loop; ``linear_fit`` the same fit as the
-    nonlinear identification applied to the linear model's own response."""
+    ``linear`` is the eigenvalue of the linear test loop; ``linear_fit`` the same identification
+    as the nonlinear one applied to the linear model's own response (a check of the method: it
+    should give back the eigenvalue)."""
     linear = test_modes(dp.airframe, gains)
     ident = identified_modes(scenario, dp, gains, linear)
     modes = {}
