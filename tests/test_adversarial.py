@@ -82,7 +82,7 @@ def _users_uav(tmp_path, edit=None, profile_dir=False):
 @pytest.mark.parametrize("case,message", [
     ("profile_dir", "profile.toml: is not a file"),
     ("narrow_alpha", "alpha_protection_deg = None: the default, the envelope's alpha_deg [-4, 6] narrowed"),
-    ("unknown_gain", "baseline.gains: k_thetaa = 2.0: unknown baseline gain"),
+    ("unknown_gain", "baseline.gains.k_thetaa = 2.0: unknown key"),
 ])
 def test_profiles_that_would_fly_wrongly_are_refused(case, message, tmp_path, capsys):
     edits = {"narrow_alpha": lambda t: t.replace("alpha_deg = [-15.0, 20.0]", "alpha_deg = [-4.0, 6.0]"),

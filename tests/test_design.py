@@ -43,7 +43,7 @@ def test_gain_override_rejects_unknown_names():
     from acrc_jsb.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"k_thetaa.*did you mean 'k_theta'"):
-        BaselineGains().with_overrides({"k_thetaa": 1.0}, "case.toml: controllers.baseline.gains")
+        BaselineGains().with_overrides({"k_thetaa": 1.0}, "case.toml", "controllers.baseline.gains.")
 
 
 # The margins at the design point as the hand-written frequency sweep and eigenvalue search gave them

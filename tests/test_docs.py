@@ -100,12 +100,16 @@ def test_every_key_of_the_elements_tables_is_documented(text, name):
     assert set(own) | set(machinery) == set(full.fields)
 
 
-def test_every_baseline_gain_has_its_default_and_a_meaning(text):
-    rows = {r[0]: r for r in reference.gain_rows()}
+def test_every_baseline_gain_is_declared_with_its_default_unit_and_meaning(text):
+    from acrc_jsb.control.baseline import GAIN_SCHEMA
+
+    assert list(GAIN_SCHEMA.fields) == [f.name for f in dataclasses.fields(BaselineGains)]
     for f in dataclasses.fields(BaselineGains):
-        name, _, default, meaning = rows[f.name]
-        assert meaning, f"baseline gain {f.name} has no meaning in docs/scenarios.md"
-        assert f"| `{name}` | " in text and default in text
+        decl = GAIN_SCHEMA.fields[f.name]
+        assert decl.doc, f"baseline gain {f.name} has no meaning"
+        assert decl.default == f.default
+        assert decl.check(f.default) == f.default         # the hand design lies within its own bounds
+        assert f"| `{f.name}` | " in text
 
 
 def test_every_markdown_table_row_has_its_header_s_cells(text):

@@ -114,5 +114,5 @@ def test_generated_variations_of_a_valid_document(extra):
 
 def test_bad_baseline_gain_is_caught_when_the_scenario_loads():
     d = doc(controllers={"baseline": {"gains": {"washout_tau_s": -1.0}}})
-    with pytest.raises(ScenarioError, match=r"controllers.baseline.gains: washout_tau_s = -1.0: must be positive"):
+    with pytest.raises(ScenarioError, match=r"controllers.baseline.gains.washout_tau_s = -1.0: allowed above 0"):
         scenario.from_document(d, "bad.toml")

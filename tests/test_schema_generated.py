@@ -124,6 +124,20 @@ def test_profile_sections_drawn_from_their_schema(data):
 
 @settings(**SETTINGS)
 @given(data=st.data())
+def test_baseline_gains_drawn_from_their_schema(data):
+    from acrc_jsb.control.baseline import GAIN_SCHEMA, BaselineGains
+
+    good = data.draw(table(GAIN_SCHEMA))
+    gains = BaselineGains().with_overrides(good, "drawn.toml", "controllers.baseline.gains.")
+    assert all(getattr(gains, k) == v for k, v in good.items())
+    bad = data.draw(broken(GAIN_SCHEMA))
+    with pytest.raises(AcrcError) as caught:
+        BaselineGains().with_overrides(bad, "drawn.toml", "controllers.baseline.gains.")
+    assert str(caught.value).startswith("drawn.toml: controllers.baseline.gains.") and "\n" not in str(caught.value)
+
+
+@settings(**SETTINGS)
+@given(data=st.data())
 def test_scenario_tables_drawn_from_their_schema(data):
     """A valid scenario with one of its tables redrawn from the schema: it loads, or is refused in
     one line naming the file (a drawn command may pass duration_s, a drawn rate may not divide)."""

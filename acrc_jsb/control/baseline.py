@@ -29,6 +29,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from .. import schema as S
 from .jit import arg, njit, records
 from .signals import COMMAND, MEAS
 
@@ -63,22 +64,58 @@ class BaselineGains:
     altitude_integral_limit_rad: float = math.radians(12.0)
     speed_integral_limit_norm: float = 0.5
 
-    def with_overrides(self, overrides, source="gains"):
-        from ..errors import did_you_mean, field_error
+    def with_overrides(self, overrides, source="gains", prefix=""):
+        """These gains with ``overrides`` laid over them, each checked against :data:`GAIN_SCHEMA`
+        (errors read ``source: prefix + key = value: what is allowed``)."""
+        from ..errors import ScenarioError
 
-        names = {f.name for f in fields(self)}
-        for key, val in overrides.items():
-            if key not in names:
-                near = did_you_mean(key, sorted(names)).strip()
-                hint = f" ({near})" if near else ""
-                raise field_error(source, key, val, f"unknown baseline gain{hint}")
-            if isinstance(getattr(self, key), bool) != isinstance(val, bool) or not isinstance(val, (int, float)):
-                raise field_error(source, key, val, f"must be a {type(getattr(self, key)).__name__}")
-            if not isinstance(val, bool) and not math.isfinite(val):
-                raise field_error(source, key, val, "must be a finite number")
-            if key.endswith(("_tau_s", "_limit_rad", "_limit_norm")) and not val > 0:
-                raise field_error(source, key, val, "must be positive")
-        return replace(self, **overrides)
+        checked = GAIN_SCHEMA.validate(source, prefix, overrides, fill=False, cls=ScenarioError)
+        return replace(self, **checked)
+
+
+# Bounds on the gains. A loop gain may have either sign (an automatic design for another airframe
+# may flip one where its control convention is the opposite); beyond +-1000 it saturates its
+# command at a thousandth of a unit of error, which no loop of this kind is designed to do. Time
+# constants are positive and at most 1000 s (longer than any flight the harness flies); angle
+# limits at most 90 deg; the speed integrator's share of the throttle at most its whole range.
+GAIN_LIMIT = 1000.0
+
+
+def _gain(unit, doc):
+    return S.Number(lo=-GAIN_LIMIT, hi=GAIN_LIMIT, unit=unit, doc=doc)
+
+
+def _positive(hi, unit, doc):
+    return S.Number(lo=0.0, above=True, hi=hi, unit=unit, doc=doc)
+
+
+def _gain_schema():
+    fields_ = {
+        "k_v_per_mps": _gain("1/(m/s)", "throttle per m/s of speed error"),
+        "ki_v_per_m": _gain("1/m", "throttle per m of integrated speed error"),
+        "k_h_rad_per_m": _gain("rad/m", "pitch command per m of altitude error"),
+        "ki_h_rad_per_m_s": _gain("rad/(m s)", "pitch command per m s of integrated altitude error"),
+        "k_hdot_rad_per_mps": _gain("rad/(m/s)", "pitch command per m/s of climb rate"),
+        "altitude_cmd_tau_s": _positive(1000.0, "s", "time constant of the first-order prefilter on the altitude command"),
+        "k_theta": _gain("1/rad", "elevator (norm) per rad of pitch error"),
+        "k_q_s": _gain("s/rad", "elevator (norm) per rad/s of pitch rate"),
+        "k_psi": _gain("rad/rad", "bank command (rad) per rad of heading error"),
+        "k_phi": _gain("1/rad", "aileron (norm) per rad of bank error"),
+        "k_p_s": _gain("s/rad", "aileron (norm) per rad/s of roll rate"),
+        "k_r_s": _gain("s/rad", "rudder (norm) per rad/s of washed-out yaw rate"),
+        "washout_tau_s": _positive(1000.0, "s", "yaw-damper washout time constant"),
+        "theta_cmd_limit_rad": _positive(math.pi / 2, "rad", "|theta_cmd - theta0|, the pitch command's limit about the trim"),
+        "phi_cmd_limit_rad": _positive(math.pi / 2, "rad", "|phi_cmd|, the bank command's limit"),
+        "altitude_integrator": S.Boolean(doc="integral action in the altitude loop"),
+        "speed_integrator": S.Boolean(doc="integral action in the speed loop"),
+        "altitude_integral_limit_rad": _positive(
+            math.pi / 2, "rad", "anti-windup: the altitude integrator's contribution is held within +-this (of pitch)"),
+        "speed_integral_limit_norm": _positive(
+            1.0, "norm", "anti-windup: the speed integrator's contribution is held within +-this (of throttle)"),
+    }
+    defaults = BaselineGains()
+    return S.Table(fields={k: replace(f, default=getattr(defaults, k)) for k, f in fields_.items()},
+                   doc="the baseline autopilot's gains (BaselineGains)")
 
 
 @dataclass(frozen=True)
@@ -200,3 +237,6 @@ class BaselineAutopilot:
         autopilot_law(arg(self.record), arg(self._m), arg(self._cmd))
         r = self.record[0]
         return {name: float(getattr(r, name)) for name in OUTPUT_FIELDS}
+
+
+GAIN_SCHEMA = _gain_schema()           # one declaration of every gain: type, unit, range, default, meaning

@@ -220,7 +220,7 @@ def _check_gains(profile, source):
     """[baseline.gains]: each a gain the baseline has, with a value it accepts."""
     from ..control.baseline import BaselineGains
 
-    BaselineGains().with_overrides(profile["baseline"]["gains"], f"{source}: baseline.gains")
+    BaselineGains().with_overrides(profile["baseline"]["gains"], str(source), "baseline.gains.")
 
 
 def _check_retrofit(profile, source):

@@ -68,8 +68,10 @@ GUST = S.Table(fields={
 # (the order fixes which draw each channel gets: the same seed gives the same noise)
 NOISE_CHANNELS = {"altitude_m": 100.0, "airspeed_mps": 20.0, "climb_rate_mps": 20.0, "alpha_rad": 0.5, "p_radps": 1.0,
                   "q_radps": 1.0, "r_radps": 1.0, "phi_rad": 0.5, "theta_rad": 0.5, "psi_rad": 0.5}
+NOISE_UNITS = {"m": "m", "mps": "m/s", "rad": "rad", "radps": "rad/s"}     # the key's suffix, written out
 NOISE = S.Table(fields={"seed": N(0, doc="the noise's seed", **SEED), **{
-    k: N(0.0, lo=0.0, hi=hi, unit=k.rsplit("_", 1)[-1], doc=f"standard deviation on the measured {k.rsplit('_', 1)[0]}")
+    k: N(0.0, lo=0.0, hi=hi, unit=NOISE_UNITS[k.rsplit("_", 1)[-1]],
+         doc=f"standard deviation on the measured {k.rsplit('_', 1)[0].replace('_', ' ')}, drawn anew each simulation step")
     for k, hi in NOISE_CHANNELS.items()}})
 DISTURBANCES = S.Table(fields={
     "turbulence": S.Table(fields=TURBULENCE.fields, omit_when_absent=True, doc="JSBSim's MIL-F-8785C (Dryden)"),

@@ -11,11 +11,6 @@ with :func:`scenario_reference`. Regenerate it with::
 """
 from __future__ import annotations
 
-import dataclasses
-import inspect
-import math
-import re
-
 from .. import schema as S
 
 REGENERATE = "python -m acrc_jsb.studies.reference > docs/scenarios.md"
@@ -71,16 +66,6 @@ variants = ["calm"]
 duration_s = 60.0                       # fly only the first 60 s
 '''
 
-# what the baseline's gains mean where BaselineGains' source has no comment on the line
-GAIN_NOTES = {
-    "phi_cmd_limit_rad": "|phi_cmd|, the bank command's limit",
-    "altitude_integrator": "integral action in the altitude loop",
-    "speed_integrator": "integral action in the speed loop",
-    "altitude_integral_limit_rad": "anti-windup: the altitude integrator's contribution is held within +-this (of pitch)",
-    "speed_integral_limit_norm": "anti-windup: the speed integrator's contribution is held within +-this (of throttle)",
-}
-
-
 def _leaves(table):
     """The table without its sub-tables (documented under headings of their own)."""
     return S.Table(fields={k: f for k, f in table.fields.items() if not isinstance(f, S.Table)}, doc=table.doc)
@@ -106,37 +91,6 @@ def _toml_inline(d):
     return ", ".join(parts)
 
 
-def gain_rows():
-    """(name, type, default, meaning) of every baseline gain, the meaning from BaselineGains' source."""
-    from ..control.baseline import BaselineGains
-
-    comments = {}
-    try:
-        for line in inspect.getsource(BaselineGains).splitlines():
-            m = re.match(r"\s+(\w+):\s*\w+\s*=.*?#\s*(.+)$", line)
-            if m:
-                comments[m.group(1)] = m.group(2).strip()
-    except (OSError, TypeError):          # no source (a frozen install): the names and defaults only
-        pass
-    rows = []
-    for f in dataclasses.fields(BaselineGains):
-        v = f.default
-        kind = "true or false" if isinstance(v, bool) else "number"
-        default = f"`{_fmt(v)}`"
-        if f.name.endswith("_rad") and not isinstance(v, bool):
-            default += f" ({math.degrees(v):g} deg)"
-        rows.append((f.name, kind, default, comments.get(f.name) or GAIN_NOTES.get(f.name, "")))
-    return rows
-
-
-def _gains_markdown():
-    lines = ["#### `[controllers.baseline.gains]`", "",
-             "| key | type | default | meaning |", "| --- | --- | --- | --- |"]
-    for name, kind, default, meaning in gain_rows():
-        lines.append(f"| `{name}` | {kind} | {default} | {S._cell(meaning)} |")
-    return "\n".join(lines) + "\n"
-
-
 def _example_steps():
     """The worked example loaded, and its command steps resolved (a table of absolute values)."""
     import tomllib
@@ -158,6 +112,7 @@ def _example_steps():
 def scenario_reference():
     """The full Markdown text of docs/scenarios.md."""
     from ..control import element as EL
+    from ..control.baseline import GAIN_LIMIT, GAIN_SCHEMA
     from ..sim import airframe as AF
     from ..sim import disturbances as D
     from . import scenario as SC
@@ -320,11 +275,13 @@ Any of the baseline autopilot's gains (`acrc_jsb/control/baseline.py`, `Baseline
 others keeping theirs. The defaults below are the hand design for the paper's UAV, used where the
 airframe profile says `design = "fixed"` (`bwb_uav`: `{prof_design}`); with `design = "auto"` (the
 default for other airframes) the gains are designed at the design point and the profile's
-`[baseline.gains]`, then these, are laid over them. Booleans must be true or false, every other
-gain a finite number; those ending in `_tau_s`, `_limit_rad` or `_limit_norm` must be positive.
+`[baseline.gains]`, then these, are laid over them, each checked against the declaration below
+(`GAIN_SCHEMA`): a loop gain may have either sign (an automatic design may flip one where another
+airframe's convention is the opposite) and at most {GAIN_LIMIT:g} in size (beyond it the loop
+saturates its command at a thousandth of a unit of error); time constants and limits are positive.
 
 """)
-    w(_gains_markdown())
+    w(S.markdown(GAIN_SCHEMA, "[controllers.baseline.gains]"))
     w(f"""
 #### The adaptive elements: `[controllers.acrc]`, `[controllers.nn]`
 

@@ -96,9 +96,9 @@ def baseline_gains(scenario, dp: DesignPoint):
         from ..control.design import auto_gains
 
         gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
-    gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile: baseline.gains")
+    gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile", "baseline.gains.")
     return gains.with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
-                                f"{scenario.source}: controllers.baseline.gains")
+                                str(scenario.source), "controllers.baseline.gains.")
 
 
 def make_baseline(scenario, dp: DesignPoint, dt_s):
@@ -171,7 +171,8 @@ def with_settings(scenario, overrides):
         for key, value in settings["baseline"].items():
             if key != "gains":
                 raise unknown_key(scenario.source, f"controllers.baseline.{key}", value, ["gains"])
-        BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{scenario.source}: controllers.baseline.gains")
+        BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(scenario.source),
+                                       "controllers.baseline.gains.")
     return out
 
 

@@ -308,7 +308,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
     from ..control.baseline import BaselineGains
 
-    BaselineGains().with_overrides(settings["baseline"].get("gains", {}), f"{source}: controllers.baseline.gains")
+    BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(source), "controllers.baseline.gains.")
     for c in settings:                 # every element table is checked, flown or not
         if c != "baseline":
             EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.", settings[c],
