@@ -45,7 +45,18 @@ def _controllers(text):
     items = [c.strip() for c in text.split(",") if c.strip()]
     if not items:
         raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as baseline")
+    twice = sorted({c for c in items if items.count(c) > 1})
+    if twice:
+        raise ScenarioError(f"--controllers = {text!r}: names {twice[0]!r} twice; give each controller once")
     return items
+
+
+def _elements_only(controllers):
+    """The margins and the tuning act on adaptive elements; the baseline is what they are added to."""
+    if "baseline" in controllers:
+        raise ScenarioError(f"--controllers = {','.join(controllers)!r}: the baseline is the reference, not an "
+                            "adaptive element; give acrc, nn or module:Class of an element")
+    return controllers
 
 
 def _settings_overrides(items):
@@ -171,12 +182,13 @@ def cmd_regression(args):
     from .studies import regression
 
     failed = False
+    refs = {} if args.update else {case: regression.load_reference(case) for case in regression.CASES}   # before flying
     for case in regression.CASES:
         cur = regression.current_metrics(case)
         if args.update:
             print(f"wrote {regression.write_reference(case, cur)}")
             continue
-        problems, table = regression.compare(case, regression.load_reference(case), cur)
+        problems, table = regression.compare(case, refs[case], cur)
         print(table)
         for p in problems:
             print(f"FAIL {p}")
@@ -260,7 +272,7 @@ def cmd_margins(args):
 
     _json_destination(args.json, args.force)
 
-    controllers = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
+    controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
     t0 = time.perf_counter()
@@ -275,9 +287,6 @@ def cmd_margins(args):
         for c in controllers:       # a known element before anything flies
             from .control.element import element_class
 
-            if c == "baseline":
-                raise ScenarioError("--controllers = 'baseline': the baseline is the reference, not an adaptive "
-                                    "element; give acrc, nn or module:Class of an element")
             element_class(c, s.source, "--controllers")
         recs = []
         for t in todo:
@@ -309,7 +318,7 @@ def cmd_tune(args):
     _study_args(args)
     from .studies import tuning
 
-    elements = _controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"]
+    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     t0 = time.perf_counter()
     result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
@@ -521,13 +530,16 @@ def _json_destination(path, force):
     if path is None:
         return
     p = Path(path)
+    from .outputs.results import check_name
+
+    check_name(p, "--json")
     if not path.strip() or p.is_dir():
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
     if not os.access(p.parent, os.W_OK):
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written (nothing was run)")
-    if p.exists() and not force:
+    if (p.exists() or p.is_symlink()) and not force:      # a dangling link is there too
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
 
 
@@ -545,6 +557,9 @@ def _study_args(args):
                                 "(the scheduler's own workers fly the tasks)")
     elif args.scheduler_timeout is not None:
         raise ScenarioError(f"--scheduler-timeout = {args.scheduler_timeout:g}: applies to --scheduler only")
+    if getattr(args, "resume", False) and getattr(args, "force", False) and not getattr(args, "json", None):
+        raise ScenarioError("--resume, --force: give one of them (--resume finishes the study in the folder, "
+                            "--force starts it again)")
     if args.out is not None and not args.out.strip():
         raise ScenarioError("--out = '': give a folder")
     args.workers = 2 if args.workers is None else args.workers
@@ -632,7 +647,27 @@ def build_parser():
     return p
 
 
+def _closed_streams_to_devnull():
+    """A job started with stdout or stderr closed (``nohup ... >&-``, a daemon): Python then has
+    ``sys.stdout = None``, and JSBSim writes to file descriptor 1 anyway. Both are pointed at the
+    null device, so the run flies and writes its folder; what it would have printed goes nowhere."""
+    import os
+
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        if getattr(sys, name) is not None:
+            continue
+        try:
+            os.fstat(fd)
+        except OSError:
+            null = os.open(os.devnull, os.O_WRONLY)
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+        setattr(sys, name, open(fd, "w", closefd=False))
+
+
 def main(argv=None):
+    _closed_streams_to_devnull()
     parser = build_parser()
     args = parser.parse_args(argv)
     from . import interrupts

@@ -39,7 +39,7 @@ GRID = ["--altitude-m", "200:200:1", "--speed-kmh", "120:120:1"]
     (["run", "--scenario", "case1", "--out", ""], "--out = '': give a folder"),
     (["margins", "--scenario", "case2", "--out", "x", "--workers", "0"], "--out, --workers = given with --scenario"),
     (["margins", "--controllers", "baseline"], "the baseline is the reference, not an adaptive element"),
-    (["tune", "--controllers", "baseline"], "--controllers = 'baseline': the tuning grid covers acrc, nn only"),
+    (["tune", "--controllers", "baseline"], "--controllers = 'baseline': the baseline is the reference"),
     (["tune", "--controllers", "zzz"], "--controllers = 'zzz': the tuning grid covers"),
     (["run", "--scenario", "case1", "--scenario", "case2"], "--scenario given twice"),
     (["run", "--scenario", "case1", "--duration-s", "abc"], "invalid float value: 'abc'"),
@@ -187,3 +187,310 @@ def test_a_second_study_into_a_folder_being_written_is_refused(tmp_path, capsys)
     status = cli.main(["sweep", "--scenario", "case1", *GRID, "--workers", "0", "--out", str(out)])
     assert f"another acrc-jsb process ({os.getppid()}) is writing this folder" in one_line(capsys, status)
     assert not out.exists()
+
+
+# The second pass: what it found, each class kept as a test.
+
+BARE = "duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\nspeed_factor_of_design = 1.0\n"
+
+
+@pytest.mark.parametrize("text,message", [
+    (BARE + "[[faults]]\ntime_s = 1.0\nkind = ['engine_power']\nfactor = 0.5\n", "faults[0].kind = ['engine_power']"),
+    (BARE + "[[faults]]\ntime_s = 1.0\nkind = {a = 1}\nfactor = 0.5\n", "faults[0].kind = {'a': 1}"),
+    (BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 5.0, direction = [5e-324, 0.0, 0.0] }\n",
+     "disturbances.gust.direction = [5e-324, 0.0, 0.0]: must be a non-zero"),
+    (SHORT + "[controllers.acrc]\nintervals = [[-1e308, 1e308], [-0.6, 0.6]]\n", "controllers.acrc.intervals"),
+    (SHORT + "[controllers.acrc]\ndelay_s = 0.004\n", "controllers.acrc.delay_s = 0.004: must be a whole number of "
+                                                      "control steps (1/control_hz = 0.01 s): 0 or 0.01"),
+    (BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 10.0\n[[commands]]\ntime_s = 1.0\naltitude_change_m = -10.0\n",
+     "commands[1].time_s = 1.0: commands[0] sets the altitude command at the same time"),
+    (BARE + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 0.2\n"
+            "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 1.0\n",
+     "faults[1].time_s = 1.0: faults[0] is a engine_power fault at the same time"),
+])
+def test_second_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(text)
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert message in one_line(capsys, status)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_a_step_and_another_command_at_the_same_time_both_fly(tmp_path):
+    from acrc_jsb.studies import scenario
+
+    sc = scenario.from_document({**__import__("tomllib").loads(BARE), "commands": [
+        {"time_s": 1.0, "altitude_change_m": 10.0}, {"time_s": 1.0, "heading_change_deg": 5.0}]}, "ok.toml")
+    assert len(sc.commands) == 2
+
+
+def test_turbulence_that_the_low_altitude_model_ignores_is_named(tmp_path):
+    from acrc_jsb.studies import scenario
+
+    doc = {**__import__("tomllib").loads(BARE), "disturbances": {"turbulence": {"severity": 6}}}
+    sc = scenario.from_document(doc, "t.toml")
+    assert any("windspeed_20ft_mps is 0" in w for w in sc.warnings), sc.warnings
+    doc["disturbances"]["turbulence"]["windspeed_20ft_mps"] = 15.0
+    assert not any("windspeed" in w for w in scenario.from_document(doc, "t.toml").warnings)
+
+
+def _suite(tmp_path, part="held_out"):
+    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "g.toml").write_text(f'name = "g"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\n'
+                                     f'variants = ["calm"]\npart = "{part}"\n')
+    return str(tmp_path / "g.toml")
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["evaluate", "--controllers", "baseline,baseline", "--workers", "0"], "names 'baseline' twice"),
+    (["sweep", "--scenario", "S", "--controllers", "acrc,acrc", *GRID, "--workers", "0"], "names 'acrc' twice"),
+    (["margins", "--controllers", "baseline", "--workers", "0"], "the baseline is the reference"),
+    (["margins", "--scenario", "S", "--controllers", "acrc,acrc"], "names 'acrc' twice"),
+    (["tune", "--controllers", "acrc", "--workers", "0"], "no scenario has part = \"tuning\""),
+    (["evaluate", "--workers", "0", "--resume", "--force"], "--resume, --force: give one of them"),
+    (["sweep", "--scenario", "S", "--altitude-m", "200:200.0004:3", "--speed-kmh", "120:120:1"],
+     "points 0.0002 apart; they must be at least 0.001 apart"),
+    (["sweep", "--scenario", "S", "--altitude-m", "200:200:5", "--speed-kmh", "120:120:1"], "points 0 apart"),
+    (["run", "--scenario", "S", "--out", "x" * 300], "is 300 bytes long; at most 215 are allowed"),
+    (["design", "--no-check", "--json", "y" * 300], "--json: the name"),
+])
+def test_second_pass_command_lines(argv, message, tmp_path, capsys, monkeypatch):
+    suite = _suite(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    argv = [a.replace("S", str(tmp_path / "s.toml")) if a == "S" else a for a in argv]
+    if argv[0] in ("evaluate", "tune") or (argv[0] == "margins" and "--scenario" not in argv):
+        argv += ["--suite", suite]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:
+        status = exc.code
+    assert message in one_line(capsys, status)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_json_over_a_dangling_link_needs_force(tmp_path, capsys):
+    link = tmp_path / "l.json"
+    link.symlink_to(tmp_path / "nowhere.json")
+    assert "already exists; pass --force" in one_line(capsys, cli.main(["design", "--no-check", "--json", str(link)]))
+    assert link.is_symlink()
+
+
+def test_run_force_keeps_other_commands_folders_and_users_files(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    sw = tmp_path / "swp"
+    assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "200:200:1", "--speed-kmh", "120:120:1",
+                     "--workers", "0", "--out", str(sw)]) == 0
+    before = sorted(p.name for p in sw.iterdir())
+    capsys.readouterr()
+    assert "holds an acrc-jsb" in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots",
+                                                            "--out", str(sw), "--force"]))
+    assert sorted(p.name for p in sw.iterdir()) == before
+    mine = tmp_path / "mine"
+    assert cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(mine)]) == 0
+    (mine / "notes.txt").write_text("my analysis")
+    capsys.readouterr()
+    assert "also holds 'notes.txt'" in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots",
+                                                                 "--out", str(mine), "--force"]))
+    assert (mine / "notes.txt").read_text() == "my analysis"
+    (mine / "notes.txt").unlink()
+    assert cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(mine), "--force"]) == 0
+
+
+def test_reproduce_does_not_replace_a_users_claims(tmp_path, capsys):
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "claims.md").write_text("MY OWN CLAIMS")
+    for extra in ([], ["--force"]):
+        status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(theirs), *extra])
+        assert "claims.md" in one_line(capsys, status)
+    assert (theirs / "claims.md").read_text() == "MY OWN CLAIMS"
+    assert sorted(p.name for p in theirs.iterdir()) == ["claims.md"]
+
+
+def test_a_record_that_is_a_link_is_not_written_through(tmp_path):
+    outside = tmp_path / "outside.jsonl"
+    outside.write_text('{"key": "a"}\n')
+    rec = tmp_path / "study" / "tasks.jsonl"
+    rec.parent.mkdir()
+    rec.symlink_to(outside)
+    from acrc_jsb.errors import OutputError
+
+    with pytest.raises(OutputError, match="is a symbolic link"):
+        tasks.Record(rec).done()
+    with pytest.raises(OSError):
+        tasks.Record(rec).append({"key": "b"})
+    assert outside.read_text() == '{"key": "a"}\n'
+
+
+def test_an_aircraft_folder_without_its_model_is_refused_not_replaced(tmp_path, capsys):
+    ac = _users_uav(tmp_path)
+    xml = tmp_path / "ac" / "bwb_uav" / "bwb_uav.xml"
+    xml.unlink()
+    xml.mkdir()
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--aircraft-dir", ac, "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "has no model file bwb_uav.xml (not a file)" in one_line(capsys, status)
+
+
+def _plugin(tmp_path, monkeypatch, name, body):
+    (tmp_path / f"{name}.py").write_text(body)
+    monkeypatch.syspath_prepend(str(tmp_path))
+
+
+ELEMENT_HEAD = ("from acrc_jsb.control.element import AdaptiveElement\nfrom acrc_jsb.schema import Number\n"
+                "class E(AdaptiveElement):\n    n_params = 1\n    def update(self, s, dt, active): pass\n"
+                "    def param_norm(self): return 0.0\n")
+
+
+@pytest.mark.parametrize("name,body,message", [
+    ("exits_on_import", "import sys\nsys.exit(0)\n", "cannot import module 'exits_on_import': SystemExit: 0"),
+    ("plain_settings", ELEMENT_HEAD + "    SETTINGS = {'gain': 1.0}\n    def evaluate(self, x): return self.u\n",
+     "its SETTINGS['gain'] = 1.0 is not an acrc_jsb.schema field"),
+])
+def test_elements_that_break_the_interface_are_bad_input(name, body, message, tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, name, body)
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--controllers", f"baseline,{name}:E", "--out",
+                       str(tmp_path / "o"), "--no-plots"])
+    assert message in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_element_that_exits_while_flying_fails_alone(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "exits_flying", ELEMENT_HEAD + "    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n"
+            "    def evaluate(self, x): raise SystemExit(0)\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(scen), "--controllers", "baseline,exits_flying:E", "--out", str(out),
+                     "--no-plots"]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["controllers"]["baseline"]["status"] == "ok"
+    assert doc["controllers"]["exits_flying:E"]["status"] == "failed"
+    assert "SystemExit" in doc["controllers"]["exits_flying:E"]["reason"]
+
+
+def test_set_baseline_gains_reach_the_autopilot_under_the_retrofits(tmp_path):
+    from acrc_jsb.studies import suite as SU
+
+    s = SU.load(_suite(tmp_path))
+    todo = SU.tasks_of(s, ["baseline", "acrc"], settings={"baseline": {"gains": {"k_theta": 3.0}}})
+    for t in todo:
+        assert SU.scenario_of(t).settings["baseline"]["gains"] == {"k_theta": 3.0}, t["controller"]
+
+
+def test_an_interrupted_run_never_replaces_an_earlier_partial(tmp_path):
+    from acrc_jsb.outputs import results
+
+    out = tmp_path / "pp"
+    (tmp_path / "pp.partial").mkdir()
+    (tmp_path / "pp.partial" / "mine.txt").write_text("mine")
+    dest = results.Destination(out)
+    (dest.tmp / "metrics.json").write_text("{}")
+    landed = dest.commit(partial=True)
+    assert landed.name.startswith("pp.partial.kept-") and (landed / "metrics.json").exists()
+    assert (tmp_path / "pp.partial" / "mine.txt").read_text() == "mine"
+
+
+def test_a_report_under_a_c_locale_with_a_non_ascii_folder(tmp_path):
+    """Under LANG=C without UTF-8 coercion a folder named naïve reaches Python as surrogates; the
+    report writes them back as the bytes they were, whole (not an empty file and a warning)."""
+    from acrc_jsb.outputs import report
+    from acrc_jsb.studies import scenario
+
+    sc = scenario.load("nominal")
+    folder = tmp_path / "na\udcc3\udcafve"
+    folder.mkdir()
+    doc = {"scenario": sc.name, "aircraft": sc.aircraft, "complete": True, "controllers": {}}
+    path = report.write_report(folder, doc, sc, ["acrc-jsb", "run", "--out", str(folder)], [])
+    raw = path.read_bytes()
+    assert "naïve".encode() in raw and raw.rstrip().endswith(b"</html>")
+    assert not list(folder.glob(".*part"))
+
+
+def test_a_run_with_stdout_closed_flies_and_writes_its_folder(tmp_path):
+    import subprocess
+    import sys
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    p = subprocess.run(["sh", "-c", f'"{sys.executable}" -m acrc_jsb.cli run --scenario "{scen}" --no-plots '
+                                    f'--out "{out}" >&-'], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((out / "metrics.json").read_text())["controllers"]["baseline"]["status"] == "ok"
+
+
+def test_a_cache_folder_that_cannot_be_written_costs_the_cache_only(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    env = {**os.environ, "ACRC_JSB_CACHE_DIR": str(blocker)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    p = subprocess.run([sys.executable, "-c", "from acrc_jsb.control import jit; print(jit.COMPILED, jit.CACHE)"],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr
+    if p.stdout.split()[0] == "True":           # numba installed: compiled, without a cache, and said so once
+        assert p.stdout.split() == ["True", "False"]
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and "the compile cache cannot be written" in lines[0], lines
+
+
+@pytest.mark.parametrize("text,message", [
+    (None, "no such reference file"),
+    ("{not json", "cannot be read as strict JSON"),
+    ('{"controllers": {"acrc": {"altitude_error_rms_m": NaN, "altitude_error_max_abs_m": 1, '
+     '"altitude_error_final_abs_m": 1}}}', "NaN is not strict JSON"),
+    ('{"controllers": {"acrc": {"altitude_error_rms_m": "1", "altitude_error_max_abs_m": 1, '
+     '"altitude_error_final_abs_m": 1}}}', "controllers.acrc.altitude_error_rms_m = '1': must be a finite number"),
+    ('{"controllers": {}}', "must be a table of each controller's metrics"),
+])
+def test_a_broken_regression_reference_is_bad_input_not_a_pass_or_a_regression(text, message, tmp_path, monkeypatch,
+                                                                              capsys):
+    from acrc_jsb.studies import regression
+
+    monkeypatch.setattr(regression, "REFERENCE_DIR", tmp_path)
+    for case in regression.CASES:
+        if text is not None:
+            (tmp_path / f"metrics_{case}.json").write_text(text)
+    assert message in one_line(capsys, cli.main(["regression"]))
+
+
+def test_a_scenario_with_a_byte_order_mark_loads(tmp_path):
+    from acrc_jsb.studies import scenario
+
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + BARE.encode())
+    assert scenario.load(str(p)).duration_s == 2.0
+
+
+def test_a_scenario_path_that_is_a_folder_or_a_fifo_says_so(tmp_path, capsys):
+    import os
+
+    (tmp_path / "d.toml").mkdir()
+    os.mkfifo(tmp_path / "f.toml")
+    for name, what in (("d.toml", "is a folder"), ("f.toml", "is not a regular file")):
+        status = cli.main(["run", "--scenario", str(tmp_path / name), "--out", str(tmp_path / "o")])
+        assert what in one_line(capsys, status)
+
+
+def test_resume_refuses_a_changed_aircraft_profile(tmp_path, capsys):
+    ac = _users_uav(tmp_path)
+    (tmp_path / "s.toml").write_text(f'aircraft_dir = "{ac}"\n' + BARE)
+    (tmp_path / "su.toml").write_text('name = "fp"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
+    args = ["evaluate", "--suite", str(tmp_path / "su.toml"), "--controllers", "baseline,acrc", "--workers", "0",
+            "--out", str(tmp_path / "ev")]
+    assert cli.main(args) in (0, 1)
+    before = (tmp_path / "ev" / "tasks.jsonl").read_text()
+    prof = tmp_path / "ac" / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace("order = 3", "order = 4"))
+    capsys.readouterr()
+    assert "inputs_sha256" in one_line(capsys, cli.main(args + ["--resume"]))
+    assert (tmp_path / "ev" / "tasks.jsonl").read_text() == before

@@ -69,6 +69,8 @@ about 35 us per step, where the built-in elements cost about 0.2 us compiled).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..schema import Boolean, ListOf, Number, Table, Text, interval
@@ -84,7 +86,9 @@ KIND_NONE, KIND_ACRC, KIND_NN, KIND_PYTHON = 0, 1, 2, 3
 RETROFIT_SETTINGS = {
     "inputs": ListOf(default=["Vt", "q"], item=Text(choices=tuple(INPUTS)), min_len=1, max_len=MAX_INPUTS,
                      unique=True, doc="what the element approximates on (the paper: Vt and q)"),
-    "intervals": ListOf(item=interval(None), min_len=1, max_len=MAX_INPUTS, unit="SI of each input",
+    # +-1e4 in SI: beyond any airspeed [m/s] or angle and rate [rad, rad/s] a UAV flies, and far from
+    # where hi - lo overflows
+    "intervals": ListOf(item=interval(None, -1e4, 1e4), min_len=1, max_len=MAX_INPUTS, unit="SI of each input",
                         doc="each input's [low, high], mapped to [-1, 1] (Eq. 9) and clamped; default: the "
                             "airframe profile's (Vt 0.6-1.4 x the design speed, q +-0.6 rad/s)"),
     "input_filter_radps": Number(1.0, lo=0.0, hi=1000.0, unit="rad/s",
@@ -202,14 +206,14 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     if name in registered:
         try:
             cls = registered[name].load()
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:     # SystemExit: a module that calls sys.exit() on import
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
                                                    f"{type(exc).__name__}: {exc}") from None
     elif ":" in name:
         module, _, attr = name.partition(":")
         try:
             mod = importlib.import_module(module)
-        except Exception as exc:           # an import error, or any error the module raises on import
+        except (Exception, SystemExit) as exc:    # an import error, any error the module raises, sys.exit()
             raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
                                                    f"{exc}") from None
         cls = getattr(mod, attr, None)
@@ -221,7 +225,29 @@ def element_class(name, source="<controllers>", field="controllers.run"):
                                                f"{', '.join(known)}, or module:Class of an adaptive element")
     if not (isinstance(cls, type) and issubclass(cls, AdaptiveElement)):
         raise field_error(source, field, name, "is not a subclass of acrc_jsb.control.element.AdaptiveElement")
+    from .. import schema as S
+
+    declared = getattr(cls, "SETTINGS", None)
+    if not isinstance(declared, dict):
+        raise field_error(source, field, name, "its SETTINGS must be a dict of acrc_jsb.schema fields")
+    for key, f in declared.items():
+        if not isinstance(key, str) or not isinstance(f, S.Field):
+            raise field_error(source, field, name, f"its SETTINGS[{key!r}] = {f!r} is not an acrc_jsb.schema field "
+                                                   "(Number, Boolean, Text, ListOf, ...)")
     return cls
+
+
+def check_delay(source, prefix, retro, control_hz):
+    """``delay_s`` is flown as a whole number of control steps: one that is not is refused rather
+    than silently rounded (0.004 s at 100 Hz would be flown as no delay at all)."""
+    from ..errors import field_error
+
+    d = float(retro.get("delay_s", 0.0))
+    steps = d * control_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise field_error(source, prefix + "delay_s", retro["delay_s"],
+                          f"must be a whole number of control steps (1/control_hz = {1.0 / control_hz:g} s): "
+                          f"{math.floor(steps) / control_hz:g} or {math.ceil(steps) / control_hz:g}")
 
 
 def default_interval(input_name, profile, design_speed_kmh):

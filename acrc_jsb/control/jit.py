@@ -44,21 +44,47 @@ def cache_dir():
     return Path(base) / f"numba-{_source_hash()}"
 
 
+def _writable_cache():
+    """The cache folder, created, if this user can write it; else None, and one line on stderr
+    (the kernels are then compiled in every process, about 10 s, and nothing else changes)."""
+    try:
+        folder = Path(os.environ.get("NUMBA_CACHE_DIR") or cache_dir())
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        return folder
+    except (OSError, RuntimeError) as exc:       # RuntimeError: no home folder to be found
+        where = os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("ACRC_JSB_CACHE_DIR") or "~/.cache/acrc-jsb"
+        print(f"acrc-jsb: warning: {where}: the compile cache cannot be written "
+              f"({getattr(exc, 'strerror', None) or exc}); compiling without it (set ACRC_JSB_CACHE_DIR to a "
+              "folder you can write)", file=sys.stderr)
+        return None
+
+
 def _numba():
+    global CACHE
     if REQUESTED == "python":
         return None
     try:
-        if "NUMBA_CACHE_DIR" not in os.environ:
-            os.environ["NUMBA_CACHE_DIR"] = str(cache_dir())
+        import importlib.util
+
+        if importlib.util.find_spec("numba") is None:
+            return None
+        folder = _writable_cache()
+        CACHE = folder is not None
+        if "NUMBA_CACHE_DIR" not in os.environ and folder is not None:
+            os.environ["NUMBA_CACHE_DIR"] = str(folder)
         import numba
 
-        if numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
+        if CACHE and numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
             numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
         return numba
     except ImportError:
         return None
 
 
+CACHE = True
 _nb = _numba()
 COMPILED = _nb is not None
 MODE = "numba" if COMPILED else "python"
@@ -68,7 +94,7 @@ def njit(func):
     """Compile ``func`` with numba (cached) where numba is installed; return it unchanged where not."""
     if not COMPILED:
         return func
-    return _nb.njit(cache=True)(func)
+    return _nb.njit(cache=CACHE)(func)
 
 
 def records(dtype, n=1):
@@ -118,16 +144,16 @@ def ensure_compiled(func, args, what, stream=None):
     sig = tuple(_nb.typeof(a) for a in args)
     if sig in func.overloads:
         return 0.0
-    marker = Path(os.environ["NUMBA_CACHE_DIR"]) / f"{func.__name__}.ready"
-    first = not marker.exists()
+    marker = Path(os.environ["NUMBA_CACHE_DIR"]) / f"{func.__name__}.ready" if CACHE else None
+    first = marker is None or not marker.exists()
     if first and what not in _announced:
         _announced.add(what)
-        print(f"acrc-jsb: compiling {what} once (about 10 s; cached in "
-              f"{marker.parent})", file=stream, flush=True)
+        where = f"cached in {marker.parent}" if marker is not None else "not cached"
+        print(f"acrc-jsb: compiling {what} once (about 10 s; {where})", file=stream, flush=True)
     t0 = time.perf_counter()
     func.compile(sig)
     took = time.perf_counter() - t0
-    if first:
+    if first and marker is not None:
         try:
             marker.parent.mkdir(parents=True, exist_ok=True)
             marker.write_text(f"{took:.1f} s\n")

@@ -228,5 +228,9 @@ def write_report(folder, doc, scenario, command_line, figures):
     folder = Path(folder)
     pngs = {Path(f).name: (folder / f).read_bytes() for f in figures}
     path = folder / "report.html"
-    path.write_text(render(doc, scenario, command_line, pngs), encoding="utf-8")
+    # surrogateescape: a path the locale could not decode (LANG=C, a non-ASCII folder) is written
+    # back as the bytes it was; written beside and moved into place, so it is whole or absent
+    part = path.with_name(f".{path.name}.part")
+    part.write_text(render(doc, scenario, command_line, pngs), encoding="utf-8", errors="surrogateescape")
+    part.replace(path)
     return path

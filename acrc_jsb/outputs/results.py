@@ -76,10 +76,47 @@ def mark(folder, kind):
     (Path(folder) / MARKER).write_text(json.dumps({"tool": "acrc-jsb", "version": __version__, "kind": kind}) + "\n")
 
 
+def marker_kind(folder):
+    """What wrote ``folder`` (``run``, ``sweep``, ...) by its marker; None without one."""
+    try:
+        return json.loads((Path(folder) / MARKER).read_text()).get("kind")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+# what a run writes, all of which its --force replaces (anything else in the folder is the user's)
+RUN_OUTPUTS = (MARKER, "metrics.json", "report.html", "timeseries_*.csv", "*.png")
+
+
+def _not_run_outputs(folder):
+    import fnmatch
+
+    return sorted(p.name for p in Path(folder).iterdir()
+                  if p.is_dir() or not any(fnmatch.fnmatch(p.name, pat) for pat in RUN_OUTPUTS))
+
+
+NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs on (ext4, xfs, tmpfs, APFS)
+NAME_SPARE_BYTES = 40      # what the tool adds beside a name: .NAME.acrc-tmp-<pid>-XXXXXXXX, NAME.partial.kept-<time>
+
+
+def check_name(path, field="--out"):
+    """Refuse a path with a name too long for the file system (with room for what is added to it)."""
+    path = Path(path)
+    for i, part in enumerate(path.parts):
+        n = len(os.fsencode(part))
+        room = NAME_MAX_BYTES - (NAME_SPARE_BYTES if i == len(path.parts) - 1 else 0)
+        if n > room:
+            raise OutputError(f"{str(path)[:80]}...: {field}: the name {part[:40]!r}... is {n} bytes long; at most "
+                              f"{room} are allowed ({NAME_MAX_BYTES} per name on the file system"
+                              f"{f', less {NAME_SPARE_BYTES} for what a run adds beside it' if room < NAME_MAX_BYTES else ''})"
+                              " (nothing was run or written)")
+
+
 def check_destination(out_dir, force):
-    """Refuse to replace an existing folder unless forced and written by this tool; a file in the
-    way always. Nothing is created."""
+    """Refuse to replace an existing folder unless forced and written by this tool as a run, and
+    holding nothing but a run's outputs; a file in the way always. Nothing is created."""
     out_dir = Path(out_dir)
+    check_name(out_dir)
     if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():
@@ -90,6 +127,16 @@ def check_destination(out_dir, force):
     if out_dir.exists() and force and any(out_dir.iterdir()) and not written_by_us(out_dir):
         raise OutputError(f"{out_dir}: --force: this folder was not written by acrc-jsb (no {MARKER} in it), "
                           "so it is not replaced; give another --out (nothing was run or written)")
+    if out_dir.exists() and force and written_by_us(out_dir):
+        kind = marker_kind(out_dir)
+        if kind not in ("run", None):
+            raise OutputError(f"{out_dir}: --force: this folder holds an acrc-jsb {kind}, not a run, so it is not "
+                              "replaced; give another --out (nothing was run or written)")
+        foreign = _not_run_outputs(out_dir)
+        if foreign:
+            raise OutputError(f"{out_dir}: --force: the folder also holds {foreign[0]!r}, which a run does not "
+                              "write, so it is not replaced; move it away or give another --out (nothing was run "
+                              "or written)")
 
 
 _HELD = {}          # lock files this process holds for its whole life (resumable studies)
@@ -205,6 +252,14 @@ class Destination:
 
         target = self.out.with_name(self.out.name + ".partial") if partial else self.out
         mark(self.tmp, self.kind)
+        if partial and (target.is_symlink() or target.exists()) and not (
+                self.force and not target.is_symlink() and target.is_dir() and written_by_us(target)
+                and not _not_run_outputs(target)):
+            # an earlier interrupted run's folder, or someone else's: kept; this one lands beside it
+            kept = _free_name(target)
+            self.tmp.rename(kept)
+            self.release()
+            return kept
         if target.is_symlink() or target.exists():
             foreign = not target.is_symlink() and (not target.is_dir() or (any(target.iterdir()) and
                                                                           not written_by_us(target)))
@@ -305,7 +360,8 @@ def _secondary(dest, what, make):
     except OSError:
         raise
     except Exception as exc:
-        print(f"acrc-jsb: warning: {dest.out}: {what}: {exc!r}", file=sys.stderr)
+        why = " ".join(f"{type(exc).__name__}: {exc}".split())
+        print(f"acrc-jsb: warning: {dest.out}: {what}: {why[:200]}{'...' if len(why) > 200 else ''}", file=sys.stderr)
         return None
 
 

@@ -236,6 +236,17 @@ def _check_retrofit(profile, source):
         raise AircraftError(str(exc)) from None
 
 
+def model_files(af):
+    """Every file that defines how ``af`` flies: its XML, its profile, the XML beside it (engines,
+    propellers) and the systems JSBSim reads from its root. A study's fingerprint covers them."""
+    folder = af.xml_path.parent
+    files = [af.xml_path, folder / "profile.toml", *sorted(folder.rglob("*.xml"))]
+    systems = Path(af.root) / "systems"
+    if af.source != "jsbsim" and systems.is_dir():
+        files += sorted(systems.glob("*.xml"))
+    return files
+
+
 def find(name, aircraft_dir=None):
     """Locate an aircraft and its profile; raise :class:`AircraftError` naming what was searched."""
     searched = []
@@ -253,6 +264,11 @@ def find(name, aircraft_dir=None):
     for source, folder, root in candidates:
         xml = folder / name / f"{name}.xml"
         searched.append(str(folder))
+        if source == "user" and (folder / name).is_dir() and not xml.is_file():
+            # the user's folder has this aircraft but not its model: never fly another of the same name
+            raise AircraftError(f"{xml}: aircraft_dir = {str(aircraft_dir)!r}: {folder / name} has no model file "
+                                f"{name}.xml ({'not a file' if xml.exists() else 'missing'}); a folder NAME/ in "
+                                "aircraft_dir must hold NAME/NAME.xml")
         if xml.is_file():
             builtin = BUILTIN.get(name) if source == "jsbsim" else None
             profile, psrc = load_profile(name, folder, builtin)

@@ -118,8 +118,10 @@ def parse(source, disturbances, faults):
     """Validate the ``[disturbances]`` table and the ``[[faults]]`` list of a scenario."""
     d = DISTURBANCES.validate(source, "disturbances.", disturbances or {})
     g = d.get("gust")
-    if g is not None and not any(g["direction"]):
-        raise field_error(source, "disturbances.gust.direction", g["direction"], "must be a non-zero [x, y, z] in body axes")
+    if g is not None and not float(np.linalg.norm(np.asarray(g["direction"], float))) > 0.0:
+        # the norm, not any(): [5e-324, 0, 0] is not all zero, but its length is 0 in floating point
+        raise field_error(source, "disturbances.gust.direction", g["direction"],
+                          "must be a non-zero [x, y, z] in body axes (its length is 0 in floating point)")
     if not isinstance(faults, list):
         raise field_error(source, "faults", faults, "must be a list of tables ([[faults]])")
     out = []
@@ -128,10 +130,14 @@ def parse(source, disturbances, faults):
         if not isinstance(f, dict):
             raise field_error(source, prefix.rstrip("."), f, "must be a table")
         kind = f.get("kind")
-        if kind not in FAULTS:
+        if not isinstance(kind, str) or kind not in FAULTS:
             raise field_error(source, prefix + "kind", kind, f"{did_you_mean(str(kind), FAULTS)}allowed: {', '.join(FAULTS)}")
         rest = FAULTS[kind].validate(source, prefix, {x: v for x, v in f.items() if x != "kind"})
         out.append({"kind": kind, **rest})
+        for j, other in enumerate(out[:-1]):     # the later would silently replace the earlier
+            if (other["kind"], other["time_s"], other.get("side")) == (kind, rest["time_s"], rest.get("side")):
+                raise field_error(source, prefix + "time_s", rest["time_s"],
+                                  f"faults[{j}] is a {kind} fault at the same time; give one")
     return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"),
                       tuple(sorted(out, key=lambda f: f["time_s"])))
 
@@ -192,10 +198,12 @@ def events(sim, cond: Conditions):
     return sorted(out, key=lambda e: e[0])
 
 
-def check(sim, cond: Conditions):
+def check(sim, cond: Conditions, source=None):
     """Bad input found before anything flies: every fault's properties exist on this aircraft (by
-    building the actions), and the payload can lose what the mass changes take off it."""
+    building the actions), and the payload can lose what the mass changes take off it. Errors name
+    ``source`` (the scenario holding the faults) and the aircraft."""
     events(sim, cond)
+    where = f"{source} (aircraft {sim.xml_path.stem})" if source else str(sim.xml_path)
     weight = _prop("inertia/pointmass-weight-lbs[0]", "payload weight")
     payload_kg = sim.get(weight) / LB_PER_KG if sim.has(weight) else 0.0
     left = payload_kg
@@ -203,11 +211,11 @@ def check(sim, cond: Conditions):
         if f["kind"] == "mass_change":
             left += float(f["delta_kg"])
             if left < 0:
-                raise AircraftError(f"{sim.xml_path}: faults[{k}].delta_kg = {f['delta_kg']:g}: takes off more than "
+                raise AircraftError(f"{where}: faults[{k}].delta_kg = {f['delta_kg']:g}: takes off more than "
                                     f"the payload ({payload_kg:.3g} kg, point mass 0); allowed down to "
                                     f"{-(left - float(f['delta_kg'])):.3g} kg")
         elif f["kind"] == "cg_shift" and payload_kg <= 0:
-            raise AircraftError(f"{sim.xml_path}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
+            raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
                                 "weight, which this aircraft does not have")
 
 

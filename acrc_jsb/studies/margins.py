@@ -86,6 +86,8 @@ def search(task):
                                 "gain margin to search")
         rates = {k: own[k] for k in cls.LEARNING_RATES}
 
+        step_s = 1.0 / sc.control_hz             # a delay is flown in whole control steps
+
         def fly(value):
             change = scaled(rates, cls, value) if task["margin"] == "gain" else {"delay_s": value}
             return unstable(runner.fly(runner.with_settings(sc, {name: change}), name, dp=dp), bq)
@@ -94,8 +96,10 @@ def search(task):
             lo, hi, tol = 1.0, GAIN_MAX, lambda a, b: b / a - 1 <= GAIN_TOLERANCE
             mid = lambda a, b: math.sqrt(a * b)   # noqa: E731
         else:
-            lo, hi, tol = 0.0, DELAY_MAX_S, lambda a, b: b - a <= DELAY_TOLERANCE_S
-            mid = lambda a, b: 0.5 * (a + b)      # noqa: E731
+            # bisection over whole control steps, down to one step or DELAY_TOLERANCE_S
+            lo, hi = 0.0, math.floor(DELAY_MAX_S / step_s + 1e-9) * step_s
+            tol = lambda a, b: round((b - a) / step_s) <= max(1, int(DELAY_TOLERANCE_S / step_s))   # noqa: E731
+            mid = lambda a, b: round(0.5 * (a + b) / step_s) * step_s   # noqa: E731
         flights = 0
         bad, why = fly(lo)
         flights += 1

@@ -70,4 +70,33 @@ def write_reference(case, doc):
 
 
 def load_reference(case):
-    return json.loads(reference_path(case).read_text())
+    """The committed reference of ``case``, checked like any input: strict JSON (no NaN), every
+    controller's metrics finite numbers. A missing or broken file is bad input (exit 2), never a
+    metric that moved (exit 1) or a gate that passes on NaN."""
+    import math
+
+    from ..errors import ScenarioError
+
+    path = reference_path(case)
+
+    def refuse(what):
+        raise ScenarioError(f"{path}: {what}; regenerate it with acrc-jsb regression --update")
+
+    def no_constant(name):
+        raise ValueError(f"{name} is not strict JSON")
+
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"), parse_constant=no_constant)
+    except FileNotFoundError:
+        refuse("no such reference file")
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        refuse(f"cannot be read as strict JSON: {' '.join(str(exc).split())}")
+    ctls = doc.get("controllers") if isinstance(doc, dict) else None
+    if not isinstance(ctls, dict) or not ctls:
+        refuse(f"controllers = {ctls!r}: must be a table of each controller's metrics")
+    for ctl, m in ctls.items():
+        for k in KEYS:
+            v = m.get(k) if isinstance(m, dict) else None
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                refuse(f"controllers.{ctl}.{k} = {v!r}: must be a finite number")
+    return doc

@@ -62,8 +62,14 @@ def _check_folders(out, cases, suite_folder, force):
         raise OutputError(f"{suite}: --out = {str(out)!r}: {suite_folder} is in the way and was not written by "
                           "acrc-jsb; give another --out (nothing was run)")
     claims = out / "claims.md"
-    if claims.exists() and not claims.is_file():
+    if claims.is_symlink() or (claims.exists() and not claims.is_file()):
         raise OutputError(f"{claims}: is not a file; give another --out (nothing was run)")
+    if claims.exists() and not force:
+        raise OutputError(f"{claims}: --out = {str(out)!r}: already exists; pass --force to replace it (nothing "
+                          "was run)")
+    if claims.exists() and results.marker_kind(out) != "reproduce":
+        raise OutputError(f"{claims}: --force: was not written by acrc-jsb reproduce (no {results.MARKER} of "
+                          "reproduce in its folder), so it is not replaced; give another --out (nothing was run)")
 
 
 def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
@@ -73,6 +79,7 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     out = Path(out_dir)
     suite_name = "quick" if quick else "default"
     _check_folders(out, [name for _, name in CASES], f"suite_{suite_name}", force)
+    fresh = not out.exists() or (out.is_dir() and not any(out.iterdir()))
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -80,11 +87,18 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
 
         raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
             from None
+    if fresh:
+        results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
     found = []
     for config, name in CASES:
         sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])
         dp = runner.design_point(sc)
-        runs = [runner.fly(sc, c, dp=dp) for c in sc.controllers]
+        runs = []
+        interrupt = runner.fly_all(sc, runs, dp=dp)
+        if interrupt is not None:           # what this case flew is kept, as run keeps it: NAME.partial
+            doc = results.write_run(out / name, sc, runs, plots=False, force=force, partial=True)
+            echo(f"interrupted: what {name} flew is in {doc['written_to']}; the finished cases are in {out}")
+            raise interrupt
         doc = results.write_run(out / name, sc, runs, plots=plots, force=force)
         echo(results.comparison_table(doc))
         case = name.replace("paper_", "")

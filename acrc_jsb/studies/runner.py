@@ -149,6 +149,7 @@ def element_settings(scenario, controller):
     cls = EL.element_class(controller, scenario.source, "controllers")
     own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
                              scenario.profile, scenario.design_point.speed_kmh)
+    EL.check_delay(scenario.source, f"controllers.{controller}.", retro, scenario.control_hz)
     return cls, own, retro
 
 
@@ -335,7 +336,7 @@ def preflight(scenario):
     ini = scenario.initial
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
-    DS.check(sim, scenario.conditions)
+    DS.check(sim, scenario.conditions, scenario.source)
     return dp
 
 
@@ -361,7 +362,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
         except KeyboardInterrupt as exc:
             interrupt = exc
             r = getattr(exc, "partial", None) or not_flown(name, "interrupted before it flew")
-        except Exception as exc:            # one controller's failure does not stop the others
+        except (Exception, SystemExit) as exc:   # one controller's failure (an element's sys.exit() too) does not stop the others
             r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}")
         flown.append(r)
         if echo:

@@ -15,6 +15,7 @@ from .. import schema as S
 from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+TURBULENCE_HIGH_ALTITUDE_M = 609.6      # 2000 ft: above it MIL-F-8785C's intensity comes from the severity alone
 CONTROLLERS = ("baseline", "acrc", "nn")          # the built-in ones; elements may also be module:Class
 
 
@@ -136,7 +137,8 @@ def resolve_file(name_or_path, folder, field, kind, known):
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
-            raise ScenarioError(f"{p}: {field} = {str(name_or_path)!r}: no such file")
+            what = "is a folder" if p.is_dir() else "is not a regular file" if p.exists() else "no such file"
+            raise ScenarioError(f"{p}: {field} = {str(name_or_path)!r}: {what}; give a .toml file")
         return p
     cand = folder / f"{name_or_path}.toml"
     if not cand.is_file():
@@ -164,7 +166,7 @@ def with_duration(sc, duration_s):
 
 
 def list_scenarios():
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml") if p.is_file())
 
 
 def _either(source, prefix, table, abs_key, rel_key, rel, need):
@@ -197,7 +199,7 @@ def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None):
 def read_toml(path, cls=ScenarioError):
     """A TOML file as a dict; every problem reading or parsing it is one line of ``cls``."""
     try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        return tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))    # -sig: a byte-order mark is read past
     except tomllib.TOMLDecodeError as exc:
         raise cls(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
@@ -283,6 +285,13 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     times = [c.time_s for c in steps]
     if times != sorted(times):
         raise field_error(source, "commands", times, "time_s must not decrease from one step to the next")
+    for j in range(1, len(steps)):               # the later step would silently replace the earlier's command
+        a, b = steps[j - 1], steps[j]
+        both = [k for k in ("altitude_m", "speed_kmh", "heading_deg")
+                if a.time_s == b.time_s and getattr(a, k) is not None and getattr(b, k) is not None]
+        if both:
+            raise field_error(source, f"commands[{j}].time_s", b.time_s,
+                              f"commands[{j - 1}] sets the {both[0].split('_')[0]} command at the same time; give one")
     ctl = d["controllers"]
     run, src_field = (list(controllers), "--controllers") if controllers is not None else (ctl["run"], "controllers.run")
     if not run:
@@ -311,11 +320,18 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(source), "controllers.baseline.gains.")
     for c in settings:                 # every element table is checked, flown or not
         if c != "baseline":
-            EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.", settings[c],
-                        af.profile, design.speed_kmh)
+            _, retro = EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.",
+                                   settings[c], af.profile, design.speed_kmh)
+            EL.check_delay(source, f"controllers.{c}.", retro, control_hz)
     from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
+    turb = conditions.turbulence
+    if turb and not turb.get("windspeed_20ft_mps") and initial.altitude_m < TURBULENCE_HIGH_ALTITUDE_M:
+        warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps is 0, and below 2000 ft (610 m) "
+                        "JSBSim's MIL-F-8785C model takes the intensity from it (wholly below 1000 ft, 305 m), not "
+                        f"from the severity: at {initial.altitude_m:g} m the turbulence is weaker or absent; give "
+                        "windspeed_20ft_mps (15 m/s is moderate)")
     for k, f in enumerate(conditions.faults):
         if f["time_s"] > duration:
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")

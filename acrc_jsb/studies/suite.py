@@ -59,7 +59,7 @@ class Suite:
 
 
 def list_suites():
-    return sorted(p.stem for p in SUITE_DIR.glob("*.toml"))
+    return sorted(p.stem for p in SUITE_DIR.glob("*.toml") if p.is_file())
 
 
 def resolve(name_or_path):
@@ -98,9 +98,15 @@ def load(name_or_path):
 
 def inputs_digest(suite):
     """The fingerprint of a suite's file and of every scenario it names (:func:`tasks.digest`)."""
+    from ..sim import airframe as AF
+    from . import scenario
     from .tasks import digest
 
-    return digest([suite.source, *(e["source"] for e in suite.entries)])
+    files = [suite.source]
+    for e in suite.entries:          # each scenario, and the aircraft it flies (XML, profile, engines, systems)
+        sc = scenario.load(e["source"])
+        files += [e["source"], *AF.model_files(AF.find(sc.aircraft, sc.aircraft_dir))]
+    return digest(files)
 
 
 def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
@@ -117,10 +123,14 @@ def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
             for seed in (suite.seeds if variant == "turbulent" else (0,)):
                 for c in controllers:
                     key = f"{e['label']}/{variant}/s{seed}/{c}{tag}"
-                    out.append({"key": key, "scenario": e["label"], "source": e["source"], "part": e["part"],
-                                "variant": variant, "seed": seed, "controller": c,
-                                "duration_s": e.get("duration_s"), "passes": e.get("passes"),
-                                "turbulence": suite.turbulence, "settings": (settings or {}).get(c, {})})
+                    task = {"key": key, "scenario": e["label"], "source": e["source"], "part": e["part"],
+                            "variant": variant, "seed": seed, "controller": c,
+                            "duration_s": e.get("duration_s"), "passes": e.get("passes"),
+                            "turbulence": suite.turbulence, "settings": (settings or {}).get(c, {})}
+                    if c != "baseline" and (settings or {}).get("baseline"):
+                        # the baseline's gains are those of the autopilot under every retrofit too
+                        task["baseline_settings"] = settings["baseline"]
+                    out.append(task)
     return out
 
 
@@ -145,7 +155,10 @@ def scenario_of(task):
     if cond.sensor_noise and seed:
         cond = dataclasses.replace(cond, sensor_noise=dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0))
                                                            + seed))
-    return runner.with_settings(dataclasses.replace(sc, conditions=cond), {task["controller"]: task.get("settings") or {}})
+    overrides = {task["controller"]: task.get("settings") or {}}
+    if task.get("baseline_settings"):
+        overrides["baseline"] = task["baseline_settings"]
+    return runner.with_settings(dataclasses.replace(sc, conditions=cond), overrides)
 
 
 def check(suite, controllers, settings=None):
@@ -153,7 +166,7 @@ def check(suite, controllers, settings=None):
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
     controller or key, a value out of range, or settings for a controller not flown, is the
     project's one-line error."""
-    not_flown = [c for c in settings or {} if c not in controllers]
+    not_flown = [c for c in settings or {} if c not in controllers and c != "baseline"]   # the baseline flies under all
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
                             f"{did_you_mean(not_flown[0], controllers)}flown: {', '.join(controllers)}")
@@ -193,7 +206,7 @@ def fly_task(task):
     except AcrcError as exc:
         rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
         rec["reason"] = " ".join(str(exc).split())
-    except Exception as exc:          # a bug in an element: recorded, the others still fly
+    except (Exception, SystemExit) as exc:    # a bug in an element (or its sys.exit()): recorded, the others still fly
         rec["status"], rec["reason"] = "failed", f"internal error: {exc!r}"
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec

@@ -47,7 +47,14 @@ def parse_grid(text, field):
         raise ScenarioError(f"{field} = {text!r}: give lo:hi:n, for example 200:3500:8") from None
     if n < 1 or n > 200 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
         raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
+    if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION:
+        # a cell is recorded under its key: points closer than the key's resolution would share one
+        raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart; they must be at least "
+                            f"{KEY_RESOLUTION:g} apart (lo < hi for n > 1)")
     return [round(float(v), 6) for v in np.linspace(lo, hi, n)]
+
+
+KEY_RESOLUTION = 0.001          # the cell key's resolution, in m and in km/h (three decimals)
 
 
 def cell_key(alt, spd, controller, seed):
@@ -134,7 +141,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft,
             "aircraft_dir": str(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
             "controllers": list(controllers), "seeds": seeds,
-            "inputs_sha256": tasks.digest([source, af.xml_path, af.xml_path.with_name("profile.toml")])}
+            "inputs_sha256": tasks.digest([sc.source, *AF.model_files(af)])}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
@@ -175,6 +182,7 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
 
 def _prepare(R, out, spec, spec_name, resume, force, outputs):
     spec_path = out / spec_name
+    R.check_name(out)
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
     if out.exists() and not out.is_dir():

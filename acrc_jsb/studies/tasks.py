@@ -65,6 +65,9 @@ class Record:
         ``key``, or, given ``tasks``, when its key is none of theirs or one of its values disagrees
         with its task's (the same altitude, controller, seed...), or ``valid(record)`` is false.
         """
+        if self.path.is_symlink():         # appending through it would write outside the folder
+            raise OutputError(f"{self.path}: --resume: is a symbolic link, not this study's own record; give a new "
+                              "--out, or --force to start again")
         if not self.path.exists():
             return {}
         if not self.path.is_file():
@@ -100,7 +103,9 @@ class Record:
         from ..outputs.results import strict
 
         line = json.dumps(strict(rec), sort_keys=True, allow_nan=False) + "\n"
-        with open(self.path, "a", encoding="utf-8") as f:
+        # never through a symbolic link (O_NOFOLLOW): the record stays inside the study's folder
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666)
+        with open(fd, "a", encoding="utf-8") as f:
             f.write(line)
             f.flush()
             os.fsync(f.fileno())

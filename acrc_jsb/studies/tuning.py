@@ -174,6 +174,9 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                                 f"(their sizes: order, hidden); {did_you_mean(e, GRID['size'])}"
                                 "another element is tuned by hand, or by adding its grid here")
     s = SU.load(suite_name)
+    if not any(e["part"] == "tuning" for e in s.entries):
+        raise ScenarioError(f"{s.source}: scenarios: no scenario has part = \"tuning\", so the tuning has "
+                            "nothing to fly; mark the scenarios it may see with part = \"tuning\"")
     out = Path(out_dir)
     spec = {"kind": "acrc-jsb tune", "suite": s.source, "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
