@@ -1,4 +1,4 @@
-"""``acrc-jsb bench``: costs measured side by side in one process, interleaved repeats, medians.
+"""``acrc-jsb bench``: costs measured side by side in one process, interleaved repeats; the best of the repeats for the steps, medians for the rest.
 
 1. a raw JSBSim ``run()`` step of the UAV, no Python work around it;
 2. a closed-loop step with the baseline alone, with baseline + ACRC and with baseline + network
@@ -60,15 +60,23 @@ def closed_loop_costs(repeats=7, long_s=20.0):
             fdm_run()
         return (time.perf_counter() - t0) / n_raw
 
-    samples = {k: [] for k in ("raw", "baseline", "acrc", "nn")}
+    raws, long_, short = [], {}, {}
     runs = {c: _per_step(sc, c, dp, short_s, long_s) for c in ("baseline", "acrc", "nn")}
     for c, (run, _) in runs.items():     # warm-up (and numba compilation)
         run(short_s)
-    for _ in range(repeats):
-        samples["raw"].append(raw())
-        for c, (run, steps) in runs.items():
-            samples[c].append((run(long_s) - run(short_s)) / steps)
-    return {k: float(np.median(v)) for k, v in samples.items()}
+    for _ in range(repeats):             # interleaved: each repeat times everything once
+        raws.append(raw())
+        for c, (run, _) in runs.items():
+            long_.setdefault(c, []).append(run(long_s))
+            short.setdefault(c, []).append(run(short_s))
+    # the best of the repeats of each, then the difference of the long and short flights (which
+    # takes the set-up and trim out): on a shared machine other work only ever adds time, so the
+    # best is the estimate of the cost itself, where the difference of two noisy single timings
+    # could even come out negative
+    out = {"raw": float(np.min(raws))}
+    for c, (_, steps) in runs.items():
+        out[c] = (float(np.min(long_[c])) - float(np.min(short[c]))) / steps
+    return out
 
 
 def make_elements(order=None, hidden=None):
@@ -243,7 +251,7 @@ def table(doc):
     lines = [f"machine: {doc['machine']['processor']}, Python {doc['machine']['python']}, "
              f"{doc['machine']['cores']} cores, kernels: {doc['machine']['kernels']}"
              f"{' (quick)' if doc['machine']['quick'] else ''}", ""]
-    lines.append("closed-loop step (median, us): " + ", ".join(f"{k} {v:.2f}" for k, v in doc["closed_loop_step_us"].items()))
+    lines.append("closed-loop step (best of the repeats, us): " + ", ".join(f"{k} {v:.2f}" for k, v in doc["closed_loop_step_us"].items()))
     lines.append("element, one evaluation + one update (median, us): "
                  + ", ".join(f"{k} {v:.2f}" for k, v in doc["element_us"].items()))
     lines.append("")
