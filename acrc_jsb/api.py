@@ -24,6 +24,34 @@ from .studies import runner
 from .studies import scenario as SC
 
 
+def _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir):
+    """The arguments' types, in the project's one-line error (what a file would get)."""
+    import numbers
+    import os
+
+    from .errors import ScenarioError
+
+    def bad(name, value, allowed):
+        raise ScenarioError(f"api.Flight: {name} = {value!r}: {allowed}")
+
+    if not isinstance(scenario, (str, os.PathLike)):
+        bad("scenario", scenario, "must be a scenario's name or a path to its file")
+    if settings is not None:
+        if not isinstance(settings, dict):
+            bad("settings", settings, "must be a dict {controller: {key: value}}")
+        for name, table in settings.items():
+            if not isinstance(name, str) or not isinstance(table, dict):
+                bad(f"settings[{name!r}]", table, "must be a dict {key: value} of that controller's settings")
+    if controllers is not None and (isinstance(controllers, str) or not isinstance(controllers, (list, tuple))
+                                    or not all(isinstance(c, str) for c in controllers)):
+        bad("controllers", controllers, "must be a list of controller names, such as ['baseline', 'acrc']")
+    if duration_s is not None and (isinstance(duration_s, bool) or not isinstance(duration_s, numbers.Real)):
+        bad("duration_s", duration_s, "must be a number of seconds")
+    for name, value in (("aircraft", aircraft), ("aircraft_dir", aircraft_dir)):
+        if value is not None and not isinstance(value, (str, os.PathLike)):
+            bad(name, value, "must be a name or a path" if name == "aircraft_dir" else "must be a name")
+
+
 class Flight:
     """A scenario ready to fly.
 
@@ -37,10 +65,15 @@ class Flight:
     """
 
     def __init__(self, scenario, settings=None, controllers=None, duration_s=None, aircraft=None, aircraft_dir=None):
+        _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir)
         sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         if duration_s is not None:
-            sc = SC.with_duration(sc, duration_s)
+            sc = SC.with_duration(sc, float(duration_s), "duration_s")
         self.scenario = runner.with_settings(sc, settings or {})
+        import warnings
+
+        for w in sc.warnings:       # what acrc-jsb run prints on stderr: a step left out, low turbulence, ...
+            warnings.warn(w, stacklevel=2)
 
     @property
     def controllers(self):
@@ -86,4 +119,13 @@ class Result:
         """Write the timeseries, ``metrics.json`` and (``plots``) the figures into ``out_dir`` as
         ``acrc-jsb run --out DIR`` does, all or nothing; an existing folder is replaced only with
         ``force``. Returns the metrics document, with ``written_to``."""
+        import os
+
+        from .errors import ScenarioError
+
+        if not isinstance(out_dir, (str, os.PathLike)):
+            raise ScenarioError(f"Result.write: out_dir = {out_dir!r}: must be a folder's path")
+        for name, value in (("plots", plots), ("force", force)):
+            if not isinstance(value, bool):
+                raise ScenarioError(f"Result.write: {name} = {value!r}: must be True or False")
         return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)

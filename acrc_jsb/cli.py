@@ -30,7 +30,11 @@ OPTIONS = {
 
 
 def _check_options(args):
-    """The one-line error for the first numeric option outside :data:`OPTIONS`."""
+    """The one-line error for the first numeric option outside :data:`OPTIONS`, and for an option
+    that would be ignored: ``--force`` of ``design`` and ``bench`` replaces the ``--json`` file only."""
+    if args.command in ("design", "bench") and getattr(args, "force", False) and not getattr(args, "json", None):
+        raise ScenarioError(f"--force: {args.command} writes nothing but its --json FILE, and none is given; "
+                            "--force applies to --json only")
     for key, f in OPTIONS.items():
         value = getattr(args, key, None)
         if value is None or isinstance(value, str):          # absent, or a grid (sweep parses those)
@@ -222,6 +226,21 @@ def cmd_sweep(args):
         check_in_envelope(sc.profile, sc.aircraft, "--altitude-m", altitude_m=a)
     for v in speeds:
         check_in_envelope(sc.profile, sc.aircraft, "--speed-kmh", speed_kmh=v)
+    if args.seeds > 1:
+        from .control.element import element_class
+
+        seeded = [c for c in sc.controllers if c != "baseline" and "seed" in element_class(c, sc.source).SETTINGS]
+        if not (sc.conditions.turbulence or sc.conditions.sensor_noise or seeded):
+            raise ScenarioError(f"{sc.source}: --seeds = {args.seeds}: nothing in this scenario is random (no "
+                                "turbulence, no sensor noise, no element with a random start), so every seed would "
+                                "fly the same; give --seeds 1")
+    for a in altitudes:
+        turb = sc.conditions.turbulence
+        if turb and not turb.get("windspeed_20ft_mps") and a < scenario.TURBULENCE_HIGH_ALTITUDE_M:
+            print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence: windspeed_20ft_mps is 0, so at "
+                  f"{a:g} m (below 2000 ft) the cells' turbulence is weaker or absent; give windspeed_20ft_mps",
+                  file=sys.stderr)
+            break
     n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds
     if n > sweep.MAX_FLIGHTS:
         raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
@@ -275,6 +294,12 @@ def cmd_margins(args):
     controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
+    from .control.element import element_class
+
+    for c in controllers:               # before anything flies: what the gain margin scales
+        if not element_class(c, "--controllers", "--controllers").LEARNING_RATES:
+            raise ScenarioError(f"--controllers = {c!r}: declares no LEARNING_RATES, so there is no gain margin to "
+                                "search (the factor scales them); give the element a LEARNING_RATES tuple")
     t0 = time.perf_counter()
     if args.suite:
         out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"

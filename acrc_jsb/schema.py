@@ -56,8 +56,12 @@ class Number(Field):
     above: bool = False            # lo is exclusive: the value must be greater than lo
 
     def check(self, value):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        import numbers
+
+        # numbers.Real: numpy's scalars too (np.int64(4) from a notebook), never a boolean
+        if isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real):
             raise Invalid("must be a whole number" if self.integer else "must be a number")
+        value = int(value) if isinstance(value, numbers.Integral) else float(value)
         if not math.isfinite(value):
             raise Invalid("must be finite")
         if self.integer and int(value) != value:

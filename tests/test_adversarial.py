@@ -443,14 +443,24 @@ def test_a_cache_folder_that_cannot_be_written_costs_the_cache_only(tmp_path):
         assert len(lines) == 1 and "the compile cache cannot be written" in lines[0], lines
 
 
+GOOD_REF = json.dumps({"scenario": "case1", "tolerance": {"relative": 0.02, "absolute_m": 0.02}, "controllers": {
+    c: {"altitude_error_rms_m": 1, "altitude_error_max_abs_m": 1, "altitude_error_final_abs_m": 1}
+    for c in ("baseline", "acrc", "nn")}})
+
+
 @pytest.mark.parametrize("text,message", [
     (None, "no such reference file"),
     ("{not json", "cannot be read as strict JSON"),
-    ('{"controllers": {"acrc": {"altitude_error_rms_m": NaN, "altitude_error_max_abs_m": 1, '
-     '"altitude_error_final_abs_m": 1}}}', "NaN is not strict JSON"),
-    ('{"controllers": {"acrc": {"altitude_error_rms_m": "1", "altitude_error_max_abs_m": 1, '
-     '"altitude_error_final_abs_m": 1}}}', "controllers.acrc.altitude_error_rms_m = '1': must be a finite number"),
-    ('{"controllers": {}}', "must be a table of each controller's metrics"),
+    ('{"controllers": {"acrc": {"altitude_error_rms_m": NaN}}}', "NaN is not strict JSON"),
+    (GOOD_REF.replace('"altitude_error_rms_m": 1', '"altitude_error_rms_m": "1"', 1),
+     "controllers.baseline.altitude_error_rms_m = '1': must be a finite number"),
+    (GOOD_REF.replace('"altitude_error_rms_m": 1', '"altitude_error_rms_m": -1', 1),
+     "controllers.baseline.altitude_error_rms_m = -1: must be a finite number, 0 or more"),
+    ('{"scenario": "case1", "tolerance": {"relative": 0.02, "absolute_m": 0.02}, "controllers": {}}',
+     "must hold the metrics of exactly the controllers"),
+    ('{"scenario": "case1", "tolerance": {"relative": 0.5, "absolute_m": 0.02}, "controllers": {}}',
+     "tolerance = {'relative': 0.5, 'absolute_m': 0.02}: must be the gate's"),
+    ('{"scenario": "case9", "controllers": {}}', "scenario = 'case9': must be 'case1'"),
 ])
 def test_a_broken_regression_reference_is_bad_input_not_a_pass_or_a_regression(text, message, tmp_path, monkeypatch,
                                                                               capsys):
@@ -494,3 +504,148 @@ def test_resume_refuses_a_changed_aircraft_profile(tmp_path, capsys):
     capsys.readouterr()
     assert "inputs_sha256" in one_line(capsys, cli.main(args + ["--resume"]))
     assert (tmp_path / "ev" / "tasks.jsonl").read_text() == before
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"settings": {"acrc": None}}, "settings['acrc'] = None: must be a dict"),
+    ({"settings": [1]}, "settings = [1]: must be a dict"),
+    ({"controllers": "baseline,acrc"}, "controllers = 'baseline,acrc': must be a list"),
+    ({"controllers": [1]}, "controllers = [1]: must be a list"),
+    ({"duration_s": True}, "duration_s = True: must be a number"),
+    ({"duration_s": "20"}, "duration_s = '20': must be a number"),
+    ({"aircraft_dir": 5}, "aircraft_dir = 5: must be a name or a path"),
+])
+def test_the_api_refuses_bad_arguments_in_one_line(kwargs, message):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=None) as caught:
+        api.Flight("nominal", **kwargs)
+    assert message in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
+    import numpy as np
+
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match="scenario = None"):
+        api.Flight(None)
+    f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline"],
+                   duration_s=np.float64(1.0))
+    result = f.fly()
+    for kwargs, message in (({"out_dir": 5}, "out_dir = 5"), ({"out_dir": str(tmp_path / "o"), "plots": "no"},
+                                                               "plots = 'no': must be True or False")):
+        with pytest.raises(AcrcError, match=message):
+            result.write(**kwargs)
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_abstract_element_is_bad_input(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "abstract_el", "from acrc_jsb.control.element import AdaptiveElement\n"
+                                                  "class E(AdaptiveElement):\n    SETTINGS = {}\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--controllers", "baseline,abstract_el:E", "--out",
+                       str(tmp_path / "o"), "--no-plots"])
+    assert "is abstract: it does not define" in one_line(capsys, status)
+
+
+def test_force_without_json_is_refused_where_it_would_do_nothing(capsys):
+    for cmd in (["design", "--no-check", "--force"], ["bench", "--quick", "--force"]):
+        assert "--force applies to --json only" in one_line(capsys, cli.main(cmd))
+
+
+def test_run_force_keeps_a_users_file_that_looks_like_an_output(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(out)]) == 0
+    for name in ("holiday.png", "timeseries_mine.csv"):
+        (out / name).write_text("mine")
+        capsys.readouterr()
+        assert f"also holds {name!r}" in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots",
+                                                                   "--out", str(out), "--force"]))
+        assert (out / name).read_text() == "mine"
+        (out / name).unlink()
+
+
+def test_an_elevator_fault_on_both_sides_and_one_side_at_one_time_is_refused(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + "[[faults]]\ntime_s = 1.0\nkind = 'elevator_effectiveness'\nfactor = 0.2\nside = 'left'\n"
+                           "[[faults]]\ntime_s = 1.0\nkind = 'elevator_effectiveness'\nfactor = 0.9\n")
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "is a elevator_effectiveness fault at the same time" in one_line(capsys, status)
+
+
+# The third pass
+
+def test_a_duration_that_is_not_whole_steps_is_refused_and_one_that_drops_events_is_named(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE.replace("duration_s = 2.0", "duration_s = 2.005"))
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "duration_s = 2.005: must be a whole number of simulation steps" in one_line(capsys, status)
+    status = cli.main(["run", "--scenario", "fault_cg_shift", "--duration-s", "2", "--out", str(tmp_path / "o"),
+                       "--no-plots", "--controllers", "baseline"])
+    err = capsys.readouterr().err
+    assert status == 0 and "duration 2 s: not flown, being later: " in err and "faults[0] (cg_shift) at 10 s" in err
+
+
+def test_sweep_seeds_where_nothing_is_random_are_refused(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--seeds", "3", "--controllers", "baseline",
+                       "--workers", "0", "--out", str(tmp_path / "o")])
+    assert "nothing in this scenario is random" in one_line(capsys, status)
+
+
+def test_a_suites_low_altitude_turbulence_without_wind_is_named(tmp_path, capsys):
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "st.toml").write_text('name = "st"\nseeds = [1]\nturbulence = { severity = 6, windspeed_20ft_mps = 0.0 }\n'
+                                      '[[scenarios]]\nscenario = "s.toml"\nvariants = ["turbulent"]\n')
+    SU.check(SU.load(str(tmp_path / "st.toml")), ["baseline"])
+    assert "its turbulent variant flies nearly or wholly calm" in capsys.readouterr().err
+
+
+def test_margins_of_an_element_without_learning_rates_is_bad_input(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "no_rates", ELEMENT_HEAD + "    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n"
+            "    def evaluate(self, x): return self.u\n")
+    status = cli.main(["margins", "--scenario", "nominal", "--controllers", "no_rates:E"])
+    assert "declares no LEARNING_RATES" in one_line(capsys, status)
+
+
+def test_the_laws_fly_interpreted_when_numba_is_told_not_to_compile(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "MPLBACKEND": "no_such_backend"}
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", str(scen), "--controllers",
+                        "baseline,acrc", "--out", str(tmp_path / "o")], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert {c: m["status"] for c, m in doc["controllers"].items()} == {"baseline": "ok", "acrc": "ok"}
+    assert (tmp_path / "o" / "overview.png").exists()
+
+
+def test_a_profile_delay_is_blamed_on_the_profile(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t.replace("[retrofit.nn]\n", "[retrofit.nn]\ndelay_s = 0.003\n"))
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--aircraft-dir", ac, "--controllers", "baseline,nn",
+                       "--out", str(tmp_path / "o"), "--no-plots"])
+    line = one_line(capsys, status)
+    assert "profile.toml" in line and "retrofit.nn.delay_s = 0.003" in line
+
+
+def test_set_baseline_gains_dotted_says_how_to_write_it(tmp_path, capsys):
+    suite = _suite(tmp_path)
+    status = cli.main(["evaluate", "--suite", suite, "--controllers", "baseline", "--workers", "0", "--out",
+                       str(tmp_path / "e"), "--set", "baseline.gains.k_theta=3.0"])
+    assert "write --set 'baseline.gains={k_theta = 3.0}'" in one_line(capsys, status)

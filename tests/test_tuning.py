@@ -38,3 +38,38 @@ def test_the_shipped_defaults_are_the_tunings_result():
     tuned = tomllib.loads((root / "docs" / "tuning" / "tuned.toml").read_text())["retrofit"]
     profile = tomllib.loads((root / "aircraft" / "bwb_uav" / "profile.toml").read_text())["retrofit"]
     assert profile == tuned
+
+
+def test_tune_flies_the_baselines_reference_and_judges_every_candidate(tmp_path):
+    """A whole `acrc-jsb tune` on a one-scenario suite flown 2 s: the baseline's reference flights
+    complete (a candidate's element settings are not laid on the baseline) and every candidate
+    gets a finite ratio."""
+    import json
+
+    from acrc_jsb import cli
+
+    (tmp_path / "s.toml").write_text("duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n"
+                                     "speed_factor_of_design = 1.0\n")
+    (tmp_path / "t.toml").write_text('name = "t"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\n'
+                                     'variants = ["calm"]\npart = "tuning"\n')
+    out = tmp_path / "tu"
+    assert cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc", "--workers", "0",
+                     "--out", str(out)]) == 0
+    recs = [json.loads(line) for line in (out / "tasks.jsonl").read_text().splitlines()]
+    base = [r for r in recs if r["candidate"] == "baseline"]
+    assert base and all(r["status"] == "ok" for r in base), base
+    import pandas as pd
+
+    df = pd.read_csv(out / "candidates.csv")
+    assert len(df) == 24 and df["mean_ratio"].map(math.isfinite).all()
+
+
+def test_no_choice_without_a_baseline_to_judge_by():
+    import pytest
+
+    from acrc_jsb.errors import RuntimeFault
+
+    records = [{"key": "b", "scenario": "s", "variant": "calm", "seed": 0, "candidate": "baseline", "check": None,
+                "status": "failed", "reason": "x"}]
+    with pytest.raises(RuntimeFault, match="completed in no tuning scenario"):
+        tuning.choose(records, "acrc")

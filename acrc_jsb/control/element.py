@@ -175,6 +175,9 @@ class AdaptiveElement:
         raise NotImplementedError
 
 
+REQUIRED_METHODS = ("n_params", "evaluate", "update", "param_norm")   # what an element must define
+
+
 def schema_for(element_cls):
     """The whole ``[controllers.NAME]`` table of an element: the retrofit's keys and its own."""
     return Table(fields={**RETROFIT_SETTINGS, **element_cls.SETTINGS})
@@ -225,8 +228,14 @@ def element_class(name, source="<controllers>", field="controllers.run"):
                                                f"{', '.join(known)}, or module:Class of an adaptive element")
     if not (isinstance(cls, type) and issubclass(cls, AdaptiveElement)):
         raise field_error(source, field, name, "is not a subclass of acrc_jsb.control.element.AdaptiveElement")
+    import inspect
+
     from .. import schema as S
 
+    missing = sorted(set(getattr(cls, "__abstractmethods__", ())) | {
+        m for m in REQUIRED_METHODS if getattr(cls, m, None) is getattr(AdaptiveElement, m)})
+    if inspect.isabstract(cls) or missing:
+        raise field_error(source, field, name, f"is abstract: it does not define {', '.join(missing)}")
     declared = getattr(cls, "SETTINGS", None)
     if not isinstance(declared, dict):
         raise field_error(source, field, name, "its SETTINGS must be a dict of acrc_jsb.schema fields")

@@ -77,6 +77,8 @@ def _numba():
             os.environ["NUMBA_CACHE_DIR"] = str(folder)
         import numba
 
+        if numba.config.DISABLE_JIT:         # NUMBA_DISABLE_JIT=1: numba hands the functions back as they are
+            return None
         if CACHE and numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
             numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
         return numba

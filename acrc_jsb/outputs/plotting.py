@@ -30,11 +30,15 @@ caller saves it. No ``show()``: the tool runs headless.
 """
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
-import matplotlib
-import numpy as np
+# figures are drawn to files, never shown: the file backend, whatever MPLBACKEND says (an unknown
+# one would stop matplotlib's import, and a run with it)
+os.environ["MPLBACKEND"] = "Agg"
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt

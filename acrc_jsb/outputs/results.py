@@ -70,10 +70,22 @@ def written_by_us(folder):
 
 
 def mark(folder, kind):
-    """Mark ``folder`` as written by this tool (what ``--force`` may replace later)."""
+    """Mark ``folder`` as written by this tool (what ``--force`` may replace later), with the
+    names of what is in it now: what it wrote, so that a file added later is known as the user's."""
     from .. import __version__
 
-    (Path(folder) / MARKER).write_text(json.dumps({"tool": "acrc-jsb", "version": __version__, "kind": kind}) + "\n")
+    files = sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER)
+    (Path(folder) / MARKER).write_text(json.dumps({"tool": "acrc-jsb", "version": __version__, "kind": kind,
+                                                   "files": files}) + "\n")
+
+
+def marker_files(folder):
+    """The names the marker says this tool wrote, or None (a marker from before it said)."""
+    try:
+        files = json.loads((Path(folder) / MARKER).read_text()).get("files")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return set(files) if isinstance(files, list) and all(isinstance(f, str) for f in files) else None
 
 
 def marker_kind(folder):
@@ -89,10 +101,14 @@ RUN_OUTPUTS = (MARKER, "metrics.json", "report.html", "timeseries_*.csv", "*.png
 
 
 def _not_run_outputs(folder):
+    """What is in a run's folder that the run did not write: by the marker's list of names, or
+    (a marker from before it listed them) by the names a run writes."""
     import fnmatch
 
-    return sorted(p.name for p in Path(folder).iterdir()
-                  if p.is_dir() or not any(fnmatch.fnmatch(p.name, pat) for pat in RUN_OUTPUTS))
+    listed = marker_files(folder)
+    return sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER and (
+        (p.name not in listed) if listed is not None else
+        (p.is_dir() or not any(fnmatch.fnmatch(p.name, pat) for pat in RUN_OUTPUTS))))
 
 
 NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs on (ext4, xfs, tmpfs, APFS)
@@ -130,7 +146,8 @@ def check_destination(out_dir, force):
     if out_dir.exists() and force and written_by_us(out_dir):
         kind = marker_kind(out_dir)
         if kind not in ("run", None):
-            raise OutputError(f"{out_dir}: --force: this folder holds an acrc-jsb {kind}, not a run, so it is not "
+            raise OutputError(f"{out_dir}: --force: this folder holds an acrc-jsb {str(kind).replace('acrc-jsb ', '')}, "
+                              "not a run, so it is not "
                               "replaced; give another --out (nothing was run or written)")
         foreign = _not_run_outputs(out_dir)
         if foreign:

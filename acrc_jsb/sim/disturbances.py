@@ -135,7 +135,9 @@ def parse(source, disturbances, faults):
         rest = FAULTS[kind].validate(source, prefix, {x: v for x, v in f.items() if x != "kind"})
         out.append({"kind": kind, **rest})
         for j, other in enumerate(out[:-1]):     # the later would silently replace the earlier
-            if (other["kind"], other["time_s"], other.get("side")) == (kind, rest["time_s"], rest.get("side")):
+            sides = {other.get("side"), rest.get("side")}
+            overlap = len(sides) == 1 or "both" in sides          # "both" acts on each side too
+            if other["kind"] == kind and other["time_s"] == rest["time_s"] and overlap:
                 raise field_error(source, prefix + "time_s", rest["time_s"],
                                   f"faults[{j}] is a {kind} fault at the same time; give one")
     return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"),

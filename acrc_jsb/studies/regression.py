@@ -91,12 +91,23 @@ def load_reference(case):
         refuse("no such reference file")
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         refuse(f"cannot be read as strict JSON: {' '.join(str(exc).split())}")
-    ctls = doc.get("controllers") if isinstance(doc, dict) else None
-    if not isinstance(ctls, dict) or not ctls:
-        refuse(f"controllers = {ctls!r}: must be a table of each controller's metrics")
+    if not isinstance(doc, dict):
+        refuse("must be a table")
+    if doc.get("scenario") != case:
+        refuse(f"scenario = {doc.get('scenario')!r}: must be {case!r}, the case this file is the reference of")
+    tol = doc.get("tolerance")
+    if tol != {"relative": REL_TOL, "absolute_m": ABS_TOL_M}:
+        # the gate's tolerance is the code's; the file records it, so an edit of it is not a silent no-op
+        refuse(f"tolerance = {tol!r}: must be the gate's, {{'relative': {REL_TOL}, 'absolute_m': {ABS_TOL_M}}} "
+               "(acrc_jsb/studies/regression.py)")
+    ctls = doc.get("controllers")
+    flown = list(scenario.load(case).controllers)
+    if not isinstance(ctls, dict) or sorted(ctls) != sorted(flown):
+        refuse(f"controllers = {sorted(ctls) if isinstance(ctls, dict) else ctls!r}: must hold the metrics of "
+               f"exactly the controllers {case} flies ({', '.join(flown)})")
     for ctl, m in ctls.items():
         for k in KEYS:
             v = m.get(k) if isinstance(m, dict) else None
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                refuse(f"controllers.{ctl}.{k} = {v!r}: must be a finite number")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                refuse(f"controllers.{ctl}.{k} = {v!r}: must be a finite number, 0 or more")
     return doc

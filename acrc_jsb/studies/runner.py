@@ -159,7 +159,7 @@ def with_settings(scenario, overrides):
     controller or key, or a value out of range, is the project's one-line error."""
     import dataclasses
 
-    from ..errors import unknown_key
+    from ..errors import ScenarioError, unknown_key
 
     settings = {name: dict(table) for name, table in scenario.settings.items()}
     for name, table in overrides.items():
@@ -171,6 +171,10 @@ def with_settings(scenario, overrides):
             continue
         for key, value in settings["baseline"].items():
             if key != "gains":
+                if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
+                    raise ScenarioError(f"{scenario.source}: controllers.baseline.{key} = {value!r}: the baseline's "
+                                        f"settings are one table, gains; write --set 'baseline.gains="
+                                        f"{{{key[6:]} = {value!r}}}'")
                 raise unknown_key(scenario.source, f"controllers.baseline.{key}", value, ["gains"])
         BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(scenario.source),
                                        "controllers.baseline.gains.")
@@ -366,8 +370,9 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
             r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}")
         flown.append(r)
         if echo:
-            echo(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, {scenario.duration_s:g} s "
-                 f"simulated in {r.wall_time_s:.2f} s")
+            flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0
+            echo(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, {flown_s:g} of "
+                 f"{scenario.duration_s:g} s simulated in {r.wall_time_s:.2f} s")
     fill_not_flown(scenario, flown)
     return interrupt
 

@@ -152,17 +152,36 @@ def resolve(name_or_path):
     return resolve_file(name_or_path, SCENARIO_DIR, "scenario", "scenario", list_scenarios())
 
 
-def with_duration(sc, duration_s):
+def with_duration(sc, duration_s, field="--duration-s", source=None):
     """The scenario flown for ``duration_s`` (the command line's --duration-s), events beyond it dropped."""
     import dataclasses
 
-    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and 0.1 <= duration_s <= 36000):
-        raise ScenarioError(f"{sc.source}: --duration-s = {duration_s!r}: allowed 0.1 to 36000")
+    if isinstance(duration_s, bool) or not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s)
+                                            and 0.1 <= duration_s <= 36000):
+        raise ScenarioError(f"{source or sc.source}: {field} = {duration_s!r}: allowed 0.1 to 36000")
+    check_whole_steps(source or sc.source, field, duration_s, sc.sim_hz)
     faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= duration_s)
     gust = sc.conditions.gust if sc.conditions.gust and sc.conditions.gust["time_s"] <= duration_s else None
+    dropped = [f"commands at {c.time_s:g} s" for c in sc.commands if c.time_s > duration_s]
+    dropped += [f"faults[{k}] ({f['kind']}) at {f['time_s']:g} s" for k, f in enumerate(sc.conditions.faults)
+                if f["time_s"] > duration_s]
+    if sc.conditions.gust and gust is None:
+        dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
+    warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later: "
+                               + ", ".join(dropped),) if dropped else ())
     return dataclasses.replace(sc, duration_s=float(duration_s),
                                commands=tuple(c for c in sc.commands if c.time_s <= duration_s),
-                               conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust))
+                               conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust),
+                               warnings=warnings)
+
+
+def check_whole_steps(source, field, duration_s, sim_hz):
+    """A duration is flown in whole simulation steps: one that is not is refused, not rounded."""
+    steps = duration_s * sim_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise field_error(source, field, duration_s, f"must be a whole number of simulation steps (1/sim_hz = "
+                                                     f"{1.0 / sim_hz:g} s): {math.floor(steps) / sim_hz:g} or "
+                                                     f"{math.ceil(steps) / sim_hz:g}")
 
 
 def list_scenarios():
@@ -252,6 +271,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     AF.check_in_envelope(af.profile, ac_name, "initial.altitude_m", altitude_m=initial.altitude_m, source=source)
     AF.check_in_envelope(af.profile, ac_name, "initial.speed_kmh", speed_kmh=initial.speed_kmh, source=source)
     duration = float(d["duration_s"])
+    check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
     env = af.profile["envelope"]
     for k, item in enumerate(d["commands"]):
@@ -322,7 +342,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if c != "baseline":
             _, retro = EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.",
                                    settings[c], af.profile, design.speed_kmh)
-            EL.check_delay(source, f"controllers.{c}.", retro, control_hz)
+            if "delay_s" in tables.get(c, {}) or "delay_s" not in af.profile["retrofit"].get(c, {}):
+                EL.check_delay(source, f"controllers.{c}.", retro, control_hz)
+            else:                              # the airframe's default: its profile is named
+                EL.check_delay(f"{af.xml_path.parent / 'profile.toml'} (at control_hz {control_hz:g} of {source})",
+                               f"retrofit.{c}.", retro, control_hz)
     from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))

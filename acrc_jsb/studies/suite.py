@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +85,7 @@ def load(name_or_path):
             raise ScenarioError(f"{src}: scenarios[{k}].scenario = {e['scenario']!r}: {' '.join(str(exc).split())}") \
                 from None
         if "duration_s" in e:
-            sc = scenario.with_duration(sc, e["duration_s"])
+            sc = scenario.with_duration(sc, e["duration_s"], f"scenarios[{k}].duration_s", src)
         if "passes" in e and e["passes"][1][1] > sc.duration_s:
             raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass ends after the "
                                 f"flight ({sc.duration_s:g} s)")
@@ -161,6 +162,9 @@ def scenario_of(task):
     return runner.with_settings(dataclasses.replace(sc, conditions=cond), overrides)
 
 
+DROPPED = "not flown, being later"        # scenario.with_duration's warning
+
+
 def check(suite, controllers, settings=None):
     """Before anything flies: every controller known and every setting valid, in every scenario of
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
@@ -170,11 +174,26 @@ def check(suite, controllers, settings=None):
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
                             f"{did_you_mean(not_flown[0], controllers)}flown: {', '.join(controllers)}")
-    seen = set()
+    from . import scenario
+
+    seen, warned, turb_warned = set(), set(), set()
+    turb = suite.turbulence
     for task in tasks_of(suite, controllers, settings=settings):
-        if (task["source"], task["controller"]) not in seen:
-            seen.add((task["source"], task["controller"]))
-            scenario_of(task)
+        if (task["source"], task["controller"]) in seen:
+            continue
+        seen.add((task["source"], task["controller"]))
+        sc = scenario_of(task)
+        if task["source"] not in warned:
+            warned.add(task["source"])
+            for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
+                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
+        if (task["variant"] == "turbulent" and task["source"] not in turb_warned and not turb.get("windspeed_20ft_mps")
+                and sc.initial.altitude_m < scenario.TURBULENCE_HIGH_ALTITUDE_M):
+            turb_warned.add(task["source"])
+            print(f"acrc-jsb: warning: {suite.source}: turbulence: windspeed_20ft_mps is 0, and "
+                  f"{task['scenario']} starts at {sc.initial.altitude_m:g} m, below 2000 ft (610 m), where "
+                  "JSBSim's MIL-F-8785C takes the intensity from it: its turbulent variant flies nearly or "
+                  "wholly calm; give windspeed_20ft_mps (15 m/s is moderate)", file=sys.stderr)
 
 
 def pass_ratio(df, passes):

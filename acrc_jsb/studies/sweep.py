@@ -253,6 +253,7 @@ def _grid(df, altitudes, speeds, controller, key="altitude_error_rms_m"):
 
 
 def heatmaps(out, df, altitudes, speeds, controllers):
+    os.environ["MPLBACKEND"] = "Agg"          # drawn to files: whatever MPLBACKEND said
     import matplotlib
 
     matplotlib.use("Agg")

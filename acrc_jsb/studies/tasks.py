@@ -156,8 +156,10 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
             raise RuntimeFault(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
                                f"{scheduler_timeout:g} s ({type(exc).__name__}); start one with 'dask scheduler' "
                                "or leave --scheduler out to use local workers (nothing was run or written)") from None
+    # silence_logs 50 (critical only): a worker's heartbeat that races the scheduler's shutdown logs a
+    # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=40)
+                           silence_logs=50)
     return Client(cluster), cluster
 
 

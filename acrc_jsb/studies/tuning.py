@@ -77,7 +77,9 @@ def fly(task):
     from ..control.element import element_class
     from . import runner
 
-    task = dict(task, settings=_settings_for(task, task["candidate_settings"]))
+    # the baseline's reference flight flies the baseline as it is: a candidate's settings are an element's
+    settings = {} if task["controller"] == "baseline" else _settings_for(task, task["candidate_settings"])
+    task = dict(task, settings=settings)
     if task.get("check") is None:
         rec = SU.fly_task(task)
     else:
@@ -123,8 +125,15 @@ def choose(records, element):
     """Per candidate: feasible?, mean and worst RMS ratio on the tuning flights; the choice."""
     import pandas as pd
 
+    from ..errors import RuntimeFault
+
     flights = [r for r in records if r.get("check") is None]
     base = {(r["scenario"], r["variant"], r["seed"]): r for r in flights if r["candidate"] == "baseline"}
+    if base and not any(b.get("status") == "ok" for b in base.values()):
+        # nothing to compare with: a choice now would be arbitrary, so none is made
+        b = next(iter(base.values()))
+        raise RuntimeFault(f"tuning: the baseline's reference flight completed in no tuning scenario (first: "
+                           f"{b['scenario']}: {b.get('status')}: {b.get('reason', '')}); no candidate can be judged")
     rows = []
     for label, raw in candidates(element):
         mine = [r for r in flights if r["candidate"] == label]
