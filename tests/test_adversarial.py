@@ -532,8 +532,9 @@ def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
 
     with pytest.raises(AcrcError, match="scenario = None"):
         api.Flight(None)
-    f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline"],
-                   duration_s=np.float64(1.0))
+    with pytest.warns(UserWarning, match="not flown, being later: commands at 10 s"):    # named, not dropped silently
+        f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline"],
+                       duration_s=np.float64(1.0))
     result = f.fly()
     for kwargs, message in (({"out_dir": 5}, "out_dir = 5"), ({"out_dir": str(tmp_path / "o"), "plots": "no"},
                                                                "plots = 'no': must be True or False")):
