@@ -1,4 +1,4 @@
-"""``acrc-jsb bench``: costs measured side by side in one process, interleaved repeats; the best of the repeats for the steps, medians for the rest.
+"""``acrc-jsb bench``: costs measured side by side in one process, interleaved repeats, medians.
 
 1. a raw JSBSim ``run()`` step of the UAV, no Python work around it;
 2. a closed-loop step with the baseline alone, with baseline + ACRC and with baseline + network
@@ -35,20 +35,20 @@ from ..outputs.metrics import summarize
 from .timing import interleaved
 
 
-def _per_step(sc, controller, dp, short_s, long_s):
-    """Seconds per closed-loop step: the difference of a long and a short flight over their steps."""
-    def run(duration):
-        s = dataclasses.replace(sc, duration_s=duration)
-        t0 = time.perf_counter()
-        runner.fly(s, controller, dp=dp)
-        return time.perf_counter() - t0
-    return run, (long_s - short_s) * sc.sim_hz
+def _per_step(sc, controller, dp, long_s):
+    """Seconds per closed-loop step: the fixed-rate loop's own time over its steps (the model's
+    loading and the trim, which a flight also pays once, left out: they would drown the step)."""
+    s = dataclasses.replace(sc, duration_s=long_s)
+
+    def run():
+        r = runner.fly(s, controller, dp=dp)
+        return r.loop_time_s / max(r.loop_steps, 1)
+    return run
 
 
 def closed_loop_costs(repeats=7, long_s=20.0):
     sc = scenario.load("case2")
     dp = runner.design_point(sc)
-    short_s = 0.5
     sim = Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     sim.trim(sc.initial.altitude_m, sc.initial.speed_kmh)
     n_raw = int(long_s * sc.sim_hz)
@@ -60,23 +60,15 @@ def closed_loop_costs(repeats=7, long_s=20.0):
             fdm_run()
         return (time.perf_counter() - t0) / n_raw
 
-    raws, long_, short = [], {}, {}
-    runs = {c: _per_step(sc, c, dp, short_s, long_s) for c in ("baseline", "acrc", "nn")}
-    for c, (run, _) in runs.items():     # warm-up (and numba compilation)
-        run(short_s)
-    for _ in range(repeats):             # interleaved: each repeat times everything once
-        raws.append(raw())
-        for c, (run, _) in runs.items():
-            long_.setdefault(c, []).append(run(long_s))
-            short.setdefault(c, []).append(run(short_s))
-    # the best of the repeats of each, then the difference of the long and short flights (which
-    # takes the set-up and trim out): on a shared machine other work only ever adds time, so the
-    # best is the estimate of the cost itself, where the difference of two noisy single timings
-    # could even come out negative
-    out = {"raw": float(np.min(raws))}
-    for c, (_, steps) in runs.items():
-        out[c] = (float(np.min(long_[c])) - float(np.min(short[c]))) / steps
-    return out
+    samples = {k: [] for k in ("raw", "baseline", "acrc", "nn")}
+    runs = {c: _per_step(sc, c, dp, long_s) for c in ("baseline", "acrc", "nn")}
+    for run in runs.values():           # warm-up (and numba compilation)
+        run()
+    for _ in range(repeats):            # interleaved: each repeat times everything once
+        samples["raw"].append(raw())
+        for c, run in runs.items():
+            samples[c].append(run())
+    return {k: float(np.median(v)) for k, v in samples.items()}
 
 
 def make_elements(order=None, hidden=None):
@@ -251,7 +243,7 @@ def table(doc):
     lines = [f"machine: {doc['machine']['processor']}, Python {doc['machine']['python']}, "
              f"{doc['machine']['cores']} cores, kernels: {doc['machine']['kernels']}"
              f"{' (quick)' if doc['machine']['quick'] else ''}", ""]
-    lines.append("closed-loop step (best of the repeats, us): " + ", ".join(f"{k} {v:.2f}" for k, v in doc["closed_loop_step_us"].items()))
+    lines.append("closed-loop step (median, us): " + ", ".join(f"{k} {v:.2f}" for k, v in doc["closed_loop_step_us"].items()))
     lines.append("element, one evaluation + one update (median, us): "
                  + ", ".join(f"{k} {v:.2f}" for k, v in doc["element_us"].items()))
     lines.append("")

@@ -54,6 +54,8 @@ class RunResult:
     reason: str = ""
     initial_trim: TrimPoint | None = None
     wall_time_s: float = 0.0
+    loop_time_s: float = 0.0            # the fixed-rate loop alone (no model loading, no trim): what bench times
+    loop_steps: int = 0
     extra: dict = field(default_factory=dict)
 
 
@@ -295,6 +297,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
 
         bar = Progress(int(scenario.duration_s), what=f"s simulated ({controller})")
         bar = bar if bar.enabled else None
+    loop0 = time.perf_counter()
     try:
         rows, status, reason = _loop(sim, ctrl, sched, events, log, noise, n_steps, scenario.steps_per_control,
                                      scenario.dt_s, bar)
@@ -303,6 +306,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
         rows = int(np.sum(~np.isnan(log["time_s"])))
         status, reason = "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
     finally:
+        loop_s = time.perf_counter() - loop0
         if bar is not None:
             bar.close()
     if status == "diverged":
@@ -317,7 +321,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
         extra.update({"adaptive_parameters": retrofit.element.n_params,
                       "adaptive_param_norm_final": retrofit.element.param_norm()})
     result = RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
-                       wall_time_s=time.perf_counter() - wall0, extra=extra)
+                       wall_time_s=time.perf_counter() - wall0, loop_time_s=loop_s, loop_steps=rows, extra=extra)
     if interrupt is not None:
         interrupt.partial = result
         raise interrupt
