@@ -709,11 +709,7 @@ def main(argv=None):
         print(f"acrc-jsb: error: {one_line}", file=sys.stderr)
         return EXIT_RUNTIME_FAULT if isinstance(exc, RuntimeFault) else EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
-        from .errors import exit_status_of_interrupt
-
-        print("acrc-jsb: interrupted" + ("" if args.command not in ("sweep", "evaluate", "margins", "tune") else
-                                         "; what was finished is recorded: rerun with --resume"), file=sys.stderr)
-        return exit_status_of_interrupt(exc)
+        return _interrupted(args, exc)
     except BrokenPipeError:          # the reader (head, less) closed the pipe: nothing more to say
         import os
 
@@ -728,8 +724,32 @@ def main(argv=None):
         from .errors import EXIT_RUNTIME_FAULT as status
 
         return status
+    except Exception as exc:         # a signal inside an import or a class body arrives wrapped (RuntimeError)
+        intr = _interrupt_in_chain(exc)
+        if intr is None:
+            raise
+        return _interrupted(args, intr)
     finally:
         interrupts.restore(previous)
+
+
+def _interrupt_in_chain(exc):
+    """The Ctrl-C or SIGTERM an exception was raised from (``__cause__`` / ``__context__``), if any."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def _interrupted(args, exc):
+    from .errors import exit_status_of_interrupt
+
+    print("acrc-jsb: interrupted" + ("" if args.command not in ("sweep", "evaluate", "margins", "tune") else
+                                     "; what was finished is recorded: rerun with --resume"), file=sys.stderr)
+    return exit_status_of_interrupt(exc)
 
 
 if __name__ == "__main__":

@@ -650,3 +650,18 @@ def test_set_baseline_gains_dotted_says_how_to_write_it(tmp_path, capsys):
     status = cli.main(["evaluate", "--suite", suite, "--controllers", "baseline", "--workers", "0", "--out",
                        str(tmp_path / "e"), "--set", "baseline.gains.k_theta=3.0"])
     assert "write --set 'baseline.gains={k_theta = 3.0}'" in one_line(capsys, status)
+
+
+def test_a_signal_that_arrives_wrapped_by_an_import_is_still_an_interrupt(monkeypatch, capsys):
+    """A SIGTERM inside a module's import (a class body's __set_name__) reaches main as a
+    RuntimeError caused by it: still exit 143 and one line, not a traceback."""
+    from acrc_jsb.errors import Terminated
+
+    def wrapped(args):
+        try:
+            raise Terminated()
+        except Terminated as exc:
+            raise RuntimeError("Error calling __set_name__") from exc
+    monkeypatch.setattr(cli, "cmd_list", wrapped)
+    assert cli.main(["list"]) == 143
+    assert capsys.readouterr().err.strip() == "acrc-jsb: interrupted"
