@@ -26,6 +26,7 @@ from .studies import scenario as SC
 
 def _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir):
     """The arguments' types, in the project's one-line error (what a file would get)."""
+    import math
     import numbers
     import os
 
@@ -47,6 +48,13 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
         bad("controllers", controllers, "must be a list of controller names, such as ['baseline', 'acrc']")
     if duration_s is not None and (isinstance(duration_s, bool) or not isinstance(duration_s, numbers.Real)):
         bad("duration_s", duration_s, "must be a number of seconds")
+    if duration_s is not None:
+        try:
+            finite = math.isfinite(float(duration_s))
+        except OverflowError:                  # 10**400: no float holds it
+            finite = False
+        if not finite or not 0.1 <= float(duration_s) <= 36000:
+            bad("duration_s", duration_s, "allowed 0.1 to 36000 s")
     for name, value in (("aircraft", aircraft), ("aircraft_dir", aircraft_dir)):
         if value is not None and not isinstance(value, (str, os.PathLike)):
             bad(name, value, "must be a name or a path" if name == "aircraft_dir" else "must be a name")
@@ -68,7 +76,14 @@ class Flight:
         _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir)
         sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         if duration_s is not None:
-            sc = SC.with_duration(sc, float(duration_s), "duration_s")
+            sc = SC.with_duration(sc, float(duration_s), "duration_s", "api.Flight")
+        not_flown = [c for c in settings or {} if c not in sc.controllers and c != "baseline"]
+        if not_flown:                          # as evaluate --set: a setting that would do nothing is refused
+            from .errors import ScenarioError
+
+            raise ScenarioError(f"api.Flight: settings[{not_flown[0]!r}]: {not_flown[0]!r} is not flown; flown: "
+                                f"{', '.join(sc.controllers)}")
+        runner.check_overrides(settings or {}, "api.Flight settings")
         self.scenario = runner.with_settings(sc, settings or {})
         import warnings
 

@@ -175,6 +175,8 @@ def cmd_run(args):
 def cmd_reproduce(args):
     from .studies import reproduce
 
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError("--out = '': give a folder")
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
     found = reproduce.run(out, quick=args.quick, plots=not args.no_plots, force=args.force)
     held = sum(1 for c in found if c.holds)
@@ -223,9 +225,9 @@ def cmd_sweep(args):
     from .sim.airframe import check_in_envelope
 
     for a in altitudes:
-        check_in_envelope(sc.profile, sc.aircraft, "--altitude-m", altitude_m=a)
+        check_in_envelope(sc.profile, sc.aircraft, "--altitude-m", altitude_m=a, strict=True)
     for v in speeds:
-        check_in_envelope(sc.profile, sc.aircraft, "--speed-kmh", speed_kmh=v)
+        check_in_envelope(sc.profile, sc.aircraft, "--speed-kmh", speed_kmh=v, strict=True)
     if args.seeds > 1:
         from .control.element import element_class
 
@@ -562,8 +564,14 @@ def _json_destination(path, force):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
-    if not os.access(p.parent, os.W_OK):
-        raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written (nothing was run)")
+    try:                                   # written to, not asked (os.access says yes to root, /proc, ...)
+        import tempfile
+
+        with tempfile.NamedTemporaryFile(dir=p.parent, prefix=f".{p.name}.probe-"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written: "
+                          f"{exc.strerror or exc} (nothing was run)") from None
     if (p.exists() or p.is_symlink()) and not force:      # a dangling link is there too
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
 

@@ -533,7 +533,7 @@ def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
     with pytest.raises(AcrcError, match="scenario = None"):
         api.Flight(None)
     with pytest.warns(UserWarning, match="not flown, being later: commands at 10 s"):    # named, not dropped silently
-        f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline"],
+        f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline", "acrc"],
                        duration_s=np.float64(1.0))
     result = f.fly()
     for kwargs, message in (({"out_dir": 5}, "out_dir = 5"), ({"out_dir": str(tmp_path / "o"), "plots": "no"},
@@ -665,3 +665,75 @@ def test_a_signal_that_arrives_wrapped_by_an_import_is_still_an_interrupt(monkey
     monkeypatch.setattr(cli, "cmd_list", wrapped)
     assert cli.main(["list"]) == 143
     assert capsys.readouterr().err.strip() == "acrc-jsb: interrupted"
+
+
+
+# The fourth pass
+
+@pytest.mark.parametrize("text,message", [
+    (BARE.replace("altitude_above_design_m = 0.0", "altitude_m = 4500.0").replace(
+        "speed_factor_of_design = 1.0", "speed_kmh = 160.0"), "a flight starts inside its edges, not on them"),
+    (BARE + 'aircraft_dir = ""\n', "aircraft_dir = '': is empty"),
+    (BARE + "[disturbances.sensor_noise]\nseed = 5\n", "sets no standard deviation"),
+    (BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 0.0 }\n", "a gust of 0 is no gust"),
+    (BARE + "[[commands]]\ntime_s = 1.0\n", "commands[0] = {'time_s': 1.0}: sets no command"),
+    (SHORT + "[controllers.acrc]\nauthority_throttle = 0.3\n", "sets the throttle channel, which does not adapt"),
+    (SHORT + "[controllers.acrc]\nchannel_rates = [1.0, 50.0]\n", "controllers.acrc.channel_rates"),
+])
+def test_fourth_pass_scenarios_refused(text, message, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(text.replace('aircraft_dir = ""\n', "") if text.startswith("aircraft_dir") else text)
+    if 'aircraft_dir = ""' in text:           # a top-level key: before the first table
+        scen.write_text('aircraft_dir = ""\n' + BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert message in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_scenarios_relative_aircraft_dir_is_beside_it(tmp_path, monkeypatch):
+    from acrc_jsb.studies import scenario
+
+    sub = tmp_path / "sub"
+    shutil.copytree(airframe.REPO_AIRCRAFT / "bwb_uav", sub / "ac" / "bwb_uav")
+    (sub / "s.toml").write_text('aircraft_dir = "ac"\n' + BARE)
+    monkeypatch.chdir(tmp_path)
+    assert scenario.load(str(sub / "s.toml")).aircraft_dir == str((sub / "ac").resolve())
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["sweep", "--scenario", "nominal", "--altitude-m", "200:300:1", "--speed-kmh", "120:120:1"], "n = 1 flies lo only"),
+    (["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", ""], "aircraft_dir = '': is empty"),
+    (["design", "--no-check", "--json", "/proc/x.json"], "its folder cannot be written"),
+    (["reproduce", "--out", ""], "--out = '': give a folder"),
+    (["run", "--scenario", "nominal", "--aircraft", ""], "aircraft = '': is empty"),
+])
+def test_fourth_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert message in one_line(capsys, cli.main(argv))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_force_on_a_symbolic_link_is_refused(tmp_path, capsys):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    status = cli.main(["run", "--scenario", "nominal", "--controllers", "baseline", "--out", str(link), "--force"])
+    assert "is a symbolic link" in one_line(capsys, status)
+    assert link.is_symlink() and list(real.iterdir()) == []
+
+
+def test_set_and_api_errors_name_where_the_value_came_from(tmp_path, capsys):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    suite = _suite(tmp_path)
+    status = cli.main(["evaluate", "--suite", suite, "--controllers", "baseline,acrc", "--workers", "0", "--out",
+                       str(tmp_path / "e"), "--set", "acrc.order=17"])
+    assert one_line(capsys, status).startswith("acrc-jsb: error: --set: acrc.order = 17: allowed 1 to 16")
+    with pytest.raises(AcrcError, match=r"^api.Flight settings: acrc.order = 17"):
+        api.Flight("nominal", settings={"acrc": {"order": 17}}, controllers=["baseline", "acrc"])
+    with pytest.raises(AcrcError, match=r"settings\['acrc'\]: 'acrc' is not flown"):
+        api.Flight("nominal", settings={"acrc": {"order": 4}}, controllers=["baseline"])
+    with pytest.raises(AcrcError, match="duration_s"):
+        api.Flight("nominal", duration_s=10 ** 400)

@@ -73,7 +73,7 @@ def test_the_paper_settings_do_harm_where_the_defaults_do_not(tmp_path):
     # the paper's element (order 5, gamma 3, no protections, no authority bound, output injection 0.1)
     paper = ["--set", "acrc.order=5", "--set", "acrc.k_obs=0.1", "--set", "acrc.authority_deg=30.0",
              "--set", "acrc.input_filter_radps=0.0", "--set", "acrc.alpha_protection_deg=[-90.0, 90.0]",
-             "--set", "acrc.airspeed_protection_kmh=[1.0, 0.5]", "--set", "acrc.channel_rates=[1.0, 1.0]"]
+             "--set", "acrc.airspeed_protection_kmh=[1.0, 0.5]"]     # (its throttle does not adapt here)
     out = tmp_path / "paper"
     code = cli.main(["evaluate", "--suite", "quick", "--out", str(out), "--workers", "0", "--controllers", "acrc",
                      *paper])

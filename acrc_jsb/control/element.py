@@ -303,6 +303,14 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                               f"the default, the envelope's alpha_deg [{lo:g}, {hi:g}] narrowed by 5 and 8 deg, is "
                               "empty (the element would never act); give alpha_protection_deg = [low, high], or "
                               "widen the profile's envelope.alpha_deg")
+    if "throttle" not in retro["channels"]:     # settings of a channel that does not adapt would do nothing
+        given = [k for k in ("authority_throttle", "throttle_direction") if k in table]
+        if "channel_rates" in table and table["channel_rates"][1] != RETROFIT_SETTINGS["channel_rates"].default[1]:
+            given.append("channel_rates")
+        if given:
+            raise field_error(source, prefix + given[0], table[given[0]], "sets the throttle channel, which does not "
+                              f"adapt here (channels = {retro['channels']}); add \"throttle\" to channels or leave "
+                              "it out")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     cls.check_settings(source, prefix, own, retro)

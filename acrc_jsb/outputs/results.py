@@ -133,6 +133,11 @@ def check_destination(out_dir, force):
     holding nothing but a run's outputs; a file in the way always. Nothing is created."""
     out_dir = Path(out_dir)
     check_name(out_dir)
+    if out_dir.is_symlink():
+        # replaced, the link would go and a folder stand in its place; written through, the outputs
+        # would land elsewhere: neither is what --out names
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a symbolic link; give the folder it names, "
+                          f"{os.path.realpath(out_dir)!r}, or another --out (nothing was run or written)")
     if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():

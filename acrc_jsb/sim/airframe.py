@@ -187,16 +187,19 @@ def _check_profile(p, source):
     return p
 
 
-def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None, source=None):
-    """Refuse a flight condition outside the profile's envelope, naming the envelope."""
+def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None, source=None, strict=False):
+    """Refuse a flight condition outside the profile's envelope, naming the envelope. ``strict``
+    (where a flight starts): its edges are refused too, since a run that leaves the envelope ends as
+    diverged, and one trimmed on its edge leaves it in the first step."""
     for key, value, unit in (("altitude_m", altitude_m, "m"), ("speed_kmh", speed_kmh, "km/h")):
         if value is None:
             continue
         lo, hi = profile["envelope"][key]
-        if not lo <= value <= hi:
+        if not lo <= value <= hi or (strict and value in (lo, hi)):
             where = f"{source}: " if source else ""
-            raise AircraftError(f"{where}{field} = {value:g}: outside {aircraft}'s envelope, {key} from {lo:g} to "
-                                f"{hi:g} {unit} (its profile's [envelope])")
+            raise AircraftError(f"{where}{field} = {value:g}: outside {aircraft}'s envelope, {key} from {lo:g} "
+                                f"to {hi:g} {unit} (its profile's [envelope]"
+                                f"{'; a flight starts inside its edges, not on them' if strict else ''})")
 
 
 def load_profile(name, folder, builtin=None):
@@ -251,6 +254,10 @@ def find(name, aircraft_dir=None):
     """Locate an aircraft and its profile; raise :class:`AircraftError` naming what was searched."""
     searched = []
     candidates = []
+    if not str(name).strip():
+        raise AircraftError(f"aircraft = {name!r}: is empty; give an aircraft's name")
+    if aircraft_dir is not None and not str(aircraft_dir).strip():
+        raise AircraftError(f"aircraft_dir = {str(aircraft_dir)!r}: is empty; give a folder, or leave it out")
     if aircraft_dir is not None:
         user = Path(aircraft_dir).expanduser()
         if not user.is_dir():

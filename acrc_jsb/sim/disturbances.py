@@ -117,7 +117,14 @@ class Conditions:
 def parse(source, disturbances, faults):
     """Validate the ``[disturbances]`` table and the ``[[faults]]`` list of a scenario."""
     d = DISTURBANCES.validate(source, "disturbances.", disturbances or {})
+    sn = d.get("sensor_noise")
+    if sn is not None and not any(sn.get(k, 0.0) > 0 for k in NOISE_CHANNELS):
+        raise field_error(source, "disturbances.sensor_noise", sn, "sets no standard deviation, so it adds no noise; "
+                          f"give one of {', '.join(NOISE_CHANNELS)} above 0, or leave the table out")
     g = d.get("gust")
+    if g is not None and not g["magnitude_mps"] > 0:
+        raise field_error(source, "disturbances.gust.magnitude_mps", g["magnitude_mps"],
+                          "must be above 0 (a gust of 0 is no gust; leave the table out)")
     if g is not None and not float(np.linalg.norm(np.asarray(g["direction"], float))) > 0.0:
         # the norm, not any(): [5e-324, 0, 0] is not all zero, but its length is 0 in floating point
         raise field_error(source, "disturbances.gust.direction", g["direction"],

@@ -155,6 +155,19 @@ def element_settings(scenario, controller):
     return cls, own, retro
 
 
+def check_overrides(overrides, origin):
+    """Each value of ``overrides`` ({controller: {key: value}}) against its declaration alone, the
+    error naming where it came from (``--set``, the API's ``settings``) rather than the scenario
+    file it is laid over; what only the whole table can say is left to :func:`with_settings`."""
+    for name, table in overrides.items():
+        if name == "baseline":
+            if isinstance(table.get("gains"), dict):
+                BaselineGains().with_overrides(table["gains"], origin, "baseline.gains.")
+            continue
+        cls = EL.element_class(name, origin, "controllers")
+        EL.schema_for(cls).validate(origin, f"{name}.", table, fill=False)
+
+
 def with_settings(scenario, overrides):
     """The scenario with ``overrides`` ({controller: {key: value}}, as ``--set`` gives them) laid over
     its controllers' settings, each overridden table validated as the scenario's own are: an unknown

@@ -109,7 +109,7 @@ TOP = S.Table(fields={
                    doc="the scenario's name (default: the file's); it names the output folder under runs/"),
     "description": S.Text("", max_len=500, doc="one line on what is flown"),
     "aircraft": S.Text("bwb_uav", pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
-    "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first)"),
+    "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first); a relative one is beside this file"),
     "duration_s": S.Number(S.REQUIRED, lo=0.1, hi=36000.0, unit="s", doc="how long to fly"),
     "rates": RATES,
     "design_point": S.Table(fields=POINT.fields, omit_when_absent=True,
@@ -250,10 +250,18 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
                           f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
     ac_name = aircraft if aircraft is not None else d["aircraft"]
     ac_dir = aircraft_dir if aircraft_dir is not None else d.get("aircraft_dir")
+    for field, value in (("--aircraft" if aircraft is not None else "aircraft", ac_name),
+                         ("--aircraft-dir" if aircraft_dir is not None else "aircraft_dir", ac_dir)):
+        if value is not None and not str(value).strip():
+            raise field_error(source, field, value, "is empty; give a name" if "dir" not in field else
+                              "is empty; give a folder, or leave it out")
+    if aircraft_dir is None and ac_dir is not None and not Path(ac_dir).expanduser().is_absolute() \
+            and Path(source).is_file():
+        ac_dir = str(Path(source).resolve().parent / ac_dir)     # a scenario's own: beside the scenario file
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
-        raise ScenarioError(f"{source}: aircraft = {ac_name!r}: {exc}") from None
+        raise ScenarioError(f"{source}: {' '.join(str(exc).split())}") from None
     if "design_point" in d:
         p = d["design_point"]
         design = FlightPoint(p["altitude_m"], p["speed_kmh"], p["heading_deg"])
@@ -268,8 +276,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if "design_point" in d:
         AF.check_in_envelope(af.profile, ac_name, "design_point.altitude_m", altitude_m=design.altitude_m, source=source)
         AF.check_in_envelope(af.profile, ac_name, "design_point.speed_kmh", speed_kmh=design.speed_kmh, source=source)
-    AF.check_in_envelope(af.profile, ac_name, "initial.altitude_m", altitude_m=initial.altitude_m, source=source)
-    AF.check_in_envelope(af.profile, ac_name, "initial.speed_kmh", speed_kmh=initial.speed_kmh, source=source)
+    AF.check_in_envelope(af.profile, ac_name, "initial.altitude_m", altitude_m=initial.altitude_m, source=source,
+                         strict=True)
+    AF.check_in_envelope(af.profile, ac_name, "initial.speed_kmh", speed_kmh=initial.speed_kmh, source=source,
+                         strict=True)
     duration = float(d["duration_s"])
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
@@ -288,19 +298,22 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
                 except S.Invalid as exc:
                     raise field_error(source, prefix + rel_key, item[rel_key],
                                       f"resolves to {key} = {value:g}, which is not allowed: {exc}") from None
+        if h is None and v is None and psi is None:
+            raise field_error(source, prefix.rstrip("."), item, "sets no command; give altitude, speed or heading "
+                              "(docs/scenarios.md, [[commands]]), or leave the step out")
         steps.append(CommandStep(float(item["time_s"]), h, v, psi))
         if h is not None and not env["altitude_m"][0] <= h <= env["altitude_m"][1]:
-            warnings.append(f"{source}: {prefix}: altitude {h:g} m is outside {ac_name}'s envelope "
+            warnings.append(f"{source}: {prefix.rstrip('.')}: altitude {h:g} m is outside {ac_name}'s envelope "
                             f"{env['altitude_m']} m: it will end as diverged")
         if v is not None and not env["speed_kmh"][0] <= v <= env["speed_kmh"][1]:
-            warnings.append(f"{source}: {prefix}: airspeed {v:g} km/h is outside {ac_name}'s envelope "
+            warnings.append(f"{source}: {prefix.rstrip('.')}: airspeed {v:g} km/h is outside {ac_name}'s envelope "
                             f"{env['speed_kmh']} km/h: it will end as diverged")
         if h is not None and abs(h - initial.altitude_m) > WARN_ALTITUDE_CHANGE_M:
-            warnings.append(f"{source}: {prefix}: altitude {h:g} m is {h - initial.altitude_m:+g} m from the initial "
+            warnings.append(f"{source}: {prefix.rstrip('.')}: altitude {h:g} m is {h - initial.altitude_m:+g} m from the initial "
                             f"{initial.altitude_m:g} m (more than {WARN_ALTITUDE_CHANGE_M:g} m; for a step relative to "
                             "the start use altitude_change_m)")
         if v is not None and abs(v - initial.speed_kmh) > WARN_SPEED_CHANGE_KMH:
-            warnings.append(f"{source}: {prefix}: airspeed {v:g} km/h is {v - initial.speed_kmh:+g} km/h from the "
+            warnings.append(f"{source}: {prefix.rstrip('.')}: airspeed {v:g} km/h is {v - initial.speed_kmh:+g} km/h from the "
                             f"initial {initial.speed_kmh:g} km/h (more than {WARN_SPEED_CHANGE_KMH:g} km/h)")
     times = [c.time_s for c in steps]
     if times != sorted(times):

@@ -174,8 +174,9 @@ def check(suite, controllers, settings=None):
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
                             f"{did_you_mean(not_flown[0], controllers)}flown: {', '.join(controllers)}")
-    from . import scenario
+    from . import runner, scenario
 
+    runner.check_overrides(settings or {}, "--set")
     seen, warned, turb_warned = set(), set(), set()
     turb = suite.turbulence
     for task in tasks_of(suite, controllers, settings=settings):

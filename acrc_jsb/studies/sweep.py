@@ -47,6 +47,8 @@ def parse_grid(text, field):
         raise ScenarioError(f"{field} = {text!r}: give lo:hi:n, for example 200:3500:8") from None
     if n < 1 or n > 200 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
         raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
+    if n == 1 and hi != lo:
+        raise ScenarioError(f"{field} = {text!r}: n = 1 flies lo only; give {parts[0]}:{parts[0]}:1, or n of 2 or more")
     if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION:
         # a cell is recorded under its key: points closer than the key's resolution would share one
         raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart; they must be at least "
