@@ -77,13 +77,13 @@ class Flight:
         sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         if duration_s is not None:
             sc = SC.with_duration(sc, float(duration_s), "duration_s", "api.Flight")
+        runner.check_overrides(settings or {}, "api.Flight settings")
         not_flown = [c for c in settings or {} if c not in sc.controllers and c != "baseline"]
         if not_flown:                          # as evaluate --set: a setting that would do nothing is refused
             from .errors import ScenarioError
 
             raise ScenarioError(f"api.Flight: settings[{not_flown[0]!r}]: {not_flown[0]!r} is not flown; flown: "
                                 f"{', '.join(sc.controllers)}")
-        runner.check_overrides(settings or {}, "api.Flight settings")
         self.scenario = runner.with_settings(sc, settings or {})
         import warnings
 

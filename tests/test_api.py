@@ -30,7 +30,7 @@ def test_the_documented_examples_run_as_written(tmp_path, monkeypatch, capsys):
     assert written["controllers"]["acrc"]["altitude_error_rms_m"] == pytest.approx(
         result.metrics["acrc"]["altitude_error_rms_m"])
     assert result.metrics["acrc"]["adaptive_parameters"] == 2 * (1 + 2 * 5)     # order 5 reached the flight
-    assert "controllers.acrc.ordr = 5: unknown key; did you mean 'order'?" in printed
+    assert "api.Flight settings: acrc.ordr = 5: unknown key; did you mean 'order'?" in printed
 
 
 def test_settings_of_a_controller_that_is_not_known_are_refused():

@@ -86,13 +86,14 @@ def test_claiming_a_deep_folder_that_then_fails_leaves_no_folders(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_force_on_a_link_replaces_the_link_and_keeps_what_it_named(tmp_path, short_run):
+def test_force_on_a_link_is_refused_and_keeps_both(tmp_path, short_run):
     sc, runs = short_run
     real = tmp_path / "real"
     results.write_run(real, sc, runs, plots=False)
     (tmp_path / "link").symlink_to(real)
-    results.write_run(tmp_path / "link", sc, runs, plots=False, force=True)
-    assert (real / "metrics.json").is_file() and not (tmp_path / "link").is_symlink()
+    with pytest.raises(OutputError, match="is a symbolic link; give the folder it names"):
+        results.write_run(tmp_path / "link", sc, runs, plots=False, force=True)
+    assert (real / "metrics.json").is_file() and (tmp_path / "link").is_symlink()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]
 
 

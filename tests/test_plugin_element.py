@@ -112,7 +112,7 @@ BAD = [
     (("run", "--scenario", "SCENARIO", "--controllers", "baseline,rbf_elemnt:RBFElement"), "",
      "= 'rbf_elemnt:RBFElement': cannot import module 'rbf_elemnt'"),
     (("evaluate", "--suite", "quick", "--controllers", "baseline,rbf", "--set", "rbf.centers=9"), "",
-     "controllers.rbf.centers = 9: allowed 2 to 7"),
+     "--set: rbf.centers = 9: allowed 2 to 7"),
     (("evaluate", "--suite", "quick", "--controllers", "baseline,rbf", "--set", "rbff.gamma=1.0"), "",
      "--set rbff.KEY: 'rbff' is not flown; did you mean 'rbf'?"),
 ]
