@@ -261,7 +261,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
-        raise ScenarioError(f"{source}: {' '.join(str(exc).split())}") from None
+        raise ScenarioError(f"{source}: aircraft = {ac_name!r}: {' '.join(str(exc).split())}") from None
     if "design_point" in d:
         p = d["design_point"]
         design = FlightPoint(p["altitude_m"], p["speed_kmh"], p["heading_deg"])
