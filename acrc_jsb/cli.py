@@ -760,5 +760,24 @@ def _interrupted(args, exc):
     return exit_status_of_interrupt(exc)
 
 
+def entry():
+    """The console script: :func:`main`, and after an interrupt (everything flown already written
+    and the streams flushed) an immediate exit with 130 or 143. The interpreter's own shutdown is
+    skipped then: a signal that landed inside an import or a native library's call can leave it in
+    a state where finalising aborts (SIGABRT) or re-raises the signal (exit -2), and the status would
+    no longer say what happened. Locks a study holds are taken over by the next run, as after a kill."""
+    import os
+
+    status = main()
+    if status in (130, 143):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
+    return status
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

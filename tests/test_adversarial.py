@@ -737,3 +737,17 @@ def test_set_and_api_errors_name_where_the_value_came_from(tmp_path, capsys):
         api.Flight("nominal", settings={"acrc": {"order": 4}}, controllers=["baseline"])
     with pytest.raises(AcrcError, match="duration_s"):
         api.Flight("nominal", duration_s=10 ** 400)
+
+
+def test_the_console_script_exits_with_the_interrupts_status(monkeypatch):
+    """entry() leaves at once with 130/143 after an interrupt (the interpreter's shutdown, which a
+    signal inside an import can leave aborting or re-raising, is skipped), and passes others on."""
+    import os
+
+    monkeypatch.setattr(cli, "main", lambda: 143)
+    left = []
+    monkeypatch.setattr(os, "_exit", lambda status: left.append(status))
+    cli.entry()
+    assert left == [143]
+    monkeypatch.setattr(cli, "main", lambda: 2)
+    assert cli.entry() == 2 and left == [143]
