@@ -143,4 +143,10 @@ class Result:
         for name, value in (("plots", plots), ("force", force)):
             if not isinstance(value, bool):
                 raise ScenarioError(f"Result.write: {name} = {value!r}: must be True or False")
-        return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)
+        from .errors import OutputError
+
+        try:
+            return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)
+        except OutputError as exc:             # the command line's words for the API's arguments
+            raise OutputError(str(exc).replace("--out = ", "out_dir = ").replace("pass --force", "pass force=True")
+                              .replace("--force:", "force=True:")) from None

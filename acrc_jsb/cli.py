@@ -248,6 +248,7 @@ def cmd_sweep(args):
         raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
                             f"{sweep.MAX_FLIGHTS} (about an hour on two workers); make the grid coarser")
     out = Path(args.out) if args.out else Path("runs") / f"sweep_{sc.name}"
+    args.resolved_out = out          # where an interrupt's message points
     t0 = time.perf_counter()
     records = sweep.run(sc.source, out, altitudes, speeds, sc.controllers, seeds=args.seeds, workers=args.workers,
                         scheduler=args.scheduler, scheduler_timeout=args.scheduler_timeout, resume=args.resume,
@@ -265,6 +266,7 @@ def cmd_evaluate(args):
 
     controllers = _controllers(args.controllers) if args.controllers is not None else ["baseline", "acrc", "nn"]
     out = Path(args.out) if args.out else Path("runs") / f"evaluate_{Path(args.suite).stem}"
+    args.resolved_out = out          # where an interrupt's message points
     t0 = time.perf_counter()
     df, v = evaluation.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                            scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force,
@@ -305,6 +307,7 @@ def cmd_margins(args):
     t0 = time.perf_counter()
     if args.suite:
         out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
+        args.resolved_out = out          # where an interrupt's message points
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
         print(f"written to {out}: margins.md, margins.json, margins.csv")
@@ -347,6 +350,7 @@ def cmd_tune(args):
 
     elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
+    args.resolved_out = out          # where an interrupt's message points
     t0 = time.perf_counter()
     result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
                         scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
@@ -755,8 +759,11 @@ def _interrupt_in_chain(exc):
 def _interrupted(args, exc):
     from .errors import exit_status_of_interrupt
 
-    print("acrc-jsb: interrupted" + ("" if args.command not in ("sweep", "evaluate", "margins", "tune") else
-                                     "; what was finished is recorded: rerun with --resume"), file=sys.stderr)
+    out = getattr(args, "resolved_out", None)
+    recorded = out is not None and Path(out).is_dir() and any(Path(out).glob("*.jsonl"))
+    print("acrc-jsb: interrupted" + (f"; what was finished is recorded in {out}: rerun with --resume" if recorded
+                                     else "; nothing was recorded yet" if args.command in
+                                     ("sweep", "evaluate", "margins", "tune") else ""), file=sys.stderr)
     return exit_status_of_interrupt(exc)
 
 

@@ -751,3 +751,32 @@ def test_the_console_script_exits_with_the_interrupts_status(monkeypatch):
     assert left == [143]
     monkeypatch.setattr(cli, "main", lambda: 2)
     assert cli.entry() == 2 and left == [143]
+
+
+def test_an_interrupted_study_says_resume_only_where_something_was_recorded(tmp_path, capsys):
+    import argparse
+
+    from acrc_jsb.errors import Terminated
+
+    args = argparse.Namespace(command="evaluate", resolved_out=tmp_path / "ev")
+    assert cli._interrupted(args, Terminated()) == 143
+    assert capsys.readouterr().err.strip() == "acrc-jsb: interrupted; nothing was recorded yet"
+    (tmp_path / "ev").mkdir()
+    (tmp_path / "ev" / "tasks.jsonl").write_text("")
+    cli._interrupted(args, KeyboardInterrupt())
+    err = capsys.readouterr().err
+    assert f"recorded in {tmp_path / 'ev'}: rerun with --resume" in err
+
+
+def test_the_apis_write_speaks_of_its_own_arguments(tmp_path):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    from acrc_jsb.studies import runner, scenario
+
+    sc = scenario.with_duration(scenario.load("nominal", controllers=["baseline"]), 1.0)
+    result = api.Result(sc, (runner.fly(sc, "baseline"),))
+    out = tmp_path / "o"
+    result.write(str(out), plots=False)
+    with pytest.raises(AcrcError, match=r"out_dir = .*already exists; pass force=True"):
+        result.write(str(out), plots=False)
