@@ -205,7 +205,7 @@ BARE = "duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\nspeed_factor
     (BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 10.0\n[[commands]]\ntime_s = 1.0\naltitude_change_m = -10.0\n",
      "commands[1].time_s = 1.0: commands[0] sets the altitude command at the same time"),
     (BARE + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 0.2\n"
-            "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 1.0\n",
+            "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 0.9\n",
      "faults[1].time_s = 1.0: faults[0] is a engine_power fault at the same time"),
 ])
 def test_second_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsys):
@@ -236,7 +236,7 @@ def test_turbulence_that_the_low_altitude_model_ignores_is_named(tmp_path):
 
 def _suite(tmp_path, part="held_out"):
     (tmp_path / "s.toml").write_text(BARE)
-    (tmp_path / "g.toml").write_text(f'name = "g"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\n'
+    (tmp_path / "g.toml").write_text(f'name = "g"\n[[scenarios]]\nscenario = "s.toml"\n'
                                      f'variants = ["calm"]\npart = "{part}"\n')
     return str(tmp_path / "g.toml")
 
@@ -494,7 +494,7 @@ def test_a_scenario_path_that_is_a_folder_or_a_fifo_says_so(tmp_path, capsys):
 def test_resume_refuses_a_changed_aircraft_profile(tmp_path, capsys):
     ac = _users_uav(tmp_path)
     (tmp_path / "s.toml").write_text(f'aircraft_dir = "{ac}"\n' + BARE)
-    (tmp_path / "su.toml").write_text('name = "fp"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
+    (tmp_path / "su.toml").write_text('name = "fp"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
     args = ["evaluate", "--suite", str(tmp_path / "su.toml"), "--controllers", "baseline,acrc", "--workers", "0",
             "--out", str(tmp_path / "ev")]
     assert cli.main(args) in (0, 1)
@@ -605,7 +605,7 @@ def test_a_suites_low_altitude_turbulence_without_wind_is_named(tmp_path, capsys
     from acrc_jsb.studies import suite as SU
 
     (tmp_path / "s.toml").write_text(BARE)
-    (tmp_path / "st.toml").write_text('name = "st"\nseeds = [1]\nturbulence = { severity = 6, windspeed_20ft_mps = 0.0 }\n'
+    (tmp_path / "st.toml").write_text('name = "st"\nturbulence = { severity = 6, windspeed_20ft_mps = 0.0 }\n'
                                       '[[scenarios]]\nscenario = "s.toml"\nvariants = ["turbulent"]\n')
     SU.check(SU.load(str(tmp_path / "st.toml")), ["baseline"])
     assert "its turbulent variant flies nearly or wholly calm" in capsys.readouterr().err
@@ -780,3 +780,69 @@ def test_the_apis_write_speaks_of_its_own_arguments(tmp_path):
     result.write(str(out), plots=False)
     with pytest.raises(AcrcError, match=r"out_dir = .*already exists; pass force=True"):
         result.write(str(out), plots=False)
+
+
+def test_an_out_through_a_missing_folder_and_dotdot_is_the_folder_it_names(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "o2").mkdir()
+    (tmp_path / "o2" / "mine.txt").write_text("mine")
+    (tmp_path / "s.toml").write_text(BARE)
+    for argv in (["run", "--scenario", "s.toml", "--no-plots", "--out", "newdir/../o2"],
+                 ["sweep", "--scenario", "s.toml", *GRID, "--controllers", "baseline", "--workers", "0",
+                  "--out", "nd/../o2"]):
+        assert "already exists" in one_line(capsys, cli.main(argv))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o2", "s.toml"]
+    assert [p.name for p in (tmp_path / "o2").iterdir()] == ["mine.txt"]
+
+
+
+# The fifth pass
+
+@pytest.mark.parametrize("text,message", [
+    (BARE + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 1.0\n", "factor = 1 changes nothing"),
+    (BARE + "[[faults]]\ntime_s = 1.0\nkind = 'mass_change'\ndelta_kg = 0.0\n", "delta_kg = 0 changes nothing"),
+    (BARE + "[[faults]]\ntime_s = 0.5\nkind = 'elevator_stuck'\nside = 'left'\n"
+            "[[faults]]\ntime_s = 1.0\nkind = 'elevator_stuck'\nside = 'left'\n", "stuck by an earlier fault"),
+    (SHORT + "[controllers.acrc]\nchannels = ['throttle']\nauthority_deg = 0.5\n",
+     "sets the elevator channel, which does not adapt"),
+    (SHORT + "[controllers.acrc]\nk_obs = 1e-300\n", "controllers.acrc.k_obs = 1e-300: allowed 0.001 to 100"),
+])
+def test_fifth_pass_scenarios_refused(text, message, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(text)
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert message in one_line(capsys, status)
+
+
+def test_wind_speed_above_the_low_altitude_model_is_named():
+    from acrc_jsb.studies import scenario
+
+    doc = {**__import__("tomllib").loads(BARE.replace("altitude_above_design_m = 0.0", "altitude_m = 3000.0")),
+           "disturbances": {"turbulence": {"severity": 4, "windspeed_20ft_mps": 15.0}}}
+    assert any("acts only below 2000 ft" in w for w in scenario.from_document(doc, "t.toml").warnings)
+
+
+def test_an_aircraft_dir_one_level_too_deep_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path)
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--aircraft-dir", ac + "/bwb_uav", "--out", str(tmp_path / "o"),
+                       "--no-plots"])
+    assert "is the aircraft's own folder; give the folder that holds it" in one_line(capsys, status)
+
+
+def test_a_command_line_aircraft_is_blamed_on_the_command_line(capsys):
+    status = cli.main(["run", "--scenario", "nominal", "--aircraft", "../bwb_uav", "--out", "/tmp/never-written"])
+    assert one_line(capsys, status).startswith("acrc-jsb: error: the command line: --aircraft = '../bwb_uav'")
+
+
+def test_suite_seeds_or_turbulence_without_a_turbulent_variant_are_refused(tmp_path):
+    from acrc_jsb.errors import AcrcError
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "s.toml").write_text(BARE)
+    for extra in ("seeds = [1, 2]\n", "turbulence = { severity = 4 }\n"):
+        (tmp_path / "g.toml").write_text('name = "g"\n' + extra + '[[scenarios]]\nscenario = "s.toml"\n'
+                                         'variants = ["calm"]\n')
+        with pytest.raises(AcrcError, match="only turbulent variants use it"):
+            SU.load(str(tmp_path / "g.toml"))

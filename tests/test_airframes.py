@@ -85,8 +85,13 @@ def test_bad_profile_key_is_reported(tmp_path):
         airframe.find("x", tmp_path)
 
 
-def test_unknown_aircraft_in_a_scenario_names_the_scenario():
-    with pytest.raises(ScenarioError, match=r"case1.toml: aircraft = 'c173': .*did you mean 'c172"):
+def test_unknown_aircraft_in_a_scenario_names_the_scenario(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('aircraft = "c173"\nduration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n'
+                 'speed_factor_of_design = 1.0\n')
+    with pytest.raises(ScenarioError, match=r"s.toml: aircraft = 'c173': .*did you mean 'c172"):
+        scenario.load(str(p))
+    with pytest.raises(ScenarioError, match=r"^the command line: --aircraft = 'c173': .*did you mean 'c172"):
         scenario.load("case1", aircraft="c173")
 
 

@@ -77,7 +77,7 @@ def test_run_flies_it_beside_acrc_and_nn(site, tmp_path):
 
 @pytest.mark.slow
 def test_evaluate_flies_it_by_both_names_with_its_settings(site, tmp_path):
-    (tmp_path / "tiny.toml").write_text('name = "tiny"\nseeds = [1]\n\n[[scenarios]]\nscenario = "case2"\n'
+    (tmp_path / "tiny.toml").write_text('name = "tiny"\n\n[[scenarios]]\nscenario = "case2"\n'
                                         'variants = ["calm"]\nduration_s = 10.0\n')
     out = tmp_path / "evaluate"
     p = cli(site, tmp_path, "evaluate", "--suite", str(tmp_path / "tiny.toml"), "--controllers",

@@ -50,7 +50,7 @@ def test_tune_flies_the_baselines_reference_and_judges_every_candidate(tmp_path)
 
     (tmp_path / "s.toml").write_text("duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n"
                                      "speed_factor_of_design = 1.0\n")
-    (tmp_path / "t.toml").write_text('name = "t"\nseeds = [1]\n[[scenarios]]\nscenario = "s.toml"\n'
+    (tmp_path / "t.toml").write_text('name = "t"\n[[scenarios]]\nscenario = "s.toml"\n'
                                      'variants = ["calm"]\npart = "tuning"\n')
     out = tmp_path / "tu"
     assert cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc", "--workers", "0",

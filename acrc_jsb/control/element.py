@@ -124,7 +124,7 @@ RETROFIT_SETTINGS = {
                                           "increment fades, to nothing at zero (default: 1.15 and 1.05 times the "
                                           "profile's minimum speed)"),
     "freeze_when_saturated": Boolean(True, doc="no adaptation on a channel while its total command is at a stop"),
-    "k_obs": Number(0.1, lo=0.0, above=True, hi=100.0, unit="rad/s",
+    "k_obs": Number(0.1, lo=1e-3, hi=100.0, unit="rad/s",   # below 1e-3 the Lyapunov solve is ill-conditioned
                     doc="output injection k (x_T - x_L) of the series-parallel linear model"),
     "delay_s": Number(0.0, lo=0.0, hi=0.5, unit="s",
                       doc="a pure delay on the adaptive increment (what acrc-jsb margins searches)"),
@@ -303,6 +303,13 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                               f"the default, the envelope's alpha_deg [{lo:g}, {hi:g}] narrowed by 5 and 8 deg, is "
                               "empty (the element would never act); give alpha_protection_deg = [low, high], or "
                               "widen the profile's envelope.alpha_deg")
+    if "elevator" not in retro["channels"]:     # the same for the elevator's own settings
+        given = [k for k in ("authority_deg", "alpha_protection_deg", "alpha_protection_band_deg",
+                             "airspeed_protection_kmh") if k in table]
+        if given:
+            raise field_error(source, prefix + given[0], table[given[0]], "sets the elevator channel, which does not "
+                              f"adapt here (channels = {retro['channels']}); add \"elevator\" to channels or leave "
+                              "it out")
     if "throttle" not in retro["channels"]:     # settings of a channel that does not adapt would do nothing
         given = [k for k in ("authority_throttle", "throttle_direction") if k in table]
         if "channel_rates" in table and table["channel_rates"][1] != RETROFIT_SETTINGS["channel_rates"].default[1]:

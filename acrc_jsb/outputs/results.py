@@ -128,10 +128,20 @@ def check_name(path, field="--out"):
                               " (nothing was run or written)")
 
 
+def out_path(path):
+    """``--out`` as the folder it names: with a '..' after a folder that does not exist yet
+    (``new/../o2``) the system cannot look it up, so it would pass for absent while ``o2`` is there;
+    such a path is taken lexically, as the shell's user reads it."""
+    p = Path(path)
+    if str(p) in ("", ".", "/") or p.name in ("", ".", ".."):      # refused as it stands ('..' is no folder of its own)
+        return p
+    return Path(os.path.normpath(os.path.abspath(p))) if ".." in p.parts else p
+
+
 def check_destination(out_dir, force):
     """Refuse to replace an existing folder unless forced and written by this tool as a run, and
     holding nothing but a run's outputs; a file in the way always. Nothing is created."""
-    out_dir = Path(out_dir)
+    out_dir = out_path(out_dir)
     check_name(out_dir)
     if out_dir.is_symlink():
         # replaced, the link would go and a folder stand in its place; written through, the outputs
@@ -224,7 +234,7 @@ class Destination:
     """
 
     def __init__(self, out_dir, force=False, kind="run"):
-        out = Path(out_dir)
+        out = out_path(out_dir)
         if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
             raise OutputError(f"{out}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
         self.out, self.force, self.kind = out, force, kind

@@ -264,6 +264,9 @@ def find(name, aircraft_dir=None):
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: "
                                 f"{'is not a folder' if user.exists() else 'does not exist'}; give the folder "
                                 "that holds NAME/NAME.xml")
+        if (user / f"{name}.xml").is_file() and not (user / name / f"{name}.xml").is_file():
+            raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: is the aircraft's own folder; give "
+                                f"the folder that holds it, {str(user.resolve().parent)!r} (it holds NAME/NAME.xml)")
         candidates.append(("user", user.resolve(), REPO_ROOT))    # JSBSim would read a relative one from its root
     candidates.append(("repository", REPO_AIRCRAFT, REPO_ROOT))
     jroot = _jsbsim_root()

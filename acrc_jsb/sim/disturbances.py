@@ -140,6 +140,15 @@ def parse(source, disturbances, faults):
         if not isinstance(kind, str) or kind not in FAULTS:
             raise field_error(source, prefix + "kind", kind, f"{did_you_mean(str(kind), FAULTS)}allowed: {', '.join(FAULTS)}")
         rest = FAULTS[kind].validate(source, prefix, {x: v for x, v in f.items() if x != "kind"})
+        no_change = {"elevator_effectiveness": ("factor", 1.0), "engine_power": ("factor", 1.0),
+                     "pitch_damping": ("factor", 1.0), "mass_change": ("delta_kg", 0.0), "cg_shift": ("shift_m", 0.0)}
+        if kind in no_change and rest[no_change[kind][0]] == no_change[kind][1]:
+            key, value = no_change[kind]
+            raise field_error(source, prefix + key, rest[key], f"{key} = {value:g} changes nothing: a {kind} fault "
+                              "must change the aircraft; leave it out")
+        if kind == "elevator_stuck" and any(o["kind"] == kind and o.get("side") == rest.get("side") for o in out):
+            raise field_error(source, prefix + "side", rest.get("side"), "that elevator is stuck by an earlier fault "
+                              "already; a second one changes nothing")
         out.append({"kind": kind, **rest})
         for j, other in enumerate(out[:-1]):     # the later would silently replace the earlier
             sides = {other.get("side"), rest.get("side")}

@@ -144,7 +144,9 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     if "baseline" not in controllers:
         controllers = ["baseline", *controllers]          # the reference every verdict needs
     SU.check(s, controllers, settings)
-    out = Path(out_dir)
+    from ..outputs.results import out_path
+
+    out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
     spec = {"kind": "acrc-jsb evaluate", "suite": s.source, "controllers": controllers, "parts": list(parts),
             "settings": settings or {}, "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)

@@ -200,7 +200,9 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
 
     s = SU.load(suite_name)
     SU.check(s, controllers)
-    out = Path(out_dir)
+    from ..outputs.results import out_path
+
+    out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
     spec = {"kind": "acrc-jsb margins", "suite": s.source, "controllers": list(controllers), "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)

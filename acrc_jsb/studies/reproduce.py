@@ -76,7 +76,7 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     from ..outputs import results
     from .bench import element_costs
 
-    out = Path(out_dir)
+    out = results.out_path(out_dir)
     suite_name = "quick" if quick else "default"
     _check_folders(out, [name for _, name in CASES], f"suite_{suite_name}", force)
     fresh = not out.exists() or (out.is_dir() and not any(out.iterdir()))

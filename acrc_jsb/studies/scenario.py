@@ -261,7 +261,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
-        raise ScenarioError(f"{source}: aircraft = {ac_name!r}: {' '.join(str(exc).split())}") from None
+        field = "--aircraft" if aircraft is not None else "aircraft"
+        where = "the command line" if aircraft is not None or aircraft_dir is not None else source
+        raise ScenarioError(f"{where}: {field} = {ac_name!r}: {' '.join(str(exc).split())}") from None
     if "design_point" in d:
         p = d["design_point"]
         design = FlightPoint(p["altitude_m"], p["speed_kmh"], p["heading_deg"])
@@ -364,6 +366,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
     turb = conditions.turbulence
+    if turb and turb.get("windspeed_20ft_mps") and initial.altitude_m > TURBULENCE_HIGH_ALTITUDE_M and \
+            all(c.altitude_m is None or c.altitude_m > TURBULENCE_HIGH_ALTITUDE_M for c in steps):
+        warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); "
+                        f"at {initial.altitude_m:g} m, and every altitude commanded, the intensity comes from the "
+                        "severity alone, so it changes nothing here")
     if turb and not turb.get("windspeed_20ft_mps") and initial.altitude_m < TURBULENCE_HIGH_ALTITUDE_M:
         warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps is 0, and below 2000 ft (610 m) "
                         "JSBSim's MIL-F-8785C model takes the intensity from it (wholly below 1000 ft, 305 m), not "

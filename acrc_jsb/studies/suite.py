@@ -75,7 +75,12 @@ def load(name_or_path):
 
     path = resolve(name_or_path)
     src = str(path)
-    d = SUITE.validate(src, "", scenario.read_toml(path))
+    raw = scenario.read_toml(path)
+    d = SUITE.validate(src, "", raw)
+    given = [k for k in ("seeds", "turbulence") if k in raw]
+    if given and not any("turbulent" in e["variants"] for e in d["scenarios"]):
+        raise ScenarioError(f"{src}: {given[0]} = {raw[given[0]]!r}: only turbulent variants use it, and no scenario "
+                            "here is flown turbulent; add \"turbulent\" to a scenario's variants or leave it out")
     entries = []
     for k, e in enumerate(d["scenarios"]):
         try:

@@ -133,7 +133,9 @@ Record = tasks.Record
 def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, scheduler=None, resume=False,
         force=False, aircraft=None, aircraft_dir=None, progress=True, scheduler_timeout=5.0):
     """Run (or resume) a sweep; return the list of records of every cell."""
-    out = Path(out_dir)
+    from ..outputs.results import out_path
+
+    out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
     rec = Record(out / "cells.jsonl")
     from ..sim import airframe as AF
     from . import scenario as SC
@@ -176,7 +178,7 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
     from ..outputs import results as R
 
     try:
-        return _prepare(R, Path(out), spec, spec_name, resume, force, outputs)
+        return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs)
     except OSError as exc:
         raise OutputError(f"{out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
                           "(nothing was run)") from None

@@ -186,7 +186,9 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     if not any(e["part"] == "tuning" for e in s.entries):
         raise ScenarioError(f"{s.source}: scenarios: no scenario has part = \"tuning\", so the tuning has "
                             "nothing to fly; mark the scenarios it may see with part = \"tuning\"")
-    out = Path(out_dir)
+    from ..outputs.results import out_path
+
+    out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
     spec = {"kind": "acrc-jsb tune", "suite": s.source, "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
         "inputs_sha256": SU.inputs_digest(s)}
