@@ -46,6 +46,8 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
     if controllers is not None and (isinstance(controllers, str) or not isinstance(controllers, (list, tuple))
                                     or not all(isinstance(c, str) for c in controllers)):
         bad("controllers", controllers, "must be a list of controller names, such as ['baseline', 'acrc']")
+    if controllers is not None and (not controllers or len(set(controllers)) != len(controllers)):
+        bad("controllers", controllers, "must name at least one controller, each once")
     if duration_s is not None and (isinstance(duration_s, bool) or not isinstance(duration_s, numbers.Real)):
         bad("duration_s", duration_s, "must be a number of seconds")
     if duration_s is not None:
@@ -138,7 +140,7 @@ class Result:
 
         from .errors import ScenarioError
 
-        if not isinstance(out_dir, (str, os.PathLike)):
+        if not isinstance(out_dir, (str, os.PathLike)) or not str(out_dir).strip():
             raise ScenarioError(f"Result.write: out_dir = {out_dir!r}: must be a folder's path")
         for name, value in (("plots", plots), ("force", force)):
             if not isinstance(value, bool):

@@ -846,3 +846,32 @@ def test_suite_seeds_or_turbulence_without_a_turbulent_variant_are_refused(tmp_p
                                          'variants = ["calm"]\n')
         with pytest.raises(AcrcError, match="only turbulent variants use it"):
             SU.load(str(tmp_path / "g.toml"))
+
+
+@pytest.mark.parametrize("text,message", [
+    (SHORT + "[controllers.acrc]\nalpha_protection_deg = [-90.0, -89.95]\nalpha_protection_band_deg = 0.1\n",
+     "excludes the trim alpha where the flight starts"),
+    (BARE + "[controllers.baseline.gains]\naltitude_integrator = false\nki_h_rad_per_m_s = 999.0\n",
+     "acts on the integrator that altitude_integrator = false switches off"),
+])
+def test_fifth_pass_contradictions_refused(text, message, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(text)
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert message in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+def test_overlapping_passes_and_empty_api_arguments_are_refused(tmp_path):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "g.toml").write_text('name = "g"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n'
+                                     'passes = [[0.0, 1.0], [0.5, 1.5]]\n')
+    with pytest.raises(AcrcError, match="the second pass starts before the first ends"):
+        SU.load(str(tmp_path / "g.toml"))
+    for controllers in ([], ["baseline", "baseline"]):
+        with pytest.raises(AcrcError, match="api.Flight: controllers = .*at least one controller, each once"):
+            api.Flight("nominal", controllers=controllers)

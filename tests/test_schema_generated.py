@@ -128,8 +128,12 @@ def test_baseline_gains_drawn_from_their_schema(data):
     from acrc_jsb.control.baseline import GAIN_SCHEMA, BaselineGains
 
     good = data.draw(table(GAIN_SCHEMA))
-    gains = BaselineGains().with_overrides(good, "drawn.toml", "controllers.baseline.gains.")
-    assert all(getattr(gains, k) == v for k, v in good.items())
+    try:
+        gains = BaselineGains().with_overrides(good, "drawn.toml", "controllers.baseline.gains.")
+    except AcrcError as exc:          # valid each, not together: an integrator's gains with it switched off
+        assert "switches off" in str(exc) and "\n" not in str(exc)
+    else:
+        assert all(getattr(gains, k) == v for k, v in good.items())
     bad = data.draw(broken(GAIN_SCHEMA))
     with pytest.raises(AcrcError) as caught:
         BaselineGains().with_overrides(bad, "drawn.toml", "controllers.baseline.gains.")

@@ -70,6 +70,12 @@ class BaselineGains:
         from ..errors import ScenarioError
 
         checked = GAIN_SCHEMA.validate(source, prefix, overrides, fill=False, cls=ScenarioError)
+        for switch, needs in (("altitude_integrator", ("ki_h_rad_per_m_s", "altitude_integral_limit_rad")),
+                              ("speed_integrator", ("ki_v_per_m", "speed_integral_limit_norm"))):
+            given = [k for k in needs if k in checked]
+            if checked.get(switch) is False and given:      # the integrator is off: its gains would do nothing
+                raise ScenarioError(f"{source}: {prefix}{given[0]} = {checked[given[0]]!r}: acts on the integrator "
+                                    f"that {switch} = false switches off; leave one of them out")
         return replace(self, **checked)
 
 

@@ -351,13 +351,23 @@ def preflight(scenario):
     """What is checked before anything flies or is written: the design point (trimmed and
     linearized), the initial condition trimmed, the faults' properties and payload on this
     aircraft. Returns the design point; a bad input raises the project's one-line error."""
+    from ..errors import ScenarioError
     from ..sim import disturbances as DS
 
     dp = design_point(scenario)
     ini = scenario.initial
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
-    sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
     DS.check(sim, scenario.conditions, scenario.source)
+    alpha_deg = math.degrees(tp.alpha_rad)
+    for c in scenario.controllers:     # an alpha protection that excludes where the flight starts switches it off
+        if c == "baseline":
+            continue
+        lo, hi = element_settings(scenario, c)[2]["alpha_protection_deg"]
+        if not lo < alpha_deg < hi:
+            raise ScenarioError(f"{scenario.source}: controllers.{c}.alpha_protection_deg = [{lo:g}, {hi:g}]: excludes "
+                                f"the trim alpha where the flight starts ({alpha_deg:.2f} deg), so the element would "
+                                "never act; widen it")
     return dp
 
 

@@ -91,6 +91,9 @@ def load(name_or_path):
                 from None
         if "duration_s" in e:
             sc = scenario.with_duration(sc, e["duration_s"], f"scenarios[{k}].duration_s", src)
+        if "passes" in e and e["passes"][1][0] < e["passes"][0][1]:
+            raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass starts before the "
+                                "first ends; two passes of one manoeuvre do not overlap")
         if "passes" in e and e["passes"][1][1] > sc.duration_s:
             raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass ends after the "
                                 f"flight ({sc.duration_s:g} s)")
