@@ -703,7 +703,7 @@ def _closed_streams_to_devnull():
         setattr(sys, name, open(fd, "w", closefd=False))
 
 
-def main(argv=None):
+def main(argv=None, _ending=False):
     _closed_streams_to_devnull()
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -742,7 +742,13 @@ def main(argv=None):
             raise
         return _interrupted(args, intr)
     finally:
-        interrupts.restore(previous)
+        if _ending:              # the process ends now: a late signal has nothing left to interrupt
+            import signal
+
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, signal.SIG_IGN)
+        else:
+            interrupts.restore(previous)
 
 
 def _interrupt_in_chain(exc):
@@ -775,7 +781,7 @@ def entry():
     no longer say what happened. Locks a study holds are taken over by the next run, as after a kill."""
     import os
 
-    status = main()
+    status = main(_ending=True)
     if status in (130, 143):
         for stream in (sys.stdout, sys.stderr):
             try:

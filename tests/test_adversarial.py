@@ -744,12 +744,12 @@ def test_the_console_script_exits_with_the_interrupts_status(monkeypatch):
     signal inside an import can leave aborting or re-raising, is skipped), and passes others on."""
     import os
 
-    monkeypatch.setattr(cli, "main", lambda: 143)
+    monkeypatch.setattr(cli, "main", lambda _ending=False: 143)
     left = []
     monkeypatch.setattr(os, "_exit", lambda status: left.append(status))
     cli.entry()
     assert left == [143]
-    monkeypatch.setattr(cli, "main", lambda: 2)
+    monkeypatch.setattr(cli, "main", lambda _ending=False: 2)
     assert cli.entry() == 2 and left == [143]
 
 
@@ -875,3 +875,11 @@ def test_overlapping_passes_and_empty_api_arguments_are_refused(tmp_path):
     for controllers in ([], ["baseline", "baseline"]):
         with pytest.raises(AcrcError, match="api.Flight: controllers = .*at least one controller, each once"):
             api.Flight("nominal", controllers=controllers)
+
+
+def test_an_api_baseline_setting_outside_gains_is_blamed_on_the_api():
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=r"^api.Flight settings: baseline.k_theta = 2.0: unknown key"):
+        api.Flight("nominal", settings={"baseline": {"k_theta": 2.0}})

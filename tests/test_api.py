@@ -39,5 +39,5 @@ def test_settings_of_a_controller_that_is_not_known_are_refused():
 
     with pytest.raises(AcrcError, match=r"controllers = 'acrcc': unknown controller; did you mean 'acrc'"):
         api.Flight("case2", settings={"acrcc": {"order": 5}})
-    with pytest.raises(AcrcError, match=r"controllers.baseline.gain = .*unknown key; did you mean 'gains'"):
+    with pytest.raises(AcrcError, match=r"baseline.gain = .*unknown key; did you mean 'gains'"):
         api.Flight("case2", settings={"baseline": {"gain": {"k_theta": 3.0}}})

@@ -161,6 +161,14 @@ def check_overrides(overrides, origin):
     file it is laid over; what only the whole table can say is left to :func:`with_settings`."""
     for name, table in overrides.items():
         if name == "baseline":
+            from ..errors import ScenarioError, unknown_key
+
+            for key, value in table.items():
+                if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
+                    raise ScenarioError(f"{origin}: baseline.{key} = {value!r}: the baseline's settings are one "
+                                        f"table, gains; write --set 'baseline.gains={{{key[6:]} = {value!r}}}'")
+                if key != "gains":
+                    raise unknown_key(origin, f"baseline.{key}", value, ["gains"])
             if isinstance(table.get("gains"), dict):
                 BaselineGains().with_overrides(table["gains"], origin, "baseline.gains.")
             continue
