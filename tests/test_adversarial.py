@@ -209,6 +209,11 @@ BARE = "duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\nspeed_factor
      "faults[1].time_s = 1.0: faults[0] is a engine_power fault at the same time"),
 ])
 def test_second_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsys):
+    refused_run(text, message, tmp_path, capsys)
+
+
+def refused_run(text, message, tmp_path, capsys):
+    """``run`` of a scenario with ``text``: one line holding ``message``, exit 2, nothing written."""
     scen = tmp_path / "s.toml"
     scen.write_text(text)
     status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
@@ -855,11 +860,7 @@ def test_suite_seeds_or_turbulence_without_a_turbulent_variant_are_refused(tmp_p
      "acts on the integrator that altitude_integrator = false switches off"),
 ])
 def test_fifth_pass_contradictions_refused(text, message, tmp_path, capsys):
-    scen = tmp_path / "s.toml"
-    scen.write_text(text)
-    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
-    assert message in one_line(capsys, status)
-    assert not (tmp_path / "o").exists()
+    refused_run(text, message, tmp_path, capsys)
 
 
 def test_overlapping_passes_and_empty_api_arguments_are_refused(tmp_path):
