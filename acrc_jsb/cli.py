@@ -236,13 +236,9 @@ def cmd_sweep(args):
             raise ScenarioError(f"{sc.source}: --seeds = {args.seeds}: nothing in this scenario is random (no "
                                 "turbulence, no sensor noise, no element with a random start), so every seed would "
                                 "fly the same; give --seeds 1")
-    for a in altitudes:
-        turb = sc.conditions.turbulence
-        if turb and not turb.get("windspeed_20ft_mps") and a < scenario.TURBULENCE_HIGH_ALTITUDE_M:
-            print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence: windspeed_20ft_mps is 0, so at "
-                  f"{a:g} m (below 2000 ft) the cells' turbulence is weaker or absent; give windspeed_20ft_mps",
-                  file=sys.stderr)
-            break
+    low = scenario.calm_turbulence(sc.conditions.turbulence, min(altitudes))
+    if low:
+        print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence, in the lowest cells: {low}", file=sys.stderr)
     n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds
     if n > sweep.MAX_FLIGHTS:
         raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
@@ -314,10 +310,6 @@ def cmd_margins(args):
     else:
         s = SU.single(args.scenario or "case2")
         todo = margins.tasks_of(s, controllers)
-        for c in controllers:       # a known element before anything flies
-            from .control.element import element_class
-
-            element_class(c, s.source, "--controllers")
         recs = []
         for t in todo:
             recs.append(margins.search(t))

@@ -182,7 +182,7 @@ def with_settings(scenario, overrides):
     controller or key, or a value out of range, is the project's one-line error."""
     import dataclasses
 
-    from ..errors import ScenarioError, unknown_key
+    from ..errors import unknown_key
 
     settings = {name: dict(table) for name, table in scenario.settings.items()}
     for name, table in overrides.items():
@@ -194,10 +194,6 @@ def with_settings(scenario, overrides):
             continue
         for key, value in settings["baseline"].items():
             if key != "gains":
-                if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
-                    raise ScenarioError(f"{scenario.source}: controllers.baseline.{key} = {value!r}: the baseline's "
-                                        f"settings are one table, gains; write --set 'baseline.gains="
-                                        f"{{{key[6:]} = {value!r}}}'")
                 raise unknown_key(scenario.source, f"controllers.baseline.{key}", value, ["gains"])
         BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(scenario.source),
                                        "controllers.baseline.gains.")

@@ -175,6 +175,17 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
                                warnings=warnings)
 
 
+def calm_turbulence(turbulence, altitude_m):
+    """Why ``turbulence`` (a turbulence table, or None) is weaker or absent at ``altitude_m``, or "":
+    below 2000 ft JSBSim's MIL-F-8785C model takes the intensity from the 20 ft wind speed (wholly
+    below 1000 ft), not from the severity, so a wind speed of 0 flies nearly or wholly calm."""
+    if not turbulence or turbulence.get("windspeed_20ft_mps") or altitude_m >= TURBULENCE_HIGH_ALTITUDE_M:
+        return ""
+    return (f"windspeed_20ft_mps is 0, and at {altitude_m:g} m, below 2000 ft (610 m), JSBSim's MIL-F-8785C model "
+            "takes the intensity from it (wholly below 1000 ft, 305 m), not from the severity: the turbulence is "
+            "weaker or absent; give windspeed_20ft_mps (15 m/s is moderate)")
+
+
 def check_whole_steps(source, field, duration_s, sim_hz):
     """A duration is flown in whole simulation steps: one that is not is refused, not rounded."""
     steps = duration_s * sim_hz
@@ -371,11 +382,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); "
                         f"at {initial.altitude_m:g} m, and every altitude commanded, the intensity comes from the "
                         "severity alone, so it changes nothing here")
-    if turb and not turb.get("windspeed_20ft_mps") and initial.altitude_m < TURBULENCE_HIGH_ALTITUDE_M:
-        warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps is 0, and below 2000 ft (610 m) "
-                        "JSBSim's MIL-F-8785C model takes the intensity from it (wholly below 1000 ft, 305 m), not "
-                        f"from the severity: at {initial.altitude_m:g} m the turbulence is weaker or absent; give "
-                        "windspeed_20ft_mps (15 m/s is moderate)")
+    low = calm_turbulence(turb, initial.altitude_m)
+    if low:
+        warnings.append(f"{source}: disturbances.turbulence: {low}")
     for k, f in enumerate(conditions.faults):
         if f["time_s"] > duration:
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")

@@ -196,13 +196,11 @@ def check(suite, controllers, settings=None):
             warned.add(task["source"])
             for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
-        if (task["variant"] == "turbulent" and task["source"] not in turb_warned and not turb.get("windspeed_20ft_mps")
-                and sc.initial.altitude_m < scenario.TURBULENCE_HIGH_ALTITUDE_M):
+        low = scenario.calm_turbulence(turb, sc.initial.altitude_m) if task["variant"] == "turbulent" else ""
+        if low and task["source"] not in turb_warned:
             turb_warned.add(task["source"])
-            print(f"acrc-jsb: warning: {suite.source}: turbulence: windspeed_20ft_mps is 0, and "
-                  f"{task['scenario']} starts at {sc.initial.altitude_m:g} m, below 2000 ft (610 m), where "
-                  "JSBSim's MIL-F-8785C takes the intensity from it: its turbulent variant flies nearly or "
-                  "wholly calm; give windspeed_20ft_mps (15 m/s is moderate)", file=sys.stderr)
+            print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly calm "
+                  f"for {task['scenario']}: {low}", file=sys.stderr)
 
 
 def pass_ratio(df, passes):
