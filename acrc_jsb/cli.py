@@ -229,9 +229,10 @@ def cmd_sweep(args):
     for v in speeds:
         check_in_envelope(sc.profile, sc.aircraft, "--speed-kmh", speed_kmh=v, strict=True)
     if args.seeds > 1:
-        from .control.element import element_class
+        from .control.element import acts
+        from .studies.runner import element_settings
 
-        seeded = [c for c in sc.controllers if c != "baseline" and "seed" in element_class(c, sc.source).SETTINGS]
+        seeded = [c for c in sc.controllers if c != "baseline" and acts(*element_settings(sc, c)[:2], "seed")]
         if not (sc.conditions.turbulence or sc.conditions.sensor_noise or seeded):
             raise ScenarioError(f"{sc.source}: --seeds = {args.seeds}: nothing in this scenario is random (no "
                                 "turbulence, no sensor noise, no element with a random start), so every seed would "
@@ -695,10 +696,37 @@ def _closed_streams_to_devnull():
         setattr(sys, name, open(fd, "w", closefd=False))
 
 
+def _negative_values_attached(argv):
+    """``--opt -inf`` / ``--opt -1e3`` / ``--altitude-m -100:200:3`` as ``--opt=VALUE``: argparse takes
+    a value that starts with '-' for an option unless it reads as a plain negative number, and would
+    answer "expected one argument" instead of naming the value."""
+    import re
+
+    value = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            out.extend(argv[i:])
+            break
+        if tok.startswith("--") and "=" not in tok and i + 1 < len(argv) and value.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+_parsed = []         # the console script's parsed command line, for a signal that arrives around main
+
+
 def main(argv=None, _ending=False):
     _closed_streams_to_devnull()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
+    if _ending:
+        _parsed.append(args)
     from . import interrupts
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 
@@ -773,7 +801,22 @@ def entry():
     no longer say what happened. Locks a study holds are taken over by the next run, as after a kill."""
     import os
 
-    status = main(_ending=True)
+    from . import interrupts
+
+    interrupts.install()                 # from the first moment the program is ours, not only in main
+    try:
+        status = main(_ending=True)
+    except BaseException as exc:         # a signal before main's own handling began (parsing the command line)
+        intr = _interrupt_in_chain(exc)
+        if intr is None:
+            raise
+        if _parsed:                      # or in the moment between main's work and its return
+            status = _interrupted(_parsed[-1], intr)
+        else:
+            from .errors import exit_status_of_interrupt
+
+            print("acrc-jsb: interrupted; nothing was flown yet", file=sys.stderr)
+            status = exit_status_of_interrupt(intr)
     if status in (130, 143):
         for stream in (sys.stdout, sys.stderr):
             try:

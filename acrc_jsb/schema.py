@@ -197,7 +197,7 @@ class Table(Field):
                 raise cls(f"{source}: {prefix}{key} = {_show(val)}: {exc}") from None
         for key, f in self.fields.items():
             if key not in out and f.required:
-                raise cls(f"{source}: {prefix}{key} = None: is required")
+                raise cls(f"{source}: {prefix}{key} = (not given): is required")
         for key, f in self.fields.items():
             if key in out:
                 continue

@@ -3,6 +3,7 @@ input, nothing written or lost, nothing accepted and then ignored."""
 import json
 import math
 import shutil
+import signal
 
 import pytest
 
@@ -744,18 +745,33 @@ def test_set_and_api_errors_name_where_the_value_came_from(tmp_path, capsys):
         api.Flight("nominal", duration_s=10 ** 400)
 
 
-def test_the_console_script_exits_with_the_interrupts_status(monkeypatch):
+def test_the_console_script_exits_with_the_interrupts_status(monkeypatch, capsys):
     """entry() leaves at once with 130/143 after an interrupt (the interpreter's shutdown, which a
     signal inside an import can leave aborting or re-raising, is skipped), and passes others on."""
     import os
 
-    monkeypatch.setattr(cli, "main", lambda _ending=False: 143)
-    left = []
-    monkeypatch.setattr(os, "_exit", lambda status: left.append(status))
-    cli.entry()
-    assert left == [143]
-    monkeypatch.setattr(cli, "main", lambda _ending=False: 2)
-    assert cli.entry() == 2 and left == [143]
+    from acrc_jsb import interrupts
+    from acrc_jsb.errors import Terminated
+
+    handlers = {s: signal.getsignal(s) for s in interrupts.SIGNALS}
+    try:
+        monkeypatch.setattr(cli, "main", lambda _ending=False: 143)
+        left = []
+        monkeypatch.setattr(os, "_exit", lambda status: left.append(status))
+        cli.entry()
+        assert left == [143]
+        monkeypatch.setattr(cli, "main", lambda _ending=False: 2)
+        assert cli.entry() == 2 and left == [143]
+
+        def signalled_while_parsing(_ending=False):      # before main's own handling began
+            raise Terminated()
+        monkeypatch.setattr(cli, "main", signalled_while_parsing)
+        monkeypatch.setattr(cli, "_parsed", [])
+        cli.entry()
+        assert left == [143, 143]
+        assert capsys.readouterr().err.strip() == "acrc-jsb: interrupted; nothing was flown yet"
+    finally:
+        interrupts.restore(handlers)
 
 
 def test_an_interrupted_study_says_resume_only_where_something_was_recorded(tmp_path, capsys):
@@ -884,3 +900,37 @@ def test_an_api_baseline_setting_outside_gains_is_blamed_on_the_api():
 
     with pytest.raises(AcrcError, match=r"^api.Flight settings: baseline.k_theta = 2.0: unknown key"):
         api.Flight("nominal", settings={"baseline": {"k_theta": 2.0}})
+
+
+# Left from the fifth pass
+
+@pytest.mark.parametrize("text,message", [
+    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nv_init_std = 0.0\nseed = 4\n",
+     "controllers.nn.seed = 4: does nothing here: V starts at zero"),
+    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nhidden = 1\nactivation_max = 3.0\n",
+     "controllers.nn.activation_max = 3.0: does nothing here: one hidden neuron"),
+])
+def test_a_setting_another_makes_inert_is_refused(text, message, tmp_path, capsys):
+    refused_run(text, message, tmp_path, capsys)
+
+
+def test_sweep_seeds_of_a_network_that_starts_at_zero_are_refused(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nv_init_std = 0.0\n")
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--seeds", "2", "--workers", "0",
+                       "--out", str(tmp_path / "o")])
+    assert "nothing in this scenario is random" in one_line(capsys, status)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["run", "--scenario", "case1", "--duration-s", "-inf"], "--duration-s = -inf: must be finite"),
+    (["run", "--scenario", "case1", "--duration-s", "-1e3"], "--duration-s = -1000.0: allowed"),
+    (["trim", "--altitude-m", "-inf", "--speed-kmh", "100"], "--altitude-m = -inf: must be finite"),
+    (["sweep", "--scenario", "case1", "--altitude-m", "-100:300:2", "--speed-kmh", "110:120:2"],
+     "--altitude-m = -100: outside bwb_uav's envelope"),
+])
+def test_a_negative_value_that_argparse_would_take_for_an_option_is_named(argv, message, capsys, tmp_path,
+                                                                          monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert message in one_line(capsys, cli.main(argv))
+    assert list(tmp_path.iterdir()) == []

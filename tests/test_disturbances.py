@@ -83,7 +83,7 @@ def test_a_fault_the_airframe_cannot_have_is_refused(design):
 @pytest.mark.parametrize("doc,message", [
     ({"disturbances": {"turbulence": {"severity": 9}}}, r"disturbances.turbulence.severity = 9: allowed 1 to 7"),
     ({"disturbances": {"turbulance": {}}}, r"disturbances.turbulance = \{\}: unknown key; did you mean 'turbulence'"),
-    ({"disturbances": {"gust": {"time_s": 1.0}}}, r"disturbances.gust.magnitude_mps = None: is required"),
+    ({"disturbances": {"gust": {"time_s": 1.0}}}, r"disturbances.gust.magnitude_mps = \(not given\): is required"),
     ({"disturbances": {"gust": {"time_s": 1.0, "magnitude_mps": 2.0, "direction": [0, 0, 0]}}}, r"must be a non-zero"),
     ({"faults": [{"time_s": 1.0, "kind": "wing_off"}]}, r"faults\[0\].kind = 'wing_off': allowed: elevator_effectiveness"),
     ({"faults": [{"time_s": 1.0, "kind": "elevator_stuck", "side": "middle"}]}, r"faults\[0\].side = 'middle': allowed: left, right"),

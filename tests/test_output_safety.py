@@ -248,6 +248,17 @@ def _check_after_signal(out, p, sig, total_rows):
     return "partial"
 
 
+def _wait_for_handler(p, timeout_s=60.0):
+    """Wait until process ``p`` catches SIGTERM (Linux: its /proc status; elsewhere, no wait)."""
+    status = Path(f"/proc/{p.pid}/status")
+    end = time.monotonic() + timeout_s
+    while status.exists() and time.monotonic() < end and p.poll() is None:
+        caught = [ln for ln in status.read_text().splitlines() if ln.startswith("SigCgt:")]
+        if caught and int(caught[0].split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.005)
+
+
 def _signal_when(args, out, after, delay_s, sig):
     """Start a run, wait for a line of its progress starting with ``after`` (None: its start), wait
     ``delay_s`` more, send ``sig``; return the finished process with its stderr."""
@@ -266,6 +277,8 @@ def _signal_when(args, out, after, delay_s, sig):
     reader.start()
     if after is not None:
         assert seen.wait(300), "".join(lines)
+    else:                                 # from the moment the program handles signals (the interpreter's own
+        _wait_for_handler(p)              # start-up, before any of its code runs, is not the program's)
     time.sleep(delay_s)
     p.send_signal(sig)
     p.wait(timeout=300)

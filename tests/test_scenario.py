@@ -52,7 +52,7 @@ def test_cases_are_flown_at_the_changed_condition_with_the_nominal_design():
      r"commands = \[5.0, 2.0\]: time_s must not decrease"),
     ({"controllers": {"run": ["baselin"]}}, r"controllers.run = 'baselin': unknown controller; did you mean 'baseline'"),
     ({"controllers": {"run": []}}, r"controllers.run = \[\]: name at least one"),
-    ({"design_point": {"speed_kmh": 100}}, r"design_point.altitude_m = None: is required"),
+    ({"design_point": {"speed_kmh": 100}}, r"design_point.altitude_m = \(not given\): is required"),
 ])
 def test_bad_documents_get_one_line_errors(changes, message):
     with pytest.raises(ScenarioError, match=message) as info:

@@ -28,7 +28,8 @@ machinery's keys (:data:`RETROFIT_SETTINGS`: ``inputs``, ``intervals``, ``k_obs`
 ``authority_deg``, ``delay_s``, ...) are accepted beside them in the same table. Both are validated
 like the built-in ones (an unknown key, a wrong type or a value out of range is the project's
 one-line error, exit status 2), and :meth:`AdaptiveElement.check_settings` may add cross-field
-checks. ``LEARNING_RATES`` names the settings (numbers, or lists of numbers) that ``acrc-jsb
+checks. ``ACTS_ONLY_IF`` names own settings that act only when the others allow (``{key: (acts,
+why)}``, ``acts(settings) -> bool``); such a key given where it would not act is refused. ``LEARNING_RATES`` names the settings (numbers, or lists of numbers) that ``acrc-jsb
 margins`` multiplies to find the gain margin. An element without a profile table gets the
 schema's machinery defaults (``k_obs`` 0.1 rad/s), not the ones the airframe profile ships for
 ``acrc`` and ``nn`` (``[retrofit.acrc]``: ``k_obs`` 1): set them in the scenario's table.
@@ -143,6 +144,9 @@ class AdaptiveElement:
 
     SETTINGS: dict = {}
     LEARNING_RATES: tuple = ()
+    # {key: (acts(settings) -> bool, why)}: an own setting that does nothing unless the others allow;
+    # given where it would not act, it is refused (nothing silently ignored)
+    ACTS_ONLY_IF: dict = {}
     KIND = KIND_PYTHON
     description = ""
 
@@ -173,6 +177,11 @@ class AdaptiveElement:
     def param_norm(self) -> float:
         """The parameters' Euclidean norm (logged; its growth is how drift shows)."""
         raise NotImplementedError
+
+
+def acts(cls, own, key):
+    """Whether own setting ``key`` of element ``cls`` acts, given its settings ``own``."""
+    return key in cls.SETTINGS and (key not in cls.ACTS_ONLY_IF or bool(cls.ACTS_ONLY_IF[key][0](own)))
 
 
 REQUIRED_METHODS = ("n_params", "evaluate", "update", "param_norm")   # what an element must define
@@ -320,6 +329,9 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                               "it out")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
+    for key, (acts, why) in cls.ACTS_ONLY_IF.items():
+        if key in table and not acts(own):
+            raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
     cls.check_settings(source, prefix, own, retro)
     return own, retro
 

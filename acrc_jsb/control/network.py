@@ -115,6 +115,10 @@ class NetworkElement(AdaptiveElement):
         "v_init_std": Number(0.1, lo=0.0, hi=10.0, doc="standard deviation of V's random start"),
     }
     LEARNING_RATES = ("gamma_w", "gamma_v")
+    ACTS_ONLY_IF = {
+        "seed": (lambda s: s["v_init_std"] > 0, "V starts at zero (v_init_std = 0), so nothing is random"),
+        "activation_max": (lambda s: s["hidden"] > 1, "one hidden neuron takes activation_min"),
+    }
     KIND = KIND_NN
     description = "single-hidden-layer neural network (the paper's comparator)"
 

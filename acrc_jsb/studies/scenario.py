@@ -207,7 +207,7 @@ def _either(source, prefix, table, abs_key, rel_key, rel, need):
     if rel_key in table:
         return round(float(rel(table[rel_key])), 9)
     if need:
-        raise field_error(source, prefix + abs_key, None, f"is required (or {rel_key})")
+        raise ScenarioError(f"{source}: {prefix}{abs_key} = (not given): is required (or {rel_key})")
     return None
 
 

@@ -81,8 +81,10 @@ def _seeded(sc, seed, controller):
     sc = dataclasses.replace(sc, conditions=dataclasses.replace(cond, turbulence=turb, sensor_noise=noise))
     if controller == "baseline":
         return sc
+    from ..control.element import acts
+
     cls, own, _ = runner.element_settings(sc, controller)
-    return runner.with_settings(sc, {controller: {"seed": own["seed"] + seed}}) if "seed" in cls.SETTINGS else sc
+    return runner.with_settings(sc, {controller: {"seed": own["seed"] + seed}}) if acts(cls, own, "seed") else sc
 
 
 @lru_cache(maxsize=8)
