@@ -301,6 +301,8 @@ over all three. Where the profile sets a key, what is flown is therefore not the
     w(S.markdown(S.Table(fields=acrc.SETTINGS), "[controllers.acrc]") + "\n")
     w(f"`nn`: {nn.description}; its own keys:\n\n")
     w(S.markdown(S.Table(fields=nn.SETTINGS), "[controllers.nn]") + "\n")
+    w("Refused where they would do nothing: " + "; ".join(f"`{k}` where {why}" for k, (_, why) in
+                                                      nn.ACTS_ONLY_IF.items()) + ".\n\n")
     w("The retrofit machinery's keys, accepted in `[controllers.acrc]`, `[controllers.nn]` and the table\n"
       "of any other element:\n\n")
     w(S.markdown(S.Table(fields=EL.RETROFIT_SETTINGS), "[controllers.acrc] and [controllers.nn]: the machinery"))
