@@ -102,6 +102,24 @@ def _run_folder(sc, args):
     return out, base
 
 
+def _claim(results, out, base, force):
+    """Claim the run's folder. A default one (``base`` given) that another run started in the same
+    second claimed first becomes ``<time>-2``, ``<time>-3``, ...: every run a folder of its own."""
+    if base is None:
+        return results.Destination(out, force)
+    from .errors import OutputError
+
+    stamp = out.name.rsplit("Z", 1)[0] + "Z"        # the time, without a -k _run_folder may have added
+    for k in range(2, 1000):
+        try:
+            return results.Destination(out, force)
+        except OutputError:
+            if not (out.exists() or (out.parent / f".{out.name}.lock").exists()):
+                raise                             # not taken by another run: the error stands
+        out = base / f"{stamp}-{k}"
+    return results.Destination(out, force)
+
+
 def _point_latest(base, target):
     """``base/latest`` -> ``target`` (a relative symbolic link, replaced atomically). A ``latest``
     that is not a link (a user's file or folder) is left alone, with a warning."""
@@ -143,7 +161,8 @@ def cmd_run(args):
     out, base = _run_folder(sc, args)
     results.check_destination(out, args.force)           # a folder in the way: before the trims
     dp = runner.preflight(sc)                            # bad input: before anything is written
-    dest = results.Destination(out, args.force)          # claimed before anything flies
+    dest = _claim(results, out, base, args.force)       # claimed before anything flies
+    out = dest.out
     flown, interrupt = [], None
     try:
         for p in dest.cleaned:
@@ -569,7 +588,20 @@ def _json_destination(path, force):
     except OSError as exc:
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written: "
                           f"{exc.strerror or exc} (nothing was run)") from None
-    if (p.exists() or p.is_symlink()) and not force:      # a dangling link is there too
+    import stat
+
+    try:
+        mode = os.lstat(p).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"{p}: --json = {path!r}: cannot be looked at: {exc.strerror or exc} (nothing was run)") \
+            from None
+    if not stat.S_ISREG(mode):                 # a link, a device, a pipe, a socket: never replaced, not even --force
+        what = "a symbolic link" if stat.S_ISLNK(mode) else "not a regular file (a device, a pipe or a socket)"
+        raise OutputError(f"{p}: --json = {path!r}: is {what}, which acrc-jsb does not replace; give a new file "
+                          "name (nothing was run)")
+    if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
 
 
@@ -696,6 +728,34 @@ def _closed_streams_to_devnull():
         setattr(sys, name, open(fd, "w", closefd=False))
 
 
+class _Diagnostics:
+    """stderr for the console script: progress, warnings and the one-line errors are diagnostics,
+    and one that cannot be written (``2>/dev/full``, a reader gone) costs nothing: the run goes on,
+    keeps what it flew and exits with the status it would have had. What is written to a stream
+    that has failed once goes nowhere."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text):
+        if self._stream is not None:
+            try:
+                return self._stream.write(text)
+            except (OSError, ValueError):
+                self._stream = None
+        return len(text)
+
+    def flush(self):
+        if self._stream is not None:
+            try:
+                self._stream.flush()
+            except (OSError, ValueError):
+                self._stream = None
+
+    def __getattr__(self, name):                # fileno, isatty, encoding, ...: the stream's own
+        return getattr(self._stream if self._stream is not None else sys.__stderr__, name)
+
+
 def _negative_values_attached(argv):
     """``--opt -inf`` / ``--opt -1e3`` / ``--altitude-m -100:200:3`` as ``--opt=VALUE``: argparse takes
     a value that starts with '-' for an option unless it reads as a plain negative number, and would
@@ -723,6 +783,8 @@ _parsed = []         # the console script's parsed command line, for a signal th
 
 def main(argv=None, _ending=False):
     _closed_streams_to_devnull()
+    if _ending and not isinstance(sys.stderr, _Diagnostics):
+        sys.stderr = _Diagnostics(sys.stderr)
     parser = build_parser()
     args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
     if _ending:

@@ -2,8 +2,10 @@
 input, nothing written or lost, nothing accepted and then ignored."""
 import json
 import math
+import os
 import shutil
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -275,11 +277,16 @@ def test_second_pass_command_lines(argv, message, tmp_path, capsys, monkeypatch)
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
 
-def test_json_over_a_dangling_link_needs_force(tmp_path, capsys):
+def test_json_over_a_link_a_pipe_or_a_device_is_refused_even_with_force(tmp_path, capsys):
     link = tmp_path / "l.json"
     link.symlink_to(tmp_path / "nowhere.json")
-    assert "already exists; pass --force" in one_line(capsys, cli.main(["design", "--no-check", "--json", str(link)]))
-    assert link.is_symlink()
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target, what in ((link, "is a symbolic link"), (fifo, "is not a regular file"),
+                         (Path(os.devnull), "is not a regular file")):
+        for force in ([], ["--force"]):
+            assert what in one_line(capsys, cli.main(["design", "--no-check", "--json", str(target), *force]))
+    assert link.is_symlink() and not (tmp_path / "nowhere.json").exists() and fifo.is_fifo()
 
 
 def test_run_force_keeps_other_commands_folders_and_users_files(tmp_path, capsys):
@@ -934,3 +941,101 @@ def test_a_negative_value_that_argparse_would_take_for_an_option_is_named(argv, 
     monkeypatch.chdir(tmp_path)
     assert message in one_line(capsys, cli.main(argv))
     assert list(tmp_path.iterdir()) == []
+
+
+# The sixth pass
+
+def test_a_resumed_study_never_writes_through_a_link_in_its_folder(tmp_path):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    sw = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0", "--out", str(sw)]
+    assert cli.main(argv) == 0
+    victims = {}
+    for name in ("worst.md", "heatmap_rms_baseline.png", "sweep.csv", ".acrc-jsb"):
+        victims[name] = tmp_path / f"victim_{name}"
+        victims[name].write_text("VICTIM")
+        (sw / name).unlink()
+        (sw / name).symlink_to(victims[name])
+    assert cli.main(argv + ["--resume"]) == 0
+    for name, victim in victims.items():
+        assert victim.read_text() == "VICTIM", name
+        assert (sw / name).is_file() and not (sw / name).is_symlink(), name
+    assert not [p.name for p in sw.iterdir() if "acrc-part" in p.name]
+
+
+def test_a_file_replaced_atomically_follows_the_umask_and_leaves_nothing_on_failure(tmp_path):
+    from acrc_jsb.outputs import results
+
+    old = os.umask(0o027)
+    try:
+        results.replace_text(tmp_path / "a.md", "x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "a.md").stat().st_mode & 0o777 == 0o640
+
+    def broken(tmp):
+        tmp.write_text("half")
+        raise OSError(28, "No space left on device")
+    with pytest.raises(OSError):
+        results.replace_file(tmp_path / "a.md", broken)
+    assert (tmp_path / "a.md").read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["a.md"]
+
+
+def test_a_spec_with_tuples_resumes(tmp_path):
+    """tune's grid holds tuples; read back from JSON they are lists, and must still be the same study."""
+    from acrc_jsb.studies import sweep as SW
+
+    spec = {"kind": "acrc-jsb test", "grid": {"gamma": (0.1, 0.3)}}
+    SW.prepare_folder(tmp_path / "t", spec, "spec.json", resume=False, force=False, outputs=())
+    from acrc_jsb.outputs import results
+
+    results._HELD.clear()
+    (tmp_path / ".t.lock").unlink(missing_ok=True)
+    SW.prepare_folder(tmp_path / "t", spec, "spec.json", resume=True, force=False, outputs=())
+
+
+def test_reproduce_keeps_an_evaluation_and_a_claims_md_it_did_not_write(tmp_path):
+    from acrc_jsb.errors import OutputError
+    from acrc_jsb.outputs import results
+    from acrc_jsb.studies import reproduce
+
+    out = tmp_path / "rp"
+    (out / "suite_quick").mkdir(parents=True)
+    (out / "suite_quick" / "summary.csv").write_text("the user's evaluation")
+    results.mark(out / "suite_quick", "acrc-jsb evaluate")
+    with pytest.raises(OutputError, match="suite_quick: --out = .*already exists; pass --force"):
+        reproduce._check_folders(out, ["case1"], "suite_quick", force=False)
+    reproduce._check_folders(out, ["case1"], "suite_quick", force=True)      # this tool's evaluation: --force may
+    (out / "suite_quick" / ".acrc-jsb").write_text('{"tool": "acrc-jsb", "kind": "acrc-jsb sweep"}')
+    with pytest.raises(OutputError, match="was not written by acrc-jsb evaluate"):
+        reproduce._check_folders(out, ["case1"], "suite_quick", force=True)
+    shutil.rmtree(out / "suite_quick")
+    (out / "claims.md").write_text("reproduce's claims")
+    results.mark(out, "reproduce", digests=("claims.md",))
+    reproduce._check_folders(out, ["case1"], "suite_quick", force=True)
+    (out / "claims.md").write_text("my own claims")
+    with pytest.raises(OutputError, match="is not the claims.md acrc-jsb reproduce wrote"):
+        reproduce._check_folders(out, ["case1"], "suite_quick", force=True)
+
+
+def test_a_diagnostic_that_cannot_be_written_costs_nothing(tmp_path):
+    import subprocess
+    import sys
+
+    with open("/dev/full", "w") as full:
+        p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", "nominal", "--duration-s", "2",
+                            "--controllers", "baseline", "--no-plots", "--out", str(tmp_path / "o")],
+                           stdout=subprocess.DEVNULL, stderr=full, timeout=300)
+        assert p.returncode == 0 and (tmp_path / "o" / "metrics.json").is_file()
+        p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", "nosuch"],
+                           stdout=subprocess.DEVNULL, stderr=full, timeout=300)
+        assert p.returncode == 2
+
+
+def test_an_aircraft_dir_that_does_not_hold_the_aircraft_is_refused(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    status = cli.main(["run", "--scenario", "nominal", "--aircraft-dir", str(tmp_path / "empty"), "--out",
+                       str(tmp_path / "o")])
+    assert "--aircraft-dir = " in (line := one_line(capsys, status)) and "holds no bwb_uav/bwb_uav.xml" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]

@@ -230,7 +230,7 @@ def write_report(folder, doc, scenario, command_line, figures):
     path = folder / "report.html"
     # surrogateescape: a path the locale could not decode (LANG=C, a non-ASCII folder) is written
     # back as the bytes it was; written beside and moved into place, so it is whole or absent
-    part = path.with_name(f".{path.name}.part")
-    part.write_text(render(doc, scenario, command_line, pngs), encoding="utf-8", errors="surrogateescape")
-    part.replace(path)
-    return path
+    from .results import replace_file
+
+    text = render(doc, scenario, command_line, pngs)
+    return replace_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8", errors="surrogateescape"))

@@ -37,12 +37,41 @@ def dumps(doc):
     return json.dumps(strict(doc), indent=2, allow_nan=False) + "\n"
 
 
+def replace_file(path, write):
+    """Write the file ``path`` as ``write(tmp)`` writes a new temporary file beside it (created
+    exclusively, under a name of its own), then rename that over ``path``: never half-written, and
+    never through a symbolic link or onto another file at ``path`` (the rename replaces the link
+    itself). The file follows the umask, as one opened for writing would."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".acrc-part", dir=path.parent)
+    os.close(fd)
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def replace_text(path, text):
+    """:func:`replace_file` with a text (UTF-8)."""
+    return replace_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def replace_figure(path, fig):
+    """:func:`replace_file` with a matplotlib figure, in the format its name says."""
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    return replace_file(path, lambda tmp: fig.savefig(tmp, format=fmt))
+
+
 def write_json(path, doc):
     """Write ``doc`` as strict JSON, atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(dumps(doc))
-    os.replace(tmp, path)
+    return replace_text(path, dumps(doc))
 
 
 MARKER = ".acrc-jsb"          # in every folder this tool writes: what --force may replace
@@ -64,19 +93,62 @@ def _pid_alive(pid):
     return True
 
 
+def _process_start(pid):
+    """When process ``pid`` started (clock ticks since boot, from /proc), or None where unknown: with
+    the id, it tells a live owner of a lock from another process that was given the same id later."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return int(stat[stat.rindex(")") + 2:].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _lock_owner_alive(text):
+    """Whether the process a lock names (``PID [START]``) is still the one that wrote it."""
+    fields = text.split()
+    if not fields or not fields[0].isdigit() or int(fields[0]) <= 0:
+        return False, 0
+    pid = int(fields[0])
+    if not _pid_alive(pid):
+        return False, pid
+    if len(fields) > 1 and fields[1].isdigit():
+        now = _process_start(pid)
+        if now is not None and now != int(fields[1]):
+            return False, pid                  # the id was given to another process since
+    return True, pid
+
+
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation)."""
     return (Path(folder) / MARKER).is_file()
 
 
-def mark(folder, kind):
+def _digest(path):
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def mark(folder, kind, digests=()):
     """Mark ``folder`` as written by this tool (what ``--force`` may replace later), with the
-    names of what is in it now: what it wrote, so that a file added later is known as the user's."""
+    names of what is in it now: what it wrote, so that a file added later is known as the user's;
+    and the SHA-256 of the files named in ``digests``, so that one replaced since is known too."""
     from .. import __version__
 
     files = sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER)
-    (Path(folder) / MARKER).write_text(json.dumps({"tool": "acrc-jsb", "version": __version__, "kind": kind,
-                                                   "files": files}) + "\n")
+    doc = {"tool": "acrc-jsb", "version": __version__, "kind": kind, "files": files}
+    if digests:
+        doc["sha256"] = {name: _digest(Path(folder) / name) for name in digests}
+    replace_text(Path(folder) / MARKER, json.dumps(doc) + "\n")
+
+
+def written_as_marked(folder, name):
+    """Whether file ``name`` in ``folder`` is, byte for byte, the one the folder's marker recorded."""
+    try:
+        recorded = json.loads((Path(folder) / MARKER).read_text()).get("sha256", {}).get(name)
+        return recorded is not None and recorded == _digest(Path(folder) / name)
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def marker_files(folder):
@@ -188,20 +260,32 @@ def take_lock(lock, out, hold_for_process=False):
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
         except FileExistsError:
+            import stat
+
             try:
-                pid = int(lock.read_text().strip() or 0)
-            except (OSError, ValueError):
-                pid = 0
-            if pid and _pid_alive(pid):
+                mode = os.lstat(lock).st_mode
+            except FileNotFoundError:
+                continue
+            if not stat.S_ISREG(mode):
+                raise OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a "
+                                  "lock file this tool writes); remove it or give another --out (nothing was "
+                                  "run)") from None
+            try:
+                alive, pid = _lock_owner_alive(lock.read_text(errors="replace"))
+            except OSError:
+                alive, pid = False, 0
+            if alive:
                 raise OutputError(f"{out}: --out = {str(out)!r}: another acrc-jsb process ({pid}) is writing this "
-                                  "folder; wait for it or give another --out") from None
+                                  f"folder (its lock: {lock}); wait for it, or, if no such run is going on, remove the lock, or "
+                                  "give another --out") from None
             lock.unlink(missing_ok=True)         # left by a process that died: take it over
             continue
         except OSError as exc:
             raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
                               f"{exc.strerror or exc} (nothing was run)") from None
         with os.fdopen(fd, "w") as f:
-            f.write(f"{os.getpid()}\n")
+            start = _process_start(os.getpid())
+            f.write(f"{os.getpid()}" + ("" if start is None else f" {start}") + "\n")
         if hold_for_process:
             _HELD[str(lock)] = True
             atexit.register(lambda p=lock: p.unlink(missing_ok=True))

@@ -267,6 +267,13 @@ def find(name, aircraft_dir=None):
         if (user / f"{name}.xml").is_file() and not (user / name / f"{name}.xml").is_file():
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: is the aircraft's own folder; give "
                                 f"the folder that holds it, {str(user.resolve().parent)!r} (it holds NAME/NAME.xml)")
+        if not (user / name / f"{name}.xml").is_file() and not (user / name).is_dir():
+            # a folder given to find the aircraft in that does not hold it would change nothing
+            held = sorted(p.name for p in user.iterdir() if (p / f"{p.name}.xml").is_file())
+            raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: holds no {name}/{name}.xml"
+                                f" ({'it holds ' + ', '.join(held) if held else 'it holds no aircraft'}); give the "
+                                "folder that holds the aircraft, or leave aircraft_dir out to fly the "
+                                "repository's or JSBSim's")
         candidates.append(("user", user.resolve(), REPO_ROOT))    # JSBSim would read a relative one from its root
     candidates.append(("repository", REPO_AIRCRAFT, REPO_ROOT))
     jroot = _jsbsim_root()

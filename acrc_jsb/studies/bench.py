@@ -16,7 +16,6 @@ machine. Nothing here is asserted by a test: tests check correctness, never wall
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import platform
 import tempfile
@@ -266,4 +265,6 @@ def table(doc):
 
 
 def write_json(doc, path):
-    Path(path).write_text(json.dumps(doc, indent=2) + "\n")
+    from ..outputs.results import write_json as strict_json
+
+    strict_json(path, doc)

@@ -121,14 +121,13 @@ def markdown(df, suite, controllers):
 def write_outputs(out, records, suite, controllers):
     from ..outputs import plotting
 
+    from ..outputs.results import replace_figure, replace_file, replace_text
+
     df = table(records)
-    tmp = out / ".summary.csv.tmp"
-    df.to_csv(tmp, index=False, float_format="%.6g")
-    tmp.replace(out / "summary.csv")
-    (out / ".summary.md.tmp").write_text(markdown(df, suite, controllers), encoding="utf-8")
-    (out / ".summary.md.tmp").replace(out / "summary.md")
+    replace_file(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False, float_format="%.6g"))
+    replace_text(out / "summary.md", markdown(df, suite, controllers))
     fig = plotting.suite_figure(df, controllers, HARM_RATIO, title=f"suite {suite.name}")
-    fig.savefig(out / "suite.png")
+    replace_figure(out / "suite.png", fig)
     plotting.close(fig)
     return df
 

@@ -213,6 +213,8 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     per, verdict = summary(records)
     write_json(out / "margins.json", {"suite": s.name, "margins": per, "verdict": verdict,
                                       "aims": {"gain": TARGET_GAIN, "delay_s": TARGET_DELAY_S}})
-    pd.DataFrame(records).to_csv(out / "margins.csv", index=False, float_format="%.6g")
-    (out / "margins.md").write_text(markdown(records, per, verdict), encoding="utf-8")
+    from ..outputs.results import replace_file, replace_text
+
+    replace_file(out / "margins.csv", lambda tmp: pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.6g"))
+    replace_text(out / "margins.md", markdown(records, per, verdict))
     return per, verdict

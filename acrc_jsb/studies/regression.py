@@ -9,7 +9,6 @@ references on purpose (after a deliberate change to the model or the laws; say w
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 from ..outputs import results
@@ -63,10 +62,9 @@ def write_reference(case, doc):
     keep = {"scenario": doc["scenario"], "tolerance": {"relative": REL_TOL, "absolute_m": ABS_TOL_M},
             "controllers": {c: {k: m[k] for k in KEYS} for c, m in doc["controllers"].items()}}
     path = reference_path(case)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(keep, indent=2) + "\n")
-    os.replace(tmp, path)
-    return path
+    from ..outputs.results import replace_text
+
+    return replace_text(path, json.dumps(keep, indent=2) + "\n")
 
 
 def load_reference(case):

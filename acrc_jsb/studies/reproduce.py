@@ -58,18 +58,26 @@ def _check_folders(out, cases, suite_folder, force):
     for name in cases:
         results.check_destination(out / name, force)
     suite = out / suite_folder
-    if suite.exists() and (not suite.is_dir() or (any(suite.iterdir()) and not results.written_by_us(suite))):
-        raise OutputError(f"{suite}: --out = {str(out)!r}: {suite_folder} is in the way and was not written by "
-                          "acrc-jsb; give another --out (nothing was run)")
+    if suite.is_symlink() or (suite.exists() and not suite.is_dir()):
+        raise OutputError(f"{suite}: --out = {str(out)!r}: {suite_folder} is in the way (not a folder); give "
+                          "another --out (nothing was run)")
+    if suite.exists() and any(suite.iterdir()):
+        if not force:
+            raise OutputError(f"{suite}: --out = {str(out)!r}: already exists; pass --force to replace it (nothing "
+                              "was run)")
+        if results.marker_kind(suite) != "acrc-jsb evaluate":
+            raise OutputError(f"{suite}: --force: was not written by acrc-jsb evaluate (no {results.MARKER} of an "
+                              "evaluation in it), so it is not replaced; give another --out (nothing was run)")
     claims = out / "claims.md"
     if claims.is_symlink() or (claims.exists() and not claims.is_file()):
         raise OutputError(f"{claims}: is not a file; give another --out (nothing was run)")
     if claims.exists() and not force:
         raise OutputError(f"{claims}: --out = {str(out)!r}: already exists; pass --force to replace it (nothing "
                           "was run)")
-    if claims.exists() and results.marker_kind(out) != "reproduce":
-        raise OutputError(f"{claims}: --force: was not written by acrc-jsb reproduce (no {results.MARKER} of "
-                          "reproduce in its folder), so it is not replaced; give another --out (nothing was run)")
+    if claims.exists() and not (results.marker_kind(out) == "reproduce" and results.written_as_marked(out, "claims.md")):
+        raise OutputError(f"{claims}: --force: is not the claims.md acrc-jsb reproduce wrote (its folder's "
+                          f"{results.MARKER} records another, or none), so it is not replaced; give another --out "
+                          "(nothing was run)")
 
 
 def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
@@ -87,6 +95,7 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
 
         raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
             from None
+    ours = fresh or results.marker_kind(out) == "reproduce"
     if fresh:
         results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
     found = []
@@ -116,7 +125,9 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
                                   "figures and metrics in its folder (`case1/`, `paper_case1/`, ...), the suite in "
                                   f"`suite_{suite_name}/`. Configuration `defaults`: the shipped settings; `paper`: "
                                   "the paper's own (scenarios/paper_case*.toml).")
-    tmp = out / ".claims.md.tmp"
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(out / "claims.md")
+    from ..outputs.results import replace_text
+
+    replace_text(out / "claims.md", text)
+    if ours:                               # what a later --force may replace: this claims.md, byte for byte
+        results.mark(out, "reproduce", digests=("claims.md",))
     return found

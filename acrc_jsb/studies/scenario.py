@@ -272,9 +272,14 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
+        text = ' '.join(str(exc).split())
+        if "aircraft_dir = " in text:           # the folder's fault: named as the folder
+            where = "the command line" if aircraft_dir is not None else source
+            raise ScenarioError(f"{where}: " + text.replace(
+                "aircraft_dir = ", "--aircraft-dir = " if aircraft_dir is not None else "aircraft_dir = ", 1)) from None
         field = "--aircraft" if aircraft is not None else "aircraft"
         where = "the command line" if aircraft is not None or aircraft_dir is not None else source
-        raise ScenarioError(f"{where}: {field} = {ac_name!r}: {' '.join(str(exc).split())}") from None
+        raise ScenarioError(f"{where}: {field} = {ac_name!r}: {text}") from None
     if "design_point" in d:
         p = d["design_point"]
         design = FlightPoint(p["altitude_m"], p["speed_kmh"], p["heading_deg"])

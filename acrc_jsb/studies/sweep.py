@@ -188,6 +188,7 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
 
 def _prepare(R, out, spec, spec_name, resume, force, outputs):
     spec_path = out / spec_name
+    spec = json.loads(R.dumps(spec))        # as it is written and read back (tuples become lists)
     R.check_name(out)
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
@@ -242,11 +243,11 @@ def write_outputs(out, records, altitudes, speeds, controllers):
         if c not in df:
             df[c] = np.nan
     df = df[cols].sort_values(["altitude_m", "speed_kmh", "controller", "seed"])
-    tmp = out / ".sweep.csv.tmp"
-    df.to_csv(tmp, index=False, float_format="%.6g")
-    os.replace(tmp, out / "sweep.csv")
+    from ..outputs.results import replace_file, replace_text
+
+    replace_file(out / "sweep.csv", lambda tmp: df.to_csv(tmp, index=False, float_format="%.6g"))
     heatmaps(out, df, altitudes, speeds, controllers)
-    (out / "worst.md").write_text(worst(df, controllers))
+    replace_text(out / "worst.md", worst(df, controllers))
     return df
 
 
@@ -264,6 +265,8 @@ def heatmaps(out, df, altitudes, speeds, controllers):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from ..outputs.results import replace_figure
 
     grids = {c: _grid(df, altitudes, speeds, c) for c in controllers}
     maps = [(f"heatmap_rms_{c}", grids[c], f"{c}: altitude-error RMS [m]", "viridis") for c in controllers]
@@ -295,7 +298,7 @@ def heatmaps(out, df, altitudes, speeds, controllers):
                     ax.text(j, i, "x", ha="center", va="center", fontsize=8, color="r")
         fig.colorbar(im, ax=ax)
         fig.tight_layout()
-        fig.savefig(out / f"{stem}.png")
+        replace_figure(out / f"{stem}.png", fig)
         plt.close(fig)
 
 

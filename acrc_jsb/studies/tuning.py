@@ -208,9 +208,12 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
         result[e] = (df, best, how)
     import pandas as pd
 
-    pd.concat(frames).to_csv(out / "candidates.csv", index=False, float_format="%.6g")
-    (out / "tuning.md").write_text(markdown(result, s), encoding="utf-8")
-    (out / "tuned.toml").write_text(tuned_toml(result, s), encoding="utf-8")
+    from ..outputs.results import replace_file, replace_text
+
+    table = pd.concat(frames)
+    replace_file(out / "candidates.csv", lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g"))
+    replace_text(out / "tuning.md", markdown(result, s))
+    replace_text(out / "tuned.toml", tuned_toml(result, s))
     return result
 
 
