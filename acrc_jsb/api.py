@@ -76,7 +76,15 @@ class Flight:
 
     def __init__(self, scenario, settings=None, controllers=None, duration_s=None, aircraft=None, aircraft_dir=None):
         _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir)
-        sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        try:
+            sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        except SC.ScenarioError as exc:          # the loader speaks of the command line's options: these are ours
+            text = str(exc)
+            if not text.startswith("the command line: "):
+                raise
+            raise SC.ScenarioError("api.Flight: " + text[len("the command line: "):].replace(
+                "--aircraft-dir = ", "aircraft_dir = ").replace("--aircraft = ", "aircraft = ").replace(
+                "--aircraft-dir", "aircraft_dir")) from None
         if duration_s is not None:
             sc = SC.with_duration(sc, float(duration_s), "duration_s", "api.Flight")
         runner.check_overrides(settings or {}, "api.Flight settings")
@@ -86,7 +94,7 @@ class Flight:
 
             raise ScenarioError(f"api.Flight: settings[{not_flown[0]!r}]: {not_flown[0]!r} is not flown; flown: "
                                 f"{', '.join(sc.controllers)}")
-        self.scenario = runner.with_settings(sc, settings or {})
+        self.scenario = runner.with_settings(sc, settings or {}, "api.Flight settings")
         import warnings
 
         for w in sc.warnings:       # what acrc-jsb run prints on stderr: a step left out, low turbulence, ...

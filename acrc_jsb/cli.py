@@ -125,8 +125,11 @@ def _point_latest(base, target):
     that is not a link (a user's file or folder) is left alone, with a warning."""
     import os
 
+    import re
+
     link = base / "latest"
-    if (link.exists() or link.is_symlink()) and not link.is_symlink():
+    ours = r"\d{4}-\d\d-\d\dT\d\d-\d\d-\d\dZ(-\d+)?"          # a sibling run folder, as _run_folder names them
+    if (link.exists() or link.is_symlink()) and not (link.is_symlink() and re.fullmatch(ours, os.readlink(link))):
         print(f"acrc-jsb: warning: {link} is not a link this tool made, so it is left as it is", file=sys.stderr)
         return
     tmp = base / f".latest.{os.getpid()}"
@@ -239,6 +242,9 @@ def cmd_sweep(args):
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers is not None else None,
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    from .studies.runner import check_airframe
+
+    check_airframe(sc)
     altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")
     speeds = sweep.parse_grid(args.speed_kmh, "--speed-kmh")
     from .sim.airframe import check_in_envelope
@@ -290,20 +296,21 @@ def cmd_evaluate(args):
     print(f"{len(df)} flights in {time.perf_counter() - t0:.1f} s; written to {out}: summary.csv, summary.md, suite.png")
     for c, r in v.items():
         print(f"  {c}: {'HARM' if r['harm'] else 'no harm'}: {r['completed']} of {r['flights']} flights completed "
-              f"where the baseline did; worst RMS ratio {r['worst_ratio']:.3f} ({r['worst_flight']}), median "
-              f"{r['median_ratio']:.3f}")
+              f"where the baseline did; worst RMS ratio {evaluation.worst_text(r)}, median "
+              f"{evaluation.median_text(r)}")
     return 1 if any(r["harm"] for r in v.values()) else 0
 
 
 def cmd_margins(args):
     if not args.suite:
-        given = [f"--{k.replace('_', '-')}" for k in ("out", "resume", "force", "workers", "scheduler",
-                                                       "scheduler_timeout")
+        given = [(f"--{k.replace('_', '-')}", getattr(args, k)) for k in ("out", "resume", "force", "workers",
+                                                                        "scheduler", "scheduler_timeout")
                  if getattr(args, k) is not None and getattr(args, k) is not False]      # 0 workers is given
-        given = [g for g in given if not (g == "--force" and args.json)]   # --force may replace the --json file
+        given = [g for g in given if not (g[0] == "--force" and args.json)]   # --force may replace the --json file
         if given:
-            raise ScenarioError(f"{', '.join(given)} = given with --scenario: they apply to --suite only (a "
-                                "single scenario is searched here, in this process, and printed)")
+            shown = ", ".join(opt if value is True else f"{opt} {value!r}" for opt, value in given)
+            raise ScenarioError(f"{shown}: given with --scenario, they apply to --suite only (a single scenario "
+                                "is searched here, in this process, and printed)")
     _study_args(args)
     from .outputs.results import write_json
     from .studies import margins
@@ -329,6 +336,7 @@ def cmd_margins(args):
         print(f"written to {out}: margins.md, margins.json, margins.csv")
     else:
         s = SU.single(args.scenario or "case2")
+        SU.check_airframes(s)
         todo = margins.tasks_of(s, controllers)
         recs = []
         for t in todo:
@@ -526,6 +534,17 @@ class _Once(argparse._StoreAction):
         super().__call__(parser, namespace, values, option_string)
 
 
+class _OnceFlag(argparse._StoreTrueAction):
+    """A flag given at most once, as :class:`_Once`: ``--force --force`` is a slip, said so."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault("_given_once", set())
+        if self.dest in seen:
+            parser.error(f"{option_string} given twice; give it once")
+        seen.add(self.dest)
+        super().__call__(parser, namespace, values, option_string)
+
+
 class _Parser(argparse.ArgumentParser):
     """Errors of the command line itself in the project's one line, exit status 2."""
 
@@ -533,6 +552,7 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*a, **k)
         self.register("action", None, _Once)
         self.register("action", "store", _Once)
+        self.register("action", "store_true", _OnceFlag)
 
     def error(self, message):
         self.exit(2, f"acrc-jsb: error: {self.prog}: {message} (see {self.prog} --help)\n")
@@ -797,8 +817,10 @@ def main(argv=None, _ending=False):
         _check_options(args)
         return args.func(args)
     except AcrcError as exc:
-        if args.debug:
-            raise
+        if args.debug:                   # the traceback, then the same line and status as without
+            import traceback
+
+            traceback.print_exc()
         one_line = " ".join(str(exc).split())      # JSBSim's own messages may span lines
         print(f"acrc-jsb: error: {one_line}", file=sys.stderr)
         return EXIT_RUNTIME_FAULT if isinstance(exc, RuntimeFault) else EXIT_BAD_INPUT
@@ -811,7 +833,9 @@ def main(argv=None, _ending=False):
         return 0
     except OSError as exc:           # a write the checks could not foresee (the disk filled meanwhile)
         if args.debug:
-            raise
+            import traceback
+
+            traceback.print_exc()
         where = exc.filename or "acrc-jsb"
         print(f"acrc-jsb: error: {where}: {exc.strerror or exc} (a runtime fault; what was complete is kept)",
               file=sys.stderr)
@@ -879,7 +903,12 @@ def entry():
 
             print("acrc-jsb: interrupted; nothing was flown yet", file=sys.stderr)
             status = exit_status_of_interrupt(intr)
-    if status in (130, 143):
+    adapter = sys.modules.get("acrc_jsb.sim.jsbsim_adapter")
+    if status in (130, 143) or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
+        if status not in (130, 143):     # a model JSBSim cannot tear down: leave without finalising it
+            import atexit
+
+            atexit._run_exitfuncs()      # the locks a study holds are released as at a normal exit
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()

@@ -85,6 +85,8 @@ class Number(Field):
 @dataclass(frozen=True)
 class Boolean(Field):
     def check(self, value):
+        if type(value).__module__ == "numpy" and type(value).__name__ in ("bool_", "bool"):
+            value = bool(value)                  # numpy's, from a notebook, as numpy's numbers are accepted
         if not isinstance(value, bool):
             raise Invalid("must be true or false")
         return value

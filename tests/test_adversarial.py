@@ -40,7 +40,7 @@ GRID = ["--altitude-m", "200:200:1", "--speed-kmh", "120:120:1"]
     (["sweep", "--scenario", "case1", *GRID, "--scheduler-timeout", "3"], "applies to --scheduler only"),
     (["sweep", "--scenario", "case1", *GRID, "--out", ""], "--out = '': give a folder"),
     (["run", "--scenario", "case1", "--out", ""], "--out = '': give a folder"),
-    (["margins", "--scenario", "case2", "--out", "x", "--workers", "0"], "--out, --workers = given with --scenario"),
+    (["margins", "--scenario", "case2", "--out", "x", "--workers", "0"], "--out 'x', --workers 0: given with --scenario"),
     (["margins", "--controllers", "baseline"], "the baseline is the reference, not an adaptive element"),
     (["tune", "--controllers", "baseline"], "--controllers = 'baseline': the baseline is the reference"),
     (["tune", "--controllers", "zzz"], "--controllers = 'zzz': the tuning grid covers"),
@@ -1039,3 +1039,133 @@ def test_an_aircraft_dir_that_does_not_hold_the_aircraft_is_refused(tmp_path, ca
                        str(tmp_path / "o")])
     assert "--aircraft-dir = " in (line := one_line(capsys, status)) and "holds no bwb_uav/bwb_uav.xml" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]
+
+
+def _broken_uav(tmp_path):
+    """A copy of the UAV whose actuator system is left out: the aircraft loads, but properties its
+    functions read are defined by nothing (JSBSim aborts when it tears such a model down)."""
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text("\n".join(ln for ln in xml.read_text().splitlines() if "split_surface_actuators" not in ln))
+    return ac
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--scenario", "S", "--no-plots", "--out", "o"],
+    ["trim", "--aircraft-dir", "AC", "--altitude-m", "200", "--speed-kmh", "120"],
+    ["evaluate", "--suite", "SU", "--workers", "0", "--controllers", "baseline,acrc", "--out", "o"],
+    ["sweep", "--scenario", "S", *GRID, "--workers", "0", "--out", "o"],
+])
+def test_a_model_jsbsim_cannot_tear_down_is_one_line_and_no_folder(argv, tmp_path):
+    import subprocess
+    import sys
+
+    ac = _broken_uav(tmp_path)
+    (tmp_path / "s.toml").write_text(f'aircraft_dir = "{ac}"\n' + BARE)
+    (tmp_path / "su.toml").write_text('name = "x"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
+    argv = [{"S": "s.toml", "AC": ac, "SU": "su.toml"}.get(a, a) for a in argv]
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", *argv], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=300)
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(err) == 1 and err[0].startswith("acrc-jsb: error: "), p.stderr
+    assert not (tmp_path / "o").exists() and not (tmp_path / ".o.lock").exists()
+
+
+@pytest.mark.parametrize("text,message", [
+    (BARE + "[[commands]]\ntime_s = 2.0\naltitude_change_m = 20.0\n", "commands[0].time_s = 2.0: must be at least one"),
+    (BARE + "[[commands]]\ntime_s = 1.995\naltitude_change_m = 20.0\n", "commands[0].time_s = 1.995: must be at least"),
+    (BARE + "[[faults]]\ntime_s = 2.0\nkind = 'engine_power'\nfactor = 0.5\n", "faults[0].time_s = 2.0: must be at"),
+    (BARE + "[disturbances]\ngust = { time_s = 2.0, magnitude_mps = 5.0 }\n", "disturbances.gust.time_s = 2.0"),
+    (SHORT + "[controllers.acrc]\ngamma = [0.0, 0.0]\n", "every learning rate (gamma) is 0"),
+    (SHORT + "[controllers.acrc]\nauthority_deg = 0.0\n", "it holds the elevator increment at 0"),
+    (SHORT + "[controllers.acrc]\nchannel_rates = [0.0, 0.1]\n", "its elevator rate is 0"),
+    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\ngamma_w = 0.0\ngamma_v = 10.0\n",
+     "controllers.nn.gamma_w = 0.0: W starts at zero"),
+    (BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 0.0\n", "commands what is already in force at 1 s"),
+    (BARE + "[[commands]]\ntime_s = 1.0\nspeed_factor_of_initial = 1.0\n", "(speed_kmh 120), so it changes nothing"),
+    (BARE + "[[commands]]\ntime_s = 0.5\naltitude_change_m = 10.0\n[[commands]]\ntime_s = 1.0\n"
+            "altitude_change_m = 10.0\n", "commands[1] = "),
+    (BARE + "[disturbances]\nwind = {}\n", "sets no wind (every component 0)"),
+    ('name = "-rf"\n' + BARE, "starting with a letter or digit"),
+])
+def test_sixth_pass_scenarios_refused(text, message, tmp_path, capsys):
+    refused_run(text, message, tmp_path, capsys)
+
+
+def test_a_set_value_that_fails_across_keys_is_blamed_on_set(tmp_path, capsys):
+    status = cli.main(["evaluate", "--suite", "quick", "--set", "acrc.delay_s=0.015", "--out", str(tmp_path / "o")])
+    assert one_line(capsys, status).startswith("acrc-jsb: error: --set (over ")
+
+
+def test_a_suites_calm_variant_is_calm_and_says_so(tmp_path, capsys):
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "s.toml").write_text(BARE + "[disturbances]\nturbulence = { severity = 6, windspeed_20ft_mps = 20.0 }\n")
+    (tmp_path / "su.toml").write_text('name = "x"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
+    s = SU.load(str(tmp_path / "su.toml"))
+    SU.check(s, ["baseline"])
+    assert "its own turbulence is not flown" in capsys.readouterr().err
+    task = SU.tasks_of(s, ["baseline"])[0]
+    assert SU.scenario_of(task).conditions.turbulence is None
+
+
+def test_passes_of_unequal_length_are_refused(tmp_path):
+    from acrc_jsb.errors import AcrcError
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "su.toml").write_text('name = "x"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n'
+                                      "passes = [[0.0, 0.2], [1.0, 2.0]]\n")
+    with pytest.raises(AcrcError, match="the two passes last 0.2 and 1 s"):
+        SU.load(str(tmp_path / "su.toml"))
+
+
+def test_the_api_speaks_of_its_own_arguments_and_takes_numpy_booleans():
+    import numpy as np
+
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=r"^api.Flight: aircraft = '../x'"):
+        api.Flight("nominal", aircraft="../x")
+    api.Flight("nominal", settings={"acrc": {"freeze_when_saturated": np.bool_(False)}})
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["run", "--scenario", "nominal", "--no-plots", "--no-plots"], "--no-plots given twice"),
+    (["sweep", "--scenario", "case1", "--altitude-m", "200:inf:2", "--speed-kmh", "100:110:2"],
+     "lo and hi must be finite"),
+    (["run", "--scenario", ""], "scenario = '': is empty"),
+    (["evaluate", "--suite", ""], "--suite = '': is empty"),
+])
+def test_sixth_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:
+        status = exc.code
+    assert message in one_line(capsys, status)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_lock_that_is_a_folder_or_names_a_reused_pid_is_told_apart(tmp_path, capsys):
+    (tmp_path / ".o.lock").mkdir()
+    (tmp_path / "s.toml").write_text(BARE)
+    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--controllers", "baseline",
+                       "--out", str(tmp_path / "o")])
+    assert "is in the way of the folder's lock" in one_line(capsys, status)
+    (tmp_path / ".o.lock").rmdir()
+    (tmp_path / ".o.lock").write_text("1 5\n")        # pid 1, but not the process that started at tick 5
+    assert cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--controllers", "baseline",
+                     "--out", str(tmp_path / "o")]) == 0
+
+
+def test_an_evaluation_with_nothing_judged_says_so():
+    import pandas as pd
+
+    from acrc_jsb.studies import evaluation
+
+    r = {"flights": 0, "worst_ratio": float("nan"), "median_ratio": float("nan")}
+    assert evaluation.worst_text(r).startswith("none (the baseline completed no flight")
+    assert evaluation.median_text(r) == "-"
+    del pd

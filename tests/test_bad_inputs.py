@@ -27,7 +27,7 @@ CORPUS = [
      "commands[0].altitude_offset_m = 20.0: renamed: use altitude_change_m (relative to the initial altitude)"),
     (GOOD + "[rates]\nsim_hz = 100\ncontrol_hz = 33\n", [], "rates.control_hz = 33.0: sim_hz (100) must be a whole multiple"),
     (GOOD + "[rates]\nsim_hz = 5\n", [], "rates.sim_hz = 5: allowed 20 to 1000"),
-    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_change_m = 20.0\n", [], "commands[0].time_s = 9.0: must not exceed duration_s"),
+    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_change_m = 20.0\n", [], "commands[0].time_s = 9.0: must be at least one control step"),
     (GOOD + "[[commands]]\ntime_s = 1.0\nheading = 30.0\n", [], "commands[0].heading = 30.0: unknown key; did you mean 'heading_deg'?"),
     (GOOD + "[controllers]\nrun = ['baseline', 'acrc', 'lqr']\n", [], "controllers.run = 'lqr': unknown controller"),
     (GOOD + "[controllers]\nrun = ['baseline', 'baseline']\n", [], "names a controller twice"),
@@ -68,7 +68,7 @@ CORPUS = [
     (GOOD + "[rates]\nsim_hz = 20\n", [], "at 20 Hz: JSBSim's trimmer finds no steady state at this rate, though it finds one at 100 Hz: the rate is the cause"),
     (GOOD, ["--controllers", ""], "--controllers = '': give a comma-separated list"),
     (GOOD, ["--duration-s", "nan"], "--duration-s = nan: must be finite"),
-    (GOOD, ["--aircraft-dir", "surely/not/here"], "aircraft_dir = 'surely/not/here': does not exist"),
+    (GOOD, ["--aircraft-dir", "surely/not/here"], "--aircraft-dir = 'surely/not/here': does not exist"),
 ]
 
 
@@ -103,11 +103,13 @@ def test_output_path_that_is_a_file(tmp_path, capsys):
     assert code == 2 and "is a file; give a folder" in err
 
 
-def test_debug_shows_the_traceback(tmp_path):
+def test_debug_shows_the_traceback_and_keeps_the_status(tmp_path, capsys):
     p = tmp_path / "s.toml"
     p.write_text("duraton_s = 1\n")
-    with pytest.raises(Exception, match="duraton_s"):
-        cli.main(["--debug", "run", "--scenario", str(p)])
+    assert cli.main(["--debug", "run", "--scenario", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err and err.strip().splitlines()[-1].startswith("acrc-jsb: error: ")
+    assert "duraton_s" in err.strip().splitlines()[-1]
 
 
 def test_what_a_relative_key_resolves_to_is_checked(tmp_path, capsys):
@@ -118,7 +120,7 @@ def test_what_a_relative_key_resolves_to_is_checked(tmp_path, capsys):
         + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 19000.0\n":
             "commands[0].altitude_change_m = 19000.0: resolves to altitude_m = 22200",
         GOOD + "[disturbances]\ngust = { time_s = 5000.0, magnitude_mps = 3.0 }\n":
-            "disturbances.gust.time_s = 5000.0: must not exceed duration_s (5)",
+            "disturbances.gust.time_s = 5000.0: must be at least one control step (1/control_hz = 0.01 s) before duration_s (5)",
         GOOD + "[design_point]\naltitude_m = 15000.0\nspeed_kmh = 120.0\n":
             "design_point.altitude_m = 15000: outside bwb_uav's envelope",
     }

@@ -81,12 +81,14 @@ def test_evaluate_flies_it_by_both_names_with_its_settings(site, tmp_path):
                                         'variants = ["calm"]\nduration_s = 10.0\n')
     out = tmp_path / "evaluate"
     p = cli(site, tmp_path, "evaluate", "--suite", str(tmp_path / "tiny.toml"), "--controllers",
-            f"baseline,acrc,nn,{ELEMENT},rbf", "--set", "rbf.gamma=0.0", "--workers", "1", "--out", str(out))
+            f"baseline,acrc,nn,{ELEMENT},rbf", "--set", "rbf.gamma=0.001", "--workers", "1", "--out", str(out))
     assert p.returncode == 0, p.stderr
     df = pd.read_csv(out / "summary.csv").set_index("controller")
     assert set(df.index) == {"baseline", "acrc", "nn", ELEMENT, "rbf"} and (df.status == "ok").all()
-    assert df.loc["rbf", "ratio_to_baseline"] == 1.0          # gamma 0: it never adapts, so it is the baseline
+    # the setting reaches it: a rate a thousandth of the default's adapts far less, so flies nearly as the baseline
     assert df.loc[ELEMENT, "ratio_to_baseline"] < 1.0         # the same element at its defaults adapts
+    assert abs(df.loc["rbf", "ratio_to_baseline"] - 1.0) < 0.2 * abs(df.loc[ELEMENT, "ratio_to_baseline"] - 1.0)
+    assert df.loc["rbf", "ratio_to_baseline"] != 1.0
     assert f"{ELEMENT}: no harm" in p.stdout
 
 

@@ -327,6 +327,22 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
             raise field_error(source, prefix + given[0], table[given[0]], "sets the throttle channel, which does not "
                               f"adapt here (channels = {retro['channels']}); add \"throttle\" to channels or leave "
                               "it out")
+    for j, channel in enumerate(CHANNELS):          # an adapting channel that could never act
+        if channel not in retro["channels"]:
+            continue
+        authority = "authority_deg" if channel == "elevator" else "authority_throttle"
+        for key, value, why in (("channel_rates", retro["channel_rates"][j], f"its {channel} rate is 0, so the "
+                                 f"{channel} never adapts"),
+                                (authority, retro[authority], f"it holds the {channel} increment at 0")):
+            if (value == 0) and key in table:
+                raise field_error(source, prefix + key, table[key], f"{why}, and the {channel} adapts here "
+                                  f"(channels = {retro['channels']}); leave {channel} out of channels instead")
+    rates = [v for k in cls.LEARNING_RATES for v in (own[k] if isinstance(own[k], list) else [own[k]])]
+    if rates and all(v == 0 for v in rates):
+        given = next((k for k in cls.LEARNING_RATES if k in table), cls.LEARNING_RATES[0])
+        raise field_error(source, prefix + given, table.get(given, own[given]), "every learning rate "
+                          f"({', '.join(cls.LEARNING_RATES)}) is 0: the element would never adapt and would fly "
+                          "as the baseline; give a rate above 0")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     for key, (acts, why) in cls.ACTS_ONLY_IF.items():

@@ -124,6 +124,9 @@ class NetworkElement(AdaptiveElement):
 
     @classmethod
     def check_settings(cls, source, prefix, settings, retrofit):
+        if settings["gamma_w"] == 0:
+            raise field_error(source, prefix + "gamma_w", settings["gamma_w"], "W starts at zero and would stay "
+                              "there, so the network's output would be zero whatever gamma_v does; give a rate above 0")
         if settings["activation_max"] < settings["activation_min"]:
             raise field_error(source, prefix + "activation_max", settings["activation_max"],
                               "must not be below activation_min")

@@ -82,7 +82,7 @@ DISTURBANCES = S.Table(fields={
 })
 # noisy channels: their index in the measurement vector
 NOISE_INDEX = {k: MEAS_INDEX[k] for k in NOISE_CHANNELS}
-WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at most duration_s)")
+WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at least one control step before duration_s)")
 FAULTS = {
     "elevator_effectiveness": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0, doc="what is left"),
                                              "side": S.Text("both", choices=("both", "left", "right"))}),
@@ -121,6 +121,10 @@ def parse(source, disturbances, faults):
     if sn is not None and not any(sn.get(k, 0.0) > 0 for k in NOISE_CHANNELS):
         raise field_error(source, "disturbances.sensor_noise", sn, "sets no standard deviation, so it adds no noise; "
                           f"give one of {', '.join(NOISE_CHANNELS)} above 0, or leave the table out")
+    w = d.get("wind")
+    if w is not None and not any(w.get(k, 0.0) != 0.0 for k in WIND.fields):
+        raise field_error(source, "disturbances.wind", w, "sets no wind (every component 0), so it changes nothing; "
+                          f"give one of {', '.join(WIND.fields)} other than 0, or leave the table out")
     g = d.get("gust")
     if g is not None and not g["magnitude_mps"] > 0:
         raise field_error(source, "disturbances.gust.magnitude_mps", g["magnitude_mps"],

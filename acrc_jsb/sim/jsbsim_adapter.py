@@ -25,6 +25,9 @@ AIRCRAFT_DIR = AF.REPO_AIRCRAFT
 SYSTEMS_DIR = AF.REPO_SYSTEMS
 
 
+UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed: never destroyed in this process
+
+
 def _jsbsim():
     import jsbsim
 
@@ -129,6 +132,26 @@ class Simulator:
         self.dt_s = float(dt_s)
         self._jsbsim = jsbsim
         self.fdm = jsbsim.FGFDMExec(str(af.root))
+        self._loaded = self._evaluates = False
+        try:
+            self._load(jsbsim, af, folder, aircraft)
+        except BaseException:
+            # JSBSim does not survive tearing down a model with a property a function reads and
+            # nothing defines (its destructor throws, and the process aborts): such a model is kept,
+            # never destroyed, and the console script leaves without finalising it
+            if self._loaded and not self._evaluates and not self._can_evaluate():
+                UNSAFE_TO_DESTROY.append(self.fdm)
+            raise
+
+    def _can_evaluate(self):
+        try:
+            with _quiet_stdout():
+                self.fdm.run_ic()
+            return True
+        except Exception:
+            return False
+
+    def _load(self, jsbsim, af, folder, aircraft):
         self.fdm.set_debug_level(0)
         if af.source != "jsbsim":
             self.fdm.set_aircraft_path(str(folder))
@@ -145,6 +168,7 @@ class Simulator:
         if not ok:
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it "
                                 "(missing engine, propeller or system file?)")
+        self._loaded = True
         self._silence_outputs()
         self.xml_path = af.xml_path
         self._pm = self.fdm.get_property_manager()
@@ -162,6 +186,13 @@ class Simulator:
                          "rudder": P.Prop(cmds["rudder"], "norm", "norm", 1.0, "rudder command")}
         for prop in list(self.positions.values()) + self.throttle_cmds + list(self.commands.values()):
             self.node(prop)                # every profile property must exist: fail now, clearly
+        try:                               # a property the model reads and nothing defines: JSBSim finds it
+            with _quiet_stdout():          # only when it first evaluates the model
+                self.fdm.run_ic()
+        except Exception as exc:
+            raise AircraftError(f"{self.xml_path}: JSBSim cannot evaluate this model: "
+                                f"{' '.join(str(exc).split())}") from None
+        self._evaluates = True
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]

@@ -74,6 +74,19 @@ def verdicts(df, controllers=None):
     return out
 
 
+def worst_text(r):
+    """The verdict's worst ratio and its flight, or why there is none."""
+    if not r["flights"]:
+        return "none (the baseline completed no flight, so nothing is judged)"
+    if math.isnan(r["worst_ratio"]):
+        return "none (no flight completed by both)"
+    return f"{r['worst_ratio']:.3f} ({r['worst_flight']})"
+
+
+def median_text(r):
+    return "-" if math.isnan(r["median_ratio"]) else f"{r['median_ratio']:.3f}"
+
+
 def markdown(df, suite, controllers):
     lines = [f"# Suite {suite.name}", "", suite.description, "",
              f"Altitude-error RMS [m] per flight, and each retrofit's over the baseline's (do no harm: every "
@@ -83,8 +96,8 @@ def markdown(df, suite, controllers):
               "median ratio | better than the baseline |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for c, r in v.items():
         lines.append(f"| {c} | {'**harm**' if r['harm'] else 'no harm'} | {r['flights']} | "
-                     f"{r['flights'] - r['completed']} | {r['worst_ratio']:.3f} ({r['worst_flight']}) | "
-                     f"{r['median_ratio']:.3f} | {r['better_than_baseline']} of {r['flights']} |")
+                     f"{r['flights'] - r['completed']} | {worst_text(r)} | "
+                     f"{median_text(r)} | {r['better_than_baseline']} of {r['flights']} |")
     for c, r in v.items():
         for why in r["not_completed"]:
             lines.append(f"- {c}: {why}")

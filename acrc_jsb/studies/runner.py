@@ -176,13 +176,14 @@ def check_overrides(overrides, origin):
         EL.schema_for(cls).validate(origin, f"{name}.", table, fill=False)
 
 
-def with_settings(scenario, overrides):
+def with_settings(scenario, overrides, origin=None):
     """The scenario with ``overrides`` ({controller: {key: value}}, as ``--set`` gives them) laid over
     its controllers' settings, each overridden table validated as the scenario's own are: an unknown
-    controller or key, or a value out of range, is the project's one-line error."""
+    controller or key, or a value out of range, is the project's one-line error. With ``origin``
+    (``"--set"``), an error that the file alone does not have is blamed on it."""
     import dataclasses
 
-    from ..errors import unknown_key
+    from ..errors import AcrcError, ScenarioError, unknown_key
 
     settings = {name: dict(table) for name, table in scenario.settings.items()}
     for name, table in overrides.items():
@@ -190,7 +191,18 @@ def with_settings(scenario, overrides):
     out = dataclasses.replace(scenario, settings=settings)
     for name in overrides:
         if name != "baseline":
-            element_settings(out, name)
+            try:
+                element_settings(out, name)
+            except ScenarioError as exc:
+                if origin is None or not overrides[name]:
+                    raise
+                try:
+                    element_settings(scenario, name)
+                except AcrcError:
+                    raise exc from None          # the file's own error, whatever was set over it
+                text, head = str(exc), f"{scenario.source}: "
+                raise ScenarioError(f"{origin} (over {scenario.source}): "
+                                    f"{text[len(head):] if text.startswith(head) else text}") from None
             continue
         for key, value in settings["baseline"].items():
             if key != "gains":
@@ -349,6 +361,16 @@ def not_flown(controller, why):
     """The result of a controller that did not fly (a failure of its own, or an interrupt before it)."""
     status = "interrupted" if why.startswith("interrupted") else "failed"
     return RunResult(controller=controller, timeseries=empty_timeseries(), status=status, reason=why)
+
+
+def check_airframe(scenario, _seen=set()):
+    """Load the scenario's aircraft once (per aircraft, folder and rate in this process): a model
+    JSBSim cannot load or evaluate, or a profile property it lacks, is the one-line error here,
+    before a study claims its folder or hands a flight to a worker."""
+    key = (scenario.aircraft, str(scenario.aircraft_dir), scenario.dt_s)
+    if key not in _seen:
+        Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
+        _seen.add(key)
 
 
 def preflight(scenario):

@@ -7,6 +7,7 @@ problem is reported as ``file: field = value: what is allowed`` (:class:`Scenari
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,7 +67,8 @@ class Scenario:
 
 # --- the schema -----------------------------------------------------------------------------------
 IDENTIFIER = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
-IDENTIFIER_DOC = "letters, digits, '_', '.', '-', at most 64, not a path"
+IDENTIFIER_DOC = ("ASCII letters, digits, '_', '.' and '-', starting with a letter or digit, at most 64 characters, "
+                  "not a path")
 ALTITUDE = dict(lo=-400.0, hi=20000.0, unit="m")
 SPEED = dict(lo=1.0, hi=3000.0, unit="km/h")
 HEADING = dict(lo=-360.0, hi=360.0, unit="deg")
@@ -89,7 +91,7 @@ INITIAL = S.Table(fields={
     "heading_deg": S.Number(0.0, doc="true heading", **HEADING),
 })
 COMMAND = S.Table(fields={
-    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at most duration_s)"),
+    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at least one control step before duration_s)"),
     "altitude_m": S.Number(doc="commanded altitude above mean sea level", **ALTITUDE),
     "altitude_change_m": S.Number(lo=-20000.0, hi=20000.0, unit="m",
                                   doc="commanded altitude relative to the initial altitude (+30: 30 m above where "
@@ -134,6 +136,9 @@ WARN_SPEED_CHANGE_KMH = 40.0
 def resolve_file(name_or_path, folder, field, kind, known):
     """A TOML file by name (``folder/NAME.toml``) or by path; the one-line error names ``field``
     and the nearest of ``known``. Shared by scenarios and suites."""
+    if not str(name_or_path).strip():
+        raise ScenarioError(f"{field} = {str(name_or_path)!r}: is empty; give a name ({', '.join(known)}) or a "
+                            "path to a .toml file")
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
@@ -152,6 +157,17 @@ def resolve(name_or_path):
     return resolve_file(name_or_path, SCENARIO_DIR, "scenario", "scenario", list_scenarios())
 
 
+def last_event_s(duration_s, control_hz):
+    """The latest time an event (a command, a fault, a gust) may have and still act: the last control
+    step before the end. One later is first seen at the final sample, with nothing flown after it."""
+    return duration_s - 1.0 / control_hz + 1e-9
+
+
+def _too_late(duration_s, control_hz):
+    return (f"must be at least one control step (1/control_hz = {1.0 / control_hz:g} s) before duration_s "
+            f"({duration_s:g}): later, it would be first seen at the flight's last sample and act on nothing")
+
+
 def with_duration(sc, duration_s, field="--duration-s", source=None):
     """The scenario flown for ``duration_s`` (the command line's --duration-s), events beyond it dropped."""
     import dataclasses
@@ -160,17 +176,18 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
                                             and 0.1 <= duration_s <= 36000):
         raise ScenarioError(f"{source or sc.source}: {field} = {duration_s!r}: allowed 0.1 to 36000")
     check_whole_steps(source or sc.source, field, duration_s, sc.sim_hz)
-    faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= duration_s)
-    gust = sc.conditions.gust if sc.conditions.gust and sc.conditions.gust["time_s"] <= duration_s else None
-    dropped = [f"commands at {c.time_s:g} s" for c in sc.commands if c.time_s > duration_s]
+    last = last_event_s(duration_s, sc.control_hz)       # an event later than this would act on nothing
+    faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= last)
+    gust = sc.conditions.gust if sc.conditions.gust and sc.conditions.gust["time_s"] <= last else None
+    dropped = [f"commands at {c.time_s:g} s" for c in sc.commands if c.time_s > last]
     dropped += [f"faults[{k}] ({f['kind']}) at {f['time_s']:g} s" for k, f in enumerate(sc.conditions.faults)
-                if f["time_s"] > duration_s]
+                if f["time_s"] > last]
     if sc.conditions.gust and gust is None:
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
     warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later: "
                                + ", ".join(dropped),) if dropped else ())
     return dataclasses.replace(sc, duration_s=float(duration_s),
-                               commands=tuple(c for c in sc.commands if c.time_s <= duration_s),
+                               commands=tuple(c for c in sc.commands if c.time_s <= last),
                                conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust),
                                warnings=warnings)
 
@@ -266,6 +283,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if value is not None and not str(value).strip():
             raise field_error(source, field, value, "is empty; give a name" if "dir" not in field else
                               "is empty; give a folder, or leave it out")
+    if aircraft is not None and not re.fullmatch(IDENTIFIER, str(aircraft)):      # as the file's own key
+        raise field_error("the command line", "--aircraft", aircraft, f"{IDENTIFIER_DOC} (a folder is given with "
+                          "--aircraft-dir)")
     if aircraft_dir is None and ac_dir is not None and not Path(ac_dir).expanduser().is_absolute() \
             and Path(source).is_file():
         ac_dir = str(Path(source).resolve().parent / ac_dir)     # a scenario's own: beside the scenario file
@@ -302,10 +322,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
     env = af.profile["envelope"]
+    last = last_event_s(duration, control_hz)
     for k, item in enumerate(d["commands"]):
         prefix = f"commands[{k}]."
-        if item["time_s"] > duration:
-            raise field_error(source, prefix + "time_s", item["time_s"], f"must not exceed duration_s ({duration:g})")
+        if item["time_s"] > last:
+            raise field_error(source, prefix + "time_s", item["time_s"], _too_late(duration, control_hz))
         h = _either(source, prefix, item, "altitude_m", "altitude_change_m", lambda v: initial.altitude_m + v, False)
         v = _either(source, prefix, item, "speed_kmh", "speed_factor_of_initial", lambda f: initial.speed_kmh * f, False)
         psi = _either(source, prefix, item, "heading_deg", "heading_change_deg", lambda c: initial.heading_deg + c, False)
@@ -343,6 +364,16 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if both:
             raise field_error(source, f"commands[{j}].time_s", b.time_s,
                               f"commands[{j - 1}] sets the {both[0].split('_')[0]} command at the same time; give one")
+    in_force = {"altitude_m": initial.altitude_m, "speed_kmh": initial.speed_kmh, "heading_deg": initial.heading_deg}
+    for j, step in enumerate(steps):             # a step that commands only what is in force changes nothing
+        given = {k: getattr(step, k) for k in in_force if getattr(step, k) is not None}
+        same = all(abs(((v - in_force[k] + 180.0) % 360.0) - 180.0 if k == "heading_deg" else v - in_force[k]) < 1e-9
+                   for k, v in given.items())
+        if same:
+            shown = ", ".join(f"{k} {v:g}" for k, v in given.items())
+            raise field_error(source, f"commands[{j}]", d["commands"][j], f"commands what is already in force at "
+                              f"{step.time_s:g} s ({shown}), so it changes nothing; leave the step out")
+        in_force.update(given)
     ctl = d["controllers"]
     run, src_field = (list(controllers), "--controllers") if controllers is not None else (ctl["run"], "controllers.run")
     if not run:
@@ -391,11 +422,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if low:
         warnings.append(f"{source}: disturbances.turbulence: {low}")
     for k, f in enumerate(conditions.faults):
-        if f["time_s"] > duration:
-            raise field_error(source, f"faults[{k}].time_s", f["time_s"], f"must not exceed duration_s ({duration:g})")
-    if conditions.gust and conditions.gust["time_s"] > duration:
-        raise field_error(source, "disturbances.gust.time_s", conditions.gust["time_s"],
-                          f"must not exceed duration_s ({duration:g})")
+        if f["time_s"] > last:
+            raise field_error(source, f"faults[{k}].time_s", f["time_s"], _too_late(duration, control_hz))
+    if conditions.gust and conditions.gust["time_s"] > last:
+        raise field_error(source, "disturbances.gust.time_s", conditions.gust["time_s"], _too_late(duration, control_hz))
     return Scenario(
         name=str(d.get("name", _identifier(default_name))), source=source, description=d["description"],
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,

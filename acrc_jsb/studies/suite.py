@@ -97,6 +97,10 @@ def load(name_or_path):
         if "passes" in e and e["passes"][1][1] > sc.duration_s:
             raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass ends after the "
                                 f"flight ({sc.duration_s:g} s)")
+        if "passes" in e and abs((e["passes"][1][1] - e["passes"][1][0]) - (e["passes"][0][1] - e["passes"][0][0])) > 1e-9:
+            raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the two passes last "
+                                f"{e['passes'][0][1] - e['passes'][0][0]:g} and {e['passes'][1][1] - e['passes'][1][0]:g} s; "
+                                "two passes of one manoeuvre last as long (their RMS ratio compares them)")
         entries.append({**e, "source": sc.source, "label": sc.name})
     labels = [e["label"] for e in entries]
     if len(set(labels)) != len(labels):
@@ -150,7 +154,7 @@ def _design(source):
     return runner.design_point(scenario.load(source))
 
 
-def scenario_of(task):
+def scenario_of(task, origin=None):
     """The scenario a task flies: its duration, turbulence and seed, and its settings over the file's."""
     from . import runner, scenario
 
@@ -161,16 +165,26 @@ def scenario_of(task):
     seed = int(task["seed"])
     if task["variant"] == "turbulent":
         cond = dataclasses.replace(cond, turbulence={**task["turbulence"], "seed": seed})
+    elif cond.turbulence:                   # calm is calm: a scenario's own turbulence is not flown here
+        cond = dataclasses.replace(cond, turbulence=None)
     if cond.sensor_noise and seed:
         cond = dataclasses.replace(cond, sensor_noise=dict(cond.sensor_noise, seed=int(cond.sensor_noise.get("seed", 0))
                                                            + seed))
     overrides = {task["controller"]: task.get("settings") or {}}
     if task.get("baseline_settings"):
         overrides["baseline"] = task["baseline_settings"]
-    return runner.with_settings(dataclasses.replace(sc, conditions=cond), overrides)
+    return runner.with_settings(dataclasses.replace(sc, conditions=cond), overrides, origin)
 
 
 DROPPED = "not flown, being later"        # scenario.with_duration's warning
+
+
+def check_airframes(suite):
+    """Every scenario's aircraft loads and evaluates (:func:`runner.check_airframe`)."""
+    from . import runner, scenario
+
+    for e in suite.entries:
+        runner.check_airframe(scenario.load(e["source"]))
 
 
 def check(suite, controllers, settings=None):
@@ -191,9 +205,13 @@ def check(suite, controllers, settings=None):
         if (task["source"], task["controller"]) in seen:
             continue
         seen.add((task["source"], task["controller"]))
-        sc = scenario_of(task)
+        sc = scenario_of(task, "--set" if settings else None)
+        runner.check_airframe(sc)
         if task["source"] not in warned:
             warned.add(task["source"])
+            if scenario.load(task["source"]).conditions.turbulence:
+                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: its own turbulence is not flown: the "
+                      "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
             for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
         low = scenario.calm_turbulence(turb, sc.initial.altitude_m) if task["variant"] == "turbulent" else ""

@@ -45,7 +45,9 @@ def parse_grid(text, field):
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise ScenarioError(f"{field} = {text!r}: give lo:hi:n, for example 200:3500:8") from None
-    if n < 1 or n > 200 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ScenarioError(f"{field} = {text!r}: lo and hi must be finite")
+    if n < 1 or n > 200 or hi < lo:
         raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
     if n == 1 and hi != lo:
         raise ScenarioError(f"{field} = {text!r}: n = 1 flies lo only; give {parts[0]}:{parts[0]}:1, or n of 2 or more")

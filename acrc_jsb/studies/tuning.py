@@ -186,6 +186,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     if not any(e["part"] == "tuning" for e in s.entries):
         raise ScenarioError(f"{s.source}: scenarios: no scenario has part = \"tuning\", so the tuning has "
                             "nothing to fly; mark the scenarios it may see with part = \"tuning\"")
+    SU.check_airframes(s)
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
