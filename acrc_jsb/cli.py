@@ -522,26 +522,27 @@ def cmd_design(args):
     return 0
 
 
+def _given_once(parser, namespace, action, option_string):
+    """Refuse an option or flag given a second time: an error, not a silent replacement."""
+    seen = namespace.__dict__.setdefault("_given_once", set())
+    if action.dest in seen:
+        parser.error(f"{option_string} given twice; give it once")
+    seen.add(action.dest)
+
+
 class _Once(argparse._StoreAction):
-    """An option that takes a value, given at most once: a second one is an error, not a silent
-    replacement of the first."""
+    """An option that takes a value, given at most once."""
 
     def __call__(self, parser, namespace, values, option_string=None):
-        seen = namespace.__dict__.setdefault("_given_once", set())
-        if self.dest in seen:
-            parser.error(f"{option_string} given twice; give it once")
-        seen.add(self.dest)
+        _given_once(parser, namespace, self, option_string)
         super().__call__(parser, namespace, values, option_string)
 
 
 class _OnceFlag(argparse._StoreTrueAction):
-    """A flag given at most once, as :class:`_Once`: ``--force --force`` is a slip, said so."""
+    """A flag given at most once: ``--force --force`` is a slip, said so."""
 
     def __call__(self, parser, namespace, values, option_string=None):
-        seen = namespace.__dict__.setdefault("_given_once", set())
-        if self.dest in seen:
-            parser.error(f"{option_string} given twice; give it once")
-        seen.add(self.dest)
+        _given_once(parser, namespace, self, option_string)
         super().__call__(parser, namespace, values, option_string)
 
 

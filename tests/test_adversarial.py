@@ -886,16 +886,10 @@ def test_fifth_pass_contradictions_refused(text, message, tmp_path, capsys):
     refused_run(text, message, tmp_path, capsys)
 
 
-def test_overlapping_passes_and_empty_api_arguments_are_refused(tmp_path):
+def test_empty_api_arguments_are_refused(tmp_path):
     from acrc_jsb import api
     from acrc_jsb.errors import AcrcError
-    from acrc_jsb.studies import suite as SU
 
-    (tmp_path / "s.toml").write_text(BARE)
-    (tmp_path / "g.toml").write_text('name = "g"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n'
-                                     'passes = [[0.0, 1.0], [0.5, 1.5]]\n')
-    with pytest.raises(AcrcError, match="the second pass starts before the first ends"):
-        SU.load(str(tmp_path / "g.toml"))
     for controllers in ([], ["baseline", "baseline"]):
         with pytest.raises(AcrcError, match="api.Flight: controllers = .*at least one controller, each once"):
             api.Flight("nominal", controllers=controllers)
@@ -1109,14 +1103,18 @@ def test_a_suites_calm_variant_is_calm_and_says_so(tmp_path, capsys):
     assert SU.scenario_of(task).conditions.turbulence is None
 
 
-def test_passes_of_unequal_length_are_refused(tmp_path):
+@pytest.mark.parametrize("passes,message", [
+    ("[[0.0, 1.0], [0.5, 1.5]]", "the second pass starts before the first ends"),
+    ("[[0.0, 0.2], [1.0, 2.0]]", "the two passes last 0.2 and 1 s"),
+])
+def test_overlapping_passes_and_passes_of_unequal_length_are_refused(passes, message, tmp_path):
     from acrc_jsb.errors import AcrcError
     from acrc_jsb.studies import suite as SU
 
     (tmp_path / "s.toml").write_text(BARE)
     (tmp_path / "su.toml").write_text('name = "x"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n'
-                                      "passes = [[0.0, 0.2], [1.0, 2.0]]\n")
-    with pytest.raises(AcrcError, match="the two passes last 0.2 and 1 s"):
+                                      f"passes = {passes}\n")
+    with pytest.raises(AcrcError, match=message):
         SU.load(str(tmp_path / "su.toml"))
 
 
@@ -1161,11 +1159,8 @@ def test_a_lock_that_is_a_folder_or_names_a_reused_pid_is_told_apart(tmp_path, c
 
 
 def test_an_evaluation_with_nothing_judged_says_so():
-    import pandas as pd
-
     from acrc_jsb.studies import evaluation
 
     r = {"flights": 0, "worst_ratio": float("nan"), "median_ratio": float("nan")}
     assert evaluation.worst_text(r).startswith("none (the baseline completed no flight")
     assert evaluation.median_text(r) == "-"
-    del pd
