@@ -46,9 +46,12 @@ def _check_options(args):
 
 
 def _controllers(text):
-    items = [c.strip() for c in text.split(",") if c.strip()]
-    if not items:
+    items = [c.strip() for c in text.split(",")]
+    if not any(items):
         raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as baseline")
+    if not all(items):
+        raise ScenarioError(f"--controllers = {text!r}: an empty name between commas; give names such as "
+                            "baseline,acrc")
     twice = sorted({c for c in items if items.count(c) > 1})
     if twice:
         raise ScenarioError(f"--controllers = {text!r}: names {twice[0]!r} twice; give each controller once")
@@ -200,6 +203,7 @@ def cmd_reproduce(args):
     if args.out is not None and not args.out.strip():
         raise ScenarioError("--out = '': give a folder")
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
+    args.resolved_out = out              # where an interrupt's message points
     found = reproduce.run(out, quick=args.quick, plots=not args.no_plots, force=args.force)
     held = sum(1 for c in found if c.holds)
     print(f"{held} of {len(found)} claims hold; written to {out / 'claims.md'}")
@@ -231,7 +235,7 @@ def cmd_bench(args):
     doc = bench.run(quick=args.quick)
     print(bench.table(doc))
     if args.json:
-        bench.write_json(doc, args.json)
+        _write_json_output(args.json, doc, args)
         print(f"written to {args.json}")
     return 0
 
@@ -262,9 +266,10 @@ def cmd_sweep(args):
             raise ScenarioError(f"{sc.source}: --seeds = {args.seeds}: nothing in this scenario is random (no "
                                 "turbulence, no sensor noise, no element with a random start), so every seed would "
                                 "fly the same; give --seeds 1")
-    low = scenario.calm_turbulence(sc.conditions.turbulence, min(altitudes))
+    low = "; ".join(dict.fromkeys(w for w in (scenario.calm_turbulence(sc.conditions.turbulence, a)
+                                              for a in (min(altitudes), max(altitudes))) if w))
     if low:
-        print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence, in the lowest cells: {low}", file=sys.stderr)
+        print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence, at the grid's edges: {low}", file=sys.stderr)
     n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds
     if n > sweep.MAX_FLIGHTS:
         raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
@@ -302,6 +307,9 @@ def cmd_evaluate(args):
 
 
 def cmd_margins(args):
+    for opt, value in (("--suite", args.suite), ("--scenario", args.scenario)):
+        if value is not None and not value.strip():
+            raise ScenarioError(f"{opt} = {value!r}: is empty; give a name or a path to a .toml file")
     if not args.suite:
         given = [(f"--{k.replace('_', '-')}", getattr(args, k)) for k in ("out", "resume", "force", "workers",
                                                                         "scheduler", "scheduler_timeout")
@@ -312,7 +320,6 @@ def cmd_margins(args):
             raise ScenarioError(f"{shown}: given with --scenario, they apply to --suite only (a single scenario "
                                 "is searched here, in this process, and printed)")
     _study_args(args)
-    from .outputs.results import write_json
     from .studies import margins
     from .studies import suite as SU
 
@@ -346,8 +353,8 @@ def cmd_margins(args):
             if r.get("status") != "ok":
                 print(f"  {r['controller']} {r['margin']}: {r['status']}: {r.get('reason', '')}")
         if args.json:
-            write_json(args.json, {"scenario": s.name, "margins": per, "verdict": verdict,
-                                   "aims": {"gain": margins.TARGET_GAIN, "delay_s": margins.TARGET_DELAY_S}})
+            _write_json_output(args.json, {"scenario": s.name, "margins": per, "verdict": verdict,
+                                   "aims": {"gain": margins.TARGET_GAIN, "delay_s": margins.TARGET_DELAY_S}}, args)
     for c, per_c in per.items():
         for scen, m in per_c.items():
             g = m.get("gain", float("nan"))
@@ -360,7 +367,7 @@ def cmd_margins(args):
               f"(aim {margins.TARGET_DELAY_S * 1000:.0f}: {'met' if v['delay_aim_met'] else 'NOT met'})")
     print(f"({time.perf_counter() - t0:.1f} s)")
     if args.json and args.suite:
-        write_json(args.json, {"suite": args.suite, "margins": per, "verdict": verdict})
+        _write_json_output(args.json, {"suite": args.suite, "margins": per, "verdict": verdict}, args)
     return 0
 
 
@@ -515,9 +522,7 @@ def cmd_design(args):
         if check is not None:
             doc["modes"] = check["modes"]
             doc["throttle_step"] = check["throttle_step"]
-        from .outputs.results import write_json
-
-        write_json(args.json, doc)
+        _write_json_output(args.json, doc, args)
         print(f"written to {args.json}")
     return 0
 
@@ -624,6 +629,22 @@ def _json_destination(path, force):
                           "name (nothing was run)")
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
+    try:                                        # --force replaces a file this tool wrote, not any file
+        import json
+
+        ours = str(json.loads(p.read_text(encoding="utf-8")).get("written_by", "")).startswith("acrc-jsb")
+    except (OSError, ValueError, AttributeError):
+        ours = False
+    if not ours:
+        raise OutputError(f"{p}: --json = {path!r}: --force: was not written by acrc-jsb (no \"written_by\" of it), "
+                          "so it is not replaced; give a new file name (nothing was run)")
+
+
+def _write_json_output(path, doc, args):
+    """A --json document, marked as this tool's (what a later --force may replace)."""
+    from .outputs.results import write_json
+
+    write_json(path, {"written_by": f"acrc-jsb {args.command}", **doc})
 
 
 def _study_args(args):
@@ -873,10 +894,19 @@ def _interrupted(args, exc):
     from .errors import exit_status_of_interrupt
 
     out = getattr(args, "resolved_out", None)
-    recorded = out is not None and Path(out).is_dir() and any(Path(out).glob("*.jsonl"))
-    print("acrc-jsb: interrupted" + (f"; what was finished is recorded in {out}: rerun with --resume" if recorded
-                                     else "; nothing was recorded yet" if args.command in
-                                     ("sweep", "evaluate", "margins", "tune") else ""), file=sys.stderr)
+    there = out is not None and Path(out).is_dir()
+    recorded = there and any(Path(out).glob("*.jsonl"))
+    if args.command == "reproduce":
+        tail = (f"; the finished cases are kept in {out} (a case in flight as CASE.partial); rerun with --force to "
+                "start again" if there else "")
+    elif recorded:
+        tail = f"; what was finished is recorded in {out}: rerun with --resume"
+    elif args.command in ("sweep", "evaluate", "margins", "tune"):
+        tail = (f"; nothing was recorded yet in {out}: rerun with --resume, or --force" if there else
+                "; nothing was recorded yet")
+    else:
+        tail = ""
+    print("acrc-jsb: interrupted" + tail, file=sys.stderr)
     return exit_status_of_interrupt(exc)
 
 
@@ -885,7 +915,7 @@ def entry():
     and the streams flushed) an immediate exit with 130 or 143. The interpreter's own shutdown is
     skipped then: a signal that landed inside an import or a native library's call can leave it in
     a state where finalising aborts (SIGABRT) or re-raises the signal (exit -2), and the status would
-    no longer say what happened. Locks a study holds are taken over by the next run, as after a kill."""
+    no longer say what happened. The locks a study holds are released first."""
     import os
 
     from . import interrupts
@@ -906,10 +936,9 @@ def entry():
             status = exit_status_of_interrupt(intr)
     adapter = sys.modules.get("acrc_jsb.sim.jsbsim_adapter")
     if status in (130, 143) or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
-        if status not in (130, 143):     # a model JSBSim cannot tear down: leave without finalising it
-            import atexit
-
-            atexit._run_exitfuncs()      # the locks a study holds are released as at a normal exit
+        results = sys.modules.get("acrc_jsb.outputs.results")
+        if results is not None:          # the locks a study holds, released as at a normal exit
+            results.release_held()
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()

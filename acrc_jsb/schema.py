@@ -251,8 +251,9 @@ def _cell(text):
 
 
 def _num(x):
-    """A bound as written: whole numbers exactly (2147483647, not 2.14748e+09), others as %g."""
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else format(x, "g")
+    """A bound as written: whole numbers exactly (2147483647, not 2.14748e+09), others as the
+    shortest text that reads back as the bound (pi/2 as 1.5707963267948966, not 1.5708, which is above it)."""
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else repr(float(x))
 
 
 def _toml(v):

@@ -317,7 +317,7 @@ def test_reproduce_does_not_replace_a_users_claims(tmp_path, capsys):
     (theirs / "claims.md").write_text("MY OWN CLAIMS")
     for extra in ([], ["--force"]):
         status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(theirs), *extra])
-        assert "claims.md" in one_line(capsys, status)
+        assert "already holds what acrc-jsb reproduce did not write" in one_line(capsys, status)
     assert (theirs / "claims.md").read_text() == "MY OWN CLAIMS"
     assert sorted(p.name for p in theirs.iterdir()) == ["claims.md"]
 
@@ -998,6 +998,7 @@ def test_reproduce_keeps_an_evaluation_and_a_claims_md_it_did_not_write(tmp_path
     (out / "suite_quick").mkdir(parents=True)
     (out / "suite_quick" / "summary.csv").write_text("the user's evaluation")
     results.mark(out / "suite_quick", "acrc-jsb evaluate")
+    results.mark(out, "reproduce")                       # reproduce's folder, holding a user's evaluation
     with pytest.raises(OutputError, match="suite_quick: --out = .*already exists; pass --force"):
         reproduce._check_folders(out, ["case1"], "suite_quick", force=False)
     reproduce._check_folders(out, ["case1"], "suite_quick", force=True)      # this tool's evaluation: --force may
@@ -1066,9 +1067,14 @@ def test_a_model_jsbsim_cannot_tear_down_is_one_line_and_no_folder(argv, tmp_pat
 
 
 @pytest.mark.parametrize("text,message", [
-    (BARE + "[[commands]]\ntime_s = 2.0\naltitude_change_m = 20.0\n", "commands[0].time_s = 2.0: must be at least one"),
+    (BARE + "[[commands]]\ntime_s = 2.0\naltitude_change_m = 20.0\n", "commands[0].time_s = 2.0: must be at least 2 control"),
     (BARE + "[[commands]]\ntime_s = 1.995\naltitude_change_m = 20.0\n", "commands[0].time_s = 1.995: must be at least"),
     (BARE + "[[faults]]\ntime_s = 2.0\nkind = 'engine_power'\nfactor = 0.5\n", "faults[0].time_s = 2.0: must be at"),
+    (BARE + "[[faults]]\ntime_s = 1.99\nkind = 'pitch_damping'\nfactor = 0.5\n", "faults[0].time_s = 1.99: must be"),
+    (BARE + "[[faults]]\ntime_s = 0.5\nkind = 'pitch_damping'\nfactor = 0.5\n[[faults]]\ntime_s = 1.0\n"
+            "kind = 'pitch_damping'\nfactor = 0.5\n", "faults[1].factor = 0.5: an earlier pitch_damping fault"),
+    (BARE + "[[faults]]\ntime_s = 0.5\nkind = 'elevator_effectiveness'\nfactor = 0.5\n[[faults]]\ntime_s = 1.0\n"
+            "kind = 'elevator_effectiveness'\nside = 'left'\nfactor = 0.5\n", "has set it to 0.5 already"),
     (BARE + "[disturbances]\ngust = { time_s = 2.0, magnitude_mps = 5.0 }\n", "disturbances.gust.time_s = 2.0"),
     (SHORT + "[controllers.acrc]\ngamma = [0.0, 0.0]\n", "every learning rate (gamma) is 0"),
     (SHORT + "[controllers.acrc]\nauthority_deg = 0.0\n", "it holds the elevator increment at 0"),
@@ -1164,3 +1170,91 @@ def test_an_evaluation_with_nothing_judged_says_so():
     r = {"flights": 0, "worst_ratio": float("nan"), "median_ratio": float("nan")}
     assert evaluation.worst_text(r).startswith("none (the baseline completed no flight")
     assert evaluation.median_text(r) == "-"
+
+
+# The seventh pass
+
+@pytest.mark.parametrize("text,message", [
+    (BARE + "[[commands]]\ntime_s = 0.0\naltitude_change_m = 20.0\n", "would skip the altitude command's prefilter"),
+    (BARE + "[baseline]\n".replace("[baseline]\n", "") + "[controllers.baseline.gains]\nki_h_rad_per_m_s = 0.0\n"
+            "altitude_integral_limit_rad = 0.1\n", "bounds an integrator whose gain ki_h_rad_per_m_s is 0"),
+    (BARE + "[[commands]]\ntime_s = 1.0\nheading_change_deg = 360.0\n", "(heading_deg 0), so it changes nothing"),
+])
+def test_seventh_pass_scenarios_refused(text, message, tmp_path, capsys):
+    refused_run(text, message, tmp_path, capsys)
+
+
+def test_changed_inputs_take_their_own_intervals_not_the_profiles_by_position(tmp_path):
+    from acrc_jsb.studies import runner, scenario
+
+    (tmp_path / "s.toml").write_text(SHORT + "[controllers.acrc]\ninputs = ['q', 'Vt']\n")
+    sc = scenario.load(str(tmp_path / "s.toml"))
+    assert runner.element_settings(sc, "acrc")[2]["intervals"] == [[-0.6, 0.6], [20.0, 45.0]]
+    over = runner.with_settings(scenario.load("nominal"), {"acrc": {"inputs": ["q", "Vt"], "gamma": [3.0, 3.0]}})
+    assert runner.element_settings(over, "acrc")[2]["intervals"] == [[-0.6, 0.6], [20.0, 45.0]]
+
+
+def test_turbulence_a_severity_has_none_of_at_that_altitude_is_named():
+    from acrc_jsb.studies import scenario
+
+    assert "severity 1 has no intensity at 3000 m" in scenario.calm_turbulence({"severity": 1}, 3000.0)
+    assert scenario.calm_turbulence({"severity": 1}, 2000.0) == ""
+    assert scenario.calm_turbulence({"severity": 3}, 3000.0) == ""
+
+
+def test_a_resumed_record_with_a_status_or_metric_this_tool_never_writes_is_flown_again():
+    assert not tasks.finite_or_none({"status": "weird"}, ())
+    assert not tasks.finite_or_none({"status": "ok", "a": -1.0}, ("a",))
+    assert not tasks.finite_or_none({"status": "ok", "reason": 3}, ())
+    assert tasks.finite_or_none({"status": "diverged", "a": 0.5, "reason": "x"}, ("a",))
+
+
+def test_a_study_or_reproduce_into_a_link_is_refused(tmp_path, capsys):
+    (tmp_path / "real").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "real")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    for argv in (["sweep", "--scenario", str(scen), *GRID, "--workers", "0", "--force", "--out", str(tmp_path / "link")],
+                 ["reproduce", "--quick", "--out", str(tmp_path / "link")]):
+        assert "is a symbolic link" in one_line(capsys, cli.main(argv))
+    assert list((tmp_path / "real").iterdir()) == []
+
+
+def test_json_force_replaces_only_a_file_this_tool_wrote(tmp_path, capsys):
+    mine = tmp_path / "mine.json"
+    mine.write_text('{"mine": 1}')
+    assert "was not written by acrc-jsb" in one_line(capsys, cli.main(["design", "--no-check", "--json", str(mine),
+                                                                       "--force"]))
+    assert mine.read_text() == '{"mine": 1}'
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["margins", "--suite", ""], "--suite = '': is empty"),
+    (["margins", "--scenario", ""], "--scenario = '': is empty"),
+    (["run", "--scenario", "nominal", "--controllers", "baseline,"], "an empty name between commas"),
+    (["run", "--scenario", "nominal", "--out", "/".join(chr(97 + i) * 200 for i in range(22))], "the path is"),
+])
+def test_seventh_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert message in one_line(capsys, cli.main(argv))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupted_study_with_a_folder_and_no_records_says_how_to_go_on(tmp_path, capsys):
+    import argparse
+
+    (tmp_path / "sw").mkdir()
+    args = argparse.Namespace(command="sweep", resolved_out=tmp_path / "sw")
+    cli._interrupted(args, KeyboardInterrupt())
+    assert "nothing was recorded yet in " in (err := capsys.readouterr().err) and "--resume, or --force" in err
+
+
+def test_a_lock_taken_over_is_said_and_a_held_one_released(tmp_path, capsys):
+    from acrc_jsb.outputs import results
+
+    lock = tmp_path / ".o.lock"
+    lock.write_text("not a pid\n")
+    results.take_lock(lock, tmp_path / "o", hold_for_process=True)
+    assert "removed " in capsys.readouterr().err and lock.is_file()
+    results.release_held()
+    assert not lock.exists()

@@ -27,7 +27,7 @@ CORPUS = [
      "commands[0].altitude_offset_m = 20.0: renamed: use altitude_change_m (relative to the initial altitude)"),
     (GOOD + "[rates]\nsim_hz = 100\ncontrol_hz = 33\n", [], "rates.control_hz = 33.0: sim_hz (100) must be a whole multiple"),
     (GOOD + "[rates]\nsim_hz = 5\n", [], "rates.sim_hz = 5: allowed 20 to 1000"),
-    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_change_m = 20.0\n", [], "commands[0].time_s = 9.0: must be at least one control step"),
+    (GOOD + "[[commands]]\ntime_s = 9.0\naltitude_change_m = 20.0\n", [], "commands[0].time_s = 9.0: must be at least 2 control steps"),
     (GOOD + "[[commands]]\ntime_s = 1.0\nheading = 30.0\n", [], "commands[0].heading = 30.0: unknown key; did you mean 'heading_deg'?"),
     (GOOD + "[controllers]\nrun = ['baseline', 'acrc', 'lqr']\n", [], "controllers.run = 'lqr': unknown controller"),
     (GOOD + "[controllers]\nrun = ['baseline', 'baseline']\n", [], "names a controller twice"),
@@ -39,7 +39,7 @@ CORPUS = [
     (GOOD + "[controllers.baseline.gains]\nwashout_tau_s = 0.0\n", [], "controllers.baseline.gains.washout_tau_s = 0.0: allowed above 0 up to 1000"),
     (GOOD + "[controllers.baseline.gains]\nk_theta = 1e6\n", [], "controllers.baseline.gains.k_theta = 1000000.0: allowed -1000 to 1000"),
     (GOOD + "[controllers.baseline.gains]\naltitude_integrator = 1\n", [], "altitude_integrator = 1: must be true or false"),
-    (GOOD + "[controllers.baseline.gains]\nphi_cmd_limit_rad = 2.0\n", [], "phi_cmd_limit_rad = 2.0: allowed above 0 up to 1.5708"),
+    (GOOD + "[controllers.baseline.gains]\nphi_cmd_limit_rad = 2.0\n", [], "phi_cmd_limit_rad = 2.0: allowed above 0 up to 1.5707963267948966"),
     (GOOD + "[disturbances]\nturbulence = { severity = 12 }\n", [], "disturbances.turbulence.severity = 12: allowed 1 to 7"),
     (GOOD + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\n", [], "faults[0].factor = (not given): is required"),
     ("aircraft = 'c173'\n" + GOOD, [], "aircraft = 'c173': "),
@@ -120,7 +120,7 @@ def test_what_a_relative_key_resolves_to_is_checked(tmp_path, capsys):
         + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 19000.0\n":
             "commands[0].altitude_change_m = 19000.0: resolves to altitude_m = 22200",
         GOOD + "[disturbances]\ngust = { time_s = 5000.0, magnitude_mps = 3.0 }\n":
-            "disturbances.gust.time_s = 5000.0: must be at least one control step (1/control_hz = 0.01 s) before duration_s (5)",
+            "disturbances.gust.time_s = 5000.0: must be at least 2 control steps (1/control_hz = 0.01 s) before duration_s (5)",
         GOOD + "[design_point]\naltitude_m = 15000.0\nspeed_kmh = 120.0\n":
             "design_point.altitude_m = 15000: outside bwb_uav's envelope",
     }

@@ -87,7 +87,7 @@ def test_a_fault_the_airframe_cannot_have_is_refused(design):
     ({"disturbances": {"gust": {"time_s": 1.0, "magnitude_mps": 2.0, "direction": [0, 0, 0]}}}, r"must be a non-zero"),
     ({"faults": [{"time_s": 1.0, "kind": "wing_off"}]}, r"faults\[0\].kind = 'wing_off': allowed: elevator_effectiveness"),
     ({"faults": [{"time_s": 1.0, "kind": "elevator_stuck", "side": "middle"}]}, r"faults\[0\].side = 'middle': allowed: left, right"),
-    ({"faults": [{"time_s": 99.0, "kind": "engine_power", "factor": 0.5}]}, r"faults\[0\].time_s = 99.0: must be at least one control step"),
+    ({"faults": [{"time_s": 99.0, "kind": "engine_power", "factor": 0.5}]}, r"faults\[0\].time_s = 99.0: must be at least 2 control steps"),
     ({"faults": [{"time_s": 1.0, "kind": "engine_power", "factor": 1.5}]}, r"faults\[0\].factor = 1.5: allowed 0 to 1"),
 ])
 def test_bad_disturbance_and_fault_documents(doc, message):

@@ -47,7 +47,7 @@ def test_cases_are_flown_at_the_changed_condition_with_the_nominal_design():
     ({"initial.speed_kmh": True}, r"initial.speed_kmh = True: must be a number"),
     ({"initial.altitud_m": 3}, r"initial.altitud_m = 3: unknown key; did you mean 'altitude_m'"),
     ({"rates.sim_hz": 100, "rates.control_hz": 30}, r"rates.control_hz = 30.0: sim_hz \(100\) must be a whole multiple"),
-    ({"commands": [{"time_s": 50}]}, r"commands\[0\].time_s = 50(.0)?: must be at least one control step"),
+    ({"commands": [{"time_s": 50}]}, r"commands\[0\].time_s = 50(.0)?: must be at least 2 control steps"),
     ({"commands": [{"time_s": 5, "altitude_change_m": 1.0}, {"time_s": 2, "altitude_change_m": 2.0}]},
      r"commands = \[5.0, 2.0\]: time_s must not decrease"),
     ({"controllers": {"run": ["baselin"]}}, r"controllers.run = 'baselin': unknown controller; did you mean 'baseline'"),

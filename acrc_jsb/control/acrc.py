@@ -88,7 +88,8 @@ class ChebyshevElement(AdaptiveElement):
     @classmethod
     def check_settings(cls, source, prefix, settings, retrofit):
         if len(settings["gamma"]) != len(retrofit["inputs"]):
-            raise field_error(source, prefix + "gamma", settings["gamma"], "one adaptive gain per input")
+            raise field_error(source, prefix + "gamma", settings["gamma"], f"one adaptive gain per input (inputs = "
+                              f"{list(retrofit['inputs'])}); give gamma with inputs")
 
     def __init__(self, settings, retrofit):
         super().__init__(settings, retrofit)

@@ -76,7 +76,12 @@ class BaselineGains:
             if checked.get(switch) is False and given:      # the integrator is off: its gains would do nothing
                 raise ScenarioError(f"{source}: {prefix}{given[0]} = {checked[given[0]]!r}: acts on the integrator "
                                     f"that {switch} = false switches off; leave one of them out")
-        return replace(self, **checked)
+        out = replace(self, **checked)
+        for gain, limit in (("ki_h_rad_per_m_s", "altitude_integral_limit_rad"), ("ki_v_per_m", "speed_integral_limit_norm")):
+            if limit in checked and getattr(out, gain) == 0.0:     # a bound on an integral that is never added
+                raise ScenarioError(f"{source}: {prefix}{limit} = {checked[limit]!r}: bounds an integrator whose gain "
+                                    f"{gain} is 0, so it changes nothing; leave it out")
+        return out
 
 
 # Bounds on the gains. A loop gain may have either sign (an automatic design for another airframe
@@ -172,7 +177,7 @@ def autopilot_law(ap_rec, m_rec, cmd_rec):
     e_v = cmd.airspeed_mps - m.airspeed_mps
     thr = ap.throttle0_norm + ap.k_v_per_mps * e_v
     if ap.speed_integrator != 0.0:
-        lim = ap.speed_integral_limit_norm / ap.ki_v_per_m if ap.ki_v_per_m > 0 else 0.0
+        lim = ap.speed_integral_limit_norm / abs(ap.ki_v_per_m) if ap.ki_v_per_m != 0.0 else 0.0
         ap.int_v_m = _clip(ap.int_v_m + e_v * dt, -lim, lim)
         thr += ap.ki_v_per_m * ap.int_v_m
     # altitude -> pitch attitude (PI on the prefiltered command, climb-rate damping)
@@ -180,7 +185,7 @@ def autopilot_law(ap_rec, m_rec, cmd_rec):
     e_h = ap.h_ref_m - m.altitude_m
     d_theta = ap.k_h_rad_per_m * e_h - ap.k_hdot_rad_per_mps * m.climb_rate_mps
     if ap.altitude_integrator != 0.0:
-        lim = ap.altitude_integral_limit_rad / ap.ki_h_rad_per_m_s if ap.ki_h_rad_per_m_s > 0 else 0.0
+        lim = ap.altitude_integral_limit_rad / abs(ap.ki_h_rad_per_m_s) if ap.ki_h_rad_per_m_s != 0.0 else 0.0
         ap.int_h_m_s = _clip(ap.int_h_m_s + e_h * dt, -lim, lim)
         d_theta += ap.ki_h_rad_per_m_s * ap.int_h_m_s
     d_theta = _clip(d_theta, -ap.theta_cmd_limit_rad, ap.theta_cmd_limit_rad)

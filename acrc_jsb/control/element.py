@@ -179,6 +179,17 @@ class AdaptiveElement:
         raise NotImplementedError
 
 
+def layer(under, over):
+    """Settings ``over`` laid over ``under`` (a scenario's over its airframe's, ``--set`` over a
+    scenario's). Intervals belong to the inputs they were given with: where ``over`` changes
+    ``inputs`` without giving ``intervals``, those of ``under`` go, and each input's default applies."""
+    out = {**under, **over}
+    default = RETROFIT_SETTINGS["inputs"].default
+    if "inputs" in over and "intervals" not in over and list(over["inputs"]) != list(under.get("inputs", default)):
+        out.pop("intervals", None)
+    return out
+
+
 def acts(cls, own, key):
     """Whether own setting ``key`` of element ``cls`` acts, given its settings ``own``."""
     return key in cls.SETTINGS and (key not in cls.ACTS_ONLY_IF or bool(cls.ACTS_ONLY_IF[key][0](own)))

@@ -187,9 +187,18 @@ NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs o
 NAME_SPARE_BYTES = 40      # what the tool adds beside a name: .NAME.acrc-tmp-<pid>-XXXXXXXX, NAME.partial.kept-<time>
 
 
+PATH_MAX_BYTES = 4096      # a whole path, on Linux (PATH_MAX)
+
+
 def check_name(path, field="--out"):
-    """Refuse a path with a name too long for the file system (with room for what is added to it)."""
+    """Refuse a path with a name too long for the file system (with room for what is added to it),
+    or a whole path too long for the system, with room for the names written inside it."""
     path = Path(path)
+    total = len(os.fsencode(os.path.abspath(path)))
+    if total > PATH_MAX_BYTES - 2 * NAME_SPARE_BYTES:
+        raise OutputError(f"{str(path)[:80]}...: {field}: the path is {total} bytes long; at most "
+                          f"{PATH_MAX_BYTES - 2 * NAME_SPARE_BYTES} are allowed (the system's {PATH_MAX_BYTES}, less "
+                          "room for the files written in it) (nothing was run or written)")
     for i, part in enumerate(path.parts):
         n = len(os.fsencode(part))
         room = NAME_MAX_BYTES - (NAME_SPARE_BYTES if i == len(path.parts) - 1 else 0)
@@ -278,7 +287,10 @@ def take_lock(lock, out, hold_for_process=False):
                 raise OutputError(f"{out}: --out = {str(out)!r}: another acrc-jsb process ({pid}) is writing this "
                                   f"folder (its lock: {lock}); wait for it, or, if no such run is going on, remove the lock, or "
                                   "give another --out") from None
-            lock.unlink(missing_ok=True)         # left by a process that died: take it over
+            lock.unlink(missing_ok=True)         # left by a process that died: take it over, and say so
+            import sys
+
+            print(f"acrc-jsb: removed {lock}, a lock left by a process that is gone", file=sys.stderr)
             continue
         except OSError as exc:
             raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
@@ -291,6 +303,16 @@ def take_lock(lock, out, hold_for_process=False):
             atexit.register(lambda p=lock: p.unlink(missing_ok=True))
         return
     raise OutputError(f"{out}: --out = {str(out)!r}: the folder's lock cannot be taken")
+
+
+def release_held():
+    """Release the locks this process holds for its life (an interrupted study, at its exit)."""
+    for lock in list(_HELD):
+        try:
+            Path(lock).unlink(missing_ok=True)
+        except OSError:
+            pass
+        _HELD.pop(lock, None)
 
 
 TMP_TAG = "acrc-tmp"          # .NAME.acrc-tmp-<pid>-XXXX: a run's temporary folder beside NAME

@@ -82,7 +82,7 @@ DISTURBANCES = S.Table(fields={
 })
 # noisy channels: their index in the measurement vector
 NOISE_INDEX = {k: MEAS_INDEX[k] for k in NOISE_CHANNELS}
-WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at least one control step before duration_s)")
+WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at least two control steps before duration_s)")
 FAULTS = {
     "elevator_effectiveness": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0, doc="what is left"),
                                              "side": S.Text("both", choices=("both", "left", "right"))}),
@@ -160,8 +160,19 @@ def parse(source, disturbances, faults):
             if other["kind"] == kind and other["time_s"] == rest["time_s"] and overlap:
                 raise field_error(source, prefix + "time_s", rest["time_s"],
                                   f"faults[{j}] is a {kind} fault at the same time; give one")
-    return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"),
-                      tuple(sorted(out, key=lambda f: f["time_s"])))
+    faults = tuple(sorted(out, key=lambda f: f["time_s"]))
+    in_force = {}                   # a factor fault sets its factor (mass and CG faults add): one that sets
+    for f in faults:                # the factor already in force changes nothing
+        if "factor" not in f:
+            continue
+        sides = ("left", "right") if f["kind"] == "elevator_effectiveness" and f.get("side", "both") == "both" else \
+            (f.get("side"),) if f["kind"] == "elevator_effectiveness" else (None,)
+        if all(in_force.get((f["kind"], side), 1.0) == f["factor"] for side in sides):
+            k = out.index(f)
+            raise field_error(source, f"faults[{k}].factor", f["factor"], f"an earlier {f['kind']} fault has set it "
+                              f"to {f['factor']:g} already, so this one changes nothing; leave it out")
+        in_force.update({(f["kind"], side): f["factor"] for side in sides})
+    return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"), faults)
 
 
 def noise_array(cond: Conditions, n_rows):

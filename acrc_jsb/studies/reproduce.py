@@ -48,6 +48,13 @@ def _check_folders(out, cases, suite_folder, force):
 
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
+    results.check_name(out)
+    if out.is_symlink():
+        raise OutputError(f"{out}: --out = {str(out)!r}: is a symbolic link; give the folder itself (nothing was run)")
+    if out.is_dir() and any(out.iterdir()) and results.marker_kind(out) != "reproduce":
+        # a folder of the user's, or another command's: reproduce writes into a folder of its own only
+        raise OutputError(f"{out}: --out = {str(out)!r}: already holds what acrc-jsb reproduce did not write "
+                          f"(no {results.MARKER} of reproduce in it); give a new or empty folder (nothing was run)")
     for p in [out, *out.parents]:
         if p.exists():
             if not p.is_dir():

@@ -187,7 +187,8 @@ def with_settings(scenario, overrides, origin=None):
 
     settings = {name: dict(table) for name, table in scenario.settings.items()}
     for name, table in overrides.items():
-        settings.setdefault(name, {}).update(table)
+        settings[name] = EL.layer(settings.get(name, {}), table) if name != "baseline" else \
+            {**settings.get(name, {}), **table}
     out = dataclasses.replace(scenario, settings=settings)
     for name in overrides:
         if name != "baseline":

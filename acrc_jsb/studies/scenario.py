@@ -17,6 +17,9 @@ from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknow
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 TURBULENCE_HIGH_ALTITUDE_M = 609.6      # 2000 ft: above it MIL-F-8785C's intensity comes from the severity alone
+# where a severity's high-altitude intensity falls to zero: MIL-F-8785C Fig. 10 (the probability-of-
+# exceedance table JSBSim's milspec model interpolates), rows 1e-1 and 1e-2: 0 from 7500 and 15000 ft
+TURBULENCE_NONE_ABOVE_M = {1: 2286.0, 2: 4572.0}
 CONTROLLERS = ("baseline", "acrc", "nn")          # the built-in ones; elements may also be module:Class
 
 
@@ -91,7 +94,7 @@ INITIAL = S.Table(fields={
     "heading_deg": S.Number(0.0, doc="true heading", **HEADING),
 })
 COMMAND = S.Table(fields={
-    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at least one control step before duration_s)"),
+    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at least two control steps before duration_s)"),
     "altitude_m": S.Number(doc="commanded altitude above mean sea level", **ALTITUDE),
     "altitude_change_m": S.Number(lo=-20000.0, hi=20000.0, unit="m",
                                   doc="commanded altitude relative to the initial altitude (+30: 30 m above where "
@@ -157,15 +160,19 @@ def resolve(name_or_path):
     return resolve_file(name_or_path, SCENARIO_DIR, "scenario", "scenario", list_scenarios())
 
 
+EVENT_STEPS_BEFORE_END = 2   # a change to the aircraft (a fault) shows in the logged states two steps on
+
+
 def last_event_s(duration_s, control_hz):
-    """The latest time an event (a command, a fault, a gust) may have and still act: the last control
-    step before the end. One later is first seen at the final sample, with nothing flown after it."""
-    return duration_s - 1.0 / control_hz + 1e-9
+    """The latest time an event (a command, a fault, a gust) may have and still act on what is
+    logged: two control steps before the end. A command is seen at the next step, but a fault that
+    changes the aircraft (its mass, CG, damping or effectiveness) shows in the states one step later."""
+    return duration_s - EVENT_STEPS_BEFORE_END / control_hz + 1e-9
 
 
 def _too_late(duration_s, control_hz):
-    return (f"must be at least one control step (1/control_hz = {1.0 / control_hz:g} s) before duration_s "
-            f"({duration_s:g}): later, it would be first seen at the flight's last sample and act on nothing")
+    return (f"must be at least {EVENT_STEPS_BEFORE_END} control steps (1/control_hz = {1.0 / control_hz:g} s) "
+            f"before duration_s ({duration_s:g}): later, it would act on nothing the flight logs")
 
 
 def with_duration(sc, duration_s, field="--duration-s", source=None):
@@ -196,7 +203,13 @@ def calm_turbulence(turbulence, altitude_m):
     """Why ``turbulence`` (a turbulence table, or None) is weaker or absent at ``altitude_m``, or "":
     below 2000 ft JSBSim's MIL-F-8785C model takes the intensity from the 20 ft wind speed (wholly
     below 1000 ft), not from the severity, so a wind speed of 0 flies nearly or wholly calm."""
-    if not turbulence or turbulence.get("windspeed_20ft_mps") or altitude_m >= TURBULENCE_HIGH_ALTITUDE_M:
+    if not turbulence:
+        return ""
+    top = TURBULENCE_NONE_ABOVE_M.get(int(turbulence.get("severity", 0)))
+    if top is not None and altitude_m >= top:
+        return (f"severity {int(turbulence['severity'])} has no intensity at {altitude_m:g} m (JSBSim's MIL-F-8785C "
+                f"table falls to zero at {top:g} m for it): the turbulence is absent; give a higher severity")
+    if turbulence.get("windspeed_20ft_mps") or altitude_m >= TURBULENCE_HIGH_ALTITUDE_M:
         return ""
     return (f"windspeed_20ft_mps is 0, and at {altitude_m:g} m, below 2000 ft (610 m), JSBSim's MIL-F-8785C model "
             "takes the intensity from it (wholly below 1000 ft, 305 m), not from the severity: the turbulence is "
@@ -337,6 +350,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
                 except S.Invalid as exc:
                     raise field_error(source, prefix + rel_key, item[rel_key],
                                       f"resolves to {key} = {value:g}, which is not allowed: {exc}") from None
+        if h is not None and item["time_s"] < 1.0 / control_hz:
+            # the autopilot's altitude prefilter starts at the command it first sees: a step then is not prefiltered
+            raise field_error(source, prefix + "time_s", item["time_s"], f"an altitude step before the first control "
+                              f"step after the start ({1.0 / control_hz:g} s) would skip the altitude command's "
+                              "prefilter; give it at that time or later, or start the flight there (initial)")
         if h is None and v is None and psi is None:
             raise field_error(source, prefix.rstrip("."), item, "sets no command; give altitude, speed or heading "
                               "(docs/scenarios.md, [[commands]]), or leave the step out")
@@ -370,7 +388,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         same = all(abs(((v - in_force[k] + 180.0) % 360.0) - 180.0 if k == "heading_deg" else v - in_force[k]) < 1e-9
                    for k, v in given.items())
         if same:
-            shown = ", ".join(f"{k} {v:g}" for k, v in given.items())
+            shown = ", ".join(f"{k} {in_force[k]:g}" for k in given)
             raise field_error(source, f"commands[{j}]", d["commands"][j], f"commands what is already in force at "
                               f"{step.time_s:g} s ({shown}), so it changes nothing; leave the step out")
         in_force.update(given)
@@ -390,7 +408,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     settings = {"baseline": dict(tables.get("baseline", {}))}
     for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"]:
         # the airframe's defaults first, the scenario's settings over them
-        settings[name] = {**af.profile["retrofit"].get(name, {}), **tables.get(name, {})}
+        settings[name] = EL.layer(af.profile["retrofit"].get(name, {}), tables.get(name, {}))
     for k in tables:
         if k not in settings:
             hint = did_you_mean(k, list(settings))

@@ -194,6 +194,9 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     R.check_name(out)
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
+    if out.is_symlink():                     # never written, resumed or cleared through a link
+        raise OutputError(f"{out}: --out = {str(out)!r}: is a symbolic link; give the folder itself (nothing was "
+                          "run)")
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out = {str(out)!r}: is a file; give a folder")
     if out.exists() and not (resume or force):

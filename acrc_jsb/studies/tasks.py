@@ -44,10 +44,15 @@ def _matches(rec, task):
     return all(rec[k] == v for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
 
 
+STATUSES = ("ok", "diverged", "failed", "untrimmable", "baseline_did_not_complete")   # what a task records
+
+
 def finite_or_none(rec, keys):
-    """A study's check of its record's numbers: each of ``keys`` absent, null or a finite number."""
+    """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
+    finite number at least 0; the status one this tool writes; the reason, if any, a text."""
     return all(rec.get(k) is None or (isinstance(rec[k], (int, float)) and not isinstance(rec[k], bool)
-                                      and math.isfinite(rec[k])) for k in keys) and isinstance(rec.get("status", ""), str)
+                                      and math.isfinite(rec[k]) and rec[k] >= 0) for k in keys) \
+        and rec.get("status", "ok") in STATUSES and isinstance(rec.get("reason", ""), (str, type(None)))
 
 
 class Record:
