@@ -36,25 +36,43 @@ def _jsbsim():
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
+def _quiet_stdout(captured=None):
     """JSBSim prints from C++ to file descriptor 1, and (its Python module) through sys.stdout:
-    hide both unless debugging."""
+    hide both unless debugging. With a list ``captured``, what it printed is appended to it (the
+    reason it gives for a model it cannot load)."""
     if os.environ.get("ACRC_JSB_DEBUG"):
         yield
         return
     import contextlib
     import sys
+    import tempfile
 
     sys.stdout.flush()
     saved = os.dup(1)
+    sink = tempfile.TemporaryFile("w+", errors="replace") if captured is not None else open(os.devnull, "w")
     try:
-        with open(os.devnull, "w") as devnull, contextlib.redirect_stdout(devnull):
-            os.dup2(devnull.fileno(), 1)
-            yield
-            _flush_c_stdio()               # JSBSim's buffered std::cout, into the null device
+        with sink, contextlib.redirect_stdout(sink):
+            os.dup2(sink.fileno(), 1)
+            try:
+                yield
+            finally:
+                _flush_c_stdio()           # JSBSim's buffered std::cout, into the sink
+                if captured is not None:
+                    sink.flush()
+                    sink.seek(0)
+                    captured.append(sink.read())
     finally:
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def _jsbsim_says(text, lines=4):
+    """The last lines JSBSim printed, without its colour codes, as one line."""
+    import re
+
+    plain = [ln.strip() for ln in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines() if ln.strip()]
+    plain = [ln for ln in plain if not ln.startswith(("JSBSim", "[JSBSim", "JSBSim startup"))]
+    return "; ".join(plain[-lines:])
 
 
 def _flush_c_stdio():
@@ -160,14 +178,16 @@ class Simulator:
             self.fdm.set_systems_path(str(SYSTEMS_DIR))
         # dt before loading: filter and actuator coefficients are computed at load time.
         self.fdm.set_dt(self.dt_s)
+        said = []
         try:
-            with _quiet_stdout():
+            with _quiet_stdout(said):
                 ok = self.fdm.load_model(aircraft)
         except Exception as exc:  # JSBSim raises on malformed XML
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: cannot be loaded: {exc}") from None
         if not ok:
-            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it "
-                                "(missing engine, propeller or system file?)")
+            why = _jsbsim_says("".join(said))
+            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it: "
+                                f"{why or 'it gave no reason (a missing engine, propeller or system file?)'}")
         self._loaded = True
         self._silence_outputs()
         self.xml_path = af.xml_path
