@@ -1263,11 +1263,10 @@ def test_a_lock_taken_over_is_said_and_a_held_one_released(tmp_path, capsys):
 def test_a_model_jsbsim_refuses_says_what_jsbsim_said(tmp_path, capsys):
     ac = _users_uav(tmp_path)
     xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
-    text = xml.read_text()
-    i = text.index("<tableData>")
-    j = text.index("\n", text.index("\n", i) + 1)          # the first row of the first table
-    row = text[text.index("\n", i) + 1:j]
-    xml.write_text(text.replace(row, row.rsplit(" ", 1)[0] + " inf", 1))
+    import re
+
+    # a row of the lift table: JSBSim prints why and returns "not loaded" (no exception)
+    xml.write_text(re.sub(r"0\.0524 +0\.35530", "0.0524 inf", xml.read_text(), count=1))
     status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
     line = one_line(capsys, status)
-    assert "Illegal character found in line" in line and " inf" in line          # what JSBSim said, not a guess
+    assert "JSBSim could not load it: Illegal character found in line" in line and " inf" in line
