@@ -130,8 +130,8 @@ def test_baseline_gains_drawn_from_their_schema(data):
     good = data.draw(table(GAIN_SCHEMA))
     try:
         gains = BaselineGains().with_overrides(good, "drawn.toml", "controllers.baseline.gains.")
-    except AcrcError as exc:          # valid each, not together: an integrator's gains with it switched off
-        assert "switches off" in str(exc) and "\n" not in str(exc)
+    except AcrcError as exc:          # valid each, not together: an integrator's gains with it switched off,
+        assert ("switches off" in str(exc) or "whose gain" in str(exc)) and "\n" not in str(exc)   # or its gain 0
     else:
         assert all(getattr(gains, k) == v for k, v in good.items())
     bad = data.draw(broken(GAIN_SCHEMA))
