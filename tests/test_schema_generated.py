@@ -3,6 +3,7 @@ write (scenario, suite, profile, the elements' settings). Valid draws load; draw
 broken (wrong type, out of range, not finite, unknown key) are refused with the project's one-line
 error naming the file; nothing else is ever raised."""
 import math
+import os
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -88,7 +89,10 @@ def broken(t):
 
 
 PROFILE = airframe.find("bwb_uav").profile
-SETTINGS = dict(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: the same documents every run (CI's verdict does not depend on a draw); more of them,
+# and fresh ones, with ACRC_JSB_HYPOTHESIS_EXAMPLES=1500 ACRC_JSB_HYPOTHESIS_RANDOM=1
+SETTINGS = dict(max_examples=int(os.environ.get("ACRC_JSB_HYPOTHESIS_EXAMPLES", 100)),
+                derandomize=not os.environ.get("ACRC_JSB_HYPOTHESIS_RANDOM"), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.mark.parametrize("name", ["acrc", "nn"])
