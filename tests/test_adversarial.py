@@ -238,8 +238,9 @@ def test_turbulence_that_the_low_altitude_model_ignores_is_named(tmp_path):
     doc = {**__import__("tomllib").loads(BARE), "disturbances": {"turbulence": {"severity": 6}}}
     sc = scenario.from_document(doc, "t.toml")
     assert any("windspeed_20ft_mps is 0" in w for w in sc.warnings), sc.warnings
-    doc["disturbances"]["turbulence"]["windspeed_20ft_mps"] = 15.0
-    assert not any("windspeed" in w for w in scenario.from_document(doc, "t.toml").warnings)
+    doc["disturbances"]["turbulence"]["windspeed_20ft_mps"] = 15.0      # at 200 m the wind alone sets it
+    warnings = scenario.from_document(doc, "t.toml").warnings
+    assert not any("is 0" in w for w in warnings) and any("severity changes nothing here" in w for w in warnings)
 
 
 def _suite(tmp_path, part="held_out"):
@@ -1111,13 +1112,14 @@ def test_a_suites_calm_variant_is_calm_and_says_so(tmp_path, capsys):
 
 @pytest.mark.parametrize("passes,message", [
     ("[[0.0, 1.0], [0.5, 1.5]]", "the second pass starts before the first ends"),
-    ("[[0.0, 0.2], [1.0, 2.0]]", "the two passes last 0.2 and 1 s"),
+    ("[[0.0, 1.0], [1.0, 1.5]]", "a pass shorter than 1 s"),
+    ("[[0.0, 1.0], [1.0, 2.5]]", "the two passes last 1 and 1.5 s"),
 ])
 def test_overlapping_passes_and_passes_of_unequal_length_are_refused(passes, message, tmp_path):
     from acrc_jsb.errors import AcrcError
     from acrc_jsb.studies import suite as SU
 
-    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "s.toml").write_text(BARE.replace("duration_s = 2.0", "duration_s = 3.0"))
     (tmp_path / "su.toml").write_text('name = "x"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n'
                                       f"passes = {passes}\n")
     with pytest.raises(AcrcError, match=message):
@@ -1270,3 +1272,22 @@ def test_a_model_jsbsim_refuses_says_what_jsbsim_said(tmp_path, capsys):
     status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
     line = one_line(capsys, status)
     assert "JSBSim could not load it: Illegal character found in line" in line and " inf" in line
+
+
+# The eighth pass
+
+def test_a_fault_that_restores_the_aircraft_is_accepted_and_one_that_sets_nothing_new_refused(tmp_path, capsys):
+    from acrc_jsb.sim import disturbances as DS
+
+    faults = [{"time_s": 0.5, "kind": "engine_power", "factor": 0.5}, {"time_s": 1.0, "kind": "engine_power",
+                                                                      "factor": 1.0}]
+    assert [f["factor"] for f in DS.parse("t.toml", {}, faults).faults] == [0.5, 1.0]
+    refused_run(BARE + "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 1.0\n", "factor = 1 changes nothing",
+                tmp_path, capsys)
+
+
+def test_a_profile_key_nothing_reads_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=lambda t: t.replace("limit_deg = 30.0", "limit_deg = 30.0\nrate_limit_degps = 60.0"))
+    (tmp_path / "s.toml").write_text(f'aircraft_dir = "{ac}"\n' + BARE)
+    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "rate_limit_degps" in one_line(capsys, status)

@@ -130,7 +130,7 @@ def test_profile_values_are_checked_against_the_schema(tmp_path):
     (d / "x.xml").write_text("<fdm_config/>")
     cases = {
         '[design_point]\naltitude_m = "200"\n': r"design_point.altitude_m = '200': must be a number",
-        '[surfaces]\nrate_limit_degps = -60.0\n': r"surfaces.rate_limit_degps = -60.0: allowed above 0",
+        '[surfaces]\nrate_limit_degps = 60.0\n': r"surfaces.rate_limit_degps = 60.0: unknown key",
         '[surfaces]\nrudder = "fcs/rudder"\n': r"surfaces.rudder = 'fcs/rudder': a JSBSim property name ending -deg",
         '[engine.set]\n"fcs/mixture" = "rich"\n': r"engine.set.fcs/mixture = 'rich': must be a number",
         '[design_point]\naltitude_m = 9000.0\n': r"design_point.altitude_m = 9000.0: must lie in envelope.altitude_m",

@@ -11,7 +11,8 @@ Profile keys (all optional; units in the names):
     [commands]    throttle = ["fcs/throttle-cmd-norm", ...] (one per engine), elevator, aileron, rudder
     [surfaces]    positions to log: elevator_left, elevator_right, aileron_left, aileron_right, rudder,
                   throttle (property names ending -deg, -rad or -norm); full_scale_deg (deg per unit
-                  of a normalised command); limit_deg, rate_limit_degps (what the actuators allow)
+                  of a normalised command); limit_deg (the elevator's stop as the retrofit sees it;
+                  the actuators' limits are the XML's)
     [engine]      spin_up_throttle; set = {property = value} written before the engines start
     [design_point] altitude_m, speed_kmh: where the baseline is designed
     [envelope]    altitude_m = [lo, hi], speed_kmh = [lo, hi], alpha_deg = [lo, hi]
@@ -41,7 +42,7 @@ DEFAULTS = {
     "surfaces": {"elevator_left": "fcs/elevator-pos-deg", "elevator_right": "fcs/elevator-pos-deg",
                  "aileron_left": "fcs/left-aileron-pos-deg", "aileron_right": "fcs/right-aileron-pos-deg",
                  "rudder": "fcs/rudder-pos-deg", "throttle": "fcs/throttle-pos-norm",
-                 "full_scale_deg": 30.0, "limit_deg": 30.0, "rate_limit_degps": 60.0},
+                 "full_scale_deg": 30.0, "limit_deg": 30.0},
     # full_scale_deg: the elevator's deflection for a unit command; limit_deg: its stop
     "engine": {"spin_up_throttle": 0.3, "set": {}},
     "design_point": {"altitude_m": 1000.0, "speed_kmh": 180.0},
@@ -123,10 +124,12 @@ PROFILE_SCHEMA = S.Table(fields={
         **{k: _property(f"{k.replace('_', ' ')} position to log", position=True)
            for k in ("elevator_left", "elevator_right", "aileron_left", "aileron_right", "rudder", "throttle")},
         "full_scale_deg": S.Number(lo=0.0, above=True, hi=90.0, unit="deg", doc="deflection of a unit command"),
-        "limit_deg": S.Number(lo=0.0, above=True, hi=90.0, unit="deg", doc="the surfaces' position limit"),
-        "rate_limit_degps": S.Number(lo=0.0, above=True, hi=5000.0, unit="deg/s", doc="their rate limit")}),
+        "limit_deg": S.Number(lo=0.0, above=True, hi=90.0, unit="deg",
+                              doc="the elevator's stop as the retrofit sees it (freeze_when_saturated); the "
+                                  "actuators' own position and rate limits are the aircraft XML's")}),
     "engine": S.Table(fields={
-        "spin_up_throttle": S.Number(lo=0.0, hi=1.0, doc="throttle that spins the propeller up before the trim"),
+        "spin_up_throttle": S.Number(lo=0.0, above=True, hi=1.0,
+                                     doc="throttle that spins the propeller up before the trim (0 would not)"),
         "set": S.Table(open_keys=True, doc="JSBSim properties written before the engines start")}),
     "design_point": S.Table(fields={
         "altitude_m": S.Number(lo=-400.0, hi=30000.0, unit="m", doc="where the baseline is designed"),

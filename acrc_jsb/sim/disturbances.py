@@ -144,8 +144,7 @@ def parse(source, disturbances, faults):
         if not isinstance(kind, str) or kind not in FAULTS:
             raise field_error(source, prefix + "kind", kind, f"{did_you_mean(str(kind), FAULTS)}allowed: {', '.join(FAULTS)}")
         rest = FAULTS[kind].validate(source, prefix, {x: v for x, v in f.items() if x != "kind"})
-        no_change = {"elevator_effectiveness": ("factor", 1.0), "engine_power": ("factor", 1.0),
-                     "pitch_damping": ("factor", 1.0), "mass_change": ("delta_kg", 0.0), "cg_shift": ("shift_m", 0.0)}
+        no_change = {"mass_change": ("delta_kg", 0.0), "cg_shift": ("shift_m", 0.0)}   # factors: below, in order
         if kind in no_change and rest[no_change[kind][0]] == no_change[kind][1]:
             key, value = no_change[kind]
             raise field_error(source, prefix + key, rest[key], f"{key} = {value:g} changes nothing: a {kind} fault "
@@ -169,8 +168,11 @@ def parse(source, disturbances, faults):
             (f.get("side"),) if f["kind"] == "elevator_effectiveness" else (None,)
         if all(in_force.get((f["kind"], side), 1.0) == f["factor"] for side in sides):
             k = out.index(f)
-            raise field_error(source, f"faults[{k}].factor", f["factor"], f"an earlier {f['kind']} fault has set it "
-                              f"to {f['factor']:g} already, so this one changes nothing; leave it out")
+            raise field_error(source, f"faults[{k}].factor", f["factor"], (
+                f"an earlier {f['kind']} fault has set it to {f['factor']:g} already" if any(
+                    (f["kind"], side) in in_force for side in sides) else
+                f"factor = {f['factor']:g} changes nothing: a {f['kind']} fault must change the aircraft") +
+                ", so this one changes nothing; leave it out")
         in_force.update({(f["kind"], side): f["factor"] for side in sides})
     return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"), faults)
 

@@ -17,6 +17,7 @@ from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknow
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 TURBULENCE_HIGH_ALTITUDE_M = 609.6      # 2000 ft: above it MIL-F-8785C's intensity comes from the severity alone
+TURBULENCE_LOW_ALTITUDE_M = 304.8       # 1000 ft: below it, from the 20 ft wind speed alone
 # where a severity's high-altitude intensity falls to zero: MIL-F-8785C Fig. 10 (the probability-of-
 # exceedance table JSBSim's milspec model interpolates), rows 1e-1 and 1e-2: 0 from 7500 and 15000 ft
 TURBULENCE_NONE_ABOVE_M = {1: 2286.0, 2: 4572.0}
@@ -209,6 +210,9 @@ def calm_turbulence(turbulence, altitude_m):
     if top is not None and altitude_m >= top:
         return (f"severity {int(turbulence['severity'])} has no intensity at {altitude_m:g} m (JSBSim's MIL-F-8785C "
                 f"table falls to zero at {top:g} m for it): the turbulence is absent; give a higher severity")
+    if turbulence.get("windspeed_20ft_mps") and altitude_m < TURBULENCE_LOW_ALTITUDE_M:
+        return (f"at {altitude_m:g} m, below 1000 ft (305 m), JSBSim's MIL-F-8785C model takes the intensity from "
+                "windspeed_20ft_mps alone: severity changes nothing here")
     if turbulence.get("windspeed_20ft_mps") or altitude_m >= TURBULENCE_HIGH_ALTITUDE_M:
         return ""
     return (f"windspeed_20ft_mps is 0, and at {altitude_m:g} m, below 2000 ft (610 m), JSBSim's MIL-F-8785C model "

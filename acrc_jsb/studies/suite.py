@@ -91,6 +91,9 @@ def load(name_or_path):
                 from None
         if "duration_s" in e:
             sc = scenario.with_duration(sc, e["duration_s"], f"scenarios[{k}].duration_s", src)
+        if "passes" in e and min(hi - lo for lo, hi in e["passes"]) < MIN_PASS_S:
+            raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: a pass shorter than {MIN_PASS_S:g} s; "
+                                "an RMS over so few samples compares nothing (a pass holds a whole manoeuvre)")
         if "passes" in e and e["passes"][1][0] < e["passes"][0][1]:
             raise ScenarioError(f"{src}: scenarios[{k}].passes = {e['passes']!r}: the second pass starts before the "
                                 "first ends; two passes of one manoeuvre do not overlap")
@@ -199,7 +202,7 @@ def check(suite, controllers, settings=None):
     from . import runner, scenario
 
     runner.check_overrides(settings or {}, "--set")
-    seen, warned, turb_warned = set(), set(), set()
+    seen, warned, turb_warned, severity_inert = set(), set(), set(), []
     turb = suite.turbulence
     for task in tasks_of(suite, controllers, settings=settings):
         if (task["source"], task["controller"]) in seen:
@@ -217,8 +220,18 @@ def check(suite, controllers, settings=None):
         low = scenario.calm_turbulence(turb, sc.initial.altitude_m) if task["variant"] == "turbulent" else ""
         if low and task["source"] not in turb_warned:
             turb_warned.add(task["source"])
-            print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly calm "
-                  f"for {task['scenario']}: {low}", file=sys.stderr)
+            if "severity changes nothing" in low:            # said once, for all of them, below
+                severity_inert.append(task["scenario"])
+            else:
+                print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly "
+                      f"calm for {task['scenario']}: {low}", file=sys.stderr)
+    if severity_inert:
+        print(f"acrc-jsb: warning: {suite.source}: turbulence.severity changes nothing where "
+              f"{', '.join(severity_inert)} fly (below 1000 ft, 305 m, JSBSim's MIL-F-8785C model takes the intensity "
+              "from windspeed_20ft_mps alone)", file=sys.stderr)
+
+
+MIN_PASS_S = 1.0          # the shortest pass window: 100 samples at 100 Hz
 
 
 def pass_ratio(df, passes):
