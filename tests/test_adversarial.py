@@ -1291,3 +1291,12 @@ def test_a_profile_key_nothing_reads_is_refused(tmp_path, capsys):
     (tmp_path / "s.toml").write_text(f'aircraft_dir = "{ac}"\n' + BARE)
     status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"), "--no-plots"])
     assert "rate_limit_degps" in one_line(capsys, status)
+
+
+def test_sensor_noise_on_alpha_where_only_the_baseline_flies_is_named():
+    from acrc_jsb.studies import scenario
+
+    doc = {**__import__("tomllib").loads(BARE), "disturbances": {"sensor_noise": {"alpha_rad": 0.01}}}
+    assert any("only the adaptive elements read alpha" in w
+               for w in scenario.from_document(doc, "t.toml", controllers=["baseline"]).warnings)
+    assert not any("read alpha" in w for w in scenario.from_document(doc, "t.toml", controllers=["baseline", "acrc"]).warnings)

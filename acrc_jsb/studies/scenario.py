@@ -443,6 +443,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     low = calm_turbulence(turb, initial.altitude_m)
     if low:
         warnings.append(f"{source}: disturbances.turbulence: {low}")
+    noise = conditions.sensor_noise or {}
+    if noise.get("alpha_rad", 0.0) > 0 and all(c == "baseline" for c in run):
+        # only the retrofit measures alpha (its protection, an input): the baseline's loops do not
+        warnings.append(f"{source}: disturbances.sensor_noise.alpha_rad: only the adaptive elements read alpha, and "
+                        "only the baseline flies here, so it changes nothing")
     for k, f in enumerate(conditions.faults):
         if f["time_s"] > last:
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], _too_late(duration, control_hz))
