@@ -602,7 +602,7 @@ def _json_destination(path, force):
     from .outputs.results import check_name
 
     check_name(p, "--json")
-    if not path.strip() or p.is_dir():
+    if not path.strip() or p.is_dir() or path.endswith(("/", os.sep)):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
@@ -825,6 +825,12 @@ _parsed = []         # the console script's parsed command line, for a signal th
 
 def main(argv=None, _ending=False):
     _closed_streams_to_devnull()
+    if _ending:
+        for stream in (sys.stdout, sys.stderr):   # a path the stream cannot encode (PYTHONIOENCODING=ascii)
+            try:                                   # is printed escaped, never a traceback after the work
+                stream.reconfigure(errors="backslashreplace")
+            except (AttributeError, ValueError, OSError):
+                pass
     if _ending and not isinstance(sys.stderr, _Diagnostics):
         sys.stderr = _Diagnostics(sys.stderr)
     parser = build_parser()

@@ -181,14 +181,17 @@ def test_finite_or_none():
 
 
 def test_a_second_study_into_a_folder_being_written_is_refused(tmp_path, capsys):
-    """A --resume started while the first sweep still writes the same folder: the folder's lock
-    holds the first one's process id (here: a process that is alive, this test's parent)."""
-    import os
+    """A --resume started while the first sweep still writes the same folder: the first holds the
+    folder's lock (here: this test, through a file of its own)."""
+    from acrc_jsb.outputs import results
 
     out = tmp_path / "sw"
-    (tmp_path / ".sw.lock").write_text(f"{os.getppid()}\n")
-    status = cli.main(["sweep", "--scenario", "case1", *GRID, "--workers", "0", "--out", str(out)])
-    assert f"another acrc-jsb process ({os.getppid()}) is writing this folder" in one_line(capsys, status)
+    results.take_lock(tmp_path / ".sw.lock", out)
+    try:
+        status = cli.main(["sweep", "--scenario", "case1", *GRID, "--workers", "0", "--out", str(out)])
+    finally:
+        results.release_lock(tmp_path / ".sw.lock")
+    assert f"another acrc-jsb process ({os.getpid()}) is writing this folder" in one_line(capsys, status)
     assert not out.exists()
 
 
@@ -1161,7 +1164,7 @@ def test_a_lock_that_is_a_folder_or_names_a_reused_pid_is_told_apart(tmp_path, c
                        "--out", str(tmp_path / "o")])
     assert "is in the way of the folder's lock" in one_line(capsys, status)
     (tmp_path / ".o.lock").rmdir()
-    (tmp_path / ".o.lock").write_text("1 5\n")        # pid 1, but not the process that started at tick 5
+    (tmp_path / ".o.lock").write_text("1 5\n")        # pid 1, alive, but holding no lock: a file left behind
     assert cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--controllers", "baseline",
                      "--out", str(tmp_path / "o")]) == 0
 
@@ -1257,7 +1260,7 @@ def test_a_lock_taken_over_is_said_and_a_held_one_released(tmp_path, capsys):
     lock = tmp_path / ".o.lock"
     lock.write_text("not a pid\n")
     results.take_lock(lock, tmp_path / "o", hold_for_process=True)
-    assert "removed " in capsys.readouterr().err and lock.is_file()
+    assert "took over " in capsys.readouterr().err and lock.is_file()
     results.release_held()
     assert not lock.exists()
 
@@ -1300,3 +1303,46 @@ def test_sensor_noise_on_alpha_where_only_the_baseline_flies_is_named():
     assert any("only the adaptive elements read alpha" in w
                for w in scenario.from_document(doc, "t.toml", controllers=["baseline"]).warnings)
     assert not any("read alpha" in w for w in scenario.from_document(doc, "t.toml", controllers=["baseline", "acrc"]).warnings)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["run", "--scenario", "./case2"], "no such file; give a .toml file"),
+    (["design", "--no-check", "--json", "d.json/"], "give a file name, not a folder"),
+])
+def test_eighth_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert message in one_line(capsys, cli.main(argv))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_of_this_tool_appearing_while_a_run_flies_is_kept_without_force(tmp_path, short_run_dest):
+    from acrc_jsb.errors import RuntimeFault
+    from acrc_jsb.outputs import results
+
+    sc, runs = short_run_dest
+    dest = results.Destination(tmp_path / "o")
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "cells.jsonl").write_text("a sweep's records\n")
+    results.mark(tmp_path / "o", "acrc-jsb sweep")
+    with pytest.raises(RuntimeFault, match="is not a folder this run may replace"):
+        results.write_run(dest, sc, runs, plots=False)
+    assert (tmp_path / "o" / "cells.jsonl").read_text() == "a sweep's records\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("o.kept-")]
+
+
+def test_an_interrupted_run_with_force_keeps_an_earlier_partial(tmp_path, short_run_dest):
+    from acrc_jsb.outputs import results
+
+    sc, runs = short_run_dest
+    first = results.write_run(tmp_path / "o", sc, runs, plots=False, partial=True)
+    assert first["written_to"].endswith("o.partial")
+    second = results.write_run(tmp_path / "o", sc, runs, plots=False, partial=True, force=True)
+    assert ".partial.kept-" in second["written_to"] and (tmp_path / "o.partial" / "metrics.json").is_file()
+
+
+@pytest.fixture(scope="module")
+def short_run_dest():
+    from acrc_jsb.studies import runner, scenario
+
+    sc = scenario.with_duration(scenario.load("case1", controllers=["baseline"]), 2.0)
+    return sc, [runner.fly(sc, "baseline")]

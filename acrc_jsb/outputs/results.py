@@ -93,31 +93,6 @@ def _pid_alive(pid):
     return True
 
 
-def _process_start(pid):
-    """When process ``pid`` started (clock ticks since boot, from /proc), or None where unknown: with
-    the id, it tells a live owner of a lock from another process that was given the same id later."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-        return int(stat[stat.rindex(")") + 2:].split()[19])
-    except (OSError, ValueError, IndexError):
-        return None
-
-
-def _lock_owner_alive(text):
-    """Whether the process a lock names (``PID [START]``) is still the one that wrote it."""
-    fields = text.split()
-    if not fields or not fields[0].isdigit() or int(fields[0]) <= 0:
-        return False, 0
-    pid = int(fields[0])
-    if not _pid_alive(pid):
-        return False, pid
-    if len(fields) > 1 and fields[1].isdigit():
-        now = _process_start(pid)
-        if now is not None and now != int(fields[1]):
-            return False, pid                  # the id was given to another process since
-    return True, pid
-
-
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation)."""
     return (Path(folder) / MARKER).is_file()
@@ -253,65 +228,95 @@ def check_destination(out_dir, force):
 
 
 _HELD = {}          # lock files this process holds for its whole life (resumable studies)
+_FDS = {}           # {lock path: the open file that holds its lock}
 
 
 def take_lock(lock, out, hold_for_process=False):
-    """Create ``lock`` (beside the folder ``out``) exclusively, holding this process's id: of two
-    processes writing one folder exactly one wins. A lock whose process has died is taken over.
-    With ``hold_for_process``, it is released when this process exits (and this process may take
-    it again)."""
+    """Take ``lock`` (a file beside the folder ``out``): of two processes writing one folder exactly
+    one wins. The lock is the system's (``flock`` on the open file), so it goes with the process
+    that holds it, however that process ends: a lock file left by one that is gone is simply taken,
+    and the run says so. The file holds the holder's process id, for the message. With
+    ``hold_for_process``, it is held until this process exits (and this process may take it again)."""
     import atexit
+    import errno
+    import fcntl
 
     lock = Path(lock)
     if hold_for_process and str(lock) in _HELD:
         return
-    for _ in range(2):
+    for _ in range(50):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
-        except FileExistsError:
-            import stat
-
-            try:
-                mode = os.lstat(lock).st_mode
-            except FileNotFoundError:
-                continue
-            if not stat.S_ISREG(mode):
+            fd = os.open(lock, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW, 0o666)
+        except OSError as exc:
+            if exc.errno in (errno.ELOOP, errno.EISDIR, errno.ENXIO, errno.EACCES) and (lock.is_symlink() or
+                                                                                       lock.exists()):
                 raise OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a "
                                   "lock file this tool writes); remove it or give another --out (nothing was "
                                   "run)") from None
-            try:
-                alive, pid = _lock_owner_alive(lock.read_text(errors="replace"))
-            except OSError:
-                alive, pid = False, 0
-            if alive:
-                raise OutputError(f"{out}: --out = {str(out)!r}: another acrc-jsb process ({pid}) is writing this "
-                                  f"folder (its lock: {lock}); wait for it, or, if no such run is going on, remove the lock, or "
-                                  "give another --out") from None
-            lock.unlink(missing_ok=True)         # left by a process that died: take it over, and say so
-            import sys
-
-            print(f"acrc-jsb: removed {lock}, a lock left by a process that is gone", file=sys.stderr)
-            continue
-        except OSError as exc:
             raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
                               f"{exc.strerror or exc} (nothing was run)") from None
-        with os.fdopen(fd, "w") as f:
-            start = _process_start(os.getpid())
-            f.write(f"{os.getpid()}" + ("" if start is None else f" {start}") + "\n")
+        import stat
+
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a "
+                              "lock file this tool writes); remove it or give another --out (nothing was run)")
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            held_by = os.read(fd, 64).decode(errors="replace").split()
+            os.close(fd)
+            pid = held_by[0] if held_by else "?"
+            raise OutputError(f"{out}: --out = {str(out)!r}: another acrc-jsb process ({pid}) is writing this "
+                              f"folder (its lock: {lock}); wait for it, or give another --out") from None
+        try:                         # still the file at that name (not one a holder removed as we opened it)?
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if not same:
+            os.close(fd)
+            continue
+        left = os.read(fd, 64).decode(errors="replace").strip()
+        if left:                     # a lock file whose process is gone: taken over
+            import sys
+
+            print(f"acrc-jsb: took over {lock}, a lock left by a process that is gone ({left.split()[0]})",
+                  file=sys.stderr)
+        try:
+            os.ftruncate(fd, 0)
+            os.lseek(fd, 0, os.SEEK_SET)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        except OSError as exc:       # a full disk: found here, before anything flies
+            lock.unlink(missing_ok=True)
+            os.close(fd)
+            raise OutputError(f"{lock}: --out = {str(out)!r}: cannot write there: {exc.strerror or exc} "
+                              "(nothing was run)") from None
+        _FDS[str(lock)] = fd
         if hold_for_process:
             _HELD[str(lock)] = True
-            atexit.register(lambda p=lock: p.unlink(missing_ok=True))
+            atexit.register(release_lock, lock)
         return
     raise OutputError(f"{out}: --out = {str(out)!r}: the folder's lock cannot be taken")
+
+
+def release_lock(lock):
+    """Remove the lock file, then let the lock go (in that order: one who opened the old file meanwhile
+    finds it is no longer the file at that name, and tries again)."""
+    lock = Path(lock)
+    fd = _FDS.pop(str(lock), None)
+    if fd is None:
+        return
+    try:
+        lock.unlink(missing_ok=True)
+    except OSError:
+        pass
+    os.close(fd)
 
 
 def release_held():
     """Release the locks this process holds for its life (an interrupted study, at its exit)."""
     for lock in list(_HELD):
-        try:
-            Path(lock).unlink(missing_ok=True)
-        except OSError:
-            pass
+        release_lock(lock)
         _HELD.pop(lock, None)
 
 
@@ -390,23 +395,26 @@ class Destination:
 
         target = self.out.with_name(self.out.name + ".partial") if partial else self.out
         mark(self.tmp, self.kind)
-        if partial and (target.is_symlink() or target.exists()) and not (
-                self.force and not target.is_symlink() and target.is_dir() and written_by_us(target)
-                and not _not_run_outputs(target)):
-            # an earlier interrupted run's folder, or someone else's: kept; this one lands beside it
+        if partial and (target.is_symlink() or target.exists()):
+            # an earlier interrupted run's folder (even with --force: it holds a flight), or someone
+            # else's: kept; this one lands beside it
             kept = _free_name(target)
             self.tmp.rename(kept)
             self.release()
             return kept
         if target.is_symlink() or target.exists():
-            foreign = not target.is_symlink() and (not target.is_dir() or (any(target.iterdir()) and
-                                                                          not written_by_us(target)))
-            if foreign:
+            # replaced only where --force was given and it is still what --force may replace (a run's
+            # folder holding only what that run wrote); anything else, even this tool's, is kept
+            replaceable = not target.is_symlink() and target.is_dir() and (not any(target.iterdir()) or (
+                self.force and written_by_us(target) and marker_kind(target) in ("run", None)
+                and not _not_run_outputs(target)))
+            if not replaceable:
                 kept = _free_name(target)
                 self.tmp.rename(kept)
                 self.release()
-                raise RuntimeFault(f"{target}: appeared while the run flew and was not written by acrc-jsb, so it "
-                                   f"is left as it is; what was flown is in {kept}")
+                raise RuntimeFault(f"{target}: appeared while the run flew and is not a folder this run may replace "
+                                   f"(someone else's, another command's, or --force not given), so it is left as it "
+                                   f"is; what was flown is in {kept}")
             old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
             target.rename(old)
             self.tmp.rename(target)
@@ -432,10 +440,7 @@ class Destination:
                 break
 
     def release(self):
-        try:
-            self.lock.unlink(missing_ok=True)
-        except OSError:
-            pass
+        release_lock(self.lock)
 
 
 def _free_name(target):

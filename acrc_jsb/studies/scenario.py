@@ -144,7 +144,7 @@ def resolve_file(name_or_path, folder, field, kind, known):
         raise ScenarioError(f"{field} = {str(name_or_path)!r}: is empty; give a name ({', '.join(known)}) or a "
                             "path to a .toml file")
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.exists() or "/" in str(name_or_path):          # a path, not a name
         if not p.is_file():
             what = "is a folder" if p.is_dir() else "is not a regular file" if p.exists() else "no such file"
             raise ScenarioError(f"{p}: {field} = {str(name_or_path)!r}: {what}; give a .toml file")
