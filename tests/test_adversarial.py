@@ -885,8 +885,13 @@ def test_suite_seeds_or_turbulence_without_a_turbulent_variant_are_refused(tmp_p
      "excludes the trim alpha where the flight starts"),
     (BARE + "[controllers.baseline.gains]\naltitude_integrator = false\nki_h_rad_per_m_s = 999.0\n",
      "acts on the integrator that altitude_integrator = false switches off"),
+    # left from the fifth pass: a setting another makes inert
+    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nv_init_std = 0.0\nseed = 4\n",
+     "controllers.nn.seed = 4: does nothing here: V starts at zero"),
+    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nhidden = 1\nactivation_max = 3.0\n",
+     "controllers.nn.activation_max = 3.0: does nothing here: one hidden neuron"),
 ])
-def test_fifth_pass_contradictions_refused(text, message, tmp_path, capsys):
+def test_contradictions_refused(text, message, tmp_path, capsys):
     refused_run(text, message, tmp_path, capsys)
 
 
@@ -908,16 +913,6 @@ def test_an_api_baseline_setting_outside_gains_is_blamed_on_the_api():
 
 
 # Left from the fifth pass
-
-@pytest.mark.parametrize("text,message", [
-    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nv_init_std = 0.0\nseed = 4\n",
-     "controllers.nn.seed = 4: does nothing here: V starts at zero"),
-    (BARE + "[controllers]\nrun = ['baseline', 'nn']\n[controllers.nn]\nhidden = 1\nactivation_max = 3.0\n",
-     "controllers.nn.activation_max = 3.0: does nothing here: one hidden neuron"),
-])
-def test_a_setting_another_makes_inert_is_refused(text, message, tmp_path, capsys):
-    refused_run(text, message, tmp_path, capsys)
-
 
 def test_sweep_seeds_of_a_network_that_starts_at_zero_are_refused(tmp_path, capsys):
     scen = tmp_path / "s.toml"
