@@ -1341,3 +1341,16 @@ def short_run_dest():
 
     sc = scenario.with_duration(scenario.load("case1", controllers=["baseline"]), 2.0)
     return sc, [runner.fly(sc, "baseline")]
+
+
+def test_a_negative_point_mass_in_the_xml_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace('<weight unit="LBS">6.614</weight>', '<weight unit="LBS">-6.614</weight>'))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "point mass 0 weighs -3.00006 kg; a mass must not be negative" in one_line(capsys, status)
+
+
+def test_an_out_that_is_a_device_is_named_so(tmp_path, capsys):
+    status = cli.main(["run", "--scenario", "nominal", "--out", os.devnull])
+    assert "is a device; give a folder" in one_line(capsys, status)

@@ -93,6 +93,15 @@ def _pid_alive(pid):
     return True
 
 
+def _what_is(path):
+    """What a path that is not a folder is, in words."""
+    import stat
+
+    mode = os.stat(path).st_mode
+    return ("a file" if stat.S_ISREG(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+            "a pipe" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "not a folder")
+
+
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation)."""
     return (Path(folder) / MARKER).is_file()
@@ -207,7 +216,7 @@ def check_destination(out_dir, force):
     if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():
-        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a file; give a folder")
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is {_what_is(out_dir)}; give a folder")
     if out_dir.exists() and not force:
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: already exists; pass --force to replace it "
                           "(nothing was run or written)")

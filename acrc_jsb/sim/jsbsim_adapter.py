@@ -25,6 +25,7 @@ AIRCRAFT_DIR = AF.REPO_AIRCRAFT
 SYSTEMS_DIR = AF.REPO_SYSTEMS
 
 
+LB_PER_KG = 2.2046226218   # JSBSim's masses are in pounds (avoirdupois: 0.45359237 kg)
 UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed: never destroyed in this process
 
 
@@ -213,6 +214,17 @@ class Simulator:
             raise AircraftError(f"{self.xml_path}: JSBSim cannot evaluate this model: "
                                 f"{' '.join(str(exc).split())}") from None
         self._evaluates = True
+        for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
+            node = self._pm.get_node(f"inertia/pointmass-weight-lbs[{i}]", False)
+            if node is None:
+                break
+            if not node.get_double_value() >= 0.0:
+                raise AircraftError(f"{self.xml_path}: point mass {i} weighs {node.get_double_value() / LB_PER_KG:g} "
+                                    "kg; a mass must not be negative")
+        total = self._pm.get_node("inertia/weight-lbs", False)
+        if total is not None and not total.get_double_value() > 0.0:
+            raise AircraftError(f"{self.xml_path}: the aircraft weighs {total.get_double_value() / LB_PER_KG:g} kg; "
+                                "it must weigh something")
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]

@@ -116,6 +116,12 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
             echo(f"interrupted: what {name} flew is in {doc['written_to']}; the finished cases are in {out}")
             raise interrupt
         doc = results.write_run(out / name, sc, runs, plots=plots, force=force)
+        stale = out / f"{name}.partial"           # an interrupted reproduce's case, now flown whole: --force replaces it
+        if force and stale.is_dir() and not stale.is_symlink() and results.marker_kind(stale) == "run" \
+                and not results._not_run_outputs(stale):
+            import shutil
+
+            shutil.rmtree(stale)
         echo(results.comparison_table(doc))
         case = name.replace("paper_", "")
         found += claims.case_claims(case, {r.controller: r.timeseries for r in runs}, config)

@@ -198,7 +198,7 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
         raise OutputError(f"{out}: --out = {str(out)!r}: is a symbolic link; give the folder itself (nothing was "
                           "run)")
     if out.exists() and not out.is_dir():
-        raise OutputError(f"{out}: --out = {str(out)!r}: is a file; give a folder")
+        raise OutputError(f"{out}: --out = {str(out)!r}: is {R._what_is(out)}; give a folder")
     if out.exists() and not (resume or force):
         raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
                           "--force to start again (nothing was run)")
@@ -222,8 +222,10 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                               "missing); give a new --out")
     if force and out.exists() and not resume and any(out.iterdir()):
         if not (spec_path.is_file() and R.written_by_us(out)):
-            raise OutputError(f"{out}: --force: this folder was not written by this command (no {spec_name} and "
-                              f"{R.MARKER} in it), so nothing in it is removed; give a new --out")
+            what = (f"it holds {R.MARKER} but no {spec_name}: another command's" if R.written_by_us(out) else
+                    f"no {spec_name} and no {R.MARKER} in it")
+            raise OutputError(f"{out}: --force: this folder was not written by this command ({what}), so nothing in "
+                              "it is removed; give a new --out")
     parent = out.parent
     if parent.exists() and not parent.is_dir():
         raise OutputError(f"{parent}: --out = {str(out)!r}: its parent is not a folder (nothing was run)")
