@@ -879,7 +879,7 @@ def main(argv=None, _ending=False):
         if _ending:              # the process ends now: a late signal has nothing left to interrupt
             import signal
 
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in interrupts.SIGNALS:
                 signal.signal(sig, signal.SIG_IGN)
         else:
             interrupts.restore(previous)
@@ -941,7 +941,9 @@ def entry():
             print("acrc-jsb: interrupted; nothing was flown yet", file=sys.stderr)
             status = exit_status_of_interrupt(intr)
     adapter = sys.modules.get("acrc_jsb.sim.jsbsim_adapter")
-    if status in (130, 143) or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
+    from .errors import EXIT_INTERRUPTED
+
+    if status in EXIT_INTERRUPTED or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
         results = sys.modules.get("acrc_jsb.outputs.results")
         if results is not None:          # the locks a study holds, released as at a normal exit
             results.release_held()

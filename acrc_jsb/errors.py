@@ -14,6 +14,8 @@ EXIT_BAD_INPUT = 2
 EXIT_RUNTIME_FAULT = 3
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
+EXIT_SIGHUP = 129              # the terminal closed (128 + SIGHUP)
+EXIT_INTERRUPTED = (EXIT_SIGHUP, EXIT_SIGINT, EXIT_SIGTERM)
 
 
 class AcrcError(Exception):
@@ -50,8 +52,12 @@ class Terminated(KeyboardInterrupt):
     on Ctrl-C keeps it on SIGTERM too (exit status 143 instead of 130)."""
 
 
+class HungUp(Terminated):
+    """SIGHUP (the terminal that started the run closed): kept like SIGTERM, exit status 129."""
+
+
 def exit_status_of_interrupt(exc):
-    return EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
+    return EXIT_SIGHUP if isinstance(exc, HungUp) else EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
 
 
 def field_error(source, field, value, allowed, cls=ScenarioError):

@@ -11,13 +11,15 @@ import contextlib
 import signal
 import threading
 
-from .errors import Terminated
+from .errors import HungUp, Terminated
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SIGNALS = (signal.SIGINT, signal.SIGTERM) + ((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ())
 
 
 def interrupt_for(signum):
     """The exception a signal stands for."""
+    if signum == getattr(signal, "SIGHUP", None):
+        return HungUp()
     return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
@@ -26,14 +28,21 @@ def _raise(signum, frame):
 
 
 def install():
-    """SIGINT and SIGTERM raise KeyboardInterrupt and Terminated (main thread only); returns the
+    """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt, Terminated and HungUp (main thread only; a
+    hang-up ignored at the start, under nohup, stays ignored); returns the
     handlers they had, for :func:`restore`."""
     if threading.current_thread() is not threading.main_thread():
         return {}
     old = {s: signal.getsignal(s) for s in SIGNALS}
     for s in SIGNALS:
-        signal.signal(s, _raise)
+        if not _stays_ignored(s, old[s]):
+            signal.signal(s, _raise)
     return old
+
+
+def _stays_ignored(signum, handler):
+    """A hang-up ignored when the program started (``nohup``) stays ignored."""
+    return signum == getattr(signal, "SIGHUP", None) and handler == signal.SIG_IGN
 
 
 def restore(old):
@@ -43,7 +52,7 @@ def restore(old):
 
 @contextlib.contextmanager
 def deferred(pending=None):
-    """Within the block, SIGINT and SIGTERM are recorded, not raised. Afterwards the first is raised,
+    """Within the block, SIGINT, SIGTERM and SIGHUP are recorded, not raised. Afterwards the first is raised,
     or, where the caller passes a list as ``pending``, appended to it for the caller to raise."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -55,7 +64,8 @@ def deferred(pending=None):
     def record(signum, frame):
         pending.append(signum)
     for s in SIGNALS:
-        signal.signal(s, record)
+        if not _stays_ignored(s, old[s]):
+            signal.signal(s, record)
     try:
         yield
     finally:

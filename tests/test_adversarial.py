@@ -1354,3 +1354,31 @@ def test_a_negative_point_mass_in_the_xml_is_refused(tmp_path, capsys):
 def test_an_out_that_is_a_device_is_named_so(tmp_path, capsys):
     status = cli.main(["run", "--scenario", "nominal", "--out", os.devnull])
     assert "is a device; give a folder" in one_line(capsys, status)
+
+
+def test_a_hang_up_keeps_what_was_flown_and_nohup_still_ignores_it(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    def started(out):
+        p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", "case2", "--duration-s",
+                              "3000", "--no-plots", "--controllers", "baseline", "--out", str(out)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGHUP, ignored))
+        lock = out.with_name(f".{out.name}.lock")
+        end = time.monotonic() + 120
+        while not lock.exists() and time.monotonic() < end and p.poll() is None:
+            time.sleep(0.02)
+        time.sleep(0.3)
+        p.send_signal(signal.SIGHUP)
+        p.wait(timeout=300)
+        return p
+    ignored = signal.SIG_DFL
+    p = started(tmp_path / "o")
+    assert p.returncode == 129 and "Traceback" not in p.stderr.read(), p.returncode
+    doc = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
+    assert doc["complete"] is False and doc["controllers"]["baseline"]["status"] == "interrupted"
+    ignored = signal.SIG_IGN                                   # as nohup starts it
+    p = started(tmp_path / "n")
+    assert p.returncode == 0 and (tmp_path / "n" / "metrics.json").is_file()
