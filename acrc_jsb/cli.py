@@ -98,11 +98,7 @@ def _run_folder(sc, args):
 
     base = Path("runs") / (sc.name if args.aircraft is None else f"{sc.name}_{sc.aircraft}")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H-%M-%SZ")
-    out, k = base / stamp, 1
-    while out.exists() or (out.parent / f".{out.name}.lock").exists():
-        k += 1
-        out = base / f"{stamp}-{k}"
-    return out, base
+    return base / stamp, base                    # taken already: _claim adds -2, -3, ...
 
 
 def _claim(results, out, base, force):
@@ -112,7 +108,7 @@ def _claim(results, out, base, force):
         return results.Destination(out, force)
     from .errors import OutputError
 
-    stamp = out.name.rsplit("Z", 1)[0] + "Z"        # the time, without a -k _run_folder may have added
+    stamp = out.name
     for k in range(2, 1000):
         try:
             return results.Destination(out, force)
@@ -165,7 +161,8 @@ def cmd_run(args):
     for w in sc.warnings:
         print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     out, base = _run_folder(sc, args)
-    results.check_destination(out, args.force)           # a folder in the way: before the trims
+    if base is None:                                      # a folder in the way: before the trims (a default
+        results.check_destination(out, args.force)       # one is never in the way: _claim picks a free name)
     dp = runner.preflight(sc)                            # bad input: before anything is written
     dest = _claim(results, out, base, args.force)       # claimed before anything flies
     out = dest.out
@@ -918,7 +915,7 @@ def _interrupted(args, exc):
 
 def entry():
     """The console script: :func:`main`, and after an interrupt (everything flown already written
-    and the streams flushed) an immediate exit with 130 or 143. The interpreter's own shutdown is
+    and the streams flushed) an immediate exit with 130, 143 or 129. The interpreter's own shutdown is
     skipped then: a signal that landed inside an import or a native library's call can leave it in
     a state where finalising aborts (SIGABRT) or re-raises the signal (exit -2), and the status would
     no longer say what happened. The locks a study holds are released first."""

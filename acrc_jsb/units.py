@@ -8,6 +8,8 @@ MPS_PER_KMH = 1.0 / 3.6
 DEG_PER_RAD = 180.0 / math.pi
 RAD_PER_DEG = math.pi / 180.0
 W_PER_HP = 745.699872
+LB_PER_KG = 2.2046226218              # JSBSim's masses are in pounds (avoirdupois: 0.45359237 kg)
+KG_PER_LB = 0.45359237
 STANDARD_GRAVITY_MPS2 = 9.80665
 
 

@@ -220,20 +220,27 @@ def check_destination(out_dir, force):
     if out_dir.exists() and not force:
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: already exists; pass --force to replace it "
                           "(nothing was run or written)")
-    if out_dir.exists() and force and any(out_dir.iterdir()) and not written_by_us(out_dir):
-        raise OutputError(f"{out_dir}: --force: this folder was not written by acrc-jsb (no {MARKER} in it), "
-                          "so it is not replaced; give another --out (nothing was run or written)")
-    if out_dir.exists() and force and written_by_us(out_dir):
-        kind = marker_kind(out_dir)
-        if kind not in ("run", None):
-            raise OutputError(f"{out_dir}: --force: this folder holds an acrc-jsb {str(kind).replace('acrc-jsb ', '')}, "
-                              "not a run, so it is not "
-                              "replaced; give another --out (nothing was run or written)")
-        foreign = _not_run_outputs(out_dir)
-        if foreign:
-            raise OutputError(f"{out_dir}: --force: the folder also holds {foreign[0]!r}, which a run does not "
-                              "write, so it is not replaced; move it away or give another --out (nothing was run "
-                              "or written)")
+    why = _why_force_may_not_replace(out_dir) if out_dir.exists() else None
+    if why:
+        raise OutputError(f"{out_dir}: --force: {why} (nothing was run or written)")
+
+
+def _why_force_may_not_replace(folder):
+    """Why a run's ``--force`` may not replace the existing folder ``folder``, or None where it may:
+    an empty folder, or a run's folder of this tool's holding only what that run wrote."""
+    if not any(folder.iterdir()):
+        return None
+    if not written_by_us(folder):
+        return f"this folder was not written by acrc-jsb (no {MARKER} in it), so it is not replaced; give another --out"
+    kind = marker_kind(folder)
+    if kind not in ("run", None):
+        return (f"this folder holds an acrc-jsb {str(kind).replace('acrc-jsb ', '')}, not a run, so it is not "
+                "replaced; give another --out")
+    foreign = _not_run_outputs(folder)
+    if foreign:
+        return (f"the folder also holds {foreign[0]!r}, which a run does not write, so it is not replaced; move it "
+                "away or give another --out")
+    return None
 
 
 _HELD = {}          # lock files this process holds for its whole life (resumable studies)
@@ -253,23 +260,22 @@ def take_lock(lock, out, hold_for_process=False):
     lock = Path(lock)
     if hold_for_process and str(lock) in _HELD:
         return
+    in_the_way = OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a lock "
+                             "file this tool writes); remove it or give another --out (nothing was run)")
     for _ in range(50):
         try:
             fd = os.open(lock, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW, 0o666)
         except OSError as exc:
             if exc.errno in (errno.ELOOP, errno.EISDIR, errno.ENXIO, errno.EACCES) and (lock.is_symlink() or
                                                                                        lock.exists()):
-                raise OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a "
-                                  "lock file this tool writes); remove it or give another --out (nothing was "
-                                  "run)") from None
+                raise in_the_way from None
             raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
                               f"{exc.strerror or exc} (nothing was run)") from None
         import stat
 
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
-            raise OutputError(f"{lock}: --out = {str(out)!r}: is in the way of the folder's lock (it is not a "
-                              "lock file this tool writes); remove it or give another --out (nothing was run)")
+            raise in_the_way
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -414,9 +420,8 @@ class Destination:
         if target.is_symlink() or target.exists():
             # replaced only where --force was given and it is still what --force may replace (a run's
             # folder holding only what that run wrote); anything else, even this tool's, is kept
-            replaceable = not target.is_symlink() and target.is_dir() and (not any(target.iterdir()) or (
-                self.force and written_by_us(target) and marker_kind(target) in ("run", None)
-                and not _not_run_outputs(target)))
+            replaceable = not target.is_symlink() and target.is_dir() and (
+                not any(target.iterdir()) or (self.force and _why_force_may_not_replace(target) is None))
             if not replaceable:
                 kept = _free_name(target)
                 self.tmp.rename(kept)
@@ -427,10 +432,7 @@ class Destination:
             old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
             target.rename(old)
             self.tmp.rename(target)
-            if old.is_symlink():                  # --force on a link: the link goes, what it named stays
-                old.unlink()
-            else:
-                shutil.rmtree(old, ignore_errors=True)
+            shutil.rmtree(old, ignore_errors=True)
         else:
             self.tmp.rename(target)
         self.release()

@@ -41,7 +41,7 @@ from . import properties as P
 from .. import schema as S
 from ..control.signals import MEAS_INDEX
 from ..errors import AircraftError, did_you_mean, field_error
-from ..units import M_PER_FT
+from ..units import LB_PER_KG, M_PER_FT
 
 N = S.Number
 SEED = dict(lo=0, hi=2**31 - 1, integer=True)
@@ -97,7 +97,6 @@ FAULTS = {
     "pitch_damping": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
                                                                   doc="Cmq times this: a loss of pitch damping")}),
 }
-LB_PER_KG = 2.2046226218
 IN_PER_M = 1.0 / 0.0254
 
 

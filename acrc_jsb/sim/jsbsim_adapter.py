@@ -25,7 +25,6 @@ AIRCRAFT_DIR = AF.REPO_AIRCRAFT
 SYSTEMS_DIR = AF.REPO_SYSTEMS
 
 
-LB_PER_KG = 2.2046226218   # JSBSim's masses are in pounds (avoirdupois: 0.45359237 kg)
 UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed: never destroyed in this process
 
 
@@ -151,24 +150,16 @@ class Simulator:
         self.dt_s = float(dt_s)
         self._jsbsim = jsbsim
         self.fdm = jsbsim.FGFDMExec(str(af.root))
-        self._loaded = self._evaluates = False
+        self._unevaluated = False      # loaded, but JSBSim could not evaluate it
         try:
             self._load(jsbsim, af, folder, aircraft)
         except BaseException:
             # JSBSim does not survive tearing down a model with a property a function reads and
             # nothing defines (its destructor throws, and the process aborts): such a model is kept,
             # never destroyed, and the console script leaves without finalising it
-            if self._loaded and not self._evaluates and not self._can_evaluate():
+            if self._unevaluated:
                 UNSAFE_TO_DESTROY.append(self.fdm)
             raise
-
-    def _can_evaluate(self):
-        try:
-            with _quiet_stdout():
-                self.fdm.run_ic()
-            return True
-        except Exception:
-            return False
 
     def _load(self, jsbsim, af, folder, aircraft):
         self.fdm.set_debug_level(0)
@@ -189,8 +180,14 @@ class Simulator:
             why = _jsbsim_says("".join(said))
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it: "
                                 f"{why or 'it gave no reason (a missing engine, propeller or system file?)'}")
-        self._loaded = True
-        self._silence_outputs()
+        self._silence_outputs()            # before anything runs: a stock model's own output files
+        try:                               # a property the model reads and nothing defines: JSBSim finds it
+            with _quiet_stdout():          # only when it first evaluates the model
+                self.fdm.run_ic()
+        except Exception as exc:
+            self._unevaluated = True
+            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim cannot evaluate this model: "
+                                f"{' '.join(str(exc).split())}") from None
         self.xml_path = af.xml_path
         self._pm = self.fdm.get_property_manager()
         self._nodes = {}
@@ -207,24 +204,16 @@ class Simulator:
                          "rudder": P.Prop(cmds["rudder"], "norm", "norm", 1.0, "rudder command")}
         for prop in list(self.positions.values()) + self.throttle_cmds + list(self.commands.values()):
             self.node(prop)                # every profile property must exist: fail now, clearly
-        try:                               # a property the model reads and nothing defines: JSBSim finds it
-            with _quiet_stdout():          # only when it first evaluates the model
-                self.fdm.run_ic()
-        except Exception as exc:
-            raise AircraftError(f"{self.xml_path}: JSBSim cannot evaluate this model: "
-                                f"{' '.join(str(exc).split())}") from None
-        self._evaluates = True
         for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
-            node = self._pm.get_node(f"inertia/pointmass-weight-lbs[{i}]", False)
-            if node is None:
+            mass = P.pointmass_weight(i)
+            if not self.has(mass):
                 break
-            if not node.get_double_value() >= 0.0:
-                raise AircraftError(f"{self.xml_path}: point mass {i} weighs {node.get_double_value() / LB_PER_KG:g} "
-                                    "kg; a mass must not be negative")
-        total = self._pm.get_node("inertia/weight-lbs", False)
-        if total is not None and not total.get_double_value() > 0.0:
-            raise AircraftError(f"{self.xml_path}: the aircraft weighs {total.get_double_value() / LB_PER_KG:g} kg; "
-                                "it must weigh something")
+            if not self.get(mass) >= 0.0:
+                raise AircraftError(f"{self.xml_path}: point mass {i} weighs {self.get(mass):g} kg; a mass must not "
+                                    "be negative")
+        if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
+            raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
+                                "weigh something")
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]

@@ -5,7 +5,7 @@ when writing. Nothing outside :mod:`acrc_jsb.jsbsim_adapter` names a JSBSim prop
 """
 from dataclasses import dataclass
 
-from ..units import M_PER_FT, RAD_PER_DEG, W_PER_HP
+from ..units import KG_PER_LB, M_PER_FT, RAD_PER_DEG, W_PER_HP
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,12 @@ IC_Q = _p("ic/q-rad_sec", "rad/s", "rad/s", 1.0, "initial pitch rate")
 IC_R = _p("ic/r-rad_sec", "rad/s", "rad/s", 1.0, "initial yaw rate")
 IC_TERRAIN = _p("ic/terrain-elevation-ft", "ft", "m", M_PER_FT, "terrain elevation")
 ENGINE_SET_RUNNING = _p("propulsion/set-running", "flag", "flag", 1.0, "-1 starts every engine")
+TOTAL_WEIGHT = _p("inertia/weight-lbs", "lbs", "kg", KG_PER_LB, "the aircraft's weight")
+
+
+def pointmass_weight(i):
+    """The weight of the model's point mass ``i`` (its payload, ballast), in kg."""
+    return _p(f"inertia/pointmass-weight-lbs[{i}]", "lbs", "kg", KG_PER_LB, f"point mass {i}'s weight")
 
 # what the controllers measure (acrc_jsb.control.signals.MEASUREMENTS); the surface and throttle
 # positions are the profile's (acrc_jsb.sim.airframe), these are the paper's UAV's

@@ -117,8 +117,8 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
             raise interrupt
         doc = results.write_run(out / name, sc, runs, plots=plots, force=force)
         stale = out / f"{name}.partial"           # an interrupted reproduce's case, now flown whole: --force replaces it
-        if force and stale.is_dir() and not stale.is_symlink() and results.marker_kind(stale) == "run" \
-                and not results._not_run_outputs(stale):
+        if force and stale.is_dir() and not stale.is_symlink() and results.written_by_us(stale) \
+                and results._why_force_may_not_replace(stale) is None:
             import shutil
 
             shutil.rmtree(stale)

@@ -364,14 +364,17 @@ def not_flown(controller, why):
     return RunResult(controller=controller, timeseries=empty_timeseries(), status=status, reason=why)
 
 
-def check_airframe(scenario, _seen=set()):
+_AIRFRAMES_CHECKED = set()     # (aircraft, folder, dt) this process has loaded once
+
+
+def check_airframe(scenario):
     """Load the scenario's aircraft once (per aircraft, folder and rate in this process): a model
     JSBSim cannot load or evaluate, or a profile property it lacks, is the one-line error here,
     before a study claims its folder or hands a flight to a worker."""
     key = (scenario.aircraft, str(scenario.aircraft_dir), scenario.dt_s)
-    if key not in _seen:
+    if key not in _AIRFRAMES_CHECKED:
         Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
-        _seen.add(key)
+        _AIRFRAMES_CHECKED.add(key)
 
 
 def preflight(scenario):

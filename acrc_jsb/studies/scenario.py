@@ -201,9 +201,11 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
 
 
 def calm_turbulence(turbulence, altitude_m):
-    """Why ``turbulence`` (a turbulence table, or None) is weaker or absent at ``altitude_m``, or "":
-    below 2000 ft JSBSim's MIL-F-8785C model takes the intensity from the 20 ft wind speed (wholly
-    below 1000 ft), not from the severity, so a wind speed of 0 flies nearly or wholly calm."""
+    """Why ``turbulence`` (a turbulence table, or None) is weaker, absent or partly inert at
+    ``altitude_m``, or "". JSBSim's MIL-F-8785C model: the lightest severities have no intensity high
+    up (:data:`TURBULENCE_NONE_ABOVE_M`); below 2000 ft the intensity comes from the 20 ft wind speed
+    (wholly below 1000 ft, where the severity changes nothing), so a wind speed of 0 flies nearly
+    or wholly calm there."""
     if not turbulence:
         return ""
     top = TURBULENCE_NONE_ABOVE_M.get(int(turbulence.get("severity", 0)))
