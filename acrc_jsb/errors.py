@@ -34,6 +34,12 @@ class TrimError(AcrcError):
     """JSBSim's trimmer cannot find a steady state at the requested condition."""
 
 
+class ElementError(AcrcError):
+    """An adaptive element broke its protocol (a parameter norm that is not a finite number of 0 or
+    more, a parameter count that is not a whole number of 0 or more, a KeyboardInterrupt it raised
+    itself with no signal): its controller fails, the others still fly."""
+
+
 class SimulationError(AcrcError):
     """JSBSim refused a step or an initial condition."""
 

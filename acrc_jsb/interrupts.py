@@ -17,10 +17,26 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM) + ((signal.SIGHUP,) if hasattr(signal,
 
 
 def interrupt_for(signum):
-    """The exception a signal stands for."""
+    """The exception a signal stands for, carrying the signal's number (``signum``)."""
     if signum == getattr(signal, "SIGHUP", None):
-        return HungUp()
-    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        exc = HungUp()
+    else:
+        exc = Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+    exc.signum = signum
+    return exc
+
+
+def is_signal(exc):
+    """Whether the KeyboardInterrupt ``exc`` stands for a signal. Where this module's handlers are
+    installed every signal's carries its number, so one without is code's own ``raise
+    KeyboardInterrupt`` (an adaptive element's: a failure of that element, not an interrupt);
+    elsewhere (the API without :func:`install`) any is taken for Ctrl-C."""
+    return getattr(exc, "signum", None) is not None or signal.getsignal(signal.SIGINT) is not _raise
+
+
+def stray(exc):
+    """A KeyboardInterrupt (or SIGTERM's) that no signal raised: see :func:`is_signal`."""
+    return isinstance(exc, KeyboardInterrupt) and not is_signal(exc)
 
 
 def _raise(signum, frame):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from .errors import ScenarioError, did_you_mean
 
 REQUIRED = object()          # a field with this default must be given
+RESOLUTION = 1e-9            # a number's finest step, as a part of its range (Number.resolution)
 ABSENT = object()            # an optional field without a default: left out of the result
 
 
@@ -54,6 +55,17 @@ class Number(Field):
     hi: float | None = None
     integer: bool = False
     above: bool = False            # lo is exclusive: the value must be greater than lo
+    # the smallest magnitude other than 0 that is taken: finer values act as 0 and are refused, not
+    # silently flown as nothing (1e-300 of an authority, a noise, a mass). Default: RESOLUTION of the
+    # field's range (a field whose range is unbounded has none)
+    resolution: float | None = None
+
+    @property
+    def finest(self):
+        if self.resolution is not None or self.integer:
+            return self.resolution
+        bounds = [abs(b) for b in (self.lo, self.hi) if b is not None]
+        return max(bounds) / round(1.0 / RESOLUTION) if len(bounds) == 2 and max(bounds) > 0 else None
 
     def check(self, value):
         import numbers
@@ -69,6 +81,13 @@ class Number(Field):
         if (self.lo is not None and (value <= self.lo if self.above else value < self.lo)) or \
                 (self.hi is not None and value > self.hi):
             raise Invalid(f"allowed {self.describe_range()}")
+        finest = self.finest
+        if finest and value != 0 and abs(value) < finest:
+            zero = self.lo is not None and self.lo <= 0 <= (self.hi if self.hi is not None else 0) and not (
+                self.above and self.lo == 0)
+            raise Invalid(f"is finer than this field resolves ({_num(finest)}, a {RESOLUTION:g} part of its range), so "
+                          f"it would act as {'0' if zero else 'nothing'}; give {'0 or ' if zero else ''}a magnitude of at "
+                          f"least {_num(finest)}")
         return int(value) if self.integer else float(value)
 
     def describe_range(self):

@@ -10,6 +10,8 @@ RAD_PER_DEG = math.pi / 180.0
 W_PER_HP = 745.699872
 LB_PER_KG = 2.2046226218              # JSBSim's masses are in pounds (avoirdupois: 0.45359237 kg)
 KG_PER_LB = 0.45359237
+M_PER_IN = 0.0254
+KG_M2_PER_SLUG_FT2 = 14.593902937 * 0.3048 ** 2     # a slug is 14.5939 kg: 1.35582 kg m^2
 STANDARD_GRAVITY_MPS2 = 9.80665
 
 

@@ -1382,3 +1382,166 @@ def test_a_hang_up_keeps_what_was_flown_and_nohup_still_ignores_it(tmp_path):
     ignored = signal.SIG_IGN                                   # as nohup starts it
     p = started(tmp_path / "n")
     assert p.returncode == 0 and (tmp_path / "n" / "metrics.json").is_file()
+
+
+# --- what the eighth pass left, fixed in the next session ----------------------------------------
+
+CG_AFTER_MASS = BARE + ('[controllers]\nrun = ["baseline"]\n[[faults]]\nkind = "mass_change"\ntime_s = 0.5\n'
+                        'delta_kg = {delta}\n[[faults]]\nkind = "cg_shift"\ntime_s = 1.0\nshift_m = 0.05\n')
+
+
+def test_a_cg_shift_that_would_move_a_light_payload_off_the_airframe_is_refused(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(CG_AFTER_MASS.format(delta=-2.99))     # 10 g left: it would go 258 m aft
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    line = one_line(capsys, status)
+    assert "faults[1].shift_m = 0.05: a CG shift moves the payload (0.0101 kg then)" in line
+    assert "beyond half the wing span (1.50 m)" in line and not (tmp_path / "o").exists()
+    scen.write_text(CG_AFTER_MASS.format(delta=-1.0))      # 2 kg left: 1.33 m, on the airframe
+    assert cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+
+
+def test_the_payload_move_of_a_cg_shift_matches_jsbsims_mass_balance():
+    from acrc_jsb.sim import disturbances as DS
+    from acrc_jsb.sim import properties as P
+    from acrc_jsb.sim.jsbsim_adapter import Simulator
+
+    sim = Simulator("bwb_uav", None, 1 / 120)
+    sim.trim(200.0, 120.0)
+    cg0, iyy0 = sim.get(P.CG_X), sim.get(P.IYY)
+    cond = DS.parse("<t>", {}, [{"kind": "cg_shift", "time_s": 1.0, "shift_m": 0.05}])
+    DS.check(sim, cond)                                    # applies the shift to this scratch model
+    assert sim.get(P.CG_X) - cg0 == pytest.approx(0.05, rel=1e-6)
+    assert sim.get(P.IYY) / iyy0 == pytest.approx(1.24, abs=0.01)    # the documented +24 %
+
+
+@pytest.mark.parametrize("table,key", [
+    ({"controllers": {"acrc": {"projection_max_norm": 1e-300}}}, "controllers.acrc.projection_max_norm"),
+    ({"controllers": {"acrc": {"authority_deg": 1e-300}}}, "controllers.acrc.authority_deg"),
+    ({"disturbances": {"sensor_noise": {"altitude_m": 1e-300}}}, "disturbances.sensor_noise.altitude_m"),
+    ({"faults": [{"kind": "mass_change", "time_s": 1.0, "delta_kg": 1e-300}]}, "faults[0].delta_kg"),
+    ({"faults": [{"kind": "cg_shift", "time_s": 1.0, "shift_m": -1e-300}]}, "faults[0].shift_m"),
+])
+def test_values_too_fine_to_act_are_refused(table, key, tmp_path, capsys):
+    lines = [BARE]
+    if "controllers" in table:
+        (name, settings), = table["controllers"].items()
+        lines.append(f'[controllers]\nrun = ["baseline", "{name}"]\n[controllers.{name}]\n' +
+                     "".join(f"{k} = {v!r}\n" for k, v in settings.items()))
+    if "disturbances" in table:
+        lines.append("[disturbances.sensor_noise]\n" + "".join(
+            f"{k} = {v!r}\n" for k, v in table["disturbances"]["sensor_noise"].items()))
+    for f in table.get("faults", []):
+        lines.append("[[faults]]\n" + "".join(f"{k} = {v!r}\n".replace("'", '"') for k, v in f.items()))
+    scen = tmp_path / "s.toml"
+    scen.write_text("".join(lines))
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    line = one_line(capsys, status)
+    assert f"{key} = " in line and "is finer than this field resolves" in line, line
+
+
+def test_a_factor_a_rounding_away_from_one_changes_nothing_and_is_refused(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + '[[faults]]\nkind = "engine_power"\ntime_s = 1.0\nfactor = 0.9999999999999999\n')
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "faults[0].factor = 0.9999999999999999: factor = 1 changes nothing" in one_line(capsys, status)
+
+
+def test_the_finest_step_of_a_number_is_a_part_of_its_range():
+    from acrc_jsb import schema as S
+
+    f = S.Number(lo=0.0, hi=100.0)
+    assert f.finest == pytest.approx(1e-7) and f.check(1e-7) == 1e-7 and f.check(0.0) == 0.0
+    with pytest.raises(S.Invalid, match="give 0 or a magnitude of at least"):
+        f.check(5e-8)
+    with pytest.raises(S.Invalid, match="give a magnitude of at least"):
+        S.Number(lo=0.0, above=True, hi=10.0).check(1e-300)
+    assert S.Number(lo=0.0).finest is None and S.Number(lo=0, hi=10, integer=True).check(1) == 1
+
+
+PLUGIN_HEAD = ("import math\nfrom acrc_jsb.control.element import AdaptiveElement\nfrom acrc_jsb.schema import Number\n"
+               "class E(AdaptiveElement):\n    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n"
+               "    LEARNING_RATES = ('gain',)\n    def evaluate(self, x): return self.u\n"
+               "    def update(self, s, dt, active): pass\n")
+
+
+@pytest.mark.parametrize("name,body,reason", [
+    ("nan_norm", PLUGIN_HEAD + "    n_params = 1\n    def param_norm(self): return math.nan\n",
+     "param_norm() returned nan at t = 0.000 s: it must be a finite number, 0 or more"),
+    ("neg_count", PLUGIN_HEAD + "    n_params = -5\n    def param_norm(self): return 0.0\n",
+     "n_params is -5: it must be a whole number, 0 or more"),
+    ("own_ctrl_c", PLUGIN_HEAD + "    n_params = 1\n    def param_norm(self): raise KeyboardInterrupt\n",
+     "the element raised KeyboardInterrupt itself, with no signal: a failure of the element, not an interrupt"),
+])
+def test_an_element_that_breaks_the_protocol_while_flying_fails_alone(name, body, reason, tmp_path, monkeypatch):
+    _plugin(tmp_path, monkeypatch, name, body)
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(scen), "--controllers", f"baseline,{name}:E", "--out", str(out),
+                     "--no-plots"]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["controllers"]["baseline"]["status"] == "ok" and doc["complete"] is True
+    assert doc["controllers"][f"{name}:E"]["status"] == "failed"
+    assert reason in doc["controllers"][f"{name}:E"]["reason"]
+
+
+def test_an_element_raising_ctrl_c_on_import_is_bad_input_not_an_interrupt(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "ctrl_c_import", "raise KeyboardInterrupt\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["run", "--scenario", str(scen), "--controllers", "baseline,ctrl_c_import:E", "--out",
+                       str(tmp_path / "o"), "--no-plots"])
+    assert "raised KeyboardInterrupt itself, with no signal" in one_line(capsys, status)
+
+
+def test_a_signals_interrupt_is_told_from_codes_own():
+    from acrc_jsb import interrupts
+
+    previous = interrupts.install()
+    try:
+        assert interrupts.is_signal(interrupts.interrupt_for(signal.SIGTERM))
+        assert not interrupts.is_signal(KeyboardInterrupt())
+    finally:
+        interrupts.restore(previous)
+    assert interrupts.is_signal(KeyboardInterrupt()) or signal.getsignal(signal.SIGINT) is interrupts._raise
+
+
+def _short(tmp_path):
+    scen = tmp_path / "short.toml"
+    scen.write_text(BARE + '[controllers]\nrun = ["baseline"]\n')
+    return scen
+
+
+def _chattr(flag, path):
+    import subprocess
+
+    return shutil.which("chattr") and subprocess.run(["chattr", flag, str(path)], capture_output=True).returncode == 0
+
+
+@pytest.mark.parametrize("where", ["file", "folder"])
+def test_force_onto_what_cannot_be_removed_is_refused_before_flying(where, tmp_path, capsys):
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    target = out / "metrics.json" if where == "file" else out
+    if not _chattr("+i", target):
+        pytest.skip("chattr +i needs a file system with attributes and the right to set them")
+    try:
+        before = sorted(p.name for p in out.iterdir())
+        status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+        line = one_line(capsys, status)
+        assert "is immutable (chattr), so it cannot be removed" in line and "nothing was run or written" in line
+        assert sorted(p.name for p in out.iterdir()) == before
+        assert not list(tmp_path.glob(".o.*"))
+    finally:
+        _chattr("-i", target)
+
+
+def test_force_onto_a_mount_point_is_refused_before_flying(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "o"
+    out.mkdir()
+    real = os.path.ismount
+    monkeypatch.setattr(os.path, "ismount", lambda p: Path(p) == out or real(p))
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+    assert "this folder is a mount point, which cannot be renamed or removed" in one_line(capsys, status)

@@ -23,7 +23,8 @@ def valid(f):
         hi = 1e6 if f.hi is None else f.hi
         if f.integer:
             return st.integers(int(math.ceil(lo + (1 if f.above else 0))), int(math.floor(hi)))
-        return st.floats(lo, hi, exclude_min=f.above, allow_nan=False, allow_infinity=False)
+        floats = st.floats(lo, hi, exclude_min=f.above, allow_nan=False, allow_infinity=False)
+        return floats.filter(lambda v: not f.finest or v == 0 or abs(v) >= f.finest)   # finer: refused
     if isinstance(f, S.Boolean):
         return st.booleans()
     if isinstance(f, S.Text):
@@ -62,6 +63,8 @@ def invalid(f):
             options.append(st.just(f.hi * 2 + 10))
         if f.lo is not None:
             options.append(st.just(f.lo - abs(f.lo) - 10))
+        if f.finest and (f.lo is None or f.lo < f.finest / 2) and (f.hi is None or f.hi > f.finest / 2):
+            options.append(st.just(f.finest / 2))          # finer than it resolves: acts as nothing
     if isinstance(f, S.Text) and f.choices:
         options.append(st.just("no-such-choice"))
     return st.one_of(*options)

@@ -61,7 +61,10 @@ profile's where the scenario gives none). Then, each control step (``control_hz`
 
 and for the logs ``element.n_params`` (int) and ``element.param_norm()`` (float, logged each step
 as ``adaptive_param_norm``; ``metrics.json`` adds both as ``adaptive_parameters`` and
-``adaptive_param_norm_final``). The arrays given are the element's to keep or change (copies).
+``adaptive_param_norm_final``). Both are checked: a count that is not a whole number of 0 or
+more, or a norm that is not a finite number of 0 or more (NaN), fails the element's flight, as an
+exception it raises does (a ``KeyboardInterrupt`` it raises itself, with no signal, too: only a
+signal interrupts the run); the other controllers still fly. The arrays given are the element's to keep or change (copies).
 Anything random must come from a seeded setting (a setting named ``seed`` is shifted per seed of
 a sweep), so that the same inputs give the same outputs. An element without a compiled kernel
 runs on the interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays
@@ -70,6 +73,7 @@ about 35 us per step, where the built-in elements cost about 0.2 us compiled).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -179,6 +183,50 @@ class AdaptiveElement:
         raise NotImplementedError
 
 
+@contextlib.contextmanager
+def own_code(what):
+    """Around an element's own code (``what`` names it): a KeyboardInterrupt the element raises
+    itself, with no signal, is its failure (:class:`acrc_jsb.errors.ElementError`), not Ctrl-C; a
+    signal's interrupt passes as it is."""
+    from ..interrupts import is_signal
+
+    try:
+        yield
+    except KeyboardInterrupt as exc:
+        if is_signal(exc):
+            raise
+        raise stray_interrupt(what, exc) from None
+
+
+def stray_interrupt(what, exc):
+    """The element's failure that a KeyboardInterrupt raised by its own code (``what``), not by a
+    signal, stands for."""
+    from ..errors import ElementError
+
+    return ElementError(f"{what} raised {type(exc).__name__} itself, with no signal: a failure of the element, "
+                        "not an interrupt")
+
+
+def checked_norm(norm, t_s):
+    """An element's ``param_norm()``: a finite number of 0 or more, or :class:`ElementError`."""
+    if isinstance(norm, (int, float, np.integer, np.floating)) and not isinstance(norm, bool) and 0.0 <= norm < math.inf:
+        return float(norm)
+    from ..errors import ElementError
+
+    raise ElementError(f"the element's param_norm() returned {norm!r} at t = {t_s:.3f} s: it must be a finite "
+                       "number, 0 or more (the parameters' Euclidean norm)")
+
+
+def checked_count(n):
+    """An element's ``n_params``: a whole number of 0 or more, or :class:`ElementError`."""
+    if isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 0:
+        return int(n)
+    from ..errors import ElementError
+
+    raise ElementError(f"the element's n_params is {n!r}: it must be a whole number, 0 or more (how many "
+                       "parameters it adapts)")
+
+
 def layer(under, over):
     """Settings ``over`` laid over ``under`` (a scenario's over its airframe's, ``--set`` over a
     scenario's). Intervals belong to the inputs they were given with: where ``over`` changes
@@ -228,14 +276,16 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         registered = {}
     if name in registered:
         try:
-            cls = registered[name].load()
+            with own_code(f"the element registered as {name!r}, loading,"):
+                cls = registered[name].load()
         except (Exception, SystemExit) as exc:     # SystemExit: a module that calls sys.exit() on import
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
                                                    f"{type(exc).__name__}: {exc}") from None
     elif ":" in name:
         module, _, attr = name.partition(":")
         try:
-            mod = importlib.import_module(module)
+            with own_code(f"module {module!r}, imported,"):
+                mod = importlib.import_module(module)
         except (Exception, SystemExit) as exc:    # an import error, any error the module raises, sys.exit()
             raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
                                                    f"{exc}") from None
@@ -356,10 +406,11 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                           "as the baseline; give a rate above 0")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
-    for key, (acts, why) in cls.ACTS_ONLY_IF.items():
-        if key in table and not acts(own):
-            raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
-    cls.check_settings(source, prefix, own, retro)
+    with own_code(f"{source}: {prefix.rstrip('.')}: the element's checks"):
+        for key, (acts, why) in cls.ACTS_ONLY_IF.items():
+            if key in table and not acts(own):
+                raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
+        cls.check_settings(source, prefix, own, retro)
     return own, retro
 
 

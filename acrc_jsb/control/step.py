@@ -20,7 +20,8 @@ import numpy as np
 
 from .acrc import CHEBYSHEV, acrc_evaluate, acrc_update
 from .baseline import AUTOPILOT, autopilot_law
-from .element import KIND_ACRC, KIND_NN, KIND_NONE
+from ..interrupts import is_signal
+from .element import KIND_ACRC, KIND_NN, KIND_NONE, checked_norm, stray_interrupt
 from .jit import COMPILED, fast_call, njit, records
 from .network import NETWORK, nn_evaluate, nn_update
 from .retrofit import RETROFIT, retrofit_advance, retrofit_errors, retrofit_saturation
@@ -231,10 +232,15 @@ class Controller:
             if status != OK:
                 return float(status), 0.0, 0.0, 0.0, 0.0
             if control:
-                u[:] = np.reshape(el.evaluate(x.copy()), 2)      # two increments, never one broadcast
-                saturate(ctl)
-                el.update(s.copy(), dt, active.copy())
-                norm_view[0] = el.param_norm()
+                try:
+                    u[:] = np.reshape(el.evaluate(x.copy()), 2)      # two increments, never one broadcast
+                    saturate(ctl)
+                    el.update(s.copy(), dt, active.copy())
+                    norm_view[0] = checked_norm(el.param_norm(), t)
+                except KeyboardInterrupt as exc:     # the element's own raise, not a signal: its failure
+                    if is_signal(exc):
+                        raise
+                    raise stray_interrupt(f"at t = {t:.3f} s the element", exc) from None
             return finish(ctl, log, k, t, control)
         return step
 

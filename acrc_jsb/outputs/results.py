@@ -9,6 +9,7 @@ import json
 import math
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -227,7 +228,11 @@ def check_destination(out_dir, force):
 
 def _why_force_may_not_replace(folder):
     """Why a run's ``--force`` may not replace the existing folder ``folder``, or None where it may:
-    an empty folder, or a run's folder of this tool's holding only what that run wrote."""
+    an empty folder, or a run's folder of this tool's holding only what that run wrote, that can be
+    renamed away and removed (found before flying, not after)."""
+    stuck = _why_not_removable(folder)
+    if stuck:
+        return stuck
     if not any(folder.iterdir()):
         return None
     if not written_by_us(folder):
@@ -240,6 +245,46 @@ def _why_force_may_not_replace(folder):
     if foreign:
         return (f"the folder also holds {foreign[0]!r}, which a run does not write, so it is not replaced; move it "
                 "away or give another --out")
+    return None
+
+
+FS_IOC_GETFLAGS = 0x80086601                     # Linux's ioctl for a file's attributes (lsattr)
+FS_UNREMOVABLE_FL = {0x10: "immutable", 0x20: "append-only"}    # chattr +i, +a: no rename, no removal
+
+
+def _attribute_flags(path):
+    """The file attributes of ``path`` (0 where the system or file system has none to tell)."""
+    import fcntl
+    import struct
+
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+    except OSError:
+        return 0
+    try:
+        return struct.unpack("i", fcntl.ioctl(fd, FS_IOC_GETFLAGS, struct.pack("i", 0)))[0]
+    except (OSError, ValueError):
+        return 0
+    finally:
+        os.close(fd)
+
+
+def _why_not_removable(folder):
+    """Why ``folder`` could not be renamed away and removed, or None: a mount point, or it or
+    something in it immutable or append-only, or a folder in it that this user may not change."""
+    if os.path.ismount(folder):
+        return "this folder is a mount point, which cannot be renamed or removed, so it is not replaced; give another --out"
+    for root, dirs, files in os.walk(folder):
+        for p in [Path(root)] + [Path(root) / n for n in dirs + files]:
+            flags = _attribute_flags(p)
+            bad = [name for bit, name in FS_UNREMOVABLE_FL.items() if flags & bit]
+            if bad:
+                return (f"{'this folder' if p == folder else repr(str(p.relative_to(folder)))} is {bad[0]} (chattr), so "
+                        "it cannot be removed and the folder is not replaced; give another --out")
+        if not os.access(root, os.W_OK | os.X_OK):
+            return (f"{'this folder' if Path(root) == folder else repr(str(Path(root).relative_to(folder)))} may not be "
+                    "changed by this user, so what is in it cannot be removed and the folder is not replaced; give "
+                    "another --out")
     return None
 
 
@@ -293,8 +338,6 @@ def take_lock(lock, out, hold_for_process=False):
             continue
         left = os.read(fd, 64).decode(errors="replace").strip()
         if left:                     # a lock file whose process is gone: taken over
-            import sys
-
             print(f"acrc-jsb: took over {lock}, a lock left by a process that is gone ({left.split()[0]})",
                   file=sys.stderr)
         try:
@@ -433,6 +476,9 @@ class Destination:
             target.rename(old)
             self.tmp.rename(target)
             shutil.rmtree(old, ignore_errors=True)
+            if os.path.lexists(old):        # made unremovable while the run flew (checked before it)
+                print(f"acrc-jsb: warning: the folder this run replaced could not be removed wholly; what is left "
+                      f"of it is in {old}", file=sys.stderr)
         else:
             self.tmp.rename(target)
         self.release()
@@ -507,8 +553,6 @@ def write_run(out_dir, scenario, results, plots=True, force=True, partial=False,
 def _secondary(dest, what, make):
     """Figures and the report: a bug in drawing them never costs what was flown (a warning, and the
     folder without them); a failed write (OSError) is a failed write like any other."""
-    import sys
-
     try:
         return make()
     except OSError:

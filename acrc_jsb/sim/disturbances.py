@@ -20,7 +20,8 @@ Scenario keys (all optional):
     [[faults]]             from time_s on
     kind = "elevator_effectiveness", factor = 0.5, side = "both" | "left" | "right"
     kind = "elevator_stuck", side = "left" | "right"          (the actuator freezes where it is)
-    kind = "cg_shift", shift_m = 0.05                          (aft positive; moves the payload)
+    kind = "cg_shift", shift_m = 0.05                          (aft positive; moves the payload,
+                                                                so Iyy grows: +24 % for these 5 cm)
     kind = "mass_change", delta_kg = -3.0                      (the payload)
     kind = "engine_power", factor = 0.5                        (fraction of the power available)
     kind = "pitch_damping", factor = 0.3                       (Cmq times this: a loss of pitch damping)
@@ -41,7 +42,7 @@ from . import properties as P
 from .. import schema as S
 from ..control.signals import MEAS_INDEX
 from ..errors import AircraftError, did_you_mean, field_error
-from ..units import LB_PER_KG, M_PER_FT
+from ..units import M_PER_FT
 
 N = S.Number
 SEED = dict(lo=0, hi=2**31 - 1, integer=True)
@@ -62,8 +63,8 @@ GUST = S.Table(fields={
     "rise_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos rise"),
     "steady_s": N(2.0, lo=0.0, hi=600.0, unit="s", doc="held at its peak"),
     "fall_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos fall"),
-    "direction": S.ListOf(default=[0.0, 0.0, 1.0], item=N(lo=-1e3, hi=1e3), min_len=3, max_len=3,
-                          doc="body axes (x forward, z down), not all zero"),
+    "direction": S.ListOf(default=[0.0, 0.0, 1.0], item=N(lo=-1e3, hi=1e3, resolution=0.0), min_len=3, max_len=3,
+                          doc="body axes (x forward, z down), not all zero (only its direction counts: no resolution)"),
 })
 # (the order fixes which draw each channel gets: the same seed gives the same noise)
 NOISE_CHANNELS = {"altitude_m": 100.0, "airspeed_mps": 20.0, "climb_rate_mps": 20.0, "alpha_rad": 0.5, "p_radps": 1.0,
@@ -89,7 +90,8 @@ FAULTS = {
     "elevator_stuck": S.Table(fields={"time_s": WHEN, "side": S.Text(S.REQUIRED, choices=("left", "right"),
                                                                      doc="it freezes where it is")}),
     "cg_shift": S.Table(fields={"time_s": WHEN, "shift_m": N(S.REQUIRED, lo=-1.0, hi=1.0, unit="m",
-                                                             doc="aft positive: the payload moves")}),
+                                                             doc="aft positive: the payload moves, so Iyy grows with it (+24 % for 5 cm on "
+                                                                 "bwb_uav), and no further than half the wing span")}),
     "mass_change": S.Table(fields={"time_s": WHEN, "delta_kg": N(S.REQUIRED, lo=-1e4, hi=1e4, unit="kg",
                                                                  doc="the payload's change")}),
     "engine_power": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
@@ -97,7 +99,6 @@ FAULTS = {
     "pitch_damping": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
                                                                   doc="Cmq times this: a loss of pitch damping")}),
 }
-IN_PER_M = 1.0 / 0.0254
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,7 @@ def parse(source, disturbances, faults):
             continue
         sides = ("left", "right") if f["kind"] == "elevator_effectiveness" and f.get("side", "both") == "both" else \
             (f.get("side"),) if f["kind"] == "elevator_effectiveness" else (None,)
-        if all(in_force.get((f["kind"], side), 1.0) == f["factor"] for side in sides):
+        if all(abs(in_force.get((f["kind"], side), 1.0) - f["factor"]) < S.RESOLUTION for side in sides):
             k = out.index(f)
             raise field_error(source, f"faults[{k}].factor", f["factor"], (
                 f"an earlier {f['kind']} fault has set it to {f['factor']:g} already" if any(
@@ -234,12 +235,13 @@ def events(sim, cond: Conditions):
 
 def check(sim, cond: Conditions, source=None):
     """Bad input found before anything flies: every fault's properties exist on this aircraft (by
-    building the actions), and the payload can lose what the mass changes take off it. Errors name
-    ``source`` (the scenario holding the faults) and the aircraft."""
+    building the actions), the payload can lose what the mass changes take off it, and a CG shift
+    keeps the payload on the airframe. ``sim`` is a scratch model: the mass and CG faults are applied
+    to it. Errors name ``source`` (the scenario holding the faults) and the aircraft."""
     events(sim, cond)
     where = f"{source} (aircraft {sim.xml_path.stem})" if source else str(sim.xml_path)
-    weight = _prop("inertia/pointmass-weight-lbs[0]", "payload weight")
-    payload_kg = sim.get(weight) / LB_PER_KG if sim.has(weight) else 0.0
+    weight = P.pointmass_weight(0)
+    payload_kg = sim.get(weight) if sim.has(weight) else 0.0
     left = payload_kg
     for k, f in enumerate(cond.faults):
         if f["kind"] == "mass_change":
@@ -251,6 +253,36 @@ def check(sim, cond: Conditions, source=None):
         elif f["kind"] == "cg_shift" and payload_kg <= 0:
             raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
                                 "weight, which this aircraft does not have")
+    _check_payload_moves(sim, cond, where)
+
+
+def payload_move_m(total_kg, payload_kg, shift_m):
+    """How far the payload moves for the CG to move ``shift_m``: the whole mass over the payload's."""
+    return shift_m * total_kg / payload_kg
+
+
+def _check_payload_moves(sim, cond, where):
+    """A CG shift is flown as the payload moving, so the pitch inertia grows with it (the shipped 5 cm
+    on the UAV's 3 kg of 55: the payload goes 0.92 m aft, Iyy +24 %). Here the mass and CG faults are
+    applied in order to ``sim`` (a scratch model: its masses change) with JSBSim's own mass
+    balance; a shift that would take the payload further than half the wing span from where it
+    started (a light payload after a mass change) is refused, not flown with a vast inertia."""
+    moves = [(k, f) for k, f in enumerate(cond.faults) if f["kind"] in ("mass_change", "cg_shift")]
+    if not any(f["kind"] == "cg_shift" for _, f in moves) or not sim.has(P.WINGSPAN):
+        return
+    x = P.pointmass_x(0)
+    x0, iyy0, reach = sim.get(x), sim.get(P.IYY), 0.5 * sim.get(P.WINGSPAN)
+    for k, f in moves:
+        payload_kg = sim.get(P.pointmass_weight(0))
+        _fault_action(sim, f)()
+        sim.run_ic()                         # JSBSim's mass balance: the CG, the weight and Iyy anew
+        moved = sim.get(x) - x0
+        if f["kind"] == "cg_shift" and abs(moved) > reach:
+            raise AircraftError(
+                f"{where}: faults[{k}].shift_m = {f['shift_m']:g}: a CG shift moves the payload ({payload_kg:.3g} kg "
+                f"then), which would have to go {moved:+.2f} m from where it started, beyond half the wing span "
+                f"({reach:.2f} m), and raise Iyy {sim.get(P.IYY) / iyy0:.3g}-fold; shift less, or take less payload "
+                "off before it")
 
 
 def _fault_action(sim, f):
@@ -275,23 +307,21 @@ def _fault_action(sim, f):
         def act():
             sim.set(need[0], float(f["factor"]))
     elif kind == "mass_change":
-        need = [_prop("inertia/pointmass-weight-lbs[0]", "payload weight")]
+        need = [P.pointmass_weight(0)]
 
         def act():
-            w = sim.get(need[0]) + float(f["delta_kg"]) * LB_PER_KG
+            w = sim.get(need[0]) + float(f["delta_kg"])
             if w < 0:
                 raise AircraftError(f"{sim.xml_path}: mass_change delta_kg = {f['delta_kg']}: more than the payload")
             sim.set(need[0], w)
     else:  # cg_shift: move the payload so that the CG moves by shift_m
-        need = [_prop("inertia/pointmass-weight-lbs[0]", "payload weight"),
-                _prop("inertia/pointmass-location-X-inches[0]", "payload position"),
-                _prop("inertia/weight-lbs", "total weight")]
+        need = [P.pointmass_weight(0), P.pointmass_x(0), P.TOTAL_WEIGHT]
 
         def act():
-            m_total, m_p = sim.get(need[2]), sim.get(need[0])
+            m_p = sim.get(need[0])
             if m_p <= 0:
                 raise AircraftError(f"{sim.xml_path}: cg_shift needs a payload point mass with weight")
-            sim.set(need[1], sim.get(need[1]) + float(f["shift_m"]) * IN_PER_M * m_total / m_p)
+            sim.set(need[1], sim.get(need[1]) + payload_move_m(sim.get(need[2]), m_p, float(f["shift_m"])))
     for p in need:
         if not sim.has(p):
             raise AircraftError(f"{sim.xml_path}: fault {kind!r} needs the property {p.name!r}, which this "

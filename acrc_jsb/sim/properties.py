@@ -5,7 +5,7 @@ when writing. Nothing outside :mod:`acrc_jsb.jsbsim_adapter` names a JSBSim prop
 """
 from dataclasses import dataclass
 
-from ..units import KG_PER_LB, M_PER_FT, RAD_PER_DEG, W_PER_HP
+from ..units import KG_M2_PER_SLUG_FT2, KG_PER_LB, M_PER_FT, M_PER_IN, RAD_PER_DEG, W_PER_HP
 
 
 @dataclass(frozen=True)
@@ -90,9 +90,19 @@ ENGINE_SET_RUNNING = _p("propulsion/set-running", "flag", "flag", 1.0, "-1 start
 TOTAL_WEIGHT = _p("inertia/weight-lbs", "lbs", "kg", KG_PER_LB, "the aircraft's weight")
 
 
+CG_X = _p("inertia/cg-x-in", "in", "m", M_PER_IN, "the centre of gravity's x (structural frame, aft positive)")
+IYY = _p("inertia/iyy-slugs_ft2", "slug ft2", "kg m2", KG_M2_PER_SLUG_FT2, "the pitch moment of inertia about the CG")
+WINGSPAN = _p("metrics/bw-ft", "ft", "m", M_PER_FT, "the wing span")
+
+
 def pointmass_weight(i):
     """The weight of the model's point mass ``i`` (its payload, ballast), in kg."""
     return _p(f"inertia/pointmass-weight-lbs[{i}]", "lbs", "kg", KG_PER_LB, f"point mass {i}'s weight")
+
+
+def pointmass_x(i):
+    """The x of the model's point mass ``i`` (structural frame, aft positive), in m."""
+    return _p(f"inertia/pointmass-location-X-inches[{i}]", "in", "m", M_PER_IN, f"point mass {i}'s x")
 
 # what the controllers measure (acrc_jsb.control.signals.MEASUREMENTS); the surface and throttle
 # positions are the profile's (acrc_jsb.sim.airframe), these are the paper's UAV's

@@ -150,8 +150,10 @@ acrc-jsb list                                             # the shipped scenario
 
 The output goes to `runs/NAME/<UTC time>/` (`NAME` is the scenario's `name`, by default the
 file's). Every key, type, unit, range and default is checked before anything flies; a problem is
-one line on stderr, `file: field = value: what is allowed`, and exit status 2. Sections below:
-what is relative to what, a worked example, the reference of every key, and suites.
+one line on stderr, `file: field = value: what is allowed`, and exit status 2. A number is taken
+to a billionth of its range (1e-7 m/s on a 0-100 m/s noise): a value other than 0 finer than that
+acts as nothing and is refused. Sections below: what is relative to what, a worked example, the
+reference of every key, and suites.
 
 ## Design point, initial condition, commands: what is relative to what
 

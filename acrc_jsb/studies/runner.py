@@ -218,7 +218,10 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     if controller == "baseline":
         return None
     cls, own, retro = element_settings(scenario, controller)
-    retrofit = Retrofit(cls(own, retro), retro, dt_s)
+    with EL.own_code(f"{controller}: the element, made,"):
+        element = cls(own, retro)
+        EL.checked_count(element.n_params)
+    retrofit = Retrofit(element, retro, dt_s)
     model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]), retro["throttle_direction"])
     t = dp.trim
     x0 = RM.trim_state(model.states, t)
@@ -348,8 +351,10 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
     if status != "ok":
         extra["ended_at_s"] = round(max(len(df) - 1, 0) * scenario.dt_s, 6)
     if retrofit is not None:
-        extra.update({"adaptive_parameters": retrofit.element.n_params,
-                      "adaptive_param_norm_final": retrofit.element.param_norm()})
+        el = retrofit.element
+        norm = el.param_norm()            # a built-in's may be NaN after a divergence (null in metrics.json)
+        extra.update({"adaptive_parameters": EL.checked_count(el.n_params), "adaptive_param_norm_final":
+                      EL.checked_norm(norm, rows * scenario.dt_s) if el.KIND == EL.KIND_PYTHON else norm})
     result = RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
                        wall_time_s=time.perf_counter() - wall0, loop_time_s=loop_s, loop_steps=rows, extra=extra)
     if interrupt is not None:
