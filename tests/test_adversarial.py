@@ -1545,3 +1545,14 @@ def test_force_onto_a_mount_point_is_refused_before_flying(tmp_path, capsys, mon
     monkeypatch.setattr(os.path, "ismount", lambda p: Path(p) == out or real(p))
     status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
     assert "this folder is a mount point, which cannot be renamed or removed" in one_line(capsys, status)
+
+
+def test_a_cg_shift_after_the_whole_payload_is_taken_off_is_refused_before_flying(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(CG_AFTER_MASS.format(delta=-3.000059935))     # all of 6.614 lb, to the 10th digit
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    line = one_line(capsys, status)
+    assert "faults[1]" in line and ("leave no payload to move" in line or "beyond half the wing span" in line), line
+    scen.write_text(CG_AFTER_MASS.format(delta=-3.0001))
+    status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert "faults[0].delta_kg = -3.0001: takes off more than the payload (3.00005993" in one_line(capsys, status)

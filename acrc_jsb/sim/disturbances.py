@@ -247,9 +247,9 @@ def check(sim, cond: Conditions, source=None):
         if f["kind"] == "mass_change":
             left += float(f["delta_kg"])
             if left < 0:
-                raise AircraftError(f"{where}: faults[{k}].delta_kg = {f['delta_kg']:g}: takes off more than "
-                                    f"the payload ({payload_kg:.3g} kg, point mass 0); allowed down to "
-                                    f"{-(left - float(f['delta_kg'])):.3g} kg")
+                raise AircraftError(f"{where}: faults[{k}].delta_kg = {f['delta_kg']:.10g}: takes off more than "
+                                    f"the payload ({payload_kg:.10g} kg, point mass 0); allowed down to "
+                                    f"{-(left - float(f['delta_kg'])):.10g} kg")
         elif f["kind"] == "cg_shift" and payload_kg <= 0:
             raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
                                 "weight, which this aircraft does not have")
@@ -274,6 +274,10 @@ def _check_payload_moves(sim, cond, where):
     x0, iyy0, reach = sim.get(x), sim.get(P.IYY), 0.5 * sim.get(P.WINGSPAN)
     for k, f in moves:
         payload_kg = sim.get(P.pointmass_weight(0))
+        if f["kind"] == "cg_shift" and not payload_kg > 0:
+            raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': the mass changes before it leave no payload "
+                                "to move (a CG shift is flown as the payload moving); shift the CG before, or take "
+                                "less payload off")
         _fault_action(sim, f)()
         sim.run_ic()                         # JSBSim's mass balance: the CG, the weight and Iyy anew
         moved = sim.get(x) - x0
