@@ -60,6 +60,8 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
     for name, value in (("aircraft", aircraft), ("aircraft_dir", aircraft_dir)):
         if value is not None and not isinstance(value, (str, os.PathLike)):
             bad(name, value, "must be a name or a path" if name == "aircraft_dir" else "must be a name")
+        if isinstance(value, str) and not value.strip():
+            bad(name, value, "must not be empty (None: the scenario's own)")
 
 
 class Flight:

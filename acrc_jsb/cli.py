@@ -73,7 +73,10 @@ def _settings_overrides(items):
     out = {}
     for item in items or []:
         name, eq, value = item.partition("=")
-        ctl, dot, key = name.strip().partition(".")
+        name = name.strip()
+        colon = name.find(":")               # module:Class of a dotted module (pkg.mod:Class.KEY): the
+        cut = name.find(".", colon + 1) if colon >= 0 else name.find(".")     # name ends after the class
+        ctl, dot, key = (name[:cut], ".", name[cut + 1:]) if cut >= 0 else (name, "", "")
         if not eq or not dot or not ctl or not key:
             raise ScenarioError(f"--set = {item!r}: give CONTROLLER.KEY=VALUE, for example acrc.gamma=[1.0, 1.0]")
         try:
@@ -603,6 +606,9 @@ def _json_destination(path, force):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
+    from .outputs.results import check_parent, unchangeable
+
+    check_parent(p.parent, path, "--json")    # before the probe: one written there could not be removed
     try:                                   # written to, not asked (os.access says yes to root, /proc, ...)
         import tempfile
 
@@ -624,6 +630,9 @@ def _json_destination(path, force):
         what = "a symbolic link" if stat.S_ISLNK(mode) else "not a regular file (a device, a pipe or a socket)"
         raise OutputError(f"{p}: --json = {path!r}: is {what}, which acrc-jsb does not replace; give a new file "
                           "name (nothing was run)")
+    if unchangeable(p):
+        raise OutputError(f"{p}: --json = {path!r}: is {unchangeable(p)} (chattr), so it cannot be replaced; give a "
+                          "new file name (nothing was run)")
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     try:                                        # --force replaces a file this tool wrote, not any file
@@ -868,7 +877,7 @@ def main(argv=None, _ending=False):
 
         return status
     except Exception as exc:         # a signal inside an import or a class body arrives wrapped (RuntimeError)
-        intr = _interrupt_in_chain(exc)
+        intr = interrupts.interrupt_in_chain(exc)
         if intr is None:
             raise
         return _interrupted(args, intr)
@@ -880,17 +889,6 @@ def main(argv=None, _ending=False):
                 signal.signal(sig, signal.SIG_IGN)
         else:
             interrupts.restore(previous)
-
-
-def _interrupt_in_chain(exc):
-    """The Ctrl-C or SIGTERM an exception was raised from (``__cause__`` / ``__context__``), if any."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return exc
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return None
 
 
 def _interrupted(args, exc):
@@ -927,7 +925,7 @@ def entry():
     try:
         status = main(_ending=True)
     except BaseException as exc:         # a signal before main's own handling began (parsing the command line)
-        intr = _interrupt_in_chain(exc)
+        intr = interrupts.interrupt_in_chain(exc)
         if intr is None:
             raise
         if _parsed:                      # or in the moment between main's work and its return

@@ -34,9 +34,15 @@ def is_signal(exc):
     return getattr(exc, "signum", None) is not None or signal.getsignal(signal.SIGINT) is not _raise
 
 
-def stray(exc):
-    """A KeyboardInterrupt (or SIGTERM's) that no signal raised: see :func:`is_signal`."""
-    return isinstance(exc, KeyboardInterrupt) and not is_signal(exc)
+def interrupt_in_chain(exc):
+    """The Ctrl-C or SIGTERM an exception is or was raised from (``__cause__`` / ``__context__``), if any."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _raise(signum, frame):

@@ -73,8 +73,12 @@ class Number(Field):
         # numbers.Real: numpy's scalars too (np.int64(4) from a notebook), never a boolean
         if isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real):
             raise Invalid("must be a whole number" if self.integer else "must be a number")
-        value = int(value) if isinstance(value, numbers.Integral) else float(value)
-        if not math.isfinite(value):
+        try:                           # a 400-digit integer is beyond every range, and beyond a float
+            value = int(value) if isinstance(value, numbers.Integral) else float(value)
+            finite = math.isfinite(value)
+        except OverflowError:
+            raise Invalid(f"allowed {self.describe_range()}") from None
+        if not finite:
             raise Invalid("must be finite")
         if self.integer and int(value) != value:
             raise Invalid("must be a whole number")

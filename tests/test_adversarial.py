@@ -1492,7 +1492,7 @@ def test_an_element_raising_ctrl_c_on_import_is_bad_input_not_an_interrupt(tmp_p
     scen.write_text(BARE)
     status = cli.main(["run", "--scenario", str(scen), "--controllers", "baseline,ctrl_c_import:E", "--out",
                        str(tmp_path / "o"), "--no-plots"])
-    assert "raised KeyboardInterrupt itself, with no signal" in one_line(capsys, status)
+    assert "cannot import module 'ctrl_c_import': KeyboardInterrupt" in one_line(capsys, status)
 
 
 def test_a_signals_interrupt_is_told_from_codes_own():
@@ -1556,3 +1556,290 @@ def test_a_cg_shift_after_the_whole_payload_is_taken_off_is_refused_before_flyin
     scen.write_text(CG_AFTER_MASS.format(delta=-3.0001))
     status = cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"])
     assert "faults[0].delta_kg = -3.0001: takes off more than the payload (3.00005993" in one_line(capsys, status)
+
+
+# --- the ninth pass (documents, the API, plug-ins) ----------------------------------------------
+
+def _run_text(tmp_path, text, *extra):
+    scen = tmp_path / "s.toml"
+    scen.write_text(text)
+    return cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots", *extra])
+
+
+@pytest.mark.parametrize("text,message", [
+    (BARE.replace("duration_s = 2.0", "duration_s = 1" + "0" * 400), "duration_s = 1000000"),
+    (BARE + "[disturbances.turbulence]\nseverity = " + "9" * 400 + "\n", "disturbances.turbulence.severity = 999"),
+    (BARE + '[[commands]]\ntime_s = 1.003\naltitude_change_m = 5.0\n',
+     "commands[0].time_s = 1.003: must be a whole number of control steps"),
+    (BARE + '[[faults]]\nkind = "engine_power"\ntime_s = 1.0005\nfactor = 0.5\n',
+     "faults[0].time_s = 1.0005: must be a whole number of control steps"),
+    (BARE + '[[faults]]\nkind = "cg_shift"\ntime_s = 1.5\nshift_m = 0.05\n'
+            '[[faults]]\nkind = "mass_change"\ntime_s = 0.5\ndelta_kg = -4.0\n',
+     "faults[1].delta_kg = -4: takes off more than the payload"),
+    (BARE + '[controllers]\nrun = ["baseline", "acrc"]\n[controllers.acrc]\nairspeed_protection_kmh = [200.0, 190.0]\n',
+     "airspeed_protection_kmh = [200.0, 190.0]: starts at or above every airspeed the flight is flown at"),
+    (BARE.replace("duration_s = 2.0", "duration_s = 0.5") +
+     '[controllers]\nrun = ["baseline", "acrc"]\n[controllers.acrc]\ndelay_s = 0.5\n',
+     "delay_s = 0.5: the increment would first reach the aircraft after the flight's last control steps"),
+    (BARE + '[controllers]\nrun = ["baseline", "acrc"]\n[controllers.acrc]\nchannels = ["throttle"]\n'
+            'channel_rates = [2.0, 0.1]\n', "channel_rates = [2.0, 0.1]: sets the elevator channel"),
+])
+def test_ninth_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsys):
+    assert message in one_line(capsys, _run_text(tmp_path, text))
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t.replace("limit_deg = 30.0", "limit_deg = 60.0"),
+     "surfaces.limit_deg = 60.0: must be at most full_scale_deg = 30"),
+    (lambda t: t + '\n[engine.set]\n"a b//" = 1.0\n', "engine.set.'a b//' = 1.0: the key must be a JSBSim property name"),
+    (lambda t: t + '\n[engine.set]\n"propulsion/no-such-thing" = 1.0\n',
+     "engine.set.'propulsion/no-such-thing' = 'propulsion/no-such-thing': bwb_uav.xml has no such property"),
+    (lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"', 'elevator_left = "fcs/nosuch-pos-deg"'),
+     "profile.toml: surfaces.elevator_left = 'fcs/nosuch-pos-deg': bwb_uav.xml has no such property"),
+])
+def test_ninth_pass_profiles_refused_naming_the_profile(edit, message, tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=edit)
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert message in one_line(capsys, status)
+
+
+def test_a_scenarios_integrator_gain_under_a_profile_that_switches_it_off_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=lambda t: t + "\n[baseline.gains]\naltitude_integrator = false\n")
+    status = _run_text(tmp_path, BARE + "[controllers]\nrun = [\"baseline\"]\n[controllers.baseline.gains]\n"
+                       "ki_h_rad_per_m_s = 0.002\n", "--aircraft-dir", ac)
+    assert "ki_h_rad_per_m_s = 0.002: acts on the integrator that altitude_integrator = false (in the gains these " \
+           "are laid over) switches off" in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+def test_set_baseline_gains_lay_over_the_scenarios_own_one_by_one(tmp_path):
+    from acrc_jsb.studies import runner, scenario
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + "[controllers.baseline.gains]\nk_theta = 2.5\n")
+    sc = runner.with_settings(scenario.load(str(scen)), {"baseline": {"gains": {"k_q_s": 0.3}}}, "--set")
+    assert sc.settings["baseline"]["gains"] == {"k_theta": 2.5, "k_q_s": 0.3}
+
+
+def test_set_reaches_an_element_in_a_dotted_module():
+    assert cli._settings_overrides(["pkg.mod:Cls.gamma=2.0", "acrc.order=3"]) == {
+        "pkg.mod:Cls": {"gamma": 2.0}, "acrc": {"order": 3}}
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"settings": {"baseline": {"gains": 3}}}, "api.Flight settings: baseline.gains = 3: must be a table"),
+    ({"aircraft": ""}, "api.Flight: aircraft = '': must not be empty"),
+    ({"settings": {"acrc": {"order": 10 ** 400}}}, "acrc.order = 1000"),
+])
+def test_ninth_pass_api_errors_name_the_api(kwargs, message):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=None) as info:
+        api.Flight("nominal", **kwargs)
+    assert message in str(info.value) and "nominal.toml" not in str(info.value).split(":")[0]
+
+
+DECL = ("from acrc_jsb.control.element import AdaptiveElement\nfrom acrc_jsb.schema import Number, ListOf\n"
+        "class E(AdaptiveElement):\n    n_params = 1\n    def evaluate(self, x): return self.u\n"
+        "    def update(self, s, dt, active): pass\n    def param_norm(self): return 0.0\n")
+
+
+@pytest.mark.parametrize("name,body,message", [
+    ("lr_bad", DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('nosuch',)\n",
+     "its LEARNING_RATES = ('nosuch',) must name settings it declares"),
+    ("no_default", DECL + "    SETTINGS = {'g': Number(lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n",
+     "its SETTINGS['g'] declares no default"),
+    ("collide", DECL + "    SETTINGS = {'k_obs': Number(5.0, lo=0.0, hi=10.0)}\n",
+     "its SETTINGS['k_obs'] has the name of a key of the harness's machinery"),
+    ("default_out", DECL + "    SETTINGS = {'g': Number(500.0, lo=0.0, hi=100.0)}\n    LEARNING_RATES = ('g',)\n",
+     "its SETTINGS['g'] default 500.0 is outside its own declaration: allowed 0 to 100"),
+    ("acts_bad", DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n"
+                        "    ACTS_ONLY_IF = {'g': 'nope'}\n", "its ACTS_ONLY_IF = {'g': 'nope'} must map"),
+    ("check_raises", DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n"
+                            "    @classmethod\n    def check_settings(cls, *a): raise ValueError('bad')\n",
+     "the element's check_settings failed: ValueError: bad"),
+    ("check_exits", DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n"
+                           "    @classmethod\n    def check_settings(cls, *a): raise SystemExit(5)\n",
+     "the element's check_settings failed: SystemExit: 5"),
+    ("gen_exit_import", "raise GeneratorExit\n", "cannot import module 'gen_exit_import': GeneratorExit"),
+])
+def test_ninth_pass_element_declarations_are_bad_input(name, body, message, tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, name, body)
+    status = _run_text(tmp_path, BARE, "--controllers", f"baseline,{name}:E")
+    assert message in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+PLAIN = (PLUGIN_HEAD.replace("    def evaluate(self, x): return self.u\n", "") +
+         "    n_params = 1\n    def param_norm(self): return 0.0\n")
+
+
+@pytest.mark.parametrize("name,body,reason", [
+    ("gen_exit", PLAIN + "    def evaluate(self, x): raise GeneratorExit\n", "GeneratorExit"),
+    ("own_base", "class Mine(BaseException): pass\n" + PLAIN + "    def evaluate(self, x): raise Mine('mine')\n",
+     "Mine('mine')"),
+    ("inf_inc", PLAIN + "    def evaluate(self, x): return [math.inf, 0.0]\n",
+     "the element's evaluate() returned [inf, 0.0] at t = 0.000 s: it must be two finite real numbers"),
+    ("nan_inc", PLAIN + "    def evaluate(self, x): return [math.nan, 0.0]\n", "the element's evaluate() returned [nan"),
+    ("complex_inc", PLAIN + "    def evaluate(self, x): return [1j, 0.0]\n", "the element's evaluate() returned [1j"),
+    ("late_ctrl_c", PLAIN.replace("    def param_norm(self): return 0.0\n",    # after the loop: one call more
+                                  "    calls = 0\n    evals = 0\n    def param_norm(self):\n        self.calls += 1\n"
+                                  "        if self.calls > self.evals: raise KeyboardInterrupt\n        return 0.0\n") +
+     "    def evaluate(self, x):\n        self.evals += 1\n        return self.u\n",
+     "raised KeyboardInterrupt itself, with no signal"),
+])
+def test_ninth_pass_elements_that_fail_flying_fail_alone(name, body, reason, tmp_path, monkeypatch):
+    _plugin(tmp_path, monkeypatch, name, body)
+    assert _run_text(tmp_path, BARE, "--controllers", f"baseline,{name}:E") == 0
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["complete"] is True and doc["controllers"]["baseline"]["status"] == "ok"
+    assert doc["controllers"][f"{name}:E"]["status"] == "failed"
+    assert reason in doc["controllers"][f"{name}:E"]["reason"], doc["controllers"][f"{name}:E"]["reason"]
+
+
+def test_a_subclass_of_a_built_in_element_runs_its_own_methods(tmp_path, monkeypatch):
+    _plugin(tmp_path, monkeypatch, "sub_acrc", "import numpy as np\nfrom acrc_jsb.control.acrc import ChebyshevElement\n"
+            "class E(ChebyshevElement):\n    def evaluate(self, x):\n        super().evaluate(x)\n"
+            "        self.u[0] += 0.01\n        return self.u\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "acrc,sub_acrc:E") == 0
+    a = (tmp_path / "o" / "timeseries_acrc.csv").read_bytes()
+    b = (tmp_path / "o" / "timeseries_sub_acrc_E.csv")
+    b = b if b.exists() else next((tmp_path / "o").glob("timeseries_sub*.csv"))
+    assert a != b.read_bytes()
+
+
+# --- the ninth pass (command lines, folders, records) -------------------------------------------
+
+def _sweep(tmp_path, out, *extra):
+    scen = _short(tmp_path)
+    return cli.main(["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0",
+                     "--out", str(out), *extra])
+
+
+def test_a_study_force_onto_an_unremovable_file_removes_nothing(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    capsys.readouterr()
+    if not _chattr("+i", out / "sweep.json"):
+        pytest.skip("chattr +i needs a file system with attributes and the right to set them")
+    try:
+        before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+        line = one_line(capsys, _sweep(tmp_path, out, "--force"))
+        assert "'sweep.json' is immutable (chattr)" in line and "nothing was run or removed" in line
+        assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    finally:
+        _chattr("-i", out / "sweep.json")
+
+
+def test_an_append_only_parent_is_refused_before_flying(tmp_path, capsys):
+    parent = tmp_path / "p"
+    parent.mkdir()
+    if not _chattr("+a", parent):
+        pytest.skip("chattr +a needs a file system with attributes and the right to set them")
+    try:
+        status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(parent / "r"), "--no-plots"])
+        assert "its folder is append-only (chattr)" in one_line(capsys, status)
+        status = cli.main(["design", "--no-check", "--json", str(parent / "d.json")])
+        assert "its folder is append-only (chattr)" in one_line(capsys, status)
+        assert list(parent.iterdir()) == []              # no lock, no temporary folder, no probe
+    finally:
+        _chattr("-a", parent)
+
+
+def test_json_force_onto_an_immutable_file_is_refused_before_the_work(tmp_path, capsys):
+    j = tmp_path / "d.json"
+    assert cli.main(["design", "--no-check", "--json", str(j)]) == 0
+    capsys.readouterr()
+    if not _chattr("+i", j):
+        pytest.skip("chattr +i needs a file system with attributes and the right to set them")
+    try:
+        status = cli.main(["design", "--no-check", "--json", str(j), "--force"])
+        assert "--json = " in (line := one_line(capsys, status)) and "is immutable (chattr)" in line
+    finally:
+        _chattr("-i", j)
+
+
+def test_force_onto_a_folder_holding_a_mount_point_is_refused(tmp_path, capsys, monkeypatch):
+    from acrc_jsb.outputs import results
+
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    inner = os.path.realpath(out / "metrics.json")
+    monkeypatch.setattr(results, "_mount_points", lambda: ["/", inner])
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+    assert "'metrics.json' in this folder is a mount point" in one_line(capsys, status)
+
+
+def test_mount_points_are_read_from_the_system():
+    from acrc_jsb.outputs import results
+
+    points = results._mount_points()
+    assert not points or "/" in points
+
+
+def test_run_force_keeps_a_users_folder_at_a_name_the_marker_lists(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    (out / "timeseries_baseline.csv").unlink()
+    (out / "timeseries_baseline.csv").mkdir()
+    (out / "timeseries_baseline.csv" / "keep").write_text("mine")
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+    assert "holds 'timeseries_baseline.csv', which a run does not write" in one_line(capsys, status)
+    assert (out / "timeseries_baseline.csv" / "keep").read_text() == "mine"
+
+
+def test_a_marker_without_its_list_of_files_is_not_taken_as_license(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    marker = out / ".acrc-jsb"
+    doc = json.loads(marker.read_text())
+    doc.pop("files")
+    marker.write_text(json.dumps(doc))
+    (out / "overview.png").write_text("the user's")
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+    assert "which a run does not write" in one_line(capsys, status)
+    assert (out / "overview.png").read_text() == "the user's"
+
+
+def test_a_resumed_ok_record_without_its_metrics_is_flown_again():
+    keys = ("a", "b")
+    assert not tasks.finite_or_none({"status": "ok", "a": 1.0, "b": None}, keys, needed=keys)
+    assert not tasks.finite_or_none({"status": "ok", "a": 1.0}, keys, needed=keys)
+    assert tasks.finite_or_none({"status": "failed", "reason": "x"}, keys, needed=keys)
+    assert tasks.finite_or_none({"status": "ok", "a": 1.0, "b": 0.0}, keys, needed=keys)
+
+
+def test_a_sweeps_record_with_a_null_metric_is_flown_again_on_resume(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = out / "cells.jsonl"
+    line = json.loads(rec.read_text().splitlines()[0])
+    line["altitude_error_rms_m"] = None
+    rec.write_text(json.dumps(line) + "\n")
+    assert _sweep(tmp_path, out, "--resume") == 0
+    again = [json.loads(x) for x in rec.read_text().splitlines()]
+    assert again[-1]["altitude_error_rms_m"] is not None
+
+
+def test_a_write_that_fails_names_the_file_given_not_its_temporary(tmp_path):
+    from acrc_jsb.outputs import results
+
+    def full(tmp):
+        raise OSError(28, "No space left on device")
+    with pytest.raises(OSError) as info:
+        results.replace_file(tmp_path / "x.csv", full)
+    assert info.value.filename == str(tmp_path / "x.csv") and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["run", "--scenario", "case1", "--controllers", "BASELINE", "--duration-s", "2"],
+     "the command line: --controllers = 'BASELINE': unknown controller"),
+    (["run", "--scenario", "case1", "--aircraft", "", "--duration-s", "2"], "the command line: --aircraft = '': is empty"),
+])
+def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsys):
+    assert message in one_line(capsys, cli.main(argv))

@@ -70,17 +70,19 @@ class BaselineGains:
         from ..errors import ScenarioError
 
         checked = GAIN_SCHEMA.validate(source, prefix, overrides, fill=False, cls=ScenarioError)
+        out = replace(self, **checked)
         for switch, needs in (("altitude_integrator", ("ki_h_rad_per_m_s", "altitude_integral_limit_rad")),
                               ("speed_integrator", ("ki_v_per_m", "speed_integral_limit_norm"))):
             given = [k for k in needs if k in checked]
-            if checked.get(switch) is False and given:      # the integrator is off: its gains would do nothing
+            if getattr(out, switch) is False and given:     # the integrator is off (here or under these): its
+                where = "" if switch in checked else " (in the gains these are laid over)"   # gains do nothing
                 raise ScenarioError(f"{source}: {prefix}{given[0]} = {checked[given[0]]!r}: acts on the integrator "
-                                    f"that {switch} = false switches off; leave one of them out")
-        out = replace(self, **checked)
+                                    f"that {switch} = false{where} switches off; leave it out")
         for gain, limit in (("ki_h_rad_per_m_s", "altitude_integral_limit_rad"), ("ki_v_per_m", "speed_integral_limit_norm")):
             if limit in checked and getattr(out, gain) == 0.0:     # a bound on an integral that is never added
+                where = "" if gain in checked else " (in the gains these are laid over)"
                 raise ScenarioError(f"{source}: {prefix}{limit} = {checked[limit]!r}: bounds an integrator whose gain "
-                                    f"{gain} is 0, so it changes nothing; leave it out")
+                                    f"{gain} is 0{where}, so it changes nothing; leave it out")
         return out
 
 

@@ -28,7 +28,11 @@ machinery's keys (:data:`RETROFIT_SETTINGS`: ``inputs``, ``intervals``, ``k_obs`
 ``authority_deg``, ``delay_s``, ...) are accepted beside them in the same table. Both are validated
 like the built-in ones (an unknown key, a wrong type or a value out of range is the project's
 one-line error, exit status 2), and :meth:`AdaptiveElement.check_settings` may add cross-field
-checks. ``ACTS_ONLY_IF`` names own settings that act only when the others allow (``{key: (acts,
+checks (anything else it raises, ``sys.exit()`` included, is that one-line error too). The
+declarations are checked when the element is named: an own key may not have a machinery key's
+name, each needs a default inside its own declaration (or ``schema.REQUIRED``), and
+``LEARNING_RATES`` and ``ACTS_ONLY_IF`` name declared settings. A subclass of a built-in element
+runs on the interpreted path, so that its own methods are the ones called. ``ACTS_ONLY_IF`` names own settings that act only when the others allow (``{key: (acts,
 why)}``, ``acts(settings) -> bool``); such a key given where it would not act is refused. ``LEARNING_RATES`` names the settings (numbers, or lists of numbers) that ``acrc-jsb
 margins`` multiplies to find the gain margin. An element without a profile table gets the
 schema's machinery defaults (``k_obs`` 0.1 rad/s), not the ones the airframe profile ships for
@@ -198,6 +202,16 @@ def own_code(what):
         raise stray_interrupt(what, exc) from None
 
 
+def _reraise_signal(exc):
+    """Raise the signal's interrupt that ``exc`` is, or that it was raised from (one inside an import
+    arrives wrapped); anything else is the element's own failure, for the caller to report."""
+    from ..interrupts import interrupt_in_chain, is_signal
+
+    intr = interrupt_in_chain(exc)
+    if intr is not None and is_signal(intr):
+        raise intr
+
+
 def stray_interrupt(what, exc):
     """The element's failure that a KeyboardInterrupt raised by its own code (``what``), not by a
     signal, stands for."""
@@ -205,6 +219,43 @@ def stray_interrupt(what, exc):
 
     return ElementError(f"{what} raised {type(exc).__name__} itself, with no signal: a failure of the element, "
                         "not an interrupt")
+
+
+def kernel_kind(el):
+    """The compiled kernel element ``el`` runs on: a built-in element's own for its exact class; any
+    other, a subclass of a built-in included (its overrides must be the ones called), runs on the
+    interpreted path (KIND_PYTHON)."""
+    cls = type(el)
+    return cls.KIND if (cls.__module__, cls.__name__) in BUILTIN.values() else KIND_PYTHON
+
+
+def checked_increment(u, t_s):
+    """An element's ``evaluate()``: two finite real numbers, or :class:`ElementError`."""
+    a = np.asarray(u)
+    if a.dtype.kind in "iuf" and a.size == 2 and bool(np.all(np.isfinite(a))):
+        return a.reshape(2)
+    from ..errors import ElementError
+
+    raise ElementError(f"the element's evaluate() returned {u!r} at t = {t_s:.3f} s: it must be two finite real "
+                       "numbers, [elevator, throttle]")
+
+
+def guarded(source, prefix, what, call):
+    """Run an element's own declaration or check (``what``) while its settings are validated:
+    the project's own errors and a signal pass as they are; anything else it raises (an error, a
+    ``sys.exit()``, a ``KeyboardInterrupt`` of its own) is the one-line error of bad input."""
+    from ..errors import AcrcError, ScenarioError
+    from ..interrupts import is_signal
+
+    try:
+        return call()
+    except AcrcError:
+        raise
+    except BaseException as exc:          # noqa: B036 (an element's sys.exit() or its own BaseException)
+        if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
+            raise
+        raise ScenarioError(f"{source}: {prefix.rstrip('.')}: the element's {what} failed: {type(exc).__name__}"
+                            f"{': ' + str(exc) if str(exc) else ''}") from None
 
 
 def checked_norm(norm, t_s):
@@ -240,7 +291,8 @@ def layer(under, over):
 
 def acts(cls, own, key):
     """Whether own setting ``key`` of element ``cls`` acts, given its settings ``own``."""
-    return key in cls.SETTINGS and (key not in cls.ACTS_ONLY_IF or bool(cls.ACTS_ONLY_IF[key][0](own)))
+    return key in cls.SETTINGS and (key not in cls.ACTS_ONLY_IF or bool(guarded(
+        f"element {cls.__module__}:{cls.__qualname__}", "", f"ACTS_ONLY_IF[{key!r}]", lambda: cls.ACTS_ONLY_IF[key][0](own))))
 
 
 REQUIRED_METHODS = ("n_params", "evaluate", "update", "param_norm")   # what an element must define
@@ -276,17 +328,17 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         registered = {}
     if name in registered:
         try:
-            with own_code(f"the element registered as {name!r}, loading,"):
-                cls = registered[name].load()
-        except (Exception, SystemExit) as exc:     # SystemExit: a module that calls sys.exit() on import
+            cls = registered[name].load()
+        except BaseException as exc:     # noqa: B036 a module that calls sys.exit() or raises its own BaseException
+            _reraise_signal(exc)
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
                                                    f"{type(exc).__name__}: {exc}") from None
     elif ":" in name:
         module, _, attr = name.partition(":")
         try:
-            with own_code(f"module {module!r}, imported,"):
-                mod = importlib.import_module(module)
-        except (Exception, SystemExit) as exc:    # an import error, any error the module raises, sys.exit()
+            mod = importlib.import_module(module)
+        except BaseException as exc:     # noqa: B036 an import error, any error the module raises, sys.exit(), its own
+            _reraise_signal(exc)
             raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
                                                    f"{exc}") from None
         cls = getattr(mod, attr, None)
@@ -313,7 +365,40 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         if not isinstance(key, str) or not isinstance(f, S.Field):
             raise field_error(source, field, name, f"its SETTINGS[{key!r}] = {f!r} is not an acrc_jsb.schema field "
                                                    "(Number, Boolean, Text, ListOf, ...)")
+    _check_declarations(cls, declared, lambda why: field_error(source, field, name, why))
     return cls
+
+
+def _check_declarations(cls, declared, bad):
+    """An element's declarations agree with themselves and leave the machinery's keys alone (``bad``
+    makes the one-line error from what is wrong)."""
+    from .. import schema as S
+
+    for key, f in declared.items():
+        if key in RETROFIT_SETTINGS:
+            raise bad(f"its SETTINGS[{key!r}] has the name of a key of the harness's machinery (acrc_jsb.control."
+                      "element.RETROFIT_SETTINGS), which it would replace; name it otherwise")
+        if f.default is S.ABSENT and not isinstance(f, S.Table):
+            raise bad(f"its SETTINGS[{key!r}] declares no default; give one (or schema.REQUIRED, for a key every "
+                      "table must give)")
+        if f.default not in (S.ABSENT, S.REQUIRED):
+            try:
+                f.check(f.default)
+            except S.Invalid as exc:
+                raise bad(f"its SETTINGS[{key!r}] default {f.default!r} is outside its own declaration: {exc}") from None
+    rates = getattr(cls, "LEARNING_RATES", ())
+    numbers = (lambda f: isinstance(f, S.Number) or (isinstance(f, S.ListOf) and isinstance(f.item, S.Number)))
+    if not isinstance(rates, (tuple, list)) or any(not isinstance(k, str) or k not in declared or not numbers(declared[k])
+                                                   for k in rates):
+        raise bad(f"its LEARNING_RATES = {rates!r} must name settings it declares in SETTINGS, each a Number or a "
+                  "ListOf numbers")
+    acts = getattr(cls, "ACTS_ONLY_IF", {})
+    if not isinstance(acts, dict) or any(
+            k not in declared or not (isinstance(v, tuple) and len(v) == 2 and callable(v[0]) and isinstance(v[1], str))
+            for k, v in acts.items()):
+        raise bad(f"its ACTS_ONLY_IF = {acts!r} must map settings it declares to (acts(settings) -> bool, why)")
+    if not callable(getattr(cls, "check_settings", None)):
+        raise bad("its check_settings is not callable")
 
 
 def check_delay(source, prefix, retro, control_hz):
@@ -376,6 +461,8 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     if "elevator" not in retro["channels"]:     # the same for the elevator's own settings
         given = [k for k in ("authority_deg", "alpha_protection_deg", "alpha_protection_band_deg",
                              "airspeed_protection_kmh") if k in table]
+        if "channel_rates" in table and table["channel_rates"][0] != RETROFIT_SETTINGS["channel_rates"].default[0]:
+            given.append("channel_rates")
         if given:
             raise field_error(source, prefix + given[0], table[given[0]], "sets the elevator channel, which does not "
                               f"adapt here (channels = {retro['channels']}); add \"elevator\" to channels or leave "
@@ -406,11 +493,10 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                           "as the baseline; give a rate above 0")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
-    with own_code(f"{source}: {prefix.rstrip('.')}: the element's checks"):
-        for key, (acts, why) in cls.ACTS_ONLY_IF.items():
-            if key in table and not acts(own):
-                raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
-        cls.check_settings(source, prefix, own, retro)
+    for key, (acts, why) in cls.ACTS_ONLY_IF.items():
+        if key in table and not guarded(source, prefix, f"ACTS_ONLY_IF[{key!r}]", lambda: acts(own)):
+            raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
+    guarded(source, prefix, "check_settings", lambda: cls.check_settings(source, prefix, own, retro))
     return own, retro
 
 

@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from .element import CHANNELS, INPUTS, MAX_INPUTS
+from .element import CHANNELS, INPUTS, MAX_INPUTS, kernel_kind
 from .jit import njit, records
 from .signals import MEAS_INDEX
 
@@ -221,7 +221,7 @@ class Retrofit:
         fs_rad = math.radians(full_scale_deg)
         source, gain, c = plant_state_map(model.states, x0, h0_m, fs_rad)
         r.n_states = n
-        r.kind = float(self.element.KIND)
+        r.kind = float(kernel_kind(self.element))
         r.freeze = float(bool(st["freeze_when_saturated"]))
         r.error_rate = 1.0 if st["error_signal"] == "error_rate" else 0.0
         r.lam = float(st["lambda"])

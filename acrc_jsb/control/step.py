@@ -21,7 +21,7 @@ import numpy as np
 from .acrc import CHEBYSHEV, acrc_evaluate, acrc_update
 from .baseline import AUTOPILOT, autopilot_law
 from ..interrupts import is_signal
-from .element import KIND_ACRC, KIND_NN, KIND_NONE, checked_norm, stray_interrupt
+from .element import KIND_ACRC, KIND_NN, KIND_NONE, checked_increment, checked_norm, kernel_kind, stray_interrupt
 from .jit import COMPILED, fast_call, njit, records
 from .network import NETWORK, nn_evaluate, nn_update
 from .retrofit import RETROFIT, retrofit_advance, retrofit_errors, retrofit_saturation
@@ -189,7 +189,7 @@ class Controller:
             retrofit.record = self.ctl.retrofit
             el = retrofit.element
             self.element = el
-            field = {KIND_ACRC: "acrc", KIND_NN: "nn"}.get(el.KIND)
+            field = {KIND_ACRC: "acrc", KIND_NN: "nn"}.get(kernel_kind(el))
             if field is not None:
                 self.ctl[field][0] = el.record[0]
                 el.record = getattr(self.ctl, field)
@@ -216,7 +216,7 @@ class Controller:
         """
         ctl, flat = self.memory()
         el = self.element
-        if el is None or el.KIND in (KIND_ACRC, KIND_NN):
+        if el is None or kernel_kind(el) in (KIND_ACRC, KIND_NN):
             return fast_call(control_step, sample_raw, ctl, flat, log, noise, 0, 0.0, True)
         begin = fast_call(begin_step, sample_raw, ctl, flat, noise, 0, True)
         saturate = fast_call(saturation_step, ctl)
@@ -233,7 +233,7 @@ class Controller:
                 return float(status), 0.0, 0.0, 0.0, 0.0
             if control:
                 try:
-                    u[:] = np.reshape(el.evaluate(x.copy()), 2)      # two increments, never one broadcast
+                    u[:] = checked_increment(el.evaluate(x.copy()), t)    # two finite increments, never one broadcast
                     saturate(ctl)
                     el.update(s.copy(), dt, active.copy())
                     norm_view[0] = checked_norm(el.param_norm(), t)

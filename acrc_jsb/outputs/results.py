@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -44,17 +45,21 @@ def replace_file(path, write):
     never through a symbolic link or onto another file at ``path`` (the rename replaces the link
     itself). The file follows the umask, as one opened for writing would."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".acrc-part", dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".acrc-part", dir=path.parent)
+        os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())
         write(Path(tmp))
         os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+    except BaseException as exc:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        if isinstance(exc, OSError) and (exc.filename is None or str(exc.filename) == str(tmp)):
+            exc.filename, exc.filename2 = str(path), None      # the file given, not the temporary one
         raise
     return path
 
@@ -154,18 +159,15 @@ def marker_kind(folder):
 
 
 # what a run writes, all of which its --force replaces (anything else in the folder is the user's)
-RUN_OUTPUTS = (MARKER, "metrics.json", "report.html", "timeseries_*.csv", "*.png")
 
 
 def _not_run_outputs(folder):
-    """What is in a run's folder that the run did not write: by the marker's list of names, or
-    (a marker from before it listed them) by the names a run writes."""
-    import fnmatch
-
-    listed = marker_files(folder)
+    """What is in a run's folder that the run did not write: anything its marker does not list (all
+    of it, where the marker lists nothing: edited, or from a version before it listed), and any
+    folder, even at a listed name (a run writes files only)."""
+    listed = marker_files(folder) or set()
     return sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER and (
-        (p.name not in listed) if listed is not None else
-        (p.is_dir() or not any(fnmatch.fnmatch(p.name, pat) for pat in RUN_OUTPUTS))))
+        p.name not in listed or (p.is_dir() and not p.is_symlink())))
 
 
 NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs on (ext4, xfs, tmpfs, APFS)
@@ -269,17 +271,42 @@ def _attribute_flags(path):
         os.close(fd)
 
 
+def unchangeable(path):
+    """"immutable" or "append-only" where ``path`` has that attribute (chattr +i, +a: its entries
+    cannot be renamed or removed), else None."""
+    flags = _attribute_flags(path)
+    return next((name for bit, name in FS_UNREMOVABLE_FL.items() if flags & bit), None)
+
+
+def _mount_points():
+    """Every mount point of this process's view (/proc/self/mountinfo), as absolute paths."""
+    try:
+        with open("/proc/self/mountinfo", encoding="utf-8", errors="surrogateescape") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return []
+    out = []
+    for line in lines:
+        parts = line.split(" ")
+        if len(parts) > 4:               # the mount point, its spaces and tabs written in octal
+            out.append(re.sub(r"\\([0-7]{3})", lambda m: chr(int(m.group(1), 8)), parts[4]))
+    return out
+
+
 def _why_not_removable(folder):
-    """Why ``folder`` could not be renamed away and removed, or None: a mount point, or it or
-    something in it immutable or append-only, or a folder in it that this user may not change."""
-    if os.path.ismount(folder):
-        return "this folder is a mount point, which cannot be renamed or removed, so it is not replaced; give another --out"
+    """Why ``folder`` could not be renamed away and removed, or None: it or anything in it a mount
+    point, or immutable or append-only, or a folder in it that this user may not change."""
+    real = os.path.realpath(folder)
+    mounted = [m for m in _mount_points() if m == real or m.startswith(real.rstrip("/") + "/")]
+    if os.path.ismount(folder) or mounted:
+        inner = [m for m in mounted if m != real]
+        what = f"{os.path.relpath(inner[0], real)!r} in this folder is" if inner else "this folder is"
+        return f"{what} a mount point, which cannot be renamed or removed, so it is not replaced; give another --out"
     for root, dirs, files in os.walk(folder):
         for p in [Path(root)] + [Path(root) / n for n in dirs + files]:
-            flags = _attribute_flags(p)
-            bad = [name for bit, name in FS_UNREMOVABLE_FL.items() if flags & bit]
+            bad = unchangeable(p)
             if bad:
-                return (f"{'this folder' if p == folder else repr(str(p.relative_to(folder)))} is {bad[0]} (chattr), so "
+                return (f"{'this folder' if p == folder else repr(str(p.relative_to(folder)))} is {bad} (chattr), so "
                         "it cannot be removed and the folder is not replaced; give another --out")
         if not os.access(root, os.W_OK | os.X_OK):
             return (f"{'this folder' if Path(root) == folder else repr(str(Path(root).relative_to(folder)))} may not be "
@@ -390,6 +417,16 @@ def _missing_parents(folder):
     return out
 
 
+def check_parent(parent, given, field="--out"):
+    """A folder whose entries cannot be renamed or removed (chattr +a, +i) cannot take a folder or
+    file renamed into place, nor give back the lock and temporary files written there: refused
+    before anything is written in it."""
+    bad = unchangeable(parent)
+    if bad:
+        raise OutputError(f"{parent}: {field} = {str(given)!r}: its folder is {bad} (chattr), so nothing written "
+                          "there could be renamed into place or removed; give another (nothing was run)")
+
+
 class Destination:
     """An output folder claimed before anything is flown, written all at once at the end.
 
@@ -419,6 +456,7 @@ class Destination:
                               f"{exc.strerror or exc} (nothing was run)") from None
         if not parent.is_dir():
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its parent is not a folder (nothing was run)")
+        check_parent(parent, out_dir)
         self.lock = parent / f".{out.name}.lock"
         try:
             take_lock(self.lock, self.out)
@@ -463,18 +501,26 @@ class Destination:
         if target.is_symlink() or target.exists():
             # replaced only where --force was given and it is still what --force may replace (a run's
             # folder holding only what that run wrote); anything else, even this tool's, is kept
-            replaceable = not target.is_symlink() and target.is_dir() and (
+            replaceable = not target.is_symlink() and target.is_dir() and _why_not_removable(target) is None and (
                 not any(target.iterdir()) or (self.force and _why_force_may_not_replace(target) is None))
+            old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
+            moved = False
+            if replaceable:
+                try:                            # made unremovable in the moment since: kept as below
+                    target.rename(old)
+                    moved = True
+                    self.tmp.rename(target)
+                except OSError:
+                    if moved:
+                        old.rename(target)
+                    replaceable = False
             if not replaceable:
                 kept = _free_name(target)
                 self.tmp.rename(kept)
                 self.release()
                 raise RuntimeFault(f"{target}: appeared while the run flew and is not a folder this run may replace "
-                                   f"(someone else's, another command's, or --force not given), so it is left as it "
-                                   f"is; what was flown is in {kept}")
-            old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
-            target.rename(old)
-            self.tmp.rename(target)
+                                   f"(someone else's, another command's, one that cannot be removed, or --force not "
+                                   f"given), so it is left as it is; what was flown is in {kept}")
             shutil.rmtree(old, ignore_errors=True)
             if os.path.lexists(old):        # made unremovable while the run flew (checked before it)
                 print(f"acrc-jsb: warning: the folder this run replaced could not be removed wholly; what is left "

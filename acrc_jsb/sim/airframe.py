@@ -25,6 +25,7 @@ Profile keys (all optional; units in the names):
 from __future__ import annotations
 
 import copy
+import re
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -172,6 +173,9 @@ def _checked(doc, source):
             ok = isinstance(val, (int, float)) and (not isinstance(val, float) or math.isfinite(val))
             if not ok or (isinstance(val, bool) and table == "engine.set"):
                 raise field_error(source, f"{table}.{name}", val, f"must be {what}", AircraftError)
+            if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
+                raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
+                                  "(letters, digits, _ and -, parts joined by /)", AircraftError)
     for name, val in out.get("retrofit", {}).items():
         if not isinstance(val, dict):
             raise field_error(source, f"retrofit.{name}", val, "must be a table of an element's settings",
@@ -180,7 +184,14 @@ def _checked(doc, source):
 
 
 def _check_profile(p, source):
-    """What the schema cannot say alone: the design point lies in the envelope."""
+    """What the schema cannot say alone: the design point lies in the envelope, and the elevator's
+    stop is within the full scale of its command (the command is clipped there: beyond it a stop
+    would change nothing)."""
+    surf = p["surfaces"]
+    if surf["limit_deg"] > surf["full_scale_deg"]:
+        raise field_error(source, "surfaces.limit_deg", surf["limit_deg"], f"must be at most full_scale_deg = "
+                          f"{surf['full_scale_deg']:g}: a command stops at full scale, so a stop beyond it changes "
+                          "nothing", AircraftError)
     env, dp = p["envelope"], p["design_point"]
     for key in ("altitude_m", "speed_kmh"):
         lo, hi = env[key]

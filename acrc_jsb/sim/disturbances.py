@@ -58,7 +58,7 @@ WIND = S.Table(fields={
     "down_mps": N(0.0, lo=-20.0, hi=20.0, unit="m/s", doc="steady wind downwards"),
 })
 GUST = S.Table(fields={
-    "time_s": N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="when the gust starts"),
+    "time_s": N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="when the gust starts: a whole number of control steps"),
     "magnitude_mps": N(S.REQUIRED, lo=0.0, hi=50.0, unit="m/s", doc="its peak"),
     "rise_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos rise"),
     "steady_s": N(2.0, lo=0.0, hi=600.0, unit="s", doc="held at its peak"),
@@ -83,7 +83,8 @@ DISTURBANCES = S.Table(fields={
 })
 # noisy channels: their index in the measurement vector
 NOISE_INDEX = {k: MEAS_INDEX[k] for k in NOISE_CHANNELS}
-WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s", doc="from this time on (at least two control steps before duration_s)")
+WHEN = N(S.REQUIRED, lo=0.0, hi=1e6, unit="s",
+         doc="from this time on: a whole number of control steps, at least two before duration_s")
 FAULTS = {
     "elevator_effectiveness": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0, doc="what is left"),
                                              "side": S.Text("both", choices=("both", "left", "right"))}),
@@ -107,7 +108,12 @@ class Conditions:
     wind: dict | None = None
     gust: dict | None = None
     sensor_noise: dict | None = None
-    faults: tuple = field(default_factory=tuple)
+    faults: tuple = field(default_factory=tuple)         # in time order
+    written_at: tuple = field(default_factory=tuple)     # each one's index in the scenario's [[faults]]
+
+    def index(self, k):
+        """Where the ``k``-th fault in time order is in the scenario (``faults[index]``)."""
+        return self.written_at[k] if k < len(self.written_at) else k
 
     @property
     def empty(self):
@@ -159,7 +165,8 @@ def parse(source, disturbances, faults):
             if other["kind"] == kind and other["time_s"] == rest["time_s"] and overlap:
                 raise field_error(source, prefix + "time_s", rest["time_s"],
                                   f"faults[{j}] is a {kind} fault at the same time; give one")
-    faults = tuple(sorted(out, key=lambda f: f["time_s"]))
+    written_at = tuple(sorted(range(len(out)), key=lambda i: out[i]["time_s"]))
+    faults = tuple(out[i] for i in written_at)
     in_force = {}                   # a factor fault sets its factor (mass and CG faults add): one that sets
     for f in faults:                # the factor already in force changes nothing
         if "factor" not in f:
@@ -174,7 +181,7 @@ def parse(source, disturbances, faults):
                 f"factor = {f['factor']:g} changes nothing: a {f['kind']} fault must change the aircraft") +
                 ", so this one changes nothing; leave it out")
         in_force.update({(f["kind"], side): f["factor"] for side in sides})
-    return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"), faults)
+    return Conditions(d.get("turbulence"), d.get("wind"), g, d.get("sensor_noise"), faults, written_at)
 
 
 def noise_array(cond: Conditions, n_rows):
@@ -243,7 +250,8 @@ def check(sim, cond: Conditions, source=None):
     weight = P.pointmass_weight(0)
     payload_kg = sim.get(weight) if sim.has(weight) else 0.0
     left = payload_kg
-    for k, f in enumerate(cond.faults):
+    for j, f in enumerate(cond.faults):
+        k = cond.index(j)
         if f["kind"] == "mass_change":
             left += float(f["delta_kg"])
             if left < 0:
@@ -267,7 +275,7 @@ def _check_payload_moves(sim, cond, where):
     applied in order to ``sim`` (a scratch model: its masses change) with JSBSim's own mass
     balance; a shift that would take the payload further than half the wing span from where it
     started (a light payload after a mass change) is refused, not flown with a vast inertia."""
-    moves = [(k, f) for k, f in enumerate(cond.faults) if f["kind"] in ("mass_change", "cg_shift")]
+    moves = [(cond.index(j), f) for j, f in enumerate(cond.faults) if f["kind"] in ("mass_change", "cg_shift")]
     if not any(f["kind"] == "cg_shift" for _, f in moves) or not sim.has(P.WINGSPAN):
         return
     x = P.pointmass_x(0)

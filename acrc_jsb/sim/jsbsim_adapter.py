@@ -202,8 +202,14 @@ class Simulator:
         self.commands = {"elevator": P.Prop(cmds["elevator"], "norm", "norm", 1.0, "elevator command"),
                          "aileron": P.Prop(cmds["aileron"], "norm", "norm", 1.0, "aileron command"),
                          "rudder": P.Prop(cmds["rudder"], "norm", "norm", 1.0, "rudder command")}
-        for prop in list(self.positions.values()) + self.throttle_cmds + list(self.commands.values()):
-            self.node(prop)                # every profile property must exist: fail now, clearly
+        named = ([(f"surfaces.{k}", p) for k, p in self.positions.items()] +
+                 [(f"commands.throttle[{i}]", p) for i, p in enumerate(self.throttle_cmds)] +
+                 [(f"commands.{k}", p) for k, p in self.commands.items()] +
+                 [(f"engine.set.{k!r}", P.Prop(k, "-", "-", 1.0, "engine setting")) for k in self.profile["engine"]["set"]])
+        for where, prop in named:          # every profile property must exist: fail now, naming the profile
+            if not self.has(prop):
+                raise AircraftError(f"{af.profile_source}: {where} = {prop.name!r}: {self.xml_path.name} has no such "
+                                    "property (its XML and systems define what it has); name one it has")
         for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
             mass = P.pointmass_weight(i)
             if not self.has(mass):

@@ -166,7 +166,7 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     todo = SU.tasks_of(s, controllers, parts, settings=settings)
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
-                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s")),
+                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
     records = [done[t["key"]] for t in todo]
     df = write_outputs(out, records, s, controllers)

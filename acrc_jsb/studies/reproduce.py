@@ -75,6 +75,16 @@ def _check_folders(out, cases, suite_folder, force):
         if results.marker_kind(suite) != "acrc-jsb evaluate":
             raise OutputError(f"{suite}: --force: was not written by acrc-jsb evaluate (no {results.MARKER} of an "
                               "evaluation in it), so it is not replaced; give another --out (nothing was run)")
+        why = results._why_not_removable(suite)
+        if why:
+            raise OutputError(f"{suite}: --force: {why} (nothing was run)")
+    if out.is_dir():
+        results.check_parent(out, out)
+    for p in (out / "claims.md", out / results.MARKER):
+        bad = results.unchangeable(p) if p.is_file() else None
+        if bad:
+            raise OutputError(f"{p}: --out = {str(out)!r}: is {bad} (chattr), so it cannot be replaced; give another "
+                              "--out (nothing was run)")
     claims = out / "claims.md"
     if claims.is_symlink() or (claims.exists() and not claims.is_file()):
         raise OutputError(f"{claims}: is not a file; give another --out (nothing was run)")

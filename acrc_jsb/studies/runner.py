@@ -169,7 +169,10 @@ def check_overrides(overrides, origin):
                                         f"table, gains; write --set 'baseline.gains={{{key[6:]} = {value!r}}}'")
                 if key != "gains":
                     raise unknown_key(origin, f"baseline.{key}", value, ["gains"])
-            if isinstance(table.get("gains"), dict):
+            if "gains" in table and not isinstance(table["gains"], dict):
+                raise ScenarioError(f"{origin}: baseline.gains = {table['gains']!r}: must be a table of gains "
+                                    "({name: value})")
+            if "gains" in table:
                 BaselineGains().with_overrides(table["gains"], origin, "baseline.gains.")
             continue
         cls = EL.element_class(name, origin, "controllers")
@@ -187,8 +190,12 @@ def with_settings(scenario, overrides, origin=None):
 
     settings = {name: dict(table) for name, table in scenario.settings.items()}
     for name, table in overrides.items():
-        settings[name] = EL.layer(settings.get(name, {}), table) if name != "baseline" else \
-            {**settings.get(name, {}), **table}
+        if name == "baseline":                  # gains laid over the scenario's, one by one
+            under = settings.get(name, {})
+            settings[name] = {**under, **table, **({"gains": {**under.get("gains", {}), **table["gains"]}}
+                                                   if isinstance(table.get("gains"), dict) else {})}
+        else:
+            settings[name] = EL.layer(settings.get(name, {}), table)
     out = dataclasses.replace(scenario, settings=settings)
     for name in overrides:
         if name != "baseline":
@@ -352,9 +359,10 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
         extra["ended_at_s"] = round(max(len(df) - 1, 0) * scenario.dt_s, 6)
     if retrofit is not None:
         el = retrofit.element
-        norm = el.param_norm()            # a built-in's may be NaN after a divergence (null in metrics.json)
-        extra.update({"adaptive_parameters": EL.checked_count(el.n_params), "adaptive_param_norm_final":
-                      EL.checked_norm(norm, rows * scenario.dt_s) if el.KIND == EL.KIND_PYTHON else norm})
+        with EL.own_code(f"{controller}: after the flight, the element"):
+            norm = el.param_norm()            # a built-in's may be NaN after a divergence (null in metrics.json)
+            extra.update({"adaptive_parameters": EL.checked_count(el.n_params), "adaptive_param_norm_final":
+                          EL.checked_norm(norm, rows * scenario.dt_s) if EL.kernel_kind(el) == EL.KIND_PYTHON else norm})
     result = RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
                        wall_time_s=time.perf_counter() - wall0, loop_time_s=loop_s, loop_steps=rows, extra=extra)
     if interrupt is not None:
@@ -386,23 +394,37 @@ def preflight(scenario):
     """What is checked before anything flies or is written: the design point (trimmed and
     linearized), the initial condition trimmed, the faults' properties and payload on this
     aircraft. Returns the design point; a bad input raises the project's one-line error."""
+    from . import scenario as SC
     from ..errors import ScenarioError
     from ..sim import disturbances as DS
 
     dp = design_point(scenario)
+    baseline_gains(scenario, dp)         # the scenario's gains over the profile's: what only both can say
     ini = scenario.initial
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
     DS.check(sim, scenario.conditions, scenario.source)
     alpha_deg = math.degrees(tp.alpha_rad)
-    for c in scenario.controllers:     # an alpha protection that excludes where the flight starts switches it off
+    speeds_kmh = [ini.speed_kmh] + [c.speed_kmh for c in scenario.commands if c.speed_kmh is not None]
+    last_s = SC.last_event_s(scenario.duration_s, scenario.control_hz)
+    for c in scenario.controllers:     # protections and delays that would keep the element from ever acting
         if c == "baseline":
             continue
-        lo, hi = element_settings(scenario, c)[2]["alpha_protection_deg"]
-        if not lo < alpha_deg < hi:
-            raise ScenarioError(f"{scenario.source}: controllers.{c}.alpha_protection_deg = [{lo:g}, {hi:g}]: excludes "
-                                f"the trim alpha where the flight starts ({alpha_deg:.2f} deg), so the element would "
-                                "never act; widen it")
+        retro = element_settings(scenario, c)[2]
+        where = f"{scenario.source}: controllers.{c}."
+        lo, hi = retro["alpha_protection_deg"]
+        if "elevator" in retro["channels"] and not lo < alpha_deg < hi:
+            raise ScenarioError(f"{where}alpha_protection_deg = [{lo:g}, {hi:g}]: excludes the trim alpha where the "
+                                f"flight starts ({alpha_deg:.2f} deg), so the element would never act; widen it")
+        start = retro["airspeed_protection_kmh"][0]
+        if "elevator" in retro["channels"] and start >= max(speeds_kmh):
+            raise ScenarioError(f"{where}airspeed_protection_kmh = {retro['airspeed_protection_kmh']}: starts at or "
+                                f"above every airspeed the flight is flown at (at most {max(speeds_kmh):g} km/h), and "
+                                "below its start the elevator does not adapt, so the element would never act; lower it")
+        if retro["delay_s"] > 0 and retro["delay_s"] >= last_s:
+            raise ScenarioError(f"{where}delay_s = {retro['delay_s']:g}: the increment would first reach the aircraft "
+                                f"after the flight's last control steps (duration_s {scenario.duration_s:g}), so it "
+                                "would never act; give less, or fly longer")
     return dp
 
 
@@ -414,6 +436,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     is the caller's so that nothing flown is lost even to a signal between two statements here.
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..errors import AcrcError
+    from ..interrupts import is_signal
 
     interrupt = None
     try:
@@ -426,9 +449,12 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
         try:
             r = fly(scenario, name, dp=dp, progress=progress)
         except KeyboardInterrupt as exc:
-            interrupt = exc
-            r = getattr(exc, "partial", None) or not_flown(name, "interrupted before it flew")
-        except (Exception, SystemExit) as exc:   # one controller's failure (an element's sys.exit() too) does not stop the others
+            if is_signal(exc):
+                interrupt = exc
+                r = getattr(exc, "partial", None) or not_flown(name, "interrupted before it flew")
+            else:                                # an element's own raise: its failure
+                r = not_flown(name, str(EL.stray_interrupt(f"{name}: the element", exc)))
+        except BaseException as exc:   # noqa: B036 one controller's failure (an element's sys.exit(), GeneratorExit or own BaseException too) does not stop the others
             r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}")
         flown.append(r)
         if echo:

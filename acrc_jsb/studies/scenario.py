@@ -95,7 +95,7 @@ INITIAL = S.Table(fields={
     "heading_deg": S.Number(0.0, doc="true heading", **HEADING),
 })
 COMMAND = S.Table(fields={
-    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on (at least two control steps before duration_s)"),
+    "time_s": S.Number(S.REQUIRED, lo=0.0, hi=36000.0, unit="s", doc="from this time on: a whole number of control steps, at least two before duration_s"),
     "altitude_m": S.Number(doc="commanded altitude above mean sea level", **ALTITUDE),
     "altitude_change_m": S.Number(lo=-20000.0, hi=20000.0, unit="m",
                                   doc="commanded altitude relative to the initial altitude (+30: 30 m above where "
@@ -185,18 +185,20 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
         raise ScenarioError(f"{source or sc.source}: {field} = {duration_s!r}: allowed 0.1 to 36000")
     check_whole_steps(source or sc.source, field, duration_s, sc.sim_hz)
     last = last_event_s(duration_s, sc.control_hz)       # an event later than this would act on nothing
-    faults = tuple(f for f in sc.conditions.faults if f["time_s"] <= last)
+    kept = [k for k, f in enumerate(sc.conditions.faults) if f["time_s"] <= last]
+    faults = tuple(sc.conditions.faults[k] for k in kept)
     gust = sc.conditions.gust if sc.conditions.gust and sc.conditions.gust["time_s"] <= last else None
     dropped = [f"commands at {c.time_s:g} s" for c in sc.commands if c.time_s > last]
-    dropped += [f"faults[{k}] ({f['kind']}) at {f['time_s']:g} s" for k, f in enumerate(sc.conditions.faults)
-                if f["time_s"] > last]
+    dropped += [f"faults[{sc.conditions.index(k)}] ({f['kind']}) at {f['time_s']:g} s"
+                for k, f in enumerate(sc.conditions.faults) if f["time_s"] > last]
     if sc.conditions.gust and gust is None:
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
     warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later: "
                                + ", ".join(dropped),) if dropped else ())
     return dataclasses.replace(sc, duration_s=float(duration_s),
                                commands=tuple(c for c in sc.commands if c.time_s <= last),
-                               conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust),
+                               conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust, written_at=tuple(
+                                   sc.conditions.index(k) for k in kept)),
                                warnings=warnings)
 
 
@@ -229,6 +231,17 @@ def check_whole_steps(source, field, duration_s, sim_hz):
         raise field_error(source, field, duration_s, f"must be a whole number of simulation steps (1/sim_hz = "
                                                      f"{1.0 / sim_hz:g} s): {math.floor(steps) / sim_hz:g} or "
                                                      f"{math.ceil(steps) / sim_hz:g}")
+
+
+def check_on_control_steps(source, field, time_s, control_hz):
+    """An event (a command, a fault, a gust) happens at a control step: the controllers see a
+    command, and a change to the aircraft shows, only there. One between two steps is refused,
+    not moved to the next (two within one step would cancel unseen)."""
+    steps = time_s * control_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise field_error(source, field, time_s, f"must be a whole number of control steps (1/control_hz = "
+                                                 f"{1.0 / control_hz:g} s), where the controllers see it: "
+                                                 f"{math.floor(steps) / control_hz:g} or {math.ceil(steps) / control_hz:g}")
 
 
 def list_scenarios():
@@ -300,7 +313,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for field, value in (("--aircraft" if aircraft is not None else "aircraft", ac_name),
                          ("--aircraft-dir" if aircraft_dir is not None else "aircraft_dir", ac_dir)):
         if value is not None and not str(value).strip():
-            raise field_error(source, field, value, "is empty; give a name" if "dir" not in field else
+            raise field_error("the command line" if field.startswith("--") else source, field, value,
+                              "is empty; give a name" if "dir" not in field else
                               "is empty; give a folder, or leave it out")
     if aircraft is not None and not re.fullmatch(IDENTIFIER, str(aircraft)):      # as the file's own key
         raise field_error("the command line", "--aircraft", aircraft, f"{IDENTIFIER_DOC} (a folder is given with "
@@ -346,6 +360,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         prefix = f"commands[{k}]."
         if item["time_s"] > last:
             raise field_error(source, prefix + "time_s", item["time_s"], _too_late(duration, control_hz))
+        check_on_control_steps(source, prefix + "time_s", item["time_s"], control_hz)
         h = _either(source, prefix, item, "altitude_m", "altitude_change_m", lambda v: initial.altitude_m + v, False)
         v = _either(source, prefix, item, "speed_kmh", "speed_factor_of_initial", lambda f: initial.speed_kmh * f, False)
         psi = _either(source, prefix, item, "heading_deg", "heading_change_deg", lambda c: initial.heading_deg + c, False)
@@ -400,13 +415,14 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         in_force.update(given)
     ctl = d["controllers"]
     run, src_field = (list(controllers), "--controllers") if controllers is not None else (ctl["run"], "controllers.run")
+    run_source = "the command line" if controllers is not None else source     # where the list was given
     if not run:
-        raise field_error(source, src_field, run, "name at least one controller (baseline, acrc, nn, ...)")
+        raise field_error(run_source, src_field, run, "name at least one controller (baseline, acrc, nn, ...)")
     if len(set(run)) != len(run):
-        raise field_error(source, src_field, run, "names a controller twice")
+        raise field_error(run_source, src_field, run, "names a controller twice")
     for c in run:
         if c != "baseline":
-            EL.element_class(c, source, src_field)          # a known element, or one that can be imported
+            EL.element_class(c, run_source, src_field)          # a known element, or one that can be imported
     tables = {k: v for k, v in ctl.items() if k != "run"}
     for k, v in tables.items():
         if not isinstance(v, dict):
@@ -436,6 +452,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     from ..sim.disturbances import parse as parse_conditions
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
+    for j, f in enumerate(conditions.faults):
+        check_on_control_steps(source, f"faults[{conditions.index(j)}].time_s", f["time_s"], control_hz)
+    if conditions.gust:
+        check_on_control_steps(source, "disturbances.gust.time_s", conditions.gust["time_s"], control_hz)
     turb = conditions.turbulence
     if turb and turb.get("windspeed_20ft_mps") and initial.altitude_m > TURBULENCE_HIGH_ALTITUDE_M and \
             all(c.altitude_m is None or c.altitude_m > TURBULENCE_HIGH_ALTITUDE_M for c in steps):

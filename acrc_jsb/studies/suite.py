@@ -17,7 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import schema as S
+from ..control.element import stray_interrupt
 from ..errors import AcrcError, ScenarioError, did_you_mean
+from ..interrupts import is_signal
 
 SUITE_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "suites"
 VARIANTS = ("calm", "turbulent")
@@ -263,7 +265,11 @@ def fly_task(task):
     except AcrcError as exc:
         rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
         rec["reason"] = " ".join(str(exc).split())
-    except (Exception, SystemExit) as exc:    # a bug in an element (or its sys.exit()): recorded, the others still fly
+    except KeyboardInterrupt as exc:
+        if is_signal(exc):
+            raise
+        rec["status"], rec["reason"] = "failed", str(stray_interrupt(f"{task['controller']}: the element", exc))
+    except BaseException as exc:  # noqa: B036 a bug in an element (its sys.exit(), its own BaseException): recorded, the others still fly
         rec["status"], rec["reason"] = "failed", f"internal error: {exc!r}"
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec

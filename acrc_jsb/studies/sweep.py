@@ -155,7 +155,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
-                     valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",)),
+                     valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
+                                                                             needed=METRIC_KEYS),
                      progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     write_outputs(out, records, altitudes, speeds, controllers)
@@ -226,9 +227,15 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                     f"no {spec_name} and no {R.MARKER} in it")
             raise OutputError(f"{out}: --force: this folder was not written by this command ({what}), so nothing in "
                               "it is removed; give a new --out")
+        why = R._why_not_removable(out)          # found before anything of the old study is removed
+        if why:
+            raise OutputError(f"{out}: --force: {why.replace('it is not replaced', 'nothing in it is removed')} "
+                              "(nothing was run or removed)")
     parent = out.parent
     if parent.exists() and not parent.is_dir():
         raise OutputError(f"{parent}: --out = {str(out)!r}: its parent is not a folder (nothing was run)")
+    if parent.exists():
+        R.check_parent(parent, out)
     parent.mkdir(parents=True, exist_ok=True)
     R.take_lock(parent / f".{out.name}.lock", out, hold_for_process=True)
     if force and out.exists() and not resume:

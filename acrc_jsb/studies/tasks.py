@@ -47,10 +47,11 @@ def _matches(rec, task):
 STATUSES = ("ok", "diverged", "failed", "untrimmable", "baseline_did_not_complete")   # what a task records
 
 
-def finite_or_none(rec, keys):
+def finite_or_none(rec, keys, needed=()):
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
-    finite number at least 0; the status one this tool writes; the reason, if any, a text."""
-    return all(rec.get(k) is None or (isinstance(rec[k], (int, float)) and not isinstance(rec[k], bool)
+    finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
+    flown whole has them all); the status one this tool writes; the reason, if any, a text."""
+    return (rec.get("status", "ok") != "ok" or all(rec.get(k) is not None for k in needed)) and all(rec.get(k) is None or (isinstance(rec[k], (int, float)) and not isinstance(rec[k], bool)
                                       and math.isfinite(rec[k]) and rec[k] >= 0) for k in keys) \
         and rec.get("status", "ok") in STATUSES and isinstance(rec.get("reason", ""), (str, type(None)))
 
@@ -109,11 +110,16 @@ class Record:
 
         line = json.dumps(strict(rec), sort_keys=True, allow_nan=False) + "\n"
         # never through a symbolic link (O_NOFOLLOW): the record stays inside the study's folder
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666)
-        with open(fd, "a", encoding="utf-8") as f:
-            f.write(line)
-            f.flush()
-            os.fsync(f.fileno())
+        try:
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666)
+            with open(fd, "a", encoding="utf-8") as f:
+                f.write(line)
+                f.flush()
+                os.fsync(f.fileno())
+        except OSError as exc:             # a full disk: the record is named, not left nameless
+            if exc.filename is None:
+                exc.filename = str(self.path)
+            raise
 
 
 class Progress:
