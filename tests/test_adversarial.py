@@ -1843,3 +1843,13 @@ def test_a_write_that_fails_names_the_file_given_not_its_temporary(tmp_path):
 ])
 def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsys):
     assert message in one_line(capsys, cli.main(argv))
+
+
+def test_a_resumed_margin_record_is_checked_like_the_others():
+    from acrc_jsb.studies import margins
+
+    ok = {"status": "ok", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
+    assert margins.valid_record(ok) and margins.valid_record({"status": "failed", "reason": "x"})
+    for broken in ({**ok, "margin_value": None}, {**ok, "margin_value": "2"}, {**ok, "margin_value": -1.0},
+                   {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"}):
+        assert not margins.valid_record(broken), broken

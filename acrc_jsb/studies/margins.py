@@ -24,6 +24,7 @@ import numpy as np
 
 from . import suite as SU
 from . import tasks
+from ..interrupts import is_signal
 
 GAIN_MAX = 100.0
 DELAY_MAX_S = 0.5
@@ -124,8 +125,23 @@ def search(task):
         rec["flights"] = flights
     except AcrcError as exc:
         rec.update(status="failed", reason=" ".join(str(exc).split()))
+    except BaseException as exc:  # noqa: B036 an element's own failure (its sys.exit() too): recorded, the others searched
+        if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
+            raise
+        rec.update(status="failed", reason=f"internal error: {exc!r}")
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
+
+
+def valid_record(rec):
+    """A resumed margin record as :func:`search` writes it: a status it writes, and where "ok" a
+    margin that is a finite number of 0 or more, ``bounded`` true or false and a whole count of flights."""
+    if not tasks.finite_or_none(rec, ("margin_value", "wall_s")) or "status" not in rec:
+        return False
+    if rec["status"] != "ok":
+        return True
+    return (rec.get("margin_value") is not None and isinstance(rec.get("bounded"), bool) and
+            isinstance(rec.get("flights"), int) and not isinstance(rec.get("flights"), bool) and rec["flights"] >= 0)
 
 
 def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
@@ -208,7 +224,7 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
+                     valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)
     write_json(out / "margins.json", {"suite": s.name, "margins": per, "verdict": verdict,

@@ -44,7 +44,7 @@ def _matches(rec, task):
     return all(rec[k] == v for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
 
 
-STATUSES = ("ok", "diverged", "failed", "untrimmable", "baseline_did_not_complete")   # what a task records
+STATUSES = ("ok", "diverged", "failed", "untrimmable", "baseline_did_not_complete", "unstable")   # what a task records
 
 
 def finite_or_none(rec, keys, needed=()):

@@ -85,20 +85,30 @@ def fly(task):
     else:
         import dataclasses
 
+        from ..errors import AcrcError
+        from ..interrupts import is_signal
+
         rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
-        sc = SU.scenario_of(task)
-        dp = SU._design(task["source"])
-        base = runner.fly(sc, "baseline", dp=dp)
-        name = task["controller"]
-        st = {k: dict(v) for k, v in sc.settings.items()}
-        if task["check"] == "gain":
-            st[name] = {**st[name], **MG.scaled({k: st[name][k] for k in element_class(name).LEARNING_RATES},
-                                                element_class(name), MG.TARGET_GAIN)}
-        else:
-            st[name] = {**st[name], "delay_s": MG.TARGET_DELAY_S}
-        bad, why = MG.unstable(runner.fly(dataclasses.replace(sc, settings=st), name, dp=dp),
-                               MG._last_quarter_q_rms(base.timeseries))
-        rec.update(status="unstable" if bad else "ok", reason=why)
+        try:
+            sc = SU.scenario_of(task)
+            dp = SU._design(task["source"])
+            base = runner.fly(sc, "baseline", dp=dp)
+            name = task["controller"]
+            st = {k: dict(v) for k, v in sc.settings.items()}
+            if task["check"] == "gain":
+                st[name] = {**st[name], **MG.scaled({k: st[name][k] for k in element_class(name).LEARNING_RATES},
+                                                    element_class(name), MG.TARGET_GAIN)}
+            else:
+                st[name] = {**st[name], "delay_s": MG.TARGET_DELAY_S}
+            bad, why = MG.unstable(runner.fly(dataclasses.replace(sc, settings=st), name, dp=dp),
+                                   MG._last_quarter_q_rms(base.timeseries))
+            rec.update(status="unstable" if bad else "ok", reason=why)
+        except AcrcError as exc:
+            rec.update(status="failed", reason=" ".join(str(exc).split()))
+        except BaseException as exc:  # noqa: B036 an element's own failure: recorded, the other candidates flown
+            if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
+                raise
+            rec.update(status="failed", reason=f"internal error: {exc!r}")
     rec["candidate"] = task["candidate"]
     rec["check"] = task.get("check")
     return rec
@@ -199,6 +209,9 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     for e in elements:
         todo += [t for t in tasks_of(s, e) if not (t["candidate"] == "baseline" and e != elements[0])]
     done = tasks.run(todo, fly, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
+                     valid=lambda r: "status" in r and tasks.finite_or_none(
+                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
+                         needed=SU.METRICS if r.get("check") is None else ()),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
