@@ -32,9 +32,11 @@ checks (anything else it raises, ``sys.exit()`` included, is that one-line error
 declarations are checked when the element is named: an own key may not have a machinery key's
 name, each needs a default inside its own declaration (or ``schema.REQUIRED``), and
 ``LEARNING_RATES`` and ``ACTS_ONLY_IF`` name declared settings. A subclass of a built-in element
-runs on the interpreted path, so that its own methods are the ones called. ``ACTS_ONLY_IF`` names own settings that act only when the others allow (``{key: (acts,
-why)}``, ``acts(settings) -> bool``); such a key given where it would not act is refused. ``LEARNING_RATES`` names the settings (numbers, or lists of numbers) that ``acrc-jsb
-margins`` multiplies to find the gain margin. An element without a profile table gets the
+runs on the interpreted path, so that its own methods are the ones called. ``ACTS_ONLY_IF``
+names own settings that act only when the others allow (``{key: (acts, why)}``, ``acts(settings)
+-> bool``); such a key given where it would not act is refused. ``LEARNING_RATES`` names the
+settings (numbers, or lists of numbers) that ``acrc-jsb margins`` multiplies to find the gain
+margin. An element without a profile table gets the
 schema's machinery defaults (``k_obs`` 0.1 rad/s), not the ones the airframe profile ships for
 ``acrc`` and ``nn`` (``[retrofit.acrc]``: ``k_obs`` 1): set them in the scenario's table.
 
@@ -65,10 +67,11 @@ profile's where the scenario gives none). Then, each control step (``control_hz`
 
 and for the logs ``element.n_params`` (int) and ``element.param_norm()`` (float, logged each step
 as ``adaptive_param_norm``; ``metrics.json`` adds both as ``adaptive_parameters`` and
-``adaptive_param_norm_final``). Both are checked: a count that is not a whole number of 0 or
-more, or a norm that is not a finite number of 0 or more (NaN), fails the element's flight, as an
-exception it raises does (a ``KeyboardInterrupt`` it raises itself, with no signal, too: only a
-signal interrupts the run); the other controllers still fly. The arrays given are the element's to keep or change (copies).
+``adaptive_param_norm_final``). Both are checked, and so is ``u``: a count that is not a whole
+number of 0 or more, a norm that is not a finite number of 0 or more (NaN), or an increment that
+is not two finite real numbers fails the element's flight, as an exception it raises does (a
+``KeyboardInterrupt`` it raises itself, with no signal, too: only a signal interrupts the run);
+the other controllers still fly. The arrays given are the element's to keep or change (copies).
 Anything random must come from a seeded setting (a setting named ``seed`` is shifted per seed of
 a sweep), so that the same inputs give the same outputs. An element without a compiled kernel
 runs on the interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays
@@ -254,7 +257,8 @@ def guarded(source, prefix, what, call):
     except BaseException as exc:          # noqa: B036 (an element's sys.exit() or its own BaseException)
         if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
             raise
-        raise ScenarioError(f"{source}: {prefix.rstrip('.')}: the element's {what} failed: {type(exc).__name__}"
+        where = f"{source}: {prefix.rstrip('.')}" if prefix else source
+        raise ScenarioError(f"{where}: the element's {what} failed: {type(exc).__name__}"
                             f"{': ' + str(exc) if str(exc) else ''}") from None
 
 
