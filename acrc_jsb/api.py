@@ -86,7 +86,7 @@ class Flight:
                 raise
             raise SC.ScenarioError("api.Flight: " + text[len("the command line: "):].replace(
                 "--aircraft-dir = ", "aircraft_dir = ").replace("--aircraft = ", "aircraft = ").replace(
-                "--aircraft-dir", "aircraft_dir")) from None
+                "--aircraft-dir", "aircraft_dir").replace("--controllers = ", "controllers = ")) from None
         if duration_s is not None:
             sc = SC.with_duration(sc, float(duration_s), "duration_s", "api.Flight")
         runner.check_overrides(settings or {}, "api.Flight settings")
@@ -111,11 +111,15 @@ class Flight:
         """Fly every controller, one after the other; return a :class:`Result`.
 
         A controller that fails or diverges is recorded in its result (``status``, ``reason``)
-        and the others still fly, as with ``acrc-jsb run``. On Ctrl-C the interrupt is raised with
-        what was flown as its ``partial`` :class:`Result`.
+        and the others still fly, as with ``acrc-jsb run`` (a ``KeyboardInterrupt`` an element raises
+        itself, too: while it flies, Ctrl-C's is told apart by its signal). On Ctrl-C the interrupt is
+        raised with what was flown as its ``partial`` :class:`Result`.
         """
+        from .interrupts import tagged_ctrl_c
+
         flown = []
-        interrupt = runner.fly_all(self.scenario, flown)
+        with tagged_ctrl_c():              # an element's own KeyboardInterrupt then fails it alone
+            interrupt = runner.fly_all(self.scenario, flown)
         if interrupt is not None:
             interrupt.partial = Result(self.scenario, tuple(flown))
             raise interrupt

@@ -55,6 +55,11 @@ def _controllers(text):
     twice = sorted({c for c in items if items.count(c) > 1})
     if twice:
         raise ScenarioError(f"--controllers = {text!r}: names {twice[0]!r} twice; give each controller once")
+    from .control import element as EL
+
+    for c in items:                  # a name the command line gave: blamed on it, not on a scenario file
+        if c != "baseline":
+            EL.element_class(c, "the command line", "--controllers")
     return items
 
 
@@ -80,7 +85,10 @@ def _settings_overrides(items):
         if not eq or not dot or not ctl or not key:
             raise ScenarioError(f"--set = {item!r}: give CONTROLLER.KEY=VALUE, for example acrc.gamma=[1.0, 1.0]")
         try:
-            v = tomllib.loads(f"v = {value.strip()}")["v"]
+            doc = tomllib.loads(f"v = {value.strip()}")
+            if list(doc) != ["v"]:            # "4\nx = 5": more than one value, the rest would be dropped
+                raise tomllib.TOMLDecodeError("more than one value")
+            v = doc["v"]
         except (tomllib.TOMLDecodeError, RecursionError):
             raise ScenarioError(f"--set = {item!r}: the value {value.strip()!r} is not a TOML value "
                                 "(a number, true/false, a quoted string or a [list])") from None

@@ -67,6 +67,23 @@ def _stays_ignored(signum, handler):
     return signum == getattr(signal, "SIGHUP", None) and handler == signal.SIG_IGN
 
 
+@contextlib.contextmanager
+def tagged_ctrl_c():
+    """Within the block, Ctrl-C raises KeyboardInterrupt as it does by default, carrying its signal's
+    number, so that :func:`is_signal` tells it from code's own ``raise KeyboardInterrupt`` (for the
+    API, which does not take over the caller's other signals). Only where the caller left Python's
+    default handler in place, in the main thread."""
+    mine = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if mine:
+        signal.signal(signal.SIGINT, _raise)
+    try:
+        yield
+    finally:
+        if mine:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def restore(old):
     for s, h in old.items():
         signal.signal(s, h)

@@ -43,7 +43,7 @@ GRID = ["--altitude-m", "200:200:1", "--speed-kmh", "120:120:1"]
     (["margins", "--scenario", "case2", "--out", "x", "--workers", "0"], "--out 'x', --workers 0: given with --scenario"),
     (["margins", "--controllers", "baseline"], "the baseline is the reference, not an adaptive element"),
     (["tune", "--controllers", "baseline"], "--controllers = 'baseline': the baseline is the reference"),
-    (["tune", "--controllers", "zzz"], "--controllers = 'zzz': the tuning grid covers"),
+    (["tune", "--controllers", "zzz"], "the command line: --controllers = 'zzz': unknown controller"),
     (["run", "--scenario", "case1", "--scenario", "case2"], "--scenario given twice"),
     (["run", "--scenario", "case1", "--duration-s", "abc"], "invalid float value: 'abc'"),
     (["run", "--scenario", "case1", "--bogus"], "unrecognized arguments: --bogus"),
@@ -1594,9 +1594,9 @@ def test_ninth_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsy
      "surfaces.limit_deg = 60.0: must be at most full_scale_deg = 30"),
     (lambda t: t + '\n[engine.set]\n"a b//" = 1.0\n', "engine.set.'a b//' = 1.0: the key must be a JSBSim property name"),
     (lambda t: t + '\n[engine.set]\n"propulsion/no-such-thing" = 1.0\n',
-     "engine.set.'propulsion/no-such-thing' = 'propulsion/no-such-thing': bwb_uav.xml has no such property"),
+     "engine.set.'propulsion/no-such-thing' = 1.0: bwb_uav.xml has no property 'propulsion/no-such-thing'"),
     (lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"', 'elevator_left = "fcs/nosuch-pos-deg"'),
-     "profile.toml: surfaces.elevator_left = 'fcs/nosuch-pos-deg': bwb_uav.xml has no such property"),
+     "profile.toml: surfaces.elevator_left = 'fcs/nosuch-pos-deg': bwb_uav.xml has no property"),
 ])
 def test_ninth_pass_profiles_refused_naming_the_profile(edit, message, tmp_path, capsys):
     ac = _users_uav(tmp_path, edit=edit)
@@ -1802,7 +1802,7 @@ def test_a_marker_without_its_list_of_files_is_not_taken_as_license(tmp_path, ca
     marker.write_text(json.dumps(doc))
     (out / "overview.png").write_text("the user's")
     status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
-    assert "which a run does not write" in one_line(capsys, status)
+    assert "lists no files" in one_line(capsys, status)
     assert (out / "overview.png").read_text() == "the user's"
 
 
@@ -1853,3 +1853,117 @@ def test_a_resumed_margin_record_is_checked_like_the_others():
     for broken in ({**ok, "margin_value": None}, {**ok, "margin_value": "2"}, {**ok, "margin_value": -1.0},
                    {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"}):
         assert not margins.valid_record(broken), broken
+
+
+# --- the tenth pass ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name,acts,message", [
+    ("acts_array", "lambda s: __import__('numpy').array([1.0, 2.0]) > 0",
+     "the element's ACTS_ONLY_IF['g'] failed: ValueError"),
+    ("acts_exit", "lambda s: __import__('sys').exit(4)", "the element's ACTS_ONLY_IF['g'] failed: SystemExit: 4"),
+])
+def test_an_acts_only_if_whose_truth_cannot_be_taken_is_one_line(name, acts, message, tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, name, DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n"
+            f"    LEARNING_RATES = ('g',)\n    ACTS_ONLY_IF = {{'g': ({acts}, 'why')}}\n")
+    text = BARE + f'[controllers."{name}:E"]\ng = 2.0\n'
+    assert message in one_line(capsys, _run_text(tmp_path, text, "--controllers", f"baseline,{name}:E"))
+
+
+def _tiny_suite(tmp_path, scen_text=BARE):
+    scen = tmp_path / "s.toml"
+    scen.write_text(scen_text)
+    suite = tmp_path / "su.toml"
+    suite.write_text(f'name = "su"\n[[scenarios]]\nscenario = "{scen}"\nvariants = ["calm"]\n')
+    return suite
+
+
+def test_evaluate_refuses_an_element_that_would_never_act_as_run_does(tmp_path, capsys):
+    status = cli.main(["evaluate", "--suite", str(_tiny_suite(tmp_path)), "--workers", "0", "--out", str(tmp_path / "e"),
+                       "--controllers", "baseline,acrc", "--set", "acrc.airspeed_protection_kmh=[130.0, 100.0]"])
+    line = one_line(capsys, status)
+    assert "--set (over " in line and "controllers.acrc.airspeed_protection_kmh = [130.0, 100.0]: starts at or above" in line
+    assert not (tmp_path / "e").exists()
+
+
+def test_evaluate_blames_a_bad_controller_name_on_the_command_line(tmp_path, capsys):
+    status = cli.main(["evaluate", "--suite", str(_tiny_suite(tmp_path)), "--workers", "0", "--out", str(tmp_path / "e"),
+                       "--controllers", "baseline,bogus"])
+    assert "the command line: --controllers = 'bogus': unknown controller" in one_line(capsys, status)
+
+
+def test_a_profiles_retrofit_value_is_blamed_on_the_profile(tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=lambda t: t.replace("[retrofit.acrc]", "[retrofit.acrc]\ndelay_s = 0.5", 1))
+    text = BARE.replace("duration_s = 2.0", "duration_s = 0.5") + '[controllers]\nrun = ["baseline", "acrc"]\n'
+    line = one_line(capsys, _run_text(tmp_path, text, "--aircraft-dir", ac))
+    assert "profile.toml: retrofit.acrc.delay_s = 0.5: the increment would first reach" in line, line
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"controllers": ["bogus"]}, "api.Flight: controllers = 'bogus': unknown controller"),
+    ({"settings": {"acrc": {"airspeed_protection_kmh": [200.0, 100.0]}}},
+     "api.Flight settings (over "),
+])
+def test_tenth_pass_api_messages_name_the_api(kwargs, message):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError) as info:
+        api.Flight("nominal", **kwargs).fly()
+    assert message in str(info.value), str(info.value)
+
+
+def test_an_elements_own_ctrl_c_fails_it_alone_in_the_api(tmp_path, monkeypatch):
+    from acrc_jsb import api
+
+    _plugin(tmp_path, monkeypatch, "api_ki", PLAIN + "    def evaluate(self, x): raise KeyboardInterrupt\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    result = api.Flight(str(scen), controllers=["baseline", "api_ki:E", "acrc"]).fly()
+    status = {r.controller: r.status for r in result.runs}
+    assert status == {"baseline": "ok", "api_ki:E": "failed", "acrc": "ok"}
+
+
+@pytest.mark.parametrize("value", ["4\nx = 5", "4 # a comment is fine\n"])
+def test_set_takes_one_toml_value(value, capsys):
+    if "x" in value:
+        with pytest.raises(Exception) as info:
+            cli._settings_overrides([f"acrc.order={value}"])
+        assert "is not a TOML value" in str(info.value)
+    else:
+        assert cli._settings_overrides([f"acrc.order={value}"]) == {"acrc": {"order": 4}}
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t + '\n[engine.set]\n"fcs/mixture-cmd-norm" = 1' + "0" * 400 + "\n", "must be a number"),
+    (lambda t: t + '\n[engine.set]\n"propulsion/engine/nonexistent" = 1.0\n',
+     "engine.set.'propulsion/engine/nonexistent' = 1.0: bwb_uav.xml has no property 'propulsion/engine/nonexistent'"),
+])
+def test_tenth_pass_engine_settings(edit, message, tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=edit)
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert message in one_line(capsys, status)
+
+
+def test_a_run_folder_whose_marker_lists_nothing_says_so(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    (out / ".acrc-jsb").write_text('{"tool": "acrc-jsb", "kind": "run"}')
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
+    assert "lists no files" in one_line(capsys, status)
+
+
+def test_a_study_claim_that_cannot_write_its_marker_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.outputs import results
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(results, "mark", full)
+    status = _sweep(tmp_path, tmp_path / "sw")
+    assert "No space left on device" in one_line(capsys, status)
+    assert not (tmp_path / "sw").exists()
+
+
+def test_tune_names_what_its_grid_covers_for_an_element_it_cannot_tune(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "untunable", PLAIN + "    def evaluate(self, x): return self.u\n")
+    assert "the tuning grid covers" in one_line(capsys, cli.main(["tune", "--controllers", "untunable:E"]))

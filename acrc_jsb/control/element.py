@@ -296,7 +296,8 @@ def layer(under, over):
 def acts(cls, own, key):
     """Whether own setting ``key`` of element ``cls`` acts, given its settings ``own``."""
     return key in cls.SETTINGS and (key not in cls.ACTS_ONLY_IF or bool(guarded(
-        f"element {cls.__module__}:{cls.__qualname__}", "", f"ACTS_ONLY_IF[{key!r}]", lambda: cls.ACTS_ONLY_IF[key][0](own))))
+        f"element {cls.__module__}:{cls.__qualname__}", "", f"ACTS_ONLY_IF[{key!r}]",
+        lambda: bool(cls.ACTS_ONLY_IF[key][0](own)))))
 
 
 REQUIRED_METHODS = ("n_params", "evaluate", "update", "param_norm")   # what an element must define
@@ -498,7 +499,7 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
     for key, (acts, why) in cls.ACTS_ONLY_IF.items():
-        if key in table and not guarded(source, prefix, f"ACTS_ONLY_IF[{key!r}]", lambda: acts(own)):
+        if key in table and not guarded(source, prefix, f"ACTS_ONLY_IF[{key!r}]", lambda: bool(acts(own))):
             raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
     guarded(source, prefix, "check_settings", lambda: cls.check_settings(source, prefix, own, retro))
     return own, retro

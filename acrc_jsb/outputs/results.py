@@ -243,6 +243,9 @@ def _why_force_may_not_replace(folder):
     if kind not in ("run", None):
         return (f"this folder holds an acrc-jsb {str(kind).replace('acrc-jsb ', '')}, not a run, so it is not "
                 "replaced; give another --out")
+    if not marker_files(folder):
+        return (f"its {MARKER} lists no files (edited, or from a version before it listed them), so what the folder "
+                "holds cannot be told from what the user put there; it is not replaced; give another --out")
     foreign = _not_run_outputs(folder)
     if foreign:
         return (f"the folder also holds {foreign[0]!r}, which a run does not write, so it is not replaced; move it "

@@ -170,7 +170,10 @@ def _checked(doc, source):
     for table, what in (("engine.set", "a number"), ("baseline.gains", "a number or true/false")):
         sect, key = table.split(".")
         for name, val in out.get(sect, {}).get(key, {}).items():
-            ok = isinstance(val, (int, float)) and (not isinstance(val, float) or math.isfinite(val))
+            try:                       # a 400-digit integer is no float: not a number JSBSim can take
+                ok = isinstance(val, (int, float)) and math.isfinite(float(val))
+            except OverflowError:
+                ok = False
             if not ok or (isinstance(val, bool) and table == "engine.set"):
                 raise field_error(source, f"{table}.{name}", val, f"must be {what}", AircraftError)
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):

@@ -208,8 +208,9 @@ class Simulator:
                  [(f"engine.set.{k!r}", P.Prop(k, "-", "-", 1.0, "engine setting")) for k in self.profile["engine"]["set"]])
         for where, prop in named:          # every profile property must exist: fail now, naming the profile
             if not self.has(prop):
-                raise AircraftError(f"{af.profile_source}: {where} = {prop.name!r}: {self.xml_path.name} has no such "
-                                    "property (its XML and systems define what it has); name one it has")
+                given = self.profile["engine"]["set"][prop.name] if where.startswith("engine.set.") else prop.name
+                raise AircraftError(f"{af.profile_source}: {where} = {given!r}: {self.xml_path.name} has no property "
+                                    f"{prop.name!r} (its XML and systems define what it has); name one it has")
         for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
             mass = P.pointmass_weight(i)
             if not self.has(mass):

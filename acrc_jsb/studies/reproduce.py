@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
 from pathlib import Path
 
 from . import claims, evaluation, runner, scenario
@@ -105,16 +106,19 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     suite_name = "quick" if quick else "default"
     _check_folders(out, [name for _, name in CASES], f"suite_{suite_name}", force)
     fresh = not out.exists() or (out.is_dir() and not any(out.iterdir()))
+    created = not out.exists()
+    from ..errors import OutputError
+
     try:
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        from ..errors import OutputError
-
+        if fresh:
+            results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
+    except OSError as exc:                     # a full disk: the folder made here does not stay behind
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
         raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
             from None
     ours = fresh or results.marker_kind(out) == "reproduce"
-    if fresh:
-        results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
     found = []
     for config, name in CASES:
         sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])

@@ -89,9 +89,10 @@ class CommandSchedule:
         self.next_t = steps[self._k].time_s if self._k < len(steps) else float("inf")
 
 
-def baseline_gains(scenario, dp: DesignPoint):
+def baseline_gains(scenario, dp: DesignPoint, source=None):
     """The baseline's gains: the profile's design method, then the profile's and the scenario's
-    hand-set overrides, in that order."""
+    hand-set overrides, in that order (errors in the latter name ``source``, by default the
+    scenario's file)."""
     prof = scenario.profile.get("baseline", {"design": "fixed", "gains": {}})
     gains = BaselineGains()
     if prof["design"] == "auto":
@@ -100,7 +101,7 @@ def baseline_gains(scenario, dp: DesignPoint):
         gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
     gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile", "baseline.gains.")
     return gains.with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
-                                str(scenario.source), "controllers.baseline.gains.")
+                                source or str(scenario.source), "controllers.baseline.gains.")
 
 
 def make_baseline(scenario, dp: DesignPoint, dt_s):
@@ -196,7 +197,14 @@ def with_settings(scenario, overrides, origin=None):
                                                    if isinstance(table.get("gains"), dict) else {})}
         else:
             settings[name] = EL.layer(settings.get(name, {}), table)
-    out = dataclasses.replace(scenario, settings=settings)
+    origins = dict(scenario.origins)
+    for name, table in overrides.items():          # what is laid over now is named as its own
+        for key in table:
+            if origin:
+                origins[(name, key)] = (f"{origin} (over {scenario.source})", f"controllers.{name}.")
+            else:
+                origins.pop((name, key), None)
+    out = dataclasses.replace(scenario, settings=settings, origins=origins)
     for name in overrides:
         if name != "baseline":
             try:
@@ -394,38 +402,51 @@ def preflight(scenario):
     """What is checked before anything flies or is written: the design point (trimmed and
     linearized), the initial condition trimmed, the faults' properties and payload on this
     aircraft. Returns the design point; a bad input raises the project's one-line error."""
-    from . import scenario as SC
-    from ..errors import ScenarioError
     from ..sim import disturbances as DS
 
     dp = design_point(scenario)
-    baseline_gains(scenario, dp)         # the scenario's gains over the profile's: what only both can say
     ini = scenario.initial
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
     DS.check(sim, scenario.conditions, scenario.source)
-    alpha_deg = math.degrees(tp.alpha_rad)
+    check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad)
+    return dp
+
+
+def check_controllers(scenario, controllers, dp, alpha_rad):
+    """What only the whole flight can say about its controllers' settings: the scenario's baseline
+    gains over the profile's (an integrator's gain where the profile switches it off), and an
+    element's protections and delay that would keep it from ever acting (an alpha protection that
+    excludes the trim alpha ``alpha_rad``, skipped where it is None; an airspeed protection that
+    starts above every airspeed flown; a delay that outlasts the flight). Each error names where the
+    value was given (the scenario, its profile, ``--set``, the API's settings)."""
+    from . import scenario as SC
+    from ..errors import ScenarioError
+
+    baseline_gains(scenario, dp, scenario.origin_of("baseline", "gains")[0])
+    ini = scenario.initial
+    alpha_deg = None if alpha_rad is None else math.degrees(alpha_rad)
     speeds_kmh = [ini.speed_kmh] + [c.speed_kmh for c in scenario.commands if c.speed_kmh is not None]
     last_s = SC.last_event_s(scenario.duration_s, scenario.control_hz)
-    for c in scenario.controllers:     # protections and delays that would keep the element from ever acting
+    for c in controllers:              # protections and delays that would keep the element from ever acting
         if c == "baseline":
             continue
         retro = element_settings(scenario, c)[2]
-        where = f"{scenario.source}: controllers.{c}."
         lo, hi = retro["alpha_protection_deg"]
-        if "elevator" in retro["channels"] and not lo < alpha_deg < hi:
-            raise ScenarioError(f"{where}alpha_protection_deg = [{lo:g}, {hi:g}]: excludes the trim alpha where the "
-                                f"flight starts ({alpha_deg:.2f} deg), so the element would never act; widen it")
+        if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi:
+            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
+                                f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
+                                "widen it")
         start = retro["airspeed_protection_kmh"][0]
         if "elevator" in retro["channels"] and start >= max(speeds_kmh):
-            raise ScenarioError(f"{where}airspeed_protection_kmh = {retro['airspeed_protection_kmh']}: starts at or "
-                                f"above every airspeed the flight is flown at (at most {max(speeds_kmh):g} km/h), and "
-                                "below its start the elevator does not adapt, so the element would never act; lower it")
+            raise ScenarioError(f"{scenario.named(c, 'airspeed_protection_kmh')} = {retro['airspeed_protection_kmh']}: "
+                                f"starts at or above every airspeed the flight is flown at (at most "
+                                f"{max(speeds_kmh):g} km/h), and below its start the elevator does not adapt, so the "
+                                "element would never act; lower it")
         if retro["delay_s"] > 0 and retro["delay_s"] >= last_s:
-            raise ScenarioError(f"{where}delay_s = {retro['delay_s']:g}: the increment would first reach the aircraft "
-                                f"after the flight's last control steps (duration_s {scenario.duration_s:g}), so it "
-                                "would never act; give less, or fly longer")
-    return dp
+            raise ScenarioError(f"{scenario.named(c, 'delay_s')} = {retro['delay_s']:g}: the increment would first "
+                                f"reach the aircraft after the flight's last control steps (duration_s "
+                                f"{scenario.duration_s:g}), so it would never act; give less, or fly longer")
 
 
 def fly_all(scenario, flown, echo=None, progress=False, dp=None):

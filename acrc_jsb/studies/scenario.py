@@ -59,6 +59,18 @@ class Scenario:
     profile: dict = field(default_factory=dict)    # the airframe's profile (acrc_jsb.airframe)
     conditions: object = None                       # disturbances and faults (acrc_jsb.disturbances)
     warnings: tuple = ()                            # flown as written, but worth a line on stderr
+    # (controller, key) -> (source, prefix) of a setting given elsewhere than the scenario's own
+    # [controllers.NAME] table (the profile's [retrofit.NAME], --set, the API): errors name it
+    origins: dict = field(default_factory=dict)
+
+    def origin_of(self, controller, key):
+        """(source, prefix) where a controller's setting was given."""
+        return self.origins.get((controller, key), (str(self.source), f"controllers.{controller}."))
+
+    def named(self, controller, key):
+        """``source: field`` of a controller's setting, where it was given."""
+        src, prefix = self.origin_of(controller, key)
+        return f"{src}: {prefix}{key}"
 
     @property
     def dt_s(self):
@@ -480,7 +492,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,
         sim_hz=sim_hz, control_hz=control_hz, duration_s=duration, design_point=design, initial=initial,
         commands=tuple(steps), controllers=tuple(run), settings=settings, conditions=conditions,
-        warnings=tuple(warnings))
+        warnings=tuple(warnings), origins={
+            (name, k): (af.profile_source, f"retrofit.{name}.") for name, t in af.profile["retrofit"].items()
+            for k in t if name in settings and k not in tables.get(name, {})})
 
 
 def _identifier(name):

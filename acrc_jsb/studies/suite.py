@@ -159,6 +159,21 @@ def _design(source):
     return runner.design_point(scenario.load(source))
 
 
+@functools.lru_cache(maxsize=None)
+def _trim_alpha(source):
+    """The trim alpha where a scenario's flight starts [rad], or None where it does not trim (that
+    flight is then recorded as untrimmable, not refused)."""
+    from . import runner, scenario
+    from ..errors import AcrcError
+
+    sc = scenario.load(source)
+    try:
+        sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
+        return sim.trim(sc.initial.altitude_m, sc.initial.speed_kmh, sc.initial.heading_deg).alpha_rad
+    except AcrcError:
+        return None
+
+
 def scenario_of(task, origin=None):
     """The scenario a task flies: its duration, turbulence and seed, and its settings over the file's."""
     from . import runner, scenario
@@ -212,6 +227,7 @@ def check(suite, controllers, settings=None):
         seen.add((task["source"], task["controller"]))
         sc = scenario_of(task, "--set" if settings else None)
         runner.check_airframe(sc)
+        runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _trim_alpha(task["source"]))
         if task["source"] not in warned:
             warned.add(task["source"])
             if scenario.load(task["source"]).conditions.turbulence:

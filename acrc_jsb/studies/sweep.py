@@ -18,6 +18,7 @@ import functools
 import json
 import math
 import os
+import shutil
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -224,6 +225,7 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     if force and out.exists() and not resume and any(out.iterdir()):
         if not (spec_path.is_file() and R.written_by_us(out)):
             what = (f"it holds {R.MARKER} but no {spec_name}: another command's" if R.written_by_us(out) else
+                    f"it holds {spec_name} but no {R.MARKER}" if spec_path.is_file() else
                     f"no {spec_name} and no {R.MARKER} in it")
             raise OutputError(f"{out}: --force: this folder was not written by this command ({what}), so nothing in "
                               "it is removed; give a new --out")
@@ -243,9 +245,15 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
             for p in out.glob(pattern):
                 if p.is_file():
                     p.unlink()
+    created = not out.exists()
     out.mkdir(exist_ok=True)
-    R.mark(out, spec.get("kind", "study"))
-    R.write_json(spec_path, spec)
+    try:
+        R.mark(out, spec.get("kind", "study"))
+        R.write_json(spec_path, spec)
+    except BaseException:                   # a full disk: the folder this claim made does not stay behind
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
 
 
 def write_outputs(out, records, altitudes, speeds, controllers):
