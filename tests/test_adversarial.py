@@ -1967,3 +1967,54 @@ def test_a_study_claim_that_cannot_write_its_marker_leaves_no_folder(tmp_path, m
 def test_tune_names_what_its_grid_covers_for_an_element_it_cannot_tune(tmp_path, monkeypatch, capsys):
     _plugin(tmp_path, monkeypatch, "untunable", PLAIN + "    def evaluate(self, x): return self.u\n")
     assert "the tuning grid covers" in one_line(capsys, cli.main(["tune", "--controllers", "untunable:E"]))
+
+
+# --- the eleventh pass: the edges of a claim ----------------------------------------------------
+
+def test_a_study_claim_that_fails_leaves_none_of_the_parents_it_made(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.outputs import results
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(results, "mark", full)
+    assert "No space left on device" in one_line(capsys, _sweep(tmp_path, tmp_path / "new" / "a" / "sw"))
+    assert not (tmp_path / "new").exists()
+
+
+def test_resume_into_an_append_only_study_folder_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    capsys.readouterr()
+    before = sorted(p.name for p in out.iterdir())
+    if not _chattr("+a", out):
+        pytest.skip("chattr +a needs a file system with attributes and the right to set them")
+    try:
+        assert "its folder is append-only (chattr)" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+        assert sorted(p.name for p in out.iterdir()) == before
+    finally:
+        _chattr("-a", out)
+
+
+def test_reproduce_whose_first_claim_fails_leaves_nothing(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.errors import OutputError
+    from acrc_jsb.outputs import results
+
+    def refused(self, out_dir, force=False, kind="run"):
+        raise OutputError(f"{out_dir}: --out: cannot write there: No space left on device (nothing was run)")
+    monkeypatch.setattr(results.Destination, "__init__", refused)
+    status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(tmp_path / "new" / "rp")])
+    assert "No space left on device" in one_line(capsys, status)
+    assert not (tmp_path / "new").exists()
+
+
+def test_reproduce_into_an_append_only_parent_is_refused(tmp_path, capsys):
+    parent = tmp_path / "p"
+    parent.mkdir()
+    if not _chattr("+a", parent):
+        pytest.skip("chattr +a needs a file system with attributes and the right to set them")
+    try:
+        status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(parent / "rp")])
+        assert "its folder is append-only (chattr)" in one_line(capsys, status)
+        assert list(parent.iterdir()) == []
+    finally:
+        _chattr("-a", parent)

@@ -411,6 +411,21 @@ def release_held():
 TMP_TAG = "acrc-tmp"          # .NAME.acrc-tmp-<pid>-XXXX: a run's temporary folder beside NAME
 
 
+def remove_empty(folders):
+    """Remove ``folders`` (deepest first) where they are empty; stop at the first that is not."""
+    for p in folders:
+        try:
+            Path(p).rmdir()
+        except OSError:
+            break
+
+
+def give_up_lock(lock):
+    """Release a lock this process took (held for its life or not); one it never took is left alone."""
+    release_lock(lock)
+    _HELD.pop(str(lock), None)
+
+
 def _missing_parents(folder):
     """The folders above ``folder`` that do not exist yet, deepest first."""
     out, p = [], Path(folder)
@@ -539,11 +554,7 @@ class Destination:
         self._remove_created()
 
     def _remove_created(self):
-        for p in self.created:                    # deepest first; only where still empty
-            try:
-                p.rmdir()
-            except OSError:
-                break
+        remove_empty(self.created)                # deepest first; only where still empty
 
     def release(self):
         release_lock(self.lock)

@@ -79,8 +79,9 @@ def _check_folders(out, cases, suite_folder, force):
         why = results._why_not_removable(suite)
         if why:
             raise OutputError(f"{suite}: --force: {why} (nothing was run)")
-    if out.is_dir():
-        results.check_parent(out, out)
+    existing = next((p for p in [out, *out.parents] if p.exists()), None)
+    if existing is not None and existing.is_dir():    # where its folders and files are renamed into place
+        results.check_parent(existing, out)
     for p in (out / "claims.md", out / results.MARKER):
         bad = results.unchangeable(p) if p.is_file() else None
         if bad:
@@ -100,41 +101,62 @@ def _check_folders(out, cases, suite_folder, force):
 
 def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
     from ..outputs import results
-    from .bench import element_costs
 
     out = results.out_path(out_dir)
     suite_name = "quick" if quick else "default"
     _check_folders(out, [name for _, name in CASES], f"suite_{suite_name}", force)
     fresh = not out.exists() or (out.is_dir() and not any(out.iterdir()))
-    created = not out.exists()
+    created = results._missing_parents(out)      # deepest first: undone where nothing lands in them
     from ..errors import OutputError
 
     try:
         out.mkdir(parents=True, exist_ok=True)
         if fresh:
             results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
-    except OSError as exc:                     # a full disk: the folder made here does not stay behind
-        if created:
-            shutil.rmtree(out, ignore_errors=True)
+    except OSError as exc:                     # a full disk: the folders made here do not stay behind
+        _undo(out, fresh, created)
         raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
             from None
+    try:
+        return _run(out, quick, plots, force, echo, workers, suite_name, fresh)
+    except BaseException:
+        _undo(out, fresh, created)             # only where nothing but its own marker is in it
+        raise
+
+
+def _undo(out, fresh, created):
+    """What a reproduce that wrote nothing made: its marker, its folder and the parents it created."""
+    from ..outputs import results
+
+    if fresh and out.is_dir() and not [p for p in out.iterdir() if p.name != results.MARKER]:
+        (out / results.MARKER).unlink(missing_ok=True)
+        results.remove_empty(created)
+
+
+def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
+    from ..outputs import results
+    from .bench import element_costs
+
     ours = fresh or results.marker_kind(out) == "reproduce"
     found = []
     for config, name in CASES:
         sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])
         dp = runner.design_point(sc)
+        dest = results.Destination(out / name, force)      # claimed before it flies, as a run's folder is
         runs = []
-        interrupt = runner.fly_all(sc, runs, dp=dp)
+        try:
+            interrupt = runner.fly_all(sc, runs, dp=dp)
+        except BaseException:
+            dest.abandon()
+            raise
         if interrupt is not None:           # what this case flew is kept, as run keeps it: NAME.partial
-            doc = results.write_run(out / name, sc, runs, plots=False, force=force, partial=True)
+            doc = results.write_run(dest, sc, runs, plots=False, partial=True)
             echo(f"interrupted: what {name} flew is in {doc['written_to']}; the finished cases are in {out}")
             raise interrupt
-        doc = results.write_run(out / name, sc, runs, plots=plots, force=force)
+        doc = results.write_run(dest, sc, runs, plots=plots)
         stale = out / f"{name}.partial"           # an interrupted reproduce's case, now flown whole: --force replaces it
         if force and stale.is_dir() and not stale.is_symlink() and results.written_by_us(stale) \
                 and results._why_force_may_not_replace(stale) is None:
-            import shutil
-
             shutil.rmtree(stale)
         echo(results.comparison_table(doc))
         case = name.replace("paper_", "")

@@ -201,6 +201,8 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                           "run)")
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out = {str(out)!r}: is {R._what_is(out)}; give a folder")
+    if out.is_dir():                         # its records, marker and tables are renamed into place there
+        R.check_parent(out, out)
     if out.exists() and not (resume or force):
         raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
                           "--force to start again (nothing was run)")
@@ -236,23 +238,29 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     parent = out.parent
     if parent.exists() and not parent.is_dir():
         raise OutputError(f"{parent}: --out = {str(out)!r}: its parent is not a folder (nothing was run)")
-    if parent.exists():
-        R.check_parent(parent, out)
-    parent.mkdir(parents=True, exist_ok=True)
-    R.take_lock(parent / f".{out.name}.lock", out, hold_for_process=True)
-    if force and out.exists() and not resume:
-        for pattern in outputs:
-            for p in out.glob(pattern):
-                if p.is_file():
-                    p.unlink()
-    created = not out.exists()
-    out.mkdir(exist_ok=True)
+    existing = next((p for p in [parent, *parent.parents] if p.exists()), None)
+    if existing is not None:
+        R.check_parent(existing, out)
+    parents = R._missing_parents(parent)     # deepest first: what this claim makes, and undoes if it fails
+    lock, made = parent / f".{out.name}.lock", False
     try:
+        parent.mkdir(parents=True, exist_ok=True)
+        R.take_lock(lock, out, hold_for_process=True)
+        if force and out.exists() and not resume:
+            for pattern in outputs:
+                for p in out.glob(pattern):
+                    if p.is_file():
+                        p.unlink()
+        if not out.exists():
+            out.mkdir()
+            made = True
         R.mark(out, spec.get("kind", "study"))
         R.write_json(spec_path, spec)
-    except BaseException:                   # a full disk: the folder this claim made does not stay behind
-        if created:
+    except BaseException:   # a full disk, a signal: nothing this claim made stays behind (nobody else's goes)
+        if made:
             shutil.rmtree(out, ignore_errors=True)
+        R.give_up_lock(lock)
+        R.remove_empty(parents)
         raise
 
 
