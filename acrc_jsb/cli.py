@@ -352,6 +352,7 @@ def cmd_margins(args):
     else:
         s = SU.single(args.scenario or "case2")
         SU.check_airframes(s)
+        SU.check(s, controllers)          # what run checks, before anything flies
         todo = margins.tasks_of(s, controllers)
         recs = []
         for t in todo:

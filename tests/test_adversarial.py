@@ -2018,3 +2018,39 @@ def test_reproduce_into_an_append_only_parent_is_refused(tmp_path, capsys):
         assert list(parent.iterdir()) == []
     finally:
         _chattr("-a", parent)
+
+
+MASS_FAULT = BARE + '[[faults]]\nkind = "mass_change"\ntime_s = 1.0\ndelta_kg = -10.0\n'
+
+
+@pytest.mark.parametrize("command", ["evaluate", "sweep", "margins", "tune"])
+def test_every_study_checks_what_run_checks_before_flying(command, tmp_path, capsys):
+    suite = _tiny_suite(tmp_path, MASS_FAULT)
+    if command == "tune":
+        suite.write_text(suite.read_text() + 'part = "tuning"\n')
+    out = tmp_path / "o"
+    argv = {"evaluate": ["evaluate", "--suite", str(suite), "--controllers", "baseline"],
+            "sweep": ["sweep", "--scenario", str(tmp_path / "s.toml"), *GRID, "--controllers", "baseline"],
+            "margins": ["margins", "--scenario", str(tmp_path / "s.toml"), "--controllers", "acrc"],
+            "tune": ["tune", "--suite", str(suite), "--controllers", "acrc"]}[command]
+    argv += ["--workers", "0", "--out", str(out)] if command != "margins" else []
+    line = one_line(capsys, cli.main(argv))
+    assert "faults[0].delta_kg = -10: takes off more than the payload" in line, line
+    assert not out.exists()
+
+
+def test_a_sweep_refuses_an_element_that_would_act_in_no_cell(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + '[controllers.acrc]\nairspeed_protection_kmh = [125.0, 100.0]\n')
+    status = cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "200:200:1", "--speed-kmh", "110:120:2",
+                       "--controllers", "baseline,acrc", "--workers", "0", "--out", str(tmp_path / "o")])
+    assert "airspeed_protection_kmh = [125.0, 100.0]: starts at or above every airspeed" in one_line(capsys, status)
+
+
+def test_evaluate_refuses_a_start_that_does_not_trim_as_run_does(tmp_path, capsys):
+    suite = _tiny_suite(tmp_path, "duration_s = 2.0\n[initial]\naltitude_m = 4400.0\nspeed_kmh = 76.0\n")
+    status = cli.main(["evaluate", "--suite", str(suite), "--controllers", "baseline", "--workers", "0",
+                       "--out", str(tmp_path / "e")])
+    line = one_line(capsys, status)
+    assert "s.toml: initial: " in line and "finds no steady level flight there" in line
+    assert not (tmp_path / "e").exists()

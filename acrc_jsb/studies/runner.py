@@ -405,12 +405,23 @@ def preflight(scenario):
     from ..sim import disturbances as DS
 
     dp = design_point(scenario)
-    ini = scenario.initial
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
-    tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    tp = trim_start(sim, scenario)
     DS.check(sim, scenario.conditions, scenario.source)
     check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad)
     return dp
+
+
+def trim_start(sim, scenario):
+    """The trim where the scenario's flight starts; one that JSBSim cannot find is the scenario's
+    ``initial`` at fault, and the error names it."""
+    from ..errors import AcrcError
+
+    ini = scenario.initial
+    try:
+        return sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    except AcrcError as exc:
+        raise type(exc)(f"{scenario.source}: initial: {exc}") from None
 
 
 def check_controllers(scenario, controllers, dp, alpha_rad):

@@ -161,17 +161,17 @@ def _design(source):
 
 @functools.lru_cache(maxsize=None)
 def _trim_alpha(source):
-    """The trim alpha where a scenario's flight starts [rad], or None where it does not trim (that
-    flight is then recorded as untrimmable, not refused)."""
+    """What ``acrc-jsb run`` checks with JSBSim before anything flies, for a suite's scenario: its
+    start trims (an untrimmable one is bad input here as there), and its faults fit this aircraft
+    (their properties, the payload a mass change takes off). Returns the trim alpha [rad]."""
     from . import runner, scenario
-    from ..errors import AcrcError
+    from ..sim import disturbances as DS
 
     sc = scenario.load(source)
-    try:
-        sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
-        return sim.trim(sc.initial.altitude_m, sc.initial.speed_kmh, sc.initial.heading_deg).alpha_rad
-    except AcrcError:
-        return None
+    sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
+    tp = runner.trim_start(sim, sc)
+    DS.check(sim, sc.conditions, sc.source)
+    return tp.alpha_rad
 
 
 def scenario_of(task, origin=None):

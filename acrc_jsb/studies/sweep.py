@@ -98,6 +98,32 @@ def _design(source, aircraft, aircraft_dir, controllers):
                                              aircraft_dir=aircraft_dir))
 
 
+def cell_scenario(sc, altitude_m, speed_kmh):
+    """The scenario flown from a cell of the grid: its start there, its commands moved with it."""
+    ini = sc.initial
+    dh = altitude_m - ini.altitude_m
+    return dataclasses.replace(
+        sc, initial=dataclasses.replace(ini, altitude_m=altitude_m, speed_kmh=speed_kmh),
+        commands=tuple(dataclasses.replace(c, altitude_m=None if c.altitude_m is None else c.altitude_m + dh,
+                                           speed_kmh=None if c.speed_kmh is None else
+                                           c.speed_kmh * speed_kmh / ini.speed_kmh)
+                       for c in sc.commands))
+
+
+def check_before_flying(sc, altitudes, speeds, controllers, dp):
+    """What ``acrc-jsb run`` checks before anything flies, for every cell at once: the faults on this
+    aircraft (their properties, the payload a mass change takes off), the baseline's gains over
+    the profile's, and an element that would never act in any cell (its airspeed protection above
+    the fastest cell's airspeeds, a delay beyond the flight). A cell that does not trim is a
+    result of the sweep (its map of the envelope), not bad input."""
+    from . import runner
+    from ..sim import disturbances as DS
+
+    sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
+    DS.check(sim, sc.conditions, sc.source)
+    runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None)
+
+
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     """Fly one cell; return its record (never raises for a flight that cannot be flown).
 
@@ -110,15 +136,7 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     rec = {k: cell[k] for k in ("key", "altitude_m", "speed_kmh", "controller", "seed")}
     try:
         sc = scenario.load(source, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
-        ini = sc.initial
-        dh = cell["altitude_m"] - ini.altitude_m
-        sc = dataclasses.replace(
-            sc, initial=dataclasses.replace(ini, altitude_m=cell["altitude_m"], speed_kmh=cell["speed_kmh"]),
-            commands=tuple(dataclasses.replace(c, altitude_m=None if c.altitude_m is None else c.altitude_m + dh,
-                                               speed_kmh=None if c.speed_kmh is None else
-                                               c.speed_kmh * cell["speed_kmh"] / ini.speed_kmh)
-                           for c in sc.commands))
-        sc = _seeded(sc, int(cell["seed"]), cell["controller"])
+        sc = _seeded(cell_scenario(sc, cell["altitude_m"], cell["speed_kmh"]), int(cell["seed"]), cell["controller"])
         r = runner.fly(sc, cell["controller"], dp=_design(source, aircraft, aircraft_dir, controllers))
         rec["status"] = r.status
         rec["reason"] = r.reason
@@ -151,6 +169,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
             "aircraft_dir": str(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
             "controllers": list(controllers), "seeds": seeds,
             "inputs_sha256": tasks.digest([sc.source, *AF.model_files(af)])}
+    check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)))
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)

@@ -197,6 +197,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
         raise ScenarioError(f"{s.source}: scenarios: no scenario has part = \"tuning\", so the tuning has "
                             "nothing to fly; mark the scenarios it may see with part = \"tuning\"")
     SU.check_airframes(s)
+    SU.check(s, ["baseline", *elements])     # what run checks, before anything flies (the defaults' settings)
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
