@@ -642,6 +642,11 @@ def _json_destination(path, force):
     if unchangeable(p):
         raise OutputError(f"{p}: --json = {path!r}: is {unchangeable(p)} (chattr), so it cannot be replaced; give a "
                           "new file name (nothing was run)")
+    from .outputs.results import is_mount_point
+
+    if is_mount_point(p):
+        raise OutputError(f"{p}: --json = {path!r}: is a mount point, so it cannot be replaced; give a new file name "
+                          "(nothing was run)")
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     try:                                        # --force replaces a file this tool wrote, not any file

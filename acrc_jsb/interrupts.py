@@ -34,6 +34,15 @@ def is_signal(exc):
     return getattr(exc, "signum", None) is not None or signal.getsignal(signal.SIGINT) is not _raise
 
 
+def reraise_signal(exc):
+    """Raise the signal's interrupt that ``exc`` is, or that it was raised from (a signal inside a
+    native call, JSBSim's, or an import arrives wrapped: "returned a result with an exception set");
+    anything else returns, for the caller to report as the failure it is."""
+    intr = interrupt_in_chain(exc)
+    if intr is not None and is_signal(intr):
+        raise intr
+
+
 def interrupt_in_chain(exc):
     """The Ctrl-C or SIGTERM an exception is or was raised from (``__cause__`` / ``__context__``), if any."""
     seen = set()

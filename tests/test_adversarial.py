@@ -945,7 +945,7 @@ def test_a_resumed_study_never_writes_through_a_link_in_its_folder(tmp_path):
     argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0", "--out", str(sw)]
     assert cli.main(argv) == 0
     victims = {}
-    for name in ("worst.md", "heatmap_rms_baseline.png", "sweep.csv", ".acrc-jsb"):
+    for name in ("worst.md", "heatmap_rms_baseline.png", "sweep.csv"):
         victims[name] = tmp_path / f"victim_{name}"
         victims[name].write_text("VICTIM")
         (sw / name).unlink()
@@ -955,6 +955,11 @@ def test_a_resumed_study_never_writes_through_a_link_in_its_folder(tmp_path):
         assert victim.read_text() == "VICTIM", name
         assert (sw / name).is_file() and not (sw / name).is_symlink(), name
     assert not [p.name for p in sw.iterdir() if "acrc-part" in p.name]
+    victim = tmp_path / "victim_marker"               # a marker that is a link to someone's file: not ours,
+    victim.write_text("VICTIM")                       # so the folder is neither resumed nor written through
+    (sw / ".acrc-jsb").unlink()
+    (sw / ".acrc-jsb").symlink_to(victim)
+    assert cli.main(argv + ["--resume"]) == 2 and victim.read_text() == "VICTIM"
 
 
 def test_a_file_replaced_atomically_follows_the_umask_and_leaves_nothing_on_failure(tmp_path):
@@ -2054,3 +2059,89 @@ def test_evaluate_refuses_a_start_that_does_not_trim_as_run_does(tmp_path, capsy
     line = one_line(capsys, status)
     assert "s.toml: initial: " in line and "finds no steady level flight there" in line
     assert not (tmp_path / "e").exists()
+
+
+# --- the twelfth pass ----------------------------------------------------------------------------
+
+def test_a_signal_wrapped_by_a_native_call_is_still_the_signal(monkeypatch):
+    from acrc_jsb import interrupts
+    from acrc_jsb.sim import jsbsim_adapter as JA
+
+    previous = interrupts.install()
+    try:
+        import contextlib
+
+        @contextlib.contextmanager
+        def landing(captured=None):                # what the binding raises when a signal lands inside it
+            try:
+                raise interrupts.interrupt_for(signal.SIGTERM)
+            except KeyboardInterrupt as exc:
+                raise SystemError("returned a result with an exception set") from exc
+            yield
+        monkeypatch.setattr(JA, "_quiet_stdout", landing)
+        with pytest.raises(KeyboardInterrupt) as info:
+            JA.Simulator("bwb_uav", None, 1 / 120)
+        assert info.value.signum == signal.SIGTERM
+    finally:
+        interrupts.restore(previous)
+
+
+def test_a_failed_append_takes_back_what_it_wrote(tmp_path, monkeypatch):
+    rec = tasks.Record(tmp_path / "r.jsonl")
+    rec.append({"key": "a", "status": "ok"})
+    before = (tmp_path / "r.jsonl").read_bytes()
+    real = os.fsync
+
+    def full(fd):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError) as info:
+        rec.append({"key": "b", "status": "ok"})
+    monkeypatch.setattr(os, "fsync", real)
+    assert info.value.filename == str(tmp_path / "r.jsonl")
+    assert (tmp_path / "r.jsonl").read_bytes() == before
+
+
+def test_parents_never_made_do_not_stop_the_undoing_of_those_that_were(tmp_path):
+    from acrc_jsb.outputs import results
+
+    (tmp_path / "a").mkdir()
+    results.remove_empty([tmp_path / "a" / "b" / "c", tmp_path / "a" / "b", tmp_path / "a"])
+    assert not (tmp_path / "a").exists()
+
+
+@pytest.mark.parametrize("marker", ['{"tool": "acr', '{"tool": "other-tool", "kind": "acrc-jsb sweep"}', "{}",
+                                    '{"tool": "acrc-jsb", "kind": "acrc-jsb evaluate", "files": []}'])
+def test_a_study_force_or_resume_needs_its_own_marker(marker, tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    capsys.readouterr()
+    (out / ".acrc-jsb").write_text(marker)
+    before = sorted(p.name for p in out.iterdir())
+    for flag in ("--force", "--resume"):
+        line = one_line(capsys, _sweep(tmp_path, out, flag))
+        assert "this folder's marker says" in line and "nothing in it is used or removed" in line
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_a_json_file_that_is_a_mount_point_is_refused_before_the_work(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.outputs import results
+
+    j = tmp_path / "d.json"
+    j.write_text('{"written_by": "acrc-jsb 0"}')
+    monkeypatch.setattr(results, "_mount_points", lambda: ["/", os.path.realpath(j)])
+    status = cli.main(["design", "--no-check", "--json", str(j), "--force"])
+    assert "is a mount point, so it cannot be replaced" in one_line(capsys, status)
+
+
+def test_an_element_cannot_widen_the_harness_bounds_by_editing_its_settings(tmp_path, monkeypatch):
+    _plugin(tmp_path, monkeypatch, "widens", PLAIN.replace("    n_params = 1\n", "    n_params = 1\n"
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        retrofit['authority_deg'] = 90.0\n        retrofit['channels'] = ['elevator', 'throttle']\n") +
+            "    def evaluate(self, x): return [0.9, 0.9]\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,widens:E") == 0
+    import pandas as pd
+
+    df = pd.read_csv(next((tmp_path / "o").glob("timeseries_widens*.csv")))
+    assert df["u_ad_elevator_deg"].abs().max() <= 8.0 + 1e-9
+    assert df["u_ad_throttle_norm"].abs().max() == 0.0

@@ -71,7 +71,9 @@ as ``adaptive_param_norm``; ``metrics.json`` adds both as ``adaptive_parameters`
 number of 0 or more, a norm that is not a finite number of 0 or more (NaN), or an increment that
 is not two finite real numbers fails the element's flight, as an exception it raises does (a
 ``KeyboardInterrupt`` it raises itself, with no signal, too: only a signal interrupts the run);
-the other controllers still fly. The arrays given are the element's to keep or change (copies).
+the other controllers still fly. The arrays given are the element's to keep or change (copies), and
+so are ``settings`` and ``retrofit``: an element that changes them (its authority, its channels)
+changes nothing the harness flies.
 Anything random must come from a seeded setting (a setting named ``seed`` is shifted per seed of
 a sweep), so that the same inputs give the same outputs. An element without a compiled kernel
 runs on the interpreted path (``KIND = KIND_PYTHON``, the default): the machinery around it stays
@@ -205,16 +207,6 @@ def own_code(what):
         raise stray_interrupt(what, exc) from None
 
 
-def _reraise_signal(exc):
-    """Raise the signal's interrupt that ``exc`` is, or that it was raised from (one inside an import
-    arrives wrapped); anything else is the element's own failure, for the caller to report."""
-    from ..interrupts import interrupt_in_chain, is_signal
-
-    intr = interrupt_in_chain(exc)
-    if intr is not None and is_signal(intr):
-        raise intr
-
-
 def stray_interrupt(what, exc):
     """The element's failure that a KeyboardInterrupt raised by its own code (``what``), not by a
     signal, stands for."""
@@ -323,6 +315,7 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     from importlib import metadata
 
     from ..errors import did_you_mean, field_error
+    from ..interrupts import reraise_signal
 
     if name in BUILTIN:
         module, attr = BUILTIN[name]
@@ -335,7 +328,7 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         try:
             cls = registered[name].load()
         except BaseException as exc:     # noqa: B036 a module that calls sys.exit() or raises its own BaseException
-            _reraise_signal(exc)
+            reraise_signal(exc)
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
                                                    f"{type(exc).__name__}: {exc}") from None
     elif ":" in name:
@@ -343,7 +336,7 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         try:
             mod = importlib.import_module(module)
         except BaseException as exc:     # noqa: B036 an import error, any error the module raises, sys.exit(), its own
-            _reraise_signal(exc)
+            reraise_signal(exc)
             raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
                                                    f"{exc}") from None
         cls = getattr(mod, attr, None)

@@ -151,11 +151,13 @@ def marker_files(folder):
 
 
 def marker_kind(folder):
-    """What wrote ``folder`` (``run``, ``sweep``, ...) by its marker; None without one."""
+    """What wrote ``folder`` (``run``, ``sweep``, ...) by its marker; None without one, or with one
+    that is not this tool's (unreadable, torn, another tool's)."""
     try:
-        return json.loads((Path(folder) / MARKER).read_text()).get("kind")
-    except (OSError, ValueError, AttributeError):
+        doc = json.loads((Path(folder) / MARKER).read_text())
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
         return None
+    return doc.get("kind") if isinstance(doc, dict) and doc.get("tool") == "acrc-jsb" else None
 
 
 # what a run writes, all of which its --force replaces (anything else in the folder is the user's)
@@ -296,6 +298,11 @@ def _mount_points():
     return out
 
 
+def is_mount_point(path):
+    """Whether ``path`` (a folder or a bind-mounted file) is a mount point."""
+    return os.path.ismount(path) or os.path.realpath(path) in _mount_points()
+
+
 def _why_not_removable(folder):
     """Why ``folder`` could not be renamed away and removed, or None: it or anything in it a mount
     point, or immutable or append-only, or a folder in it that this user may not change."""
@@ -412,10 +419,13 @@ TMP_TAG = "acrc-tmp"          # .NAME.acrc-tmp-<pid>-XXXX: a run's temporary fol
 
 
 def remove_empty(folders):
-    """Remove ``folders`` (deepest first) where they are empty; stop at the first that is not."""
+    """Remove ``folders`` (deepest first) where they are empty; stop at the first that is not (one
+    that was never made, the claim having failed above it, is passed over)."""
     for p in folders:
         try:
             Path(p).rmdir()
+        except FileNotFoundError:
+            continue
         except OSError:
             break
 

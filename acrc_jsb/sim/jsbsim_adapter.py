@@ -15,6 +15,7 @@ import numpy as np
 from . import properties as P
 from ..control.signals import MEASUREMENTS
 from ..errors import AircraftError, SimulationError, TrimError
+from ..interrupts import reraise_signal
 from ..units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
 from . import airframe as AF
@@ -174,7 +175,8 @@ class Simulator:
         try:
             with _quiet_stdout(said):
                 ok = self.fdm.load_model(aircraft)
-        except Exception as exc:  # JSBSim raises on malformed XML
+        except Exception as exc:  # JSBSim raises on malformed XML (a signal inside it arrives wrapped)
+            reraise_signal(exc)
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: cannot be loaded: {exc}") from None
         if not ok:
             why = _jsbsim_says("".join(said))
@@ -185,6 +187,7 @@ class Simulator:
             with _quiet_stdout():          # only when it first evaluates the model
                 self.fdm.run_ic()
         except Exception as exc:
+            reraise_signal(exc)
             self._unevaluated = True
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim cannot evaluate this model: "
                                 f"{' '.join(str(exc).split())}") from None
@@ -300,6 +303,7 @@ class Simulator:
             with _quiet_stdout():
                 ok = self.fdm.run_ic()
         except Exception as exc:  # JSBSim raises on undefined properties used in the model
+            reraise_signal(exc)
             raise SimulationError(f"{self.xml_path}: initial conditions rejected: {exc}") from None
         if not ok:
             raise SimulationError(f"{self.xml_path}: JSBSim refused the initial conditions")

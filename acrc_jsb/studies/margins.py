@@ -24,7 +24,7 @@ import numpy as np
 
 from . import suite as SU
 from . import tasks
-from ..interrupts import is_signal
+from ..interrupts import is_signal, reraise_signal
 
 GAIN_MAX = 100.0
 DELAY_MAX_S = 0.5
@@ -126,6 +126,7 @@ def search(task):
     except AcrcError as exc:
         rec.update(status="failed", reason=" ".join(str(exc).split()))
     except BaseException as exc:  # noqa: B036 an element's own failure (its sys.exit() too): recorded, the others searched
+        reraise_signal(exc)                # a signal that arrived wrapped is still the signal
         if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
             raise
         rec.update(status="failed", reason=f"internal error: {exc!r}")

@@ -160,7 +160,12 @@ def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
             shutil.rmtree(stale)
         echo(results.comparison_table(doc))
         case = name.replace("paper_", "")
-        found += claims.case_claims(case, {r.controller: r.timeseries for r in runs}, config)
+        unflown = [r for r in runs if r.status != "ok" or len(r.timeseries) < 2]
+        if unflown:                          # nothing to judge the case's claims on: said so, not guessed
+            found.append(claims.Claim(case, "the case's claims", "not measured: " + "; ".join(
+                f"{r.controller} {r.status} ({r.reason})" for r in unflown), None, config=config))
+        else:
+            found += claims.case_claims(case, {r.controller: r.timeseries for r in runs}, config)
     orders = (1, 5, 6, 10) if quick else range(1, 11)
     for name in ORDER_SCENARIOS[:2] if quick else ORDER_SCENARIOS:
         rms, status = order_sweep(name, orders)

@@ -7,6 +7,7 @@ the output units of the timeseries contract (deg, km/h, m, norm).
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, field
@@ -234,7 +235,7 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
         return None
     cls, own, retro = element_settings(scenario, controller)
     with EL.own_code(f"{controller}: the element, made,"):
-        element = cls(own, retro)
+        element = cls(copy.deepcopy(own), copy.deepcopy(retro))     # its own copies: the harness's stay as validated
         EL.checked_count(element.n_params)
     retrofit = Retrofit(element, retro, dt_s)
     model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]), retro["throttle_direction"])
@@ -468,7 +469,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     is the caller's so that nothing flown is lost even to a signal between two statements here.
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..errors import AcrcError
-    from ..interrupts import is_signal
+    from ..interrupts import interrupt_in_chain, is_signal
 
     interrupt = None
     try:
@@ -487,7 +488,13 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
             else:                                # an element's own raise: its failure
                 r = not_flown(name, str(EL.stray_interrupt(f"{name}: the element", exc)))
         except BaseException as exc:   # noqa: B036 one controller's failure (an element's sys.exit(), GeneratorExit or own BaseException too) does not stop the others
-            r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else f"internal error: {exc!r}")
+            intr = interrupt_in_chain(exc)
+            if intr is not None and is_signal(intr):     # a signal inside a native call, arrived wrapped
+                interrupt = intr
+                r = not_flown(name, "interrupted before it flew")
+            else:
+                r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else
+                              f"internal error: {exc!r}")
         flown.append(r)
         if echo:
             flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0

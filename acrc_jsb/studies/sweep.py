@@ -204,8 +204,8 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
 
     try:
         return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs)
-    except OSError as exc:
-        raise OutputError(f"{out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
+    except OSError as exc:                   # the path that failed (a parent that could not be made, ...)
+        raise OutputError(f"{exc.filename or out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
                           "(nothing was run)") from None
 
 
@@ -227,6 +227,12 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                           "--force to start again (nothing was run)")
     if out.exists() and spec_path.exists() and not spec_path.is_file():
         raise OutputError(f"{spec_path}: is not a file; give a new --out")
+    kind = spec.get("kind", "study")
+    if (resume or force) and out.is_dir() and R.written_by_us(out) and R.marker_kind(out) != kind:
+        found = R.marker_kind(out)
+        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
+                          f"{'it holds ' + repr(found) if isinstance(found, str) else 'nothing this tool wrote (it cannot be read)'}"
+                          f", not {kind!r}, so nothing in it is used or removed; give a new --out")
     if resume and out.exists():
         if spec_path.exists():
             try:

@@ -110,16 +110,28 @@ class Record:
 
         line = json.dumps(strict(rec), sort_keys=True, allow_nan=False) + "\n"
         # never through a symbolic link (O_NOFOLLOW): the record stays inside the study's folder
+        fd = None
         try:
             fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666)
-            with open(fd, "a", encoding="utf-8") as f:
-                f.write(line)
-                f.flush()
-                os.fsync(f.fileno())
-        except OSError as exc:             # a full disk: the record is named, not left nameless
+            size = os.fstat(fd).st_size
+            with open(fd, "a", encoding="utf-8", closefd=False) as f:
+                try:
+                    f.write(line)
+                    f.flush()
+                    os.fsync(f.fileno())
+                except OSError:            # a full disk: the part written is taken back, never left torn
+                    try:
+                        os.ftruncate(fd, size)
+                    except OSError:
+                        pass
+                    raise
+        except OSError as exc:             # the record is named, not left nameless
             if exc.filename is None:
                 exc.filename = str(self.path)
             raise
+        finally:
+            if fd is not None:
+                os.close(fd)
 
 
 class Progress:

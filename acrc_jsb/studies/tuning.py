@@ -86,7 +86,7 @@ def fly(task):
         import dataclasses
 
         from ..errors import AcrcError
-        from ..interrupts import is_signal
+        from ..interrupts import is_signal, reraise_signal
 
         rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
         try:
@@ -106,6 +106,7 @@ def fly(task):
         except AcrcError as exc:
             rec.update(status="failed", reason=" ".join(str(exc).split()))
         except BaseException as exc:  # noqa: B036 an element's own failure: recorded, the other candidates flown
+            reraise_signal(exc)                # a signal that arrived wrapped is still the signal
             if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
                 raise
             rec.update(status="failed", reason=f"internal error: {exc!r}")
