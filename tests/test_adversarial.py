@@ -1602,6 +1602,7 @@ def test_ninth_pass_scenarios_refused_in_one_line(text, message, tmp_path, capsy
      "engine.set.'propulsion/no-such-thing' = 1.0: bwb_uav.xml has no property 'propulsion/no-such-thing'"),
     (lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"', 'elevator_left = "fcs/nosuch-pos-deg"'),
      "profile.toml: surfaces.elevator_left = 'fcs/nosuch-pos-deg': bwb_uav.xml has no property"),
+    (lambda t: t + '\n[engine.set]\n"fcs/mixture-cmd-norm" = 1' + "0" * 400 + "\n", "must be a number"),  # pass 10
 ])
 def test_ninth_pass_profiles_refused_naming_the_profile(edit, message, tmp_path, capsys):
     ac = _users_uav(tmp_path, edit=edit)
@@ -1747,6 +1748,8 @@ def test_an_append_only_parent_is_refused_before_flying(tmp_path, capsys):
         status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(parent / "r"), "--no-plots"])
         assert "its folder is append-only (chattr)" in one_line(capsys, status)
         status = cli.main(["design", "--no-check", "--json", str(parent / "d.json")])
+        assert "its folder is append-only (chattr)" in one_line(capsys, status)
+        status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(parent / "rp")])     # pass 11
         assert "its folder is append-only (chattr)" in one_line(capsys, status)
         assert list(parent.iterdir()) == []              # no lock, no temporary folder, no probe
     finally:
@@ -1938,17 +1941,6 @@ def test_set_takes_one_toml_value(value, capsys):
         assert cli._settings_overrides([f"acrc.order={value}"]) == {"acrc": {"order": 4}}
 
 
-@pytest.mark.parametrize("edit,message", [
-    (lambda t: t + '\n[engine.set]\n"fcs/mixture-cmd-norm" = 1' + "0" * 400 + "\n", "must be a number"),
-    (lambda t: t + '\n[engine.set]\n"propulsion/engine/nonexistent" = 1.0\n',
-     "engine.set.'propulsion/engine/nonexistent' = 1.0: bwb_uav.xml has no property 'propulsion/engine/nonexistent'"),
-])
-def test_tenth_pass_engine_settings(edit, message, tmp_path, capsys):
-    ac = _users_uav(tmp_path, edit=edit)
-    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
-    assert message in one_line(capsys, status)
-
-
 def test_a_run_folder_whose_marker_lists_nothing_says_so(tmp_path, capsys):
     out = tmp_path / "o"
     assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"]) == 0
@@ -2010,19 +2002,6 @@ def test_reproduce_whose_first_claim_fails_leaves_nothing(tmp_path, monkeypatch,
     status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(tmp_path / "new" / "rp")])
     assert "No space left on device" in one_line(capsys, status)
     assert not (tmp_path / "new").exists()
-
-
-def test_reproduce_into_an_append_only_parent_is_refused(tmp_path, capsys):
-    parent = tmp_path / "p"
-    parent.mkdir()
-    if not _chattr("+a", parent):
-        pytest.skip("chattr +a needs a file system with attributes and the right to set them")
-    try:
-        status = cli.main(["reproduce", "--quick", "--no-plots", "--out", str(parent / "rp")])
-        assert "its folder is append-only (chattr)" in one_line(capsys, status)
-        assert list(parent.iterdir()) == []
-    finally:
-        _chattr("-a", parent)
 
 
 MASS_FAULT = BARE + '[[faults]]\nkind = "mass_change"\ntime_s = 1.0\ndelta_kg = -10.0\n'
