@@ -529,8 +529,10 @@ class Destination:
         if target.is_symlink() or target.exists():
             # replaced only where --force was given and it is still what --force may replace (a run's
             # folder holding only what that run wrote); anything else, even this tool's, is kept
-            replaceable = not target.is_symlink() and target.is_dir() and _why_not_removable(target) is None and (
-                not any(target.iterdir()) or (self.force and _why_force_may_not_replace(target) is None))
+            # (the --force predicate checks that it can be removed: walked once, not twice)
+            replaceable = not target.is_symlink() and target.is_dir() and (
+                (not any(target.iterdir()) and _why_not_removable(target) is None) or
+                (self.force and _why_force_may_not_replace(target) is None))
             old = target.with_name(f".{target.name}.acrc-old-{os.getpid()}")
             moved = False
             if replaceable:

@@ -62,6 +62,7 @@ def _check_folders(out, cases, suite_folder, force):
                 raise OutputError(f"{p}: --out = {str(out)!r}: is a file, not a folder (nothing was run)")
             if not os.access(p, os.W_OK):
                 raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written (nothing was run)")
+            results.check_parent(p, out)       # where its folders and files are renamed into place
             break
     for name in cases:
         results.check_destination(out / name, force)
@@ -79,9 +80,6 @@ def _check_folders(out, cases, suite_folder, force):
         why = results._why_not_removable(suite)
         if why:
             raise OutputError(f"{suite}: --force: {why} (nothing was run)")
-    existing = next((p for p in [out, *out.parents] if p.exists()), None)
-    if existing is not None and existing.is_dir():    # where its folders and files are renamed into place
-        results.check_parent(existing, out)
     for p in (out / "claims.md", out / results.MARKER):
         bad = results.unchangeable(p) if p.is_file() else None
         if bad:

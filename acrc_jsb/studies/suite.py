@@ -160,7 +160,7 @@ def _design(source):
 
 
 @functools.lru_cache(maxsize=None)
-def _trim_alpha(source):
+def _start_checked(source):
     """What ``acrc-jsb run`` checks with JSBSim before anything flies, for a suite's scenario: its
     start trims (an untrimmable one is bad input here as there), and its faults fit this aircraft
     (their properties, the payload a mass change takes off). Returns the trim alpha [rad]."""
@@ -227,7 +227,7 @@ def check(suite, controllers, settings=None):
         seen.add((task["source"], task["controller"]))
         sc = scenario_of(task, "--set" if settings else None)
         runner.check_airframe(sc)
-        runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _trim_alpha(task["source"]))
+        runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]))
         if task["source"] not in warned:
             warned.add(task["source"])
             if scenario.load(task["source"]).conditions.turbulence:
