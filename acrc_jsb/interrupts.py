@@ -29,9 +29,11 @@ def interrupt_for(signum):
 def is_signal(exc):
     """Whether the KeyboardInterrupt ``exc`` stands for a signal. Where this module's handlers are
     installed every signal's carries its number, so one without is code's own ``raise
-    KeyboardInterrupt`` (an adaptive element's: a failure of that element, not an interrupt);
-    elsewhere (the API without :func:`install`) any is taken for Ctrl-C."""
-    return getattr(exc, "signum", None) is not None or signal.getsignal(signal.SIGINT) is not _raise
+    KeyboardInterrupt`` (an adaptive element's: a failure of that element, not an interrupt); where
+    SIGINT is ignored (a job started in the background by a shell) no signal raises one, so none is
+    a signal; elsewhere (the API without :func:`install`) any is taken for Ctrl-C."""
+    return getattr(exc, "signum", None) is not None or \
+        signal.getsignal(signal.SIGINT) not in (_raise, signal.SIG_IGN)
 
 
 def reraise_signal(exc):
@@ -60,8 +62,8 @@ def _raise(signum, frame):
 
 def install():
     """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt, Terminated and HungUp (main thread only; a
-    hang-up ignored at the start, under nohup, stays ignored); returns the
-    handlers they had, for :func:`restore`."""
+    signal ignored at the start stays ignored: a hang-up under nohup, Ctrl-C for a job a script
+    starts in the background); returns the handlers they had, for :func:`restore`."""
     if threading.current_thread() is not threading.main_thread():
         return {}
     old = {s: signal.getsignal(s) for s in SIGNALS}
@@ -72,8 +74,9 @@ def install():
 
 
 def _stays_ignored(signum, handler):
-    """A hang-up ignored when the program started (``nohup``) stays ignored."""
-    return signum == getattr(signal, "SIGHUP", None) and handler == signal.SIG_IGN
+    """A signal ignored when the program started stays ignored, as Python itself leaves an ignored
+    SIGINT (``nohup`` ignores SIGHUP; a shell script's ``cmd &`` ignores SIGINT)."""
+    return handler == signal.SIG_IGN
 
 
 @contextlib.contextmanager

@@ -1361,31 +1361,33 @@ def test_an_out_that_is_a_device_is_named_so(tmp_path, capsys):
     assert "is a device; give a folder" in one_line(capsys, status)
 
 
-def test_a_hang_up_keeps_what_was_flown_and_nohup_still_ignores_it(tmp_path):
+@pytest.mark.parametrize("sig, status", [(signal.SIGHUP, 129), (signal.SIGINT, 130)])
+def test_a_signal_keeps_what_was_flown_and_one_ignored_at_the_start_stays_ignored(tmp_path, sig, status):
+    """nohup starts a program with SIGHUP ignored, a shell script's ``cmd &`` with SIGINT ignored
+    (pass 13: SIGINT was taken over even so)."""
     import subprocess
     import sys
     import time
 
-    def started(out):
+    def started(out, disposition, duration_s):
         p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", "case2", "--duration-s",
-                              "3000", "--no-plots", "--controllers", "baseline", "--out", str(out)],
+                              duration_s, "--no-plots", "--controllers", "baseline", "--out", str(out)],
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                             preexec_fn=lambda: signal.signal(signal.SIGHUP, ignored))
+                             preexec_fn=lambda: signal.signal(sig, disposition))
         lock = out.with_name(f".{out.name}.lock")
         end = time.monotonic() + 120
         while not lock.exists() and time.monotonic() < end and p.poll() is None:
             time.sleep(0.02)
         time.sleep(0.3)
-        p.send_signal(signal.SIGHUP)
+        assert p.poll() is None, "the run ended before the signal: nothing is tested"
+        p.send_signal(sig)
         p.wait(timeout=300)
         return p
-    ignored = signal.SIG_DFL
-    p = started(tmp_path / "o")
-    assert p.returncode == 129 and "Traceback" not in p.stderr.read(), p.returncode
+    p = started(tmp_path / "o", signal.SIG_DFL, "3000")
+    assert p.returncode == status and "Traceback" not in p.stderr.read(), p.returncode
     doc = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
     assert doc["complete"] is False and doc["controllers"]["baseline"]["status"] == "interrupted"
-    ignored = signal.SIG_IGN                                   # as nohup starts it
-    p = started(tmp_path / "n")
+    p = started(tmp_path / "n", signal.SIG_IGN, "600")
     assert p.returncode == 0 and (tmp_path / "n" / "metrics.json").is_file()
 
 
@@ -1509,7 +1511,8 @@ def test_a_signals_interrupt_is_told_from_codes_own():
         assert not interrupts.is_signal(KeyboardInterrupt())
     finally:
         interrupts.restore(previous)
-    assert interrupts.is_signal(KeyboardInterrupt()) or signal.getsignal(signal.SIGINT) is interrupts._raise
+    # outside the handlers (the API): any is taken for Ctrl-C, but where SIGINT is ignored none is
+    assert interrupts.is_signal(KeyboardInterrupt()) is (signal.getsignal(signal.SIGINT) is not signal.SIG_IGN)
 
 
 def _short(tmp_path):
@@ -1929,6 +1932,25 @@ def test_an_elements_own_ctrl_c_fails_it_alone_in_the_api(tmp_path, monkeypatch)
     result = api.Flight(str(scen), controllers=["baseline", "api_ki:E", "acrc"]).fly()
     status = {r.controller: r.status for r in result.runs}
     assert status == {"baseline": "ok", "api_ki:E": "failed", "acrc": "ok"}
+
+
+def test_an_elements_own_ctrl_c_fails_it_alone_where_sigint_is_ignored(tmp_path, monkeypatch):
+    """A job a shell starts in the background ignores SIGINT: no signal can raise a KeyboardInterrupt
+    there, so the element's own is its failure, not Ctrl-C (pass 13: the suite, started with nohup,
+    stopped on this test's element)."""
+    import signal
+
+    from acrc_jsb import api
+
+    _plugin(tmp_path, monkeypatch, "api_ki_ign", PLAIN + "    def evaluate(self, x): raise KeyboardInterrupt\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        result = api.Flight(str(scen), controllers=["baseline", "api_ki_ign:E"]).fly()
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert {r.controller: r.status for r in result.runs} == {"baseline": "ok", "api_ki_ign:E": "failed"}
 
 
 @pytest.mark.parametrize("value", ["4\nx = 5", "4 # a comment is fine\n"])
