@@ -81,6 +81,8 @@ def test_command_line_controllers_override_the_file():
 
 
 # --- generated documents: the loader raises nothing but the project's own error -----------------
+import os  # noqa: E402
+
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -89,11 +91,13 @@ _scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), st.fl
 _keys = st.sampled_from(["duration_s", "rates", "design_point", "initial", "commands", "controllers", "name",
                          "altitude_m", "speed_kmh", "time_s", "sim_hz", "control_hz", "run", "baseline", "gains",
                          "heading_deg", "bogus"])
+# derandomized, as in tests/test_schema_generated.py: the same documents every run; fresh ones with
+# ACRC_JSB_HYPOTHESIS_RANDOM=1
 _values = st.recursive(_scalars, lambda inner: st.one_of(st.lists(inner, max_size=3),
                                                          st.dictionaries(_keys, inner, max_size=4)), max_leaves=12)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=not os.environ.get("ACRC_JSB_HYPOTHESIS_RANDOM"))
 @given(st.dictionaries(_keys, _values, max_size=6))
 def test_generated_documents_raise_only_scenario_errors(document):
     try:
@@ -102,7 +106,7 @@ def test_generated_documents_raise_only_scenario_errors(document):
         assert str(exc).startswith("generated.toml") and "\n" not in str(exc)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=not os.environ.get("ACRC_JSB_HYPOTHESIS_RANDOM"))
 @given(st.dictionaries(_keys, _values, max_size=4))
 def test_generated_variations_of_a_valid_document(extra):
     d = doc()
