@@ -667,15 +667,31 @@ def _write_json_output(path, doc, args):
     write_json(path, {"written_by": f"acrc-jsb {args.command}", **doc})
 
 
+def _parses_as_address(address):
+    """Whether Dask reads ``address`` as a host and a port it could connect to (``tcp://[::1``, a
+    port beyond 65535: bad input, not a scheduler that did not answer)."""
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+
+    try:
+        scheme, loc = parse_address(address)
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            _, port = parse_host_port(loc, 8786)
+            return 0 < int(port) < 65536
+        return True
+    except (ValueError, TypeError):
+        return False
+
+
 def _study_args(args):
     """The study options checked together (one line for a combination that cannot be meant) and
     their defaults filled in: 2 workers, 5 s to reach a scheduler."""
     import re
 
     if args.scheduler is not None:
-        if not re.fullmatch(SCHEDULER_ADDRESS, args.scheduler):
+        if not re.fullmatch(SCHEDULER_ADDRESS, args.scheduler) or not _parses_as_address(args.scheduler):
             raise ScenarioError(f"--scheduler = {args.scheduler!r}: give a Dask scheduler's address, for example "
-                                "tcp://127.0.0.1:8786")
+                                "tcp://127.0.0.1:8786 (a port from 1 to 65535)")
         if args.workers is not None:
             raise ScenarioError(f"--workers = {args.workers}, --scheduler = {args.scheduler!r}: give one of them "
                                 "(the scheduler's own workers fly the tasks)")
@@ -862,6 +878,9 @@ def main(argv=None, _ending=False):
 
     previous = interrupts.install()         # SIGTERM keeps what was flown, as Ctrl-C does
     try:
+        from .control.jit import check_environment
+
+        check_environment()
         _check_options(args)
         return args.func(args)
     except AcrcError as exc:

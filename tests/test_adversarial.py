@@ -2146,3 +2146,70 @@ def test_an_element_cannot_widen_the_harness_bounds_by_editing_its_settings(tmp_
     df = pd.read_csv(next((tmp_path / "o").glob("timeseries_widens*.csv")))
     assert df["u_ad_elevator_deg"].abs().max() <= 8.0 + 1e-9
     assert df["u_ad_throttle_norm"].abs().max() == 0.0
+
+
+# --- the thirteenth pass ------------------------------------------------------------------------
+
+def test_an_out_under_a_folder_called_tilde_is_that_folder_not_home(tmp_path, monkeypatch, capsys):
+    """'~/x' quoted past the shell names ./~/x; pandas read it as $HOME/x and the flight was lost."""
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", "~/x", "--no-plots"]) == 0
+    assert (tmp_path / "~" / "x" / "metrics.json").is_file()
+    assert not (home / "x").exists() and not list(home.glob(".x*"))      # (matplotlib keeps its cache there)
+
+
+@pytest.mark.parametrize("address", ["tcp://[::1", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:0"])
+def test_a_scheduler_address_that_cannot_be_read_is_bad_input(address, capsys):
+    status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", address])
+    assert f"--scheduler = {address!r}: give a Dask scheduler's address" in one_line(capsys, status)
+
+
+def test_a_scheduler_that_accepts_and_never_answers_fails_within_the_timeout(tmp_path, capsys):
+    import socket
+    import threading
+    import time
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+    held = []
+    threading.Thread(target=lambda: held.append(server.accept()), daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    t0 = time.monotonic()
+    try:
+        status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", address, "--scheduler-timeout", "1",
+                           "--out", str(tmp_path / "sw")])
+    finally:
+        server.close()
+    assert "no Dask scheduler answered within 1 s" in one_line(capsys, status, 3)
+    assert time.monotonic() - t0 < 30 and not (tmp_path / "sw").exists()
+
+
+@pytest.mark.parametrize("env, message", [
+    ({"ACRC_JSB_KERNEL": "bogus"}, "ACRC_JSB_KERNEL = 'bogus': allowed 'auto'"),
+    ({"ACRC_JSB_KERNEL": "PYTHON"}, "ACRC_JSB_KERNEL = 'PYTHON': allowed 'auto'"),
+    ({"NUMBA_DISABLE_JIT": "banana"}, "NUMBA_DISABLE_JIT = 'banana': allowed an integer"),
+])
+def test_a_kernel_variable_that_cannot_be_read_is_one_line(env, message, tmp_path):
+    """It was ignored (a typo kept the compiled kernel) or ignored with numba's own traceback."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", "case2", "--duration-s", "1",
+                        "--no-plots", "--out", str(tmp_path / "o")], env={**os.environ, **env},
+                       capture_output=True, text=True, timeout=300)
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(err) == 1 and message in err[0], p.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_empty_kernel_variable_is_as_unset():
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", "from acrc_jsb.control import jit; print(jit.REQUESTED, jit.PROBLEM)"],
+                       env={**os.environ, "ACRC_JSB_KERNEL": ""}, capture_output=True, text=True, timeout=120)
+    assert p.stdout.split() == ["auto", "None"], p.stderr

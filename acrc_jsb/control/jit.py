@@ -24,7 +24,35 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-REQUESTED = os.environ.get("ACRC_JSB_KERNEL", "auto")
+REQUESTED = os.environ.get("ACRC_JSB_KERNEL") or "auto"        # set but empty: as unset
+KERNELS = {"auto": "numba where installed", "python": "the laws as plain Python"}
+
+
+def _environment_problem():
+    """What is wrong with the environment variables that choose the kernel, as one line (or None).
+    A value numba cannot read would otherwise be ignored with a traceback of numba's own."""
+    if REQUESTED not in KERNELS:
+        return (f"environment: ACRC_JSB_KERNEL = {REQUESTED!r}: allowed "
+                + ", ".join(f"{k!r} ({v})" for k, v in KERNELS.items()) + "; unset or empty: 'auto'")
+    flag = os.environ.get("NUMBA_DISABLE_JIT")
+    if flag is not None and flag.strip():
+        try:
+            int(flag)
+        except ValueError:
+            return (f"environment: NUMBA_DISABLE_JIT = {flag!r}: allowed an integer (0: compile; 1: the laws "
+                    "as plain Python, as ACRC_JSB_KERNEL=python)")
+    return None
+
+
+PROBLEM = _environment_problem()
+
+
+def check_environment():
+    """Raise the one-line error of :data:`PROBLEM` (bad input: exit 2), before anything is done."""
+    if PROBLEM:
+        from ..errors import ScenarioError
+
+        raise ScenarioError(PROBLEM)
 
 
 def _source_hash():
@@ -64,7 +92,7 @@ def _writable_cache():
 
 def _numba():
     global CACHE
-    if REQUESTED == "python":
+    if REQUESTED != "auto" or PROBLEM:          # python, or a problem to be reported before any work
         return None
     try:
         import importlib.util

@@ -247,8 +247,9 @@ class Controller:
 
 def compile_all(stream=None):
     """Compile (or load from the per-user cache) the control step before anything is timed."""
-    from .jit import ensure_compiled
+    from .jit import check_environment, ensure_compiled
 
+    check_environment()
     if not COMPILED:
         return 0.0
     raw = (0.0,) * N_MEAS

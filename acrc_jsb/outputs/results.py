@@ -201,11 +201,15 @@ def check_name(path, field="--out"):
 def out_path(path):
     """``--out`` as the folder it names: with a '..' after a folder that does not exist yet
     (``new/../o2``) the system cannot look it up, so it would pass for absent while ``o2`` is there;
-    such a path is taken lexically, as the shell's user reads it."""
+    such a path is taken lexically, as the shell's user reads it. A relative path whose first name
+    starts with '~' (a folder called '~', quoted past the shell) is made absolute: pandas and others
+    would read it as the home folder and write outside the folder claimed."""
     p = Path(path)
     if str(p) in ("", ".", "/") or p.name in ("", ".", ".."):      # refused as it stands ('..' is no folder of its own)
         return p
-    return Path(os.path.normpath(os.path.abspath(p))) if ".." in p.parts else p
+    if ".." in p.parts or (not p.is_absolute() and p.parts[0].startswith("~")):
+        return Path(os.path.normpath(os.path.abspath(p)))
+    return p
 
 
 def check_destination(out_dir, force):

@@ -468,9 +468,11 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     what was flown (the interrupted flight's part included, the rest marked as not flown). The list
     is the caller's so that nothing flown is lost even to a signal between two statements here.
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
+    from ..control.jit import check_environment
     from ..errors import AcrcError
     from ..interrupts import interrupt_in_chain, is_signal
 
+    check_environment()                 # a kernel variable that cannot be read: before anything flies
     interrupt = None
     try:
         dp = dp if dp is not None else preflight(scenario)

@@ -174,6 +174,7 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
 
     if scheduler is not None:
         try:
+            _answers(scheduler, scheduler_timeout)
             return Client(scheduler, timeout=scheduler_timeout), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise RuntimeFault(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
@@ -184,6 +185,23 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            silence_logs=50)
     return Client(cluster), cluster
+
+
+def _answers(scheduler, timeout_s):
+    """Ask the scheduler who it is, the whole exchange within ``timeout_s``: a Client's own timeout
+    covers the connection, not a peer that accepts it and never answers (it would wait for ever).
+    Asked from a thread of its own, so that a caller's running event loop (a notebook) is no matter."""
+    import asyncio
+    import concurrent.futures
+
+    from distributed.core import rpc
+
+    async def identity():
+        async with rpc(scheduler, timeout=timeout_s) as r:
+            return await r.identity()
+
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, asyncio.wait_for(identity(), timeout_s)).result()
 
 
 def digest(paths):
