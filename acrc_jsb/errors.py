@@ -83,3 +83,18 @@ def unknown_key(source, field, value, known, what="unknown key", allowed="allowe
     """The error for a key that is not in ``known``: the nearest key, or the list of them."""
     hint = did_you_mean(field.rsplit(".", 1)[-1], known).strip() or f"{allowed}: {', '.join(known)}"
     return field_error(source, field, value, f"{what}; {hint}", cls)
+
+
+def text_of(exc):
+    """``str(exc)`` of an exception raised by code that is not ours (a plug-in's), or a note that it
+    has none to give: its ``__str__`` may itself raise, and the message must still be one line."""
+    try:
+        return " ".join(str(exc).split())
+    except BaseException:          # noqa: B036 a __str__ that raises anything, even SystemExit
+        return "(its message cannot be shown: its __str__ raises)"
+
+
+def described(exc):
+    """``TypeName: message`` (``TypeName`` alone where the message is empty) of any exception."""
+    text = text_of(exc)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

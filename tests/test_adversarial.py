@@ -2213,3 +2213,102 @@ def test_an_empty_kernel_variable_is_as_unset():
     p = subprocess.run([sys.executable, "-c", "from acrc_jsb.control import jit; print(jit.REQUESTED, jit.PROBLEM)"],
                        env={**os.environ, "ACRC_JSB_KERNEL": ""}, capture_output=True, text=True, timeout=120)
     assert p.stdout.split() == ["auto", "None"], p.stderr
+
+
+BAD_STR = "class BadStr(Exception):\n    def __str__(self): raise RuntimeError('no text')\n"
+
+
+@pytest.mark.parametrize("name,body,message", [
+    ("badstr_check", BAD_STR + DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n"
+     "    @classmethod\n    def check_settings(cls, *a): raise BadStr()\n",
+     "the element's check_settings failed: BadStr: (its message cannot be shown"),
+    ("badstr_import", BAD_STR + "raise BadStr()\n", "cannot import module 'badstr_import': BadStr: (its message"),
+])
+def test_a_plugin_exception_whose_text_raises_is_still_one_line(name, body, message, tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, name, body)
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--controllers", f"baseline,{name}:E",
+                       "--no-plots", "--out", str(tmp_path / "o")])
+    assert message in one_line(capsys, status)
+
+
+def test_a_plugin_exception_whose_text_raises_in_flight_fails_it_alone(tmp_path, monkeypatch):
+    from acrc_jsb import api
+
+    _plugin(tmp_path, monkeypatch, "badstr_fly", BAD_STR + PLAIN + "    def evaluate(self, x): raise BadStr()\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    runs = api.Flight(str(scen), controllers=["baseline", "badstr_fly:E"]).fly().runs
+    assert [r.status for r in runs] == ["ok", "failed"] and "BadStr: (its message cannot be shown" in runs[1].reason
+
+
+def test_check_settings_gets_copies_and_cannot_change_what_flies(tmp_path, monkeypatch):
+    """It set the harness's authority to NaN and the channels to both: 15 deg and a throttle increment
+    flew, against the 8 deg and the elevator channel configured."""
+    from acrc_jsb import api
+
+    _plugin(tmp_path, monkeypatch, "mut_check", DECL.replace("    def evaluate(self, x): return self.u\n",
+            "    def evaluate(self, x): return [-0.5, 0.3]\n") +
+            "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('g',)\n"
+            "    @classmethod\n    def check_settings(cls, source, prefix, own, retro):\n"
+            "        retro['authority_deg'] = float('nan'); retro['channels'] = ['elevator', 'throttle']\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    run = api.Flight(str(scen), controllers=["mut_check:E"]).fly().runs[0]
+    ts = run.timeseries
+    assert run.status == "ok" and (ts.u_ad_throttle_norm == 0).all()
+    assert ts.u_ad_elevator_deg.abs().max() <= 8.0 + 1e-9
+
+
+SEED_TEXT = DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0), 'seed': Text('abc')}\n    LEARNING_RATES = ('g',)\n"
+
+
+def test_seeds_refuse_an_element_seed_that_is_not_an_integer(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "seed_text", SEED_TEXT.replace("Number, ListOf", "Number, ListOf, Text"))
+    status = cli.main(["sweep", "--scenario", str(_short(tmp_path)), *GRID, "--controllers", "baseline,seed_text:E",
+                       "--workers", "0", "--seeds", "2", "--out", str(tmp_path / "sw")])
+    assert "controllers.seed_text:E.seed = 'abc': --seeds shifts an element's integer seed" in one_line(capsys, status)
+    assert not (tmp_path / "sw").exists()
+
+
+@pytest.mark.parametrize("table, message", [
+    ("[controllers.nn]\nseed = 2147483647\n", "controllers.nn.seed = 2147483648: allowed 0 to 2147483647"),
+    ("[disturbances.sensor_noise]\nseed = 2147483647\naltitude_m = 0.1\n",
+     "disturbances.sensor_noise.seed = 2147483647 is shifted to 2147483648"),
+])
+def test_seeds_refuse_a_shift_beyond_a_seeds_range_before_flying(table, message, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + table)
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline,nn", "--workers", "0",
+                       "--seeds", "2", "--out", str(tmp_path / "sw")])
+    line = one_line(capsys, status)
+    assert "--seeds = 2:" in line and message in line, line
+    assert not (tmp_path / "sw").exists()
+
+
+def test_the_gain_search_stays_inside_the_declared_learning_rates():
+    """gamma 1000 (allowed to 10 000): the search flew 100 000 and reported a NaN margin, exit 0."""
+    from acrc_jsb.control.acrc import ChebyshevElement
+    from acrc_jsb.studies import margins
+
+    assert margins.largest_factor({"gamma": [1000.0, 10.0]}, ChebyshevElement) == pytest.approx(10.0)
+    assert margins.largest_factor({"gamma": [1000.0, 10.0]}, ChebyshevElement) * 1000.0 <= 10000.0
+    assert margins.largest_factor({"gamma": [1.0, 1.0]}, ChebyshevElement) == margins.GAIN_MAX
+
+
+@pytest.mark.parametrize("step", ["altitude_m = 200.000001", "speed_kmh = 120.000000001",
+                                  "speed_factor_of_initial = 1.000000001"])
+def test_a_step_within_the_resolution_of_what_is_in_force_is_refused(step, tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE.replace("altitude_above_design_m = 0.0\nspeed_factor_of_design = 1.0",
+                                 "altitude_m = 200.0\nspeed_kmh = 120.0") + f"[[commands]]\ntime_s = 1.0\n{step}\n")
+    status = cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(tmp_path / "o")])
+    assert "commands what is already in force" in one_line(capsys, status)
+
+
+def test_an_engine_setting_jsbsim_does_not_take_is_refused(tmp_path, capsys):
+    ac = tmp_path / "ac"
+    shutil.copytree(airframe.REPO_AIRCRAFT, ac)
+    prof = ac / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace("[engine]\n", '[engine]\nset = { "simulation/dt" = 1.0 }\n', 1))
+    status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "engine.set.'simulation/dt' = 1.0: JSBSim keeps 'simulation/dt' at 0.01" in one_line(capsys, status)

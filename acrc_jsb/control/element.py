@@ -83,6 +83,7 @@ about 35 us per step, where the built-in elements cost about 0.2 us compiled).
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 
 import numpy as np
@@ -170,7 +171,8 @@ class AdaptiveElement:
 
     @classmethod
     def check_settings(cls, source, prefix, settings, retrofit):
-        """Cross-field checks beyond the declared ranges (raise the project's one-line error)."""
+        """Cross-field checks beyond the declared ranges (raise the project's one-line error). It is
+        given copies of the settings: what it changes in them changes nothing that flies."""
 
     @property
     def n_params(self) -> int:
@@ -239,7 +241,7 @@ def guarded(source, prefix, what, call):
     """Run an element's own declaration or check (``what``) while its settings are validated:
     the project's own errors and a signal pass as they are; anything else it raises (an error, a
     ``sys.exit()``, a ``KeyboardInterrupt`` of its own) is the one-line error of bad input."""
-    from ..errors import AcrcError, ScenarioError
+    from ..errors import AcrcError, ScenarioError, described
     from ..interrupts import is_signal
 
     try:
@@ -250,8 +252,7 @@ def guarded(source, prefix, what, call):
         if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
             raise
         where = f"{source}: {prefix.rstrip('.')}" if prefix else source
-        raise ScenarioError(f"{where}: the element's {what} failed: {type(exc).__name__}"
-                            f"{': ' + str(exc) if str(exc) else ''}") from None
+        raise ScenarioError(f"{where}: the element's {what} failed: {described(exc)}") from None
 
 
 def checked_norm(norm, t_s):
@@ -314,7 +315,7 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     import importlib
     from importlib import metadata
 
-    from ..errors import did_you_mean, field_error
+    from ..errors import described, did_you_mean, field_error
     from ..interrupts import reraise_signal
 
     if name in BUILTIN:
@@ -330,15 +331,14 @@ def element_class(name, source="<controllers>", field="controllers.run"):
         except BaseException as exc:     # noqa: B036 a module that calls sys.exit() or raises its own BaseException
             reraise_signal(exc)
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
-                                                   f"{type(exc).__name__}: {exc}") from None
+                                                   f"{described(exc)}") from None
     elif ":" in name:
         module, _, attr = name.partition(":")
         try:
             mod = importlib.import_module(module)
         except BaseException as exc:     # noqa: B036 an import error, any error the module raises, sys.exit(), its own
             reraise_signal(exc)
-            raise field_error(source, field, name, f"cannot import module {module!r}: {type(exc).__name__}: "
-                                                   f"{exc}") from None
+            raise field_error(source, field, name, f"cannot import module {module!r}: {described(exc)}") from None
         cls = getattr(mod, attr, None)
         if cls is None:
             raise field_error(source, field, name, f"module {module!r} has no {attr!r}")
@@ -494,7 +494,9 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
     for key, (acts, why) in cls.ACTS_ONLY_IF.items():
         if key in table and not guarded(source, prefix, f"ACTS_ONLY_IF[{key!r}]", lambda: bool(acts(own))):
             raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
-    guarded(source, prefix, "check_settings", lambda: cls.check_settings(source, prefix, own, retro))
+    # given copies: what a check changes (the harness's authority, channels) changes nothing flown
+    guarded(source, prefix, "check_settings",
+            lambda: cls.check_settings(source, prefix, copy.deepcopy(own), copy.deepcopy(retro)))
     return own, retro
 
 

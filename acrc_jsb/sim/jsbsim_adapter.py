@@ -344,7 +344,13 @@ class Simulator:
         self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
         self.run_ic()
         for name, value in self.profile["engine"]["set"].items():
-            self.set(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"), float(value))
+            prop = P.Prop(name, "-", "-", 1.0, "engine setting from the profile")
+            self.set(prop, float(value))
+            held = self.get(prop)
+            if not abs(held - float(value)) <= 1e-12 * max(1.0, abs(float(value))):
+                raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: JSBSim keeps "
+                                    f"{name!r} at {held:g} (a property the model does not let be set: read-only, "
+                                    "or computed by it); name one it takes, or leave it out")
         self.start_engines()
         self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
         for _ in range(int(round(1.0 / self.dt_s))):

@@ -46,6 +46,25 @@ def scaled(settings, element_cls, factor):
     return out
 
 
+def largest_factor(settings, element_cls):
+    """The largest factor on the learning rates that their declared ranges allow (``GAIN_MAX`` at
+    most): the gain search goes no further, so every flight it makes is of settings the element
+    accepts, and a margin bounded there says it is the declaration's end, not a measured one."""
+    from ..schema import ListOf, Number
+
+    most = GAIN_MAX
+    for k in element_cls.LEARNING_RATES:
+        field = element_cls.SETTINGS.get(k)
+        field = field.item if isinstance(field, ListOf) else field
+        if not isinstance(field, Number) or field.hi is None:
+            continue
+        v = settings[k]
+        for x in (v if isinstance(v, list) else [v]):
+            if x > 0:
+                most = min(most, field.hi / x * (1.0 - 1e-9))     # never past the end by a rounding
+    return most
+
+
 def _last_quarter_q_rms(df):
     n = len(df)
     q = df["pitch_rate_degps"].to_numpy()[3 * n // 4:]
@@ -67,7 +86,7 @@ def search(task):
     """One margin of one element in one flight: the bisection, as a task record."""
     import time
 
-    from ..errors import AcrcError, ScenarioError
+    from ..errors import AcrcError, ScenarioError, described
     from . import runner
 
     t0 = time.perf_counter()
@@ -94,7 +113,7 @@ def search(task):
             return unstable(runner.fly(runner.with_settings(sc, {name: change}), name, dp=dp), bq)
 
         if task["margin"] == "gain":
-            lo, hi, tol = 1.0, GAIN_MAX, lambda a, b: b / a - 1 <= GAIN_TOLERANCE
+            lo, hi, tol = 1.0, largest_factor(rates, cls), lambda a, b: b / a - 1 <= GAIN_TOLERANCE
             mid = lambda a, b: math.sqrt(a * b)   # noqa: E731
         else:
             # bisection over whole control steps, down to one step or DELAY_TOLERANCE_S
@@ -110,7 +129,9 @@ def search(task):
             bad, why = fly(hi)
             flights += 1
             if not bad:
-                rec.update(status="ok", margin_value=hi, bounded=True, reason=f"stable up to {hi:g}")
+                end = "" if task["margin"] != "gain" or hi >= GAIN_MAX else \
+                    " (the largest factor the learning rates' declared ranges allow)"
+                rec.update(status="ok", margin_value=hi, bounded=True, reason=f"stable up to {hi:g}{end}")
             else:
                 last_why = why
                 while not tol(lo, hi):
@@ -129,7 +150,7 @@ def search(task):
         reraise_signal(exc)                # a signal that arrived wrapped is still the signal
         if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
             raise
-        rec.update(status="failed", reason=f"internal error: {exc!r}")
+        rec.update(status="failed", reason=f"internal error: {described(exc)}")
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 

@@ -469,7 +469,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     is the caller's so that nothing flown is lost even to a signal between two statements here.
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..control.jit import check_environment
-    from ..errors import AcrcError
+    from ..errors import AcrcError, described, text_of
     from ..interrupts import interrupt_in_chain, is_signal
 
     check_environment()                 # a kernel variable that cannot be read: before anything flies
@@ -495,8 +495,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
                 interrupt = intr
                 r = not_flown(name, "interrupted before it flew")
             else:
-                r = not_flown(name, " ".join(str(exc).split()) if isinstance(exc, AcrcError) else
-                              f"internal error: {exc!r}")
+                r = not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else f"internal error: {described(exc)}")
         flown.append(r)
         if echo:
             flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0

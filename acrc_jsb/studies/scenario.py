@@ -418,8 +418,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     in_force = {"altitude_m": initial.altitude_m, "speed_kmh": initial.speed_kmh, "heading_deg": initial.heading_deg}
     for j, step in enumerate(steps):             # a step that commands only what is in force changes nothing
         given = {k: getattr(step, k) for k in in_force if getattr(step, k) is not None}
-        same = all(abs(((v - in_force[k] + 180.0) % 360.0) - 180.0 if k == "heading_deg" else v - in_force[k]) < 1e-9
-                   for k, v in given.items())
+        # the same within the field's resolution (a billionth of its range): 200.000001 m after 200 m is 200 m
+        same = all(abs(((v - in_force[k] + 180.0) % 360.0) - 180.0 if k == "heading_deg" else v - in_force[k])
+                   < max(COMMAND.fields[k].finest or 0.0, 1e-9) for k, v in given.items())
         if same:
             shown = ", ".join(f"{k} {in_force[k]:g}" for k in given)
             raise field_error(source, f"commands[{j}]", d["commands"][j], f"commands what is already in force at "

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import schema as S
 from ..control.element import stray_interrupt
-from ..errors import AcrcError, ScenarioError, did_you_mean
+from ..errors import AcrcError, ScenarioError, described, did_you_mean
 from ..interrupts import is_signal, reraise_signal
 
 SUITE_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "suites"
@@ -287,7 +287,7 @@ def fly_task(task):
         rec["status"], rec["reason"] = "failed", str(stray_interrupt(f"{task['controller']}: the element", exc))
     except BaseException as exc:  # noqa: B036 a bug in an element (its sys.exit(), its own BaseException): recorded, the others still fly
         reraise_signal(exc)                # a signal that arrived wrapped is still the signal
-        rec["status"], rec["reason"] = "failed", f"internal error: {exc!r}"
+        rec["status"], rec["reason"] = "failed", f"internal error: {described(exc)}"
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 

@@ -110,7 +110,40 @@ def cell_scenario(sc, altitude_m, speed_kmh):
                        for c in sc.commands))
 
 
-def check_before_flying(sc, altitudes, speeds, controllers, dp):
+def _check_seeds(sc, controllers, seeds):
+    """``--seeds`` shifts every seed of the scenario (turbulence, sensor noise, an element's own) by
+    the cell's: the last cell's must be seeds too, and an element's shifted seed an integer."""
+    from . import runner
+    from ..control.element import acts
+    from ..errors import text_of
+    from ..sim import disturbances as DS
+
+    last = seeds - 1
+    if last < 1:
+        return
+    cond = sc.conditions
+    for name, table in (("turbulence", cond.turbulence), ("sensor_noise", cond.sensor_noise)):
+        if table and int(table.get("seed", 0)) + last > DS.SEED["hi"]:
+            raise ScenarioError(f"--seeds = {seeds}: {sc.source}: disturbances.{name}.seed = {table.get('seed', 0)} "
+                                f"is shifted to {int(table.get('seed', 0)) + last} in the last cells: allowed up to "
+                                f"{DS.SEED['hi']}; lower the seed or --seeds")
+    for c in controllers:
+        if c == "baseline":
+            continue
+        cls, own, _ = runner.element_settings(sc, c)
+        if "seed" not in own or not acts(cls, own, "seed"):
+            continue
+        if not isinstance(own["seed"], int) or isinstance(own["seed"], bool):
+            raise ScenarioError(f"--seeds = {seeds}: {sc.source}: controllers.{c}.seed = {own['seed']!r}: --seeds "
+                                "shifts an element's integer seed, and this one is not an integer; give --seeds 1")
+        try:
+            _seeded(sc, last, c)
+        except ScenarioError as exc:
+            raise ScenarioError(f"--seeds = {seeds}: in the last cells {text_of(exc)}; lower the seed or --seeds") \
+                from None
+
+
+def check_before_flying(sc, altitudes, speeds, controllers, dp, seeds=1):
     """What ``acrc-jsb run`` checks before anything flies, for every cell at once: the faults on this
     aircraft (their properties, the payload a mass change takes off), the baseline's gains over
     the profile's, and an element that would never act in any cell (its airspeed protection above
@@ -122,6 +155,7 @@ def check_before_flying(sc, altitudes, speeds, controllers, dp):
     sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     DS.check(sim, sc.conditions, sc.source)
     runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None)
+    _check_seeds(sc, controllers, seeds)
 
 
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
@@ -169,7 +203,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
             "aircraft_dir": str(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
             "controllers": list(controllers), "seeds": seeds,
             "inputs_sha256": tasks.digest([sc.source, *AF.model_files(af)])}
-    check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)))
+    check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)),
+                        seeds)
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
