@@ -28,7 +28,8 @@ machinery's keys (:data:`RETROFIT_SETTINGS`: ``inputs``, ``intervals``, ``k_obs`
 ``authority_deg``, ``delay_s``, ...) are accepted beside them in the same table. Both are validated
 like the built-in ones (an unknown key, a wrong type or a value out of range is the project's
 one-line error, exit status 2), and :meth:`AdaptiveElement.check_settings` may add cross-field
-checks (anything else it raises, ``sys.exit()`` included, is that one-line error too). The
+checks (anything else it raises, ``sys.exit()`` included, is that one-line error too; it is given
+copies of the settings, so what it changes in them changes nothing that flies). The
 declarations are checked when the element is named: an own key may not have a machinery key's
 name, each needs a default inside its own declaration (or ``schema.REQUIRED``), and
 ``LEARNING_RATES`` and ``ACTS_ONLY_IF`` name declared settings. A subclass of a built-in element

@@ -6,7 +6,8 @@ flight control"; shared/notes/adaptive.md) reports instead, per flight:
 
 * the **gain margin**: the smallest factor on the element's learning rates (its
   ``LEARNING_RATES`` settings) at which the flight goes unstable, searched up to
-  :data:`GAIN_MAX`;
+  :data:`GAIN_MAX`, or to the largest factor the rates' declared ranges allow where that is less
+  (every flight of the search is of settings the element accepts; a margin bounded there says so);
 * the **time-delay margin**: the smallest pure delay on the adaptive increment (the retrofit's
   ``delay_s``) at which it goes unstable, searched up to :data:`DELAY_MAX_S`.
 
