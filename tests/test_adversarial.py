@@ -1688,7 +1688,7 @@ PLAIN = (PLUGIN_HEAD.replace("    def evaluate(self, x): return self.u\n", "") +
 @pytest.mark.parametrize("name,body,reason", [
     ("gen_exit", PLAIN + "    def evaluate(self, x): raise GeneratorExit\n", "GeneratorExit"),
     ("own_base", "class Mine(BaseException): pass\n" + PLAIN + "    def evaluate(self, x): raise Mine('mine')\n",
-     "Mine('mine')"),
+     "Mine: mine"),
     ("inf_inc", PLAIN + "    def evaluate(self, x): return [math.inf, 0.0]\n",
      "the element's evaluate() returned [inf, 0.0] at t = 0.000 s: it must be two finite real numbers"),
     ("nan_inc", PLAIN + "    def evaluate(self, x): return [math.nan, 0.0]\n", "the element's evaluate() returned [nan"),
