@@ -256,6 +256,8 @@ def cmd_sweep(args):
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     from .studies.runner import check_airframe
 
+    for w in sc.warnings:                 # as run gives them: the scenario's own commands, in every cell
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     check_airframe(sc)
     altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")
     speeds = sweep.parse_grid(args.speed_kmh, "--speed-kmh")
@@ -597,7 +599,8 @@ def _study_options(parser, out_default, what, condition=""):
     parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
 
 
-SCHEDULER_ADDRESS = r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?/?|[A-Za-z0-9.\-]+:\d+"
+# tcp only: tls, ucx and websockets need a security or transport configuration this tool does not take
+SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|[A-Za-z0-9.\-]+:\d+"
 
 
 def _json_destination(path, force):
@@ -691,7 +694,8 @@ def _study_args(args):
     if args.scheduler is not None:
         if not re.fullmatch(SCHEDULER_ADDRESS, args.scheduler) or not _parses_as_address(args.scheduler):
             raise ScenarioError(f"--scheduler = {args.scheduler!r}: give a Dask scheduler's address, for example "
-                                "tcp://127.0.0.1:8786 (a port from 1 to 65535)")
+                                "tcp://127.0.0.1:8786 (tcp, a port from 1 to 65535; tls, ucx and websockets need a "
+                                "configuration acrc-jsb does not take)")
         if args.workers is not None:
             raise ScenarioError(f"--workers = {args.workers}, --scheduler = {args.scheduler!r}: give one of them "
                                 "(the scheduler's own workers fly the tasks)")
@@ -859,6 +863,16 @@ def _negative_values_attached(argv):
 _parsed = []         # the console script's parsed command line, for a signal that arrives around main
 
 
+def _unraisable(u):
+    """An exception Python can only ignore (a plug-in's ``__del__`` that raises): one line, not its
+    traceback; what flew is unchanged."""
+    from .control.element import _shown
+    from .errors import described
+
+    print(f"acrc-jsb: warning: an exception in {_shown(u.object)} was ignored: {described(u.exc_value)}",
+          file=sys.stderr)
+
+
 def main(argv=None, _ending=False):
     _closed_streams_to_devnull()
     if _ending:
@@ -877,6 +891,7 @@ def main(argv=None, _ending=False):
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 
     previous = interrupts.install()         # SIGTERM keeps what was flown, as Ctrl-C does
+    hook, sys.unraisablehook = sys.unraisablehook, _unraisable
     try:
         from .control.jit import check_environment
 
@@ -922,6 +937,7 @@ def main(argv=None, _ending=False):
                 signal.signal(sig, signal.SIG_IGN)
         else:
             interrupts.restore(previous)
+            sys.unraisablehook = hook
 
 
 def _interrupted(args, exc):
@@ -929,7 +945,8 @@ def _interrupted(args, exc):
 
     out = getattr(args, "resolved_out", None)
     there = out is not None and Path(out).is_dir()
-    recorded = there and any(Path(out).glob("*.jsonl"))
+    # a resumed study had its records before it began (its record may be being repaired right now)
+    recorded = there and (any(Path(out).glob("*.jsonl")) or bool(getattr(args, "resume", False)))
     if args.command == "reproduce":
         tail = (f"; the finished cases are kept in {out} (a case in flight as CASE.partial); rerun with --force to "
                 "start again" if there else "")

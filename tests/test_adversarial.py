@@ -2312,3 +2312,171 @@ def test_an_engine_setting_jsbsim_does_not_take_is_refused(tmp_path, capsys):
     prof.write_text(prof.read_text().replace("[engine]\n", '[engine]\nset = { "simulation/dt" = 1.0 }\n', 1))
     status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
     assert "engine.set.'simulation/dt' = 1.0: JSBSim keeps 'simulation/dt' at 0.01" in one_line(capsys, status)
+
+
+# --- the fourteenth pass ------------------------------------------------------------------------
+
+def test_a_resumed_metric_beyond_a_float_or_a_reason_beyond_reason_is_flown_again():
+    assert not tasks.finite_or_none({"status": "ok", "a": 10 ** 400}, ("a",))       # OverflowError, exit 1, before
+    assert not tasks.finite_or_none({"status": "ok", "reason": "x" * (tasks.REASON_MAX_CHARS + 1)}, ())
+
+
+@pytest.mark.parametrize("damage", ["repeat", "key_twice", "not_utf8"])
+def test_a_resumed_record_the_writer_never_writes_is_dropped_and_flown_once(damage, tmp_path):
+    """Two records of one cell (the last won, silently), a key given twice in one record (a forged
+    'failed' kept its metrics and was never flown again), bytes that are not UTF-8 (kept as U+FFFD)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = out / "cells.jsonl"
+    good = rec.read_bytes().splitlines()[0]
+    forged = json.loads(good)
+    forged["altitude_error_rms_m"] = 99.0
+    if damage == "repeat":
+        rec.write_bytes(good + b"\n" + json.dumps(forged).encode() + b"\n")
+    elif damage == "key_twice":
+        rec.write_bytes(good[:-1] + b', "status": "failed"}\n')
+    else:
+        rec.write_bytes(good[:-1] + b', "note": "\xff\xfe"}\n')
+    assert _sweep(tmp_path, out, "--resume") == 0
+    lines = [json.loads(x) for x in rec.read_text(encoding="utf-8").splitlines()]
+    assert len(lines) == 1 and lines[0]["status"] == "ok" and lines[0]["altitude_error_rms_m"] != 99.0
+    assert "note" not in lines[0]
+
+
+@pytest.mark.parametrize("address", ["tls://127.0.0.1:1", "ucx://127.0.0.1:1", "ws://127.0.0.1:1"])
+def test_a_scheduler_scheme_this_tool_cannot_configure_is_bad_input(address, capsys):
+    status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", address])
+    assert "tls, ucx and websockets need a configuration" in one_line(capsys, status)
+
+
+def test_a_server_that_is_not_dask_is_a_scheduler_that_did_not_answer(tmp_path, capsys):
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def answer():
+        for _ in range(4):
+            try:
+                conn, _ = server.accept()
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+            except OSError:
+                return
+    threading.Thread(target=answer, daemon=True).start()
+    try:
+        status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler",
+                           f"tcp://127.0.0.1:{server.getsockname()[1]}", "--scheduler-timeout", "2",
+                           "--out", str(tmp_path / "sw")])
+    finally:
+        server.close()
+    assert "no Dask scheduler answered within 2 s" in one_line(capsys, status, 3)
+    assert not (tmp_path / "sw").exists()
+
+
+def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_path):
+    """The scheduler killed mid-sweep: 57 lines of traceback and exit 1, before."""
+    from acrc_jsb.errors import RuntimeFault
+
+    class Lost:
+        def submit(self, fn, t, key, pure):
+            return key
+
+    class Gone(Exception):
+        pass
+
+    def completed(futures):
+        yield futures[0]
+        raise Gone("scheduler-connection-lost")
+
+    import dask.distributed
+    rec = tasks.Record(tmp_path / "cells.jsonl")
+    todo = [{"key": "a"}, {"key": "b"}]
+    original = dask.distributed.as_completed
+    dask.distributed.as_completed = lambda futures: iter([_Future({"key": "a", "status": "ok"}),
+                                                          _Future(None, Gone("scheduler-connection-lost"))])
+    try:
+        with pytest.raises(RuntimeFault) as info:
+            tasks.run(todo, None, rec, workers=1, client=Lost(), progress=False)
+    finally:
+        dask.distributed.as_completed = original
+    assert "the Dask cluster was lost during the study (Gone)" in str(info.value)
+    assert [json.loads(x)["key"] for x in (tmp_path / "cells.jsonl").read_text().splitlines()] == ["a"]
+
+
+class _Future:
+    def __init__(self, value, exc=None):
+        self.value, self.exc = value, exc
+
+    def result(self):
+        if self.exc is not None:
+            raise self.exc
+        return self.value
+
+
+def test_a_registered_element_name_that_is_a_path_is_refused(monkeypatch, capsys):
+    """Registered as 'sub/dir' it flew and was lost at the writing; '/../../escaped' wrote outside."""
+    from importlib import metadata
+
+    from acrc_jsb.control import element
+
+    class EP:
+        def __init__(self, name):
+            self.name = name
+
+        def load(self):
+            from acrc_jsb.control.acrc import ChebyshevElement
+            return ChebyshevElement
+    monkeypatch.setattr(metadata, "entry_points",
+                        lambda group: [EP("sub/dir"), EP(".hidden"), EP("a b"), EP("ok_name")])
+    for name in ("sub/dir", ".hidden", "a b"):
+        with pytest.raises(Exception) as info:
+            element.element_class(name)
+        assert "not a plain name" in str(info.value)
+    assert element.element_class("ok_name").__name__ == "ChebyshevElement"
+
+
+def test_number_subclasses_that_lie_on_conversion_are_caught():
+    import numpy as np
+
+    from acrc_jsb.control import element
+    from acrc_jsb.errors import ElementError
+
+    class F(float):
+        def __float__(self):
+            return float("nan")
+
+    class I(int):
+        def __int__(self):
+            return -5
+    with pytest.raises(ElementError):
+        element.checked_norm(F(1.0), 0.0)
+    with pytest.raises(ElementError):
+        element.checked_count(I(3))
+    assert element.checked_norm(np.float32(2.0), 0.0) == 2.0 and element.checked_count(np.int64(4)) == 4
+
+
+def test_a_sweep_refuses_cells_that_move_a_command_out_of_its_range(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[initial]\naltitude_m = 1000.0\nspeed_kmh = 100.0\n"
+                    "[[commands]]\ntime_s = 1.0\naltitude_m = 500.0\n")
+    status = cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "50:1000:2", "--speed-kmh", "100:100:1",
+                       "--controllers", "baseline", "--workers", "0", "--out", str(tmp_path / "sw")])
+    assert "the cell at 50 m and 100 km/h moves" in one_line(capsys, status) and not (tmp_path / "sw").exists()
+
+
+def test_an_exception_python_can_only_ignore_is_one_line(tmp_path):
+    """A plug-in's __del__ that raises printed Python's raw traceback (in a process of its own: pytest
+    takes such exceptions over itself)."""
+    import subprocess
+    import sys
+
+    (tmp_path / "del_raises.py").write_text(PLAIN + "    def evaluate(self, x): return self.u\n"
+                                            "    def __del__(self): raise ValueError('in __del__')\n")
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", str(_short(tmp_path)),
+                        "--controllers", "baseline,del_raises:E", "--no-plots", "--out", str(tmp_path / "o")],
+                       env={**os.environ, "PYTHONPATH": str(tmp_path)}, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
+    assert "was ignored: ValueError: in __del__" in p.stderr, p.stderr
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["del_raises:E"]["status"] == "ok"

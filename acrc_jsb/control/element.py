@@ -258,21 +258,43 @@ def guarded(source, prefix, what, call):
 
 def checked_norm(norm, t_s):
     """An element's ``param_norm()``: a finite number of 0 or more, or :class:`ElementError`."""
-    if isinstance(norm, (int, float, np.integer, np.floating)) and not isinstance(norm, bool) and 0.0 <= norm < math.inf:
-        return float(norm)
+    value = _as(float, norm, (int, float, np.integer, np.floating))
+    if value is not None and 0.0 <= value < math.inf:
+        return value
     from ..errors import ElementError
 
-    raise ElementError(f"the element's param_norm() returned {norm!r} at t = {t_s:.3f} s: it must be a finite "
+    raise ElementError(f"the element's param_norm() returned {_shown(norm)} at t = {t_s:.3f} s: it must be a finite "
                        "number, 0 or more (the parameters' Euclidean norm)")
+
+
+def _as(kind, value, types):
+    """``kind(value)`` for a number of ``types`` (never a boolean), or None: the value converted is
+    the one checked and used, so a subclass whose ``__float__`` or ``__int__`` lies is caught."""
+    if not isinstance(value, types) or isinstance(value, (bool, np.bool_)):
+        return None
+    try:
+        out = kind(value)
+    except Exception:              # noqa: BLE001 a conversion that raises: not a number
+        return None
+    return out if type(out) is kind else None
+
+
+def _shown(value):
+    """``repr(value)``, or its type's name where its ``__repr__`` raises."""
+    try:
+        return repr(value)
+    except Exception:              # noqa: BLE001
+        return f"a {type(value).__name__}"
 
 
 def checked_count(n):
     """An element's ``n_params``: a whole number of 0 or more, or :class:`ElementError`."""
-    if isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 0:
-        return int(n)
+    value = _as(int, n, (int, np.integer))
+    if value is not None and value >= 0:
+        return value
     from ..errors import ElementError
 
-    raise ElementError(f"the element's n_params is {n!r}: it must be a whole number, 0 or more (how many "
+    raise ElementError(f"the element's n_params is {_shown(n)}: it must be a whole number, 0 or more (how many "
                        "parameters it adapts)")
 
 
@@ -327,6 +349,13 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     except Exception:                      # a broken installation's metadata: only the other ways
         registered = {}
     if name in registered:
+        import re
+
+        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*", name):     # it names output files: never a path
+            raise field_error(source, field, name, "is registered (entry point group acrc_jsb.elements) under a "
+                                                   "name that is not a plain name: letters, digits and _ . + -, "
+                                                   "not starting with '.' or '-', no '/' or space; register it "
+                                                   "under one, or name it module:Class")
         try:
             cls = registered[name].load()
         except BaseException as exc:     # noqa: B036 a module that calls sys.exit() or raises its own BaseException

@@ -82,11 +82,13 @@ def _writable_cache():
         probe.write_bytes(b"")
         probe.unlink()
         return folder
-    except (OSError, RuntimeError) as exc:       # RuntimeError: no home folder to be found
+    except (OSError, RuntimeError) as exc:       # RuntimeError: no home folder to be found (or one too deep)
         where = os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("ACRC_JSB_CACHE_DIR") or "~/.cache/acrc-jsb"
+        where = where if len(where) <= 200 else f"{where[:120]}...({len(where)} characters)"
+        why = str(getattr(exc, "strerror", None) or exc)
         print(f"acrc-jsb: warning: {where}: the compile cache cannot be written "
-              f"({getattr(exc, 'strerror', None) or exc}); compiling without it (set ACRC_JSB_CACHE_DIR to a "
-              "folder you can write)", file=sys.stderr)
+              f"({why if len(why) <= 200 else why[:200] + '...'}); compiling without it (set ACRC_JSB_CACHE_DIR "
+              "to a folder you can write)", file=sys.stderr)
         return None
 
 

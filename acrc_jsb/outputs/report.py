@@ -233,4 +233,5 @@ def write_report(folder, doc, scenario, command_line, figures):
     from .results import replace_file
 
     text = render(doc, scenario, command_line, pngs)
-    return replace_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8", errors="surrogateescape"))
+    return replace_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8", errors="backslashreplace"))
+    # (a folder name that is not UTF-8 is shown escaped, \xff: the page is declared UTF-8 and stays it)

@@ -152,10 +152,32 @@ def check_before_flying(sc, altitudes, speeds, controllers, dp, seeds=1):
     from . import runner
     from ..sim import disturbances as DS
 
+    _check_moved_commands(sc, altitudes, speeds)
     sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     DS.check(sim, sc.conditions, sc.source)
     runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None)
     _check_seeds(sc, controllers, seeds)
+
+
+def _check_moved_commands(sc, altitudes, speeds):
+    """A cell moves the scenario's commands with its start (:func:`cell_scenario`): in the lowest,
+    highest, slowest and fastest cells every one must still be a command ``run`` would take."""
+    from . import scenario as SC
+    from .. import schema as S
+
+    for alt, flag in ((min(altitudes), "--altitude-m"), (max(altitudes), "--altitude-m")):
+        for spd, sflag in ((min(speeds), "--speed-kmh"), (max(speeds), "--speed-kmh")):
+            moved = cell_scenario(sc, alt, spd)
+            for j, c in enumerate(moved.commands):
+                for key, value, by in (("altitude_m", c.altitude_m, flag), ("speed_kmh", c.speed_kmh, sflag)):
+                    if value is None:
+                        continue
+                    try:
+                        SC.COMMAND.fields[key].check(value)
+                    except S.Invalid as exc:
+                        raise ScenarioError(f"{by}: the cell at {alt:g} m and {spd:g} km/h moves {sc.source}'s "
+                                            f"commands[{j}] to {key} = {value:g}, which is not allowed: {exc}; "
+                                            "narrow the grid or change the step") from None
 
 
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):

@@ -28,10 +28,19 @@ def _refuse(token):
     raise ValueError(token)
 
 
+def _no_repeats(pairs):
+    """A JSON object as a dict, refusing a key given twice (the writer never writes one: which of
+    the two would count cannot be known)."""
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        raise ValueError("a key given twice")
+    return out
+
+
 def _parse(line):
     """A record line as a dict with a string key, or None."""
     try:
-        rec = json.loads(line, parse_constant=_refuse)
+        rec = json.loads(line, parse_constant=_refuse, object_pairs_hook=_no_repeats)
     except (ValueError, RecursionError):
         return None
     return rec if isinstance(rec, dict) and isinstance(rec.get("key"), str) else None
@@ -51,9 +60,23 @@ def finite_or_none(rec, keys, needed=()):
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
     flown whole has them all); the status one this tool writes; the reason, if any, a text."""
-    return (rec.get("status", "ok") != "ok" or all(rec.get(k) is not None for k in needed)) and all(rec.get(k) is None or (isinstance(rec[k], (int, float)) and not isinstance(rec[k], bool)
-                                      and math.isfinite(rec[k]) and rec[k] >= 0) for k in keys) \
-        and rec.get("status", "ok") in STATUSES and isinstance(rec.get("reason", ""), (str, type(None)))
+    return (rec.get("status", "ok") != "ok" or all(rec.get(k) is not None for k in needed)) \
+        and all(rec.get(k) is None or _metric(rec[k]) for k in keys) \
+        and rec.get("status", "ok") in STATUSES and isinstance(rec.get("reason", ""), (str, type(None))) \
+        and len(rec.get("reason") or "") <= REASON_MAX_CHARS
+
+
+REASON_MAX_CHARS = 10000        # the longest reason this tool writes is a few hundred characters
+
+
+def _metric(v):
+    """A metric this tool writes: a finite number at least 0 (an integer beyond a float is not)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(v) and v >= 0
+    except OverflowError:          # 10**400, valid JSON, beyond every float
+        return False
 
 
 class Record:
@@ -88,8 +111,13 @@ class Record:
             raw = raw[:cut]
             self.dropped += 1
         by_key = {t["key"]: t for t in tasks} if tasks is not None else None
-        out, bad = {}, 0
-        for line in raw.decode("utf-8", errors="replace").splitlines():
+        out, bad, seen = {}, 0, {}
+        for raw_line in raw.split(b"\n"):
+            try:                           # the writer writes UTF-8: a line that is not is not its
+                line = raw_line.decode("utf-8")
+            except UnicodeDecodeError:
+                bad += 1
+                continue
             if not line.strip():
                 continue
             rec = _parse(line)
@@ -97,7 +125,12 @@ class Record:
                     (valid is not None and not valid(rec)):
                 bad += 1
                 continue
+            seen[rec["key"]] = seen.get(rec["key"], 0) + 1
             out[rec["key"]] = rec
+        for key, n in seen.items():        # one task recorded twice: the writer never does; which counts
+            if n > 1:                      # cannot be known, so neither does, and the task is flown again
+                del out[key]
+                bad += n
         if bad:                                          # rewrite without them, atomically
             tmp = self.path.with_name(f".{self.path.name}.tmp")
             tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()), encoding="utf-8")
@@ -176,10 +209,11 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
         try:
             _answers(scheduler, scheduler_timeout)
             return Client(scheduler, timeout=scheduler_timeout), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise RuntimeFault(f"--scheduler = {scheduler!r}: no Dask scheduler answered within "
-                               f"{scheduler_timeout:g} s ({type(exc).__name__}); start one with 'dask scheduler' "
-                               "or leave --scheduler out to use local workers (nothing was run or written)") from None
+        except Exception as exc:           # noqa: BLE001 refused, silent, or not Dask at all (an HTTP server's
+            raise RuntimeFault(             # reply read as a frame length: a MemoryError)
+                f"--scheduler = {scheduler!r}: no Dask scheduler answered within {scheduler_timeout:g} s "
+                f"({type(exc).__name__}); start one with 'dask scheduler' or leave --scheduler out to use local "
+                "workers (nothing was run or written)") from None
     # silence_logs 50 (critical only): a worker's heartbeat that races the scheduler's shutdown logs a
     # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -249,7 +283,12 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
             try:
                 futures = [client.submit(fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
                 for fut in as_completed(futures):
-                    rec = fut.result()
+                    try:                   # a task never raises (its failure is its record): this is Dask's
+                        rec = fut.result()
+                    except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
+                        raise RuntimeFault(f"{record.path}: the Dask cluster was lost during the study "
+                                           f"({type(exc).__name__}); what was finished is recorded there: "
+                                           "rerun with --resume") from None
                     record.append(rec)
                     done[rec["key"]] = rec
                     if bar:
