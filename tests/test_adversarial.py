@@ -2480,3 +2480,16 @@ def test_an_exception_python_can_only_ignore_is_one_line(tmp_path):
     assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
     assert "was ignored: ValueError: in __del__" in p.stderr, p.stderr
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["del_raises:E"]["status"] == "ok"
+
+
+def test_a_report_in_a_folder_whose_name_is_not_utf8_stays_utf8(tmp_path):
+    """A folder named with a raw 0xff: its byte went into report.html, a page declared UTF-8."""
+    from acrc_jsb.outputs import report
+    from acrc_jsb.studies import scenario
+
+    sc = scenario.load("nominal")
+    folder = tmp_path / "bad\udcff"
+    folder.mkdir()
+    doc = {"scenario": sc.name, "aircraft": sc.aircraft, "complete": True, "controllers": {}}
+    raw = report.write_report(folder, doc, sc, ["acrc-jsb", "run", "--out", str(folder)], []).read_bytes()
+    assert raw.decode("utf-8").rstrip().endswith("</html>") and "bad\\xff" in raw.decode("utf-8")

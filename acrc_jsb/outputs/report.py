@@ -233,5 +233,11 @@ def write_report(folder, doc, scenario, command_line, figures):
     from .results import replace_file
 
     text = render(doc, scenario, command_line, pngs)
-    return replace_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8", errors="backslashreplace"))
-    # (a folder name that is not UTF-8 is shown escaped, \xff: the page is declared UTF-8 and stays it)
+    return replace_file(path, lambda tmp: tmp.write_text(_as_utf8(text), encoding="utf-8"))
+
+
+def _as_utf8(text):
+    """The page's text as UTF-8 it declares: a path that reached Python as surrogates (LANG=C, a
+    folder named naïve) is given back as the characters its bytes were; bytes that are no UTF-8 at
+    all (a name holding 0xff) are shown escaped, \\xff, never written raw."""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
