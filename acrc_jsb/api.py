@@ -41,7 +41,9 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
         if not isinstance(settings, dict):
             bad("settings", settings, "must be a dict {controller: {key: value}}")
         for name, table in settings.items():
-            if not isinstance(name, str) or not isinstance(table, dict):
+            if not isinstance(name, str):
+                bad("settings", settings, f"its key {name!r} must be a controller's name (a str), such as 'acrc'")
+            if not isinstance(table, dict):
                 bad(f"settings[{name!r}]", table, "must be a dict {key: value} of that controller's settings")
     if controllers is not None and (isinstance(controllers, str) or not isinstance(controllers, (list, tuple))
                                     or not all(isinstance(c, str) for c in controllers)):

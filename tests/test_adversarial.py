@@ -2493,3 +2493,24 @@ def test_a_report_in_a_folder_whose_name_is_not_utf8_stays_utf8(tmp_path):
     doc = {"scenario": sc.name, "aircraft": sc.aircraft, "complete": True, "controllers": {}}
     raw = report.write_report(folder, doc, sc, ["acrc-jsb", "run", "--out", str(folder)], []).read_bytes()
     assert raw.decode("utf-8").rstrip().endswith("</html>") and "bad\\xff" in raw.decode("utf-8")
+
+
+def test_a_profile_retrofit_table_for_the_baseline_or_an_unknown_element_names_its_table(tmp_path, capsys):
+    """'retrofit = baseline: unknown controller; did you mean baseline?' before."""
+    for table, message in (("[retrofit.baseline]\ngamma = 1.0\n", "retrofit.baseline: the baseline is no adaptive "
+                                                                  "element"),
+                           ("[retrofit.foo]\ngamma = 1.0\n", "retrofit.foo = 'foo': unknown controller")):
+        ac = tmp_path / table[9:13]
+        shutil.copytree(airframe.REPO_AIRCRAFT, ac)
+        prof = ac / "bwb_uav" / "profile.toml"
+        prof.write_text(prof.read_text() + "\n" + table)
+        status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
+        assert message in one_line(capsys, status)
+
+
+def test_api_settings_keyed_by_a_non_name_say_the_key_is_wrong():
+    from acrc_jsb import api
+    from acrc_jsb.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"its key 1 must be a controller's name"):
+        api.Flight("case2", settings={1: {"order": 3}})

@@ -135,7 +135,7 @@ def test_profile_values_are_checked_against_the_schema(tmp_path):
         '[engine.set]\n"fcs/mixture" = "rich"\n': r"engine.set.fcs/mixture = 'rich': must be a number",
         '[design_point]\naltitude_m = 9000.0\n': r"design_point.altitude_m = 9000.0: must lie in envelope.altitude_m",
         '[retrofit.acrc]\norder = 300\n': r"retrofit.acrc.order = 300: allowed 1 to 16",
-        '[retrofit.nnn]\nhidden = 3\n': r"retrofit = 'nnn': unknown controller; did you mean 'nn'",
+        '[retrofit.nnn]\nhidden = 3\n': r"retrofit.nnn = 'nnn': unknown controller; did you mean 'nn'",
         '[envelope]\nspeed_kmh = [160.0, 75.0]\n': r"envelope.speed_kmh = \[160.0, 75.0\]: must increase",
     }
     for text, message in cases.items():

@@ -250,7 +250,11 @@ def _check_retrofit(profile, source):
 
     try:
         for name, table in profile["retrofit"].items():
-            cls = EL.element_class(name, source, "retrofit")
+            if name == "baseline":         # the baseline has no element: its gains are under [baseline]
+                raise AircraftError(f"{source}: retrofit.baseline: the baseline is no adaptive element; its "
+                                    "gains belong under [baseline] gains, and [retrofit.NAME] to an element "
+                                    "(acrc, nn, module:Class)")
+            cls = EL.element_class(name, source, f"retrofit.{name}")
             EL.settings(cls, source, f"retrofit.{name}.", table, profile, profile["design_point"]["speed_kmh"])
     except ScenarioError as exc:           # the same message, as the aircraft's error it is
         raise AircraftError(str(exc)) from None
