@@ -2239,6 +2239,7 @@ def test_a_plugin_exception_whose_text_raises_in_flight_fails_it_alone(tmp_path,
     scen.write_text(BARE)
     runs = api.Flight(str(scen), controllers=["baseline", "badstr_fly:E"]).fly().runs
     assert [r.status for r in runs] == ["ok", "failed"] and "BadStr: (its message cannot be shown" in runs[1].reason
+    assert runs[1].reason.startswith("an exception while flying: ")        # not "internal error", as if ours
 
 
 def test_check_settings_gets_copies_and_cannot_change_what_flies(tmp_path, monkeypatch):

@@ -151,7 +151,7 @@ def search(task):
         reraise_signal(exc)                # a signal that arrived wrapped is still the signal
         if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
             raise
-        rec.update(status="failed", reason=f"internal error: {described(exc)}")
+        rec.update(status="failed", reason=f"an exception while flying: {described(exc)}")
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 

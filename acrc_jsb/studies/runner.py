@@ -495,7 +495,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
                 interrupt = intr
                 r = not_flown(name, "interrupted before it flew")
             else:
-                r = not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else f"internal error: {described(exc)}")
+                r = not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else f"an exception while flying: {described(exc)}")
         flown.append(r)
         if echo:
             flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0

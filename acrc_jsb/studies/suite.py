@@ -287,7 +287,7 @@ def fly_task(task):
         rec["status"], rec["reason"] = "failed", str(stray_interrupt(f"{task['controller']}: the element", exc))
     except BaseException as exc:  # noqa: B036 a bug in an element (its sys.exit(), its own BaseException): recorded, the others still fly
         reraise_signal(exc)                # a signal that arrived wrapped is still the signal
-        rec["status"], rec["reason"] = "failed", f"internal error: {described(exc)}"
+        rec["status"], rec["reason"] = "failed", f"an exception while flying: {described(exc)}"
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 

@@ -85,7 +85,7 @@ def fly(task):
     else:
         import dataclasses
 
-        from ..errors import AcrcError
+        from ..errors import AcrcError, described
         from ..interrupts import is_signal, reraise_signal
 
         rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
@@ -109,7 +109,7 @@ def fly(task):
             reraise_signal(exc)                # a signal that arrived wrapped is still the signal
             if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
                 raise
-            rec.update(status="failed", reason=f"internal error: {exc!r}")
+            rec.update(status="failed", reason=f"an exception while flying: {described(exc)}")
     rec["candidate"] = task["candidate"]
     rec["check"] = task.get("check")
     return rec
