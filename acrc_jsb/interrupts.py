@@ -96,6 +96,23 @@ def tagged_ctrl_c():
             signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+@contextlib.contextmanager
+def handlers_kept():
+    """Within the block, code that is not ours (a plug-in element being made) may change the
+    handlers of SIGINT, SIGTERM and SIGHUP; afterwards they are what they were, so Ctrl-C still
+    keeps what was flown (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            if signal.getsignal(s) is not h and h is not None:
+                signal.signal(s, h)
+
+
 def restore(old):
     for s, h in old.items():
         signal.signal(s, h)

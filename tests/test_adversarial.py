@@ -2515,3 +2515,20 @@ def test_api_settings_keyed_by_a_non_name_say_the_key_is_wrong():
 
     with pytest.raises(ScenarioError, match=r"its key 1 must be a controller's name"):
         api.Flight("case2", settings={1: {"order": 3}})
+
+
+def test_an_element_that_ignores_signals_when_made_does_not_switch_off_ctrl_c(tmp_path, monkeypatch):
+    """Its __init__ set SIGINT and SIGTERM to be ignored: a Ctrl-C in its flight did nothing, exit 0."""
+    from acrc_jsb import api
+
+    _plugin(tmp_path, monkeypatch, "ignores_sig", "import signal\n" + PLAIN + "    seen = []\n"
+            "    def __init__(self, *a):\n        super().__init__(*a)\n"
+            "        signal.signal(signal.SIGINT, signal.SIG_IGN); signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
+            "    def evaluate(self, x):\n        E.seen.append(signal.getsignal(signal.SIGINT)); return self.u\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    before = signal.getsignal(signal.SIGTERM)
+    api.Flight(str(scen), controllers=["ignores_sig:E"]).fly()
+    import ignores_sig
+    assert ignores_sig.E.seen and signal.SIG_IGN not in ignores_sig.E.seen
+    assert signal.getsignal(signal.SIGTERM) is before

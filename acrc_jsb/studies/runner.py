@@ -234,7 +234,9 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     if controller == "baseline":
         return None
     cls, own, retro = element_settings(scenario, controller)
-    with EL.own_code(f"{controller}: the element, made,"):
+    from ..interrupts import handlers_kept
+
+    with EL.own_code(f"{controller}: the element, made,"), handlers_kept():   # its signals stay the harness's
         element = cls(copy.deepcopy(own), copy.deepcopy(retro))     # its own copies: the harness's stay as validated
         EL.checked_count(element.n_params)
     retrofit = Retrofit(element, retro, dt_s)
