@@ -2532,3 +2532,13 @@ def test_an_element_that_ignores_signals_when_made_does_not_switch_off_ctrl_c(tm
     import ignores_sig
     assert ignores_sig.E.seen and signal.SIG_IGN not in ignores_sig.E.seen
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_relative_initial_key_outside_the_envelope_is_named_as_written(tmp_path, capsys):
+    """'initial.altitude_m = 4600' for a file that holds altitude_above_design_m = 200, before."""
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[design_point]\naltitude_m = 4400.0\nspeed_kmh = 120.0\n"
+                    "[initial]\naltitude_above_design_m = 200.0\nspeed_factor_of_design = 1.0\n")
+    status = cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(tmp_path / "o")])
+    assert ("initial.altitude_above_design_m = 200.0 resolves to initial.altitude_m = 4600: outside"
+            in one_line(capsys, status))
