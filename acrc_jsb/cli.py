@@ -677,11 +677,9 @@ def _parses_as_address(address):
     from distributed.comm.addressing import parse_host_port
 
     try:
-        scheme, loc = parse_address(address)
-        if scheme in ("tcp", "tls", "ws", "wss"):
-            _, port = parse_host_port(loc, 8786)
-            return 0 < int(port) < 65536
-        return True
+        _, loc = parse_address(address)          # tcp: the only scheme SCHEDULER_ADDRESS lets through
+        _, port = parse_host_port(loc, 8786)
+        return 0 < int(port) < 65536
     except (ValueError, TypeError):
         return False
 
@@ -866,10 +864,9 @@ _parsed = []         # the console script's parsed command line, for a signal th
 def _unraisable(u):
     """An exception Python can only ignore (a plug-in's ``__del__`` that raises): one line, not its
     traceback; what flew is unchanged."""
-    from .control.element import _shown
-    from .errors import described
+    from .errors import described, shown
 
-    print(f"acrc-jsb: warning: an exception in {_shown(u.object)} was ignored: {described(u.exc_value)}",
+    print(f"acrc-jsb: warning: an exception in {shown(u.object)} was ignored: {described(u.exc_value)}",
           file=sys.stderr)
 
 

@@ -98,3 +98,12 @@ def described(exc):
     """``TypeName: message`` (``TypeName`` alone where the message is empty) of any exception."""
     text = text_of(exc)
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def shown(value):
+    """``repr(value)`` of a value from code that is not ours, or its type's name where its
+    ``__repr__`` raises."""
+    try:
+        return repr(value)
+    except Exception:              # noqa: BLE001
+        return f"a {type(value).__name__}"

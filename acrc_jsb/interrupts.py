@@ -107,10 +107,8 @@ def handlers_kept():
     old = {s: signal.getsignal(s) for s in SIGNALS}
     try:
         yield
-    finally:
-        for s, h in old.items():
-            if signal.getsignal(s) is not h and h is not None:
-                signal.signal(s, h)
+    finally:                       # (None: a handler set outside Python, which cannot be set back from here)
+        restore({s: h for s, h in old.items() if h is not None})
 
 
 def restore(old):

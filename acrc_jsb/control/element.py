@@ -261,9 +261,9 @@ def checked_norm(norm, t_s):
     value = _as(float, norm, (int, float, np.integer, np.floating))
     if value is not None and 0.0 <= value < math.inf:
         return value
-    from ..errors import ElementError
+    from ..errors import ElementError, shown
 
-    raise ElementError(f"the element's param_norm() returned {_shown(norm)} at t = {t_s:.3f} s: it must be a finite "
+    raise ElementError(f"the element's param_norm() returned {shown(norm)} at t = {t_s:.3f} s: it must be a finite "
                        "number, 0 or more (the parameters' Euclidean norm)")
 
 
@@ -279,22 +279,14 @@ def _as(kind, value, types):
     return out if type(out) is kind else None
 
 
-def _shown(value):
-    """``repr(value)``, or its type's name where its ``__repr__`` raises."""
-    try:
-        return repr(value)
-    except Exception:              # noqa: BLE001
-        return f"a {type(value).__name__}"
-
-
 def checked_count(n):
     """An element's ``n_params``: a whole number of 0 or more, or :class:`ElementError`."""
     value = _as(int, n, (int, np.integer))
     if value is not None and value >= 0:
         return value
-    from ..errors import ElementError
+    from ..errors import ElementError, shown
 
-    raise ElementError(f"the element's n_params is {_shown(n)}: it must be a whole number, 0 or more (how many "
+    raise ElementError(f"the element's n_params is {shown(n)}: it must be a whole number, 0 or more (how many "
                        "parameters it adapts)")
 
 
