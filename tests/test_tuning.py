@@ -73,3 +73,37 @@ def test_no_choice_without_a_baseline_to_judge_by():
                 "status": "failed", "reason": "x"}]
     with pytest.raises(RuntimeFault, match="completed in no tuning scenario"):
         tuning.choose(records, "acrc")
+
+
+def test_a_tuning_scenarios_own_value_of_a_tuned_key_is_refused_before_anything_flies(tmp_path, capsys):
+    """The candidates set the element's learning rates, size, intervals, inputs and k_obs: a tuning
+    scenario that sets one of them itself would have it replaced without a word, so `tune` refuses
+    it in one line (exit 2, no folder); a held-out scenario, and an own setting the tuning does not
+    choose, are taken."""
+    from acrc_jsb import cli
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "own.toml").write_text("duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n"
+                                       "speed_factor_of_design = 1.0\n[controllers.nn]\nhidden = 7\n"
+                                       "authority_deg = 6.0\n")
+    (tmp_path / "other.toml").write_text("duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n"
+                                         "speed_factor_of_design = 1.0\n[controllers.acrc]\nauthority_deg = 6.0\n")
+    (tmp_path / "t.toml").write_text('name = "t"\n[[scenarios]]\nscenario = "other.toml"\npart = "tuning"\n'
+                                     '[[scenarios]]\nscenario = "own.toml"\npart = "tuning"\n')
+    out = tmp_path / "tu"
+    capsys.readouterr()
+    assert cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc,nn", "--workers", "0",
+                     "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "own.toml: controllers.nn.hidden = 7" in err and "held_out" in err, err
+    assert not out.exists()
+    # the same file held out, and an own setting that is not tuned, are taken
+    (tmp_path / "h.toml").write_text('name = "h"\n[[scenarios]]\nscenario = "other.toml"\npart = "tuning"\n'
+                                     '[[scenarios]]\nscenario = "own.toml"\npart = "held_out"\n')
+    tuning.check_own_settings(SU.load(str(tmp_path / "h.toml")), ["acrc", "nn"])
+    # the keys refused are exactly those a candidate's flight sets
+    assert tuning.tuned_keys("acrc") == ["gamma", "inputs", "intervals", "k_obs", "order"]
+    assert tuning.tuned_keys("nn") == ["gamma_v", "gamma_w", "hidden", "inputs", "intervals", "k_obs"]
+    for e in ("acrc", "nn"):
+        flown = tuning._settings_for({"source": str(tmp_path / "own.toml")}, tuning.candidates(e)[0][1])
+        assert sorted(flown) == tuning.tuned_keys(e)

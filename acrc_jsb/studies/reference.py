@@ -339,8 +339,10 @@ A **suite** (`scenarios/suites/NAME.toml`, or any path) lists scenarios for `acr
 --suite NAME|PATH`, which flies each calm and in turbulence (its `variants`), the turbulent variant
 once per seed, with every controller, and judges where a retrofit helps and where it does harm.
 `part` splits it for `acrc-jsb tune`: the tuning sees only the `tuning` scenarios, the `held_out`
-ones judge it. A scenario given as a relative path ending in `.toml` is found beside the suite
-file. For example:
+ones judge it. The tuning chooses each element's learning rates, size, `intervals`, `inputs` and
+`k_obs`, so a `tuning` scenario may not set those in its own `[controllers.acrc]` or
+`[controllers.nn]` (`tune` refuses it, naming the key); its other settings are flown as written. A
+scenario given as a relative path ending in `.toml` is found beside the suite file. For example:
 
 ```toml
 """ + SUITE_EXAMPLE.rstrip() + """

@@ -8,7 +8,8 @@ The protocol (the README's "A fair comparison"):
    hidden neurons), the pitch-rate input's interval, and the linear model's output injection
    ``k_obs``. Both start from no knowledge (Theta = 0, W = 0; the network's V from its seeded
    random draw, as published); the retrofit machinery around them (bounded authority, alpha and
-   airspeed protection, input filter, channel rates) is the same for both and not tuned.
+   airspeed protection, input filter, channel rates) is the same for both and not tuned. A tuning
+   scenario that sets a tuned key itself is refused (:func:`check_own_settings`).
 2. **Tuning flights.** Every candidate flies the suite's ``tuning`` part (every variant and seed),
    and, for the margin aims, each calm tuning scenario once with its learning rates times
    :data:`acrc_jsb.studies.margins.TARGET_GAIN` and once with a
@@ -57,6 +58,34 @@ def candidates(element):
             s["gamma_w"] = s["gamma_v"] = g
         out.append((f"lr{lr:g}_{size_key}{size}_q{qh:g}_k{k:g}", s))
     return out
+
+
+def tuned_keys(element):
+    """The element settings every candidate sets (so a scenario's own value of one would not be flown)."""
+    keys = set(candidates(element)[0][1]) - {"q_half_interval_radps"}   # the q half-interval sets intervals
+    return sorted(keys | {"inputs"})
+
+
+def check_own_settings(suite, elements):
+    """A tuning scenario that sets, in its own [controllers.NAME] table, a key the candidates choose
+    is refused: the tuning would fly the candidate's value in its place, and the author's value would
+    be lost without a word. Its other settings (authority, protections, ...) are flown as written."""
+    from ..errors import ScenarioError, shown
+    from . import scenario
+
+    for entry in suite.entries:
+        if entry["part"] != "tuning":
+            continue
+        sc = scenario.load(entry["source"])
+        for e in elements:
+            own = [k for k in tuned_keys(e) if k in sc.settings.get(e, {}) and (e, k) not in sc.origins]
+            if own:
+                k = own[0]
+                raise ScenarioError(
+                    f"{sc.source}: controllers.{e}.{k} = {shown(sc.settings[e][k])}: a tuning scenario "
+                    f"(part = \"tuning\" in {suite.source}) may not set what the tuning chooses for {e} "
+                    f"({', '.join(tuned_keys(e))}); remove it from the scenario, or mark the scenario "
+                    "part = \"held_out\"")
 
 
 def _settings_for(task, raw):
@@ -199,6 +228,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                             "nothing to fly; mark the scenarios it may see with part = \"tuning\"")
     SU.check_airframes(s)
     SU.check(s, ["baseline", *elements])     # what run checks, before anything flies (the defaults' settings)
+    check_own_settings(s, elements)
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
