@@ -280,6 +280,8 @@ def cmd_sweep(args):
                                               for a in (min(altitudes), max(altitudes))) if w))
     if low:
         print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence, at the grid's edges: {low}", file=sys.stderr)
+    for w in sweep.moved_command_warnings(sc, altitudes, speeds):
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds
     if n > sweep.MAX_FLIGHTS:
         raise ScenarioError(f"--altitude-m x --speed-kmh x controllers x --seeds = {n} flights: at most "
@@ -347,6 +349,12 @@ def cmd_margins(args):
     t0 = time.perf_counter()
     if args.suite:
         out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
+        from .outputs.results import part_of
+
+        clash = part_of(out, args.json) if args.json else None
+        if clash:
+            raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
+                                "give a --json file outside it (nothing was run)")
         args.resolved_out = out          # where an interrupt's message points
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
@@ -355,6 +363,7 @@ def cmd_margins(args):
         s = SU.single(args.scenario or "case2")
         SU.check_airframes(s)
         SU.check(s, controllers)          # what run checks, before anything flies
+        margins.check_no_delay(s, controllers)
         todo = margins.tasks_of(s, controllers)
         recs = []
         for t in todo:
@@ -590,13 +599,30 @@ _HELP = {"formatter_class": _Help}
 
 def _study_options(parser, out_default, what, condition=""):
     """The options every resumable study shares: where it runs, where it writes, resuming."""
-    parser.add_argument("--workers", type=int, help=f"{condition}local Dask worker processes (default 2; 0: serial)")
+    parser.add_argument("--workers", type=_int, help=f"{condition}local Dask worker processes (default 2; 0: serial)")
     parser.add_argument("--scheduler", help=f"{condition}address of an existing Dask scheduler, for example "
                                             "tcp://host:8786 (instead of --workers)")
-    parser.add_argument("--scheduler-timeout", type=float, help="seconds to reach --scheduler (default 5)")
+    parser.add_argument("--scheduler-timeout", type=_float, help="seconds to reach --scheduler (default 5)")
     parser.add_argument("--out", help=f"{condition}output folder (default {out_default})")
     parser.add_argument("--resume", action="store_true", help=f"finish an interrupted {what} in --out")
     parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
+
+
+def _plain(kind):
+    """A number option read by ``kind`` (int or float), without the digit-group underscores and the
+    non-ASCII digits Python would take: ``--duration-s 3_0`` is 30, a typo of 3.0 more often than a plan."""
+    import argparse
+
+    def read(text):
+        if "_" in text or not text.isascii():       # '3_0' is 30; '٢' is 2: TOML and --set refuse both
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r} (plain ASCII digits, no "
+                                             "underscores)")
+        return kind(text)
+    read.__name__ = kind.__name__              # argparse names it in its "invalid float value" message
+    return read
+
+
+_int, _float = _plain(int), _plain(float)
 
 
 # tcp only: tls, ucx and websockets need a security or transport configuration this tool does not take
@@ -721,7 +747,7 @@ def build_parser():
                    "runs/<scenario>_<aircraft>/<UTC time>/ with --aircraft; <...>/latest points at the newest)")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     r.add_argument("--force", action="store_true", help="replace an existing --out folder that acrc-jsb wrote")
-    r.add_argument("--duration-s", type=float, help="fly this long instead of the scenario's duration_s")
+    r.add_argument("--duration-s", type=_float, help="fly this long instead of the scenario's duration_s")
     r.add_argument("--aircraft", help="fly this airframe instead of the scenario's (repo, --aircraft-dir or JSBSim's)")
     r.add_argument("--aircraft-dir", help="folder holding NAME/NAME.xml (and NAME/profile.toml)")
     r.set_defaults(func=cmd_run)
@@ -744,7 +770,7 @@ def build_parser():
     sw.add_argument("--altitude-m", required=True, help="lo:hi:n, for example 200:3500:8")
     sw.add_argument("--speed-kmh", required=True, help="lo:hi:n, for example 90:130:5")
     sw.add_argument("--controllers")
-    sw.add_argument("--seeds", type=int, default=1, help="seeds per cell (turbulence, noise, network init)")
+    sw.add_argument("--seeds", type=_int, default=1, help="seeds per cell (turbulence, noise, network init)")
     _study_options(sw, "runs/sweep_<scenario>", "sweep", "")
     sw.add_argument("--aircraft")
     sw.add_argument("--aircraft-dir")
@@ -769,8 +795,8 @@ def build_parser():
     _study_options(tu, "runs/tune_<suite>", "tuning", "")
     tu.set_defaults(func=cmd_tune)
     t = sub.add_parser("trim", **_HELP, help="trim the aircraft in level flight and print the solution")
-    t.add_argument("--altitude-m", type=float, required=True)
-    t.add_argument("--speed-kmh", type=float, required=True)
+    t.add_argument("--altitude-m", type=_float, required=True)
+    t.add_argument("--speed-kmh", type=_float, required=True)
     t.add_argument("--aircraft", default="bwb_uav", help="a name in aircraft/, --aircraft-dir or JSBSim's")
     t.add_argument("--aircraft-dir", default=None, help="folder holding NAME/NAME.xml")
     t.set_defaults(func=cmd_trim)

@@ -56,8 +56,24 @@ def interrupt_in_chain(exc):
     return None
 
 
+_RAISED = []        # the signals this module's handlers have raised, in order
+
+
 def _raise(signum, frame):
+    _RAISED.append(signum)
     raise interrupt_for(signum)
+
+
+def raised_count():
+    """How many signals this module's handlers have raised so far in this process."""
+    return len(_RAISED)
+
+
+def swallowed_since(count):
+    """The interrupt of a signal raised since :func:`raised_count` gave ``count`` (None if none): code
+    that is not ours (an element) may catch the KeyboardInterrupt a signal raised inside it and go
+    on; the harness raises it again once that code returns."""
+    return interrupt_for(_RAISED[-1]) if len(_RAISED) > count else None
 
 
 def install():

@@ -2387,16 +2387,12 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
     class Gone(Exception):
         pass
 
-    def completed(futures):
-        yield futures[0]
-        raise Gone("scheduler-connection-lost")
-
     import dask.distributed
     rec = tasks.Record(tmp_path / "cells.jsonl")
     todo = [{"key": "a"}, {"key": "b"}]
     original = dask.distributed.as_completed
-    dask.distributed.as_completed = lambda futures: iter([_Future({"key": "a", "status": "ok"}),
-                                                          _Future(None, Gone("scheduler-connection-lost"))])
+    dask.distributed.as_completed = lambda futures: _Completed([_Future({"key": "a", "status": "ok"}),
+                                                               _Future(None, Gone("scheduler-connection-lost"))])
     try:
         with pytest.raises(RuntimeFault) as info:
             tasks.run(todo, None, rec, workers=1, client=Lost(), progress=False)
@@ -2404,6 +2400,19 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
         dask.distributed.as_completed = original
     assert "the Dask cluster was lost during the study (Gone)" in str(info.value)
     assert [json.loads(x)["key"] for x in (tmp_path / "cells.jsonl").read_text().splitlines()] == ["a"]
+
+
+class _Completed:
+    """dask.distributed.as_completed as the study reads it: batches of what has finished."""
+
+    def __init__(self, futures):
+        self.futures = list(futures)
+
+    def is_empty(self):
+        return not self.futures
+
+    def next_batch(self, block=True):
+        return [self.futures.pop(0)] if self.futures else []
 
 
 class _Future:
@@ -2542,3 +2551,269 @@ def test_a_relative_initial_key_outside_the_envelope_is_named_as_written(tmp_pat
     status = cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(tmp_path / "o")])
     assert ("initial.altitude_above_design_m = 200.0 resolves to initial.altitude_m = 4600: outside"
             in one_line(capsys, status))
+
+
+# --- the fifteenth pass ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("json_name,clash", [("mC", "the --out folder itself"), (".mC.lock", "the --out folder's lock"),
+                                             ("mC.partial", "interrupted or kept results")])
+def test_margins_json_at_its_own_out_folder_or_lock_is_refused_before_anything_flies(json_name, clash, tmp_path,
+                                                                                       capsys, monkeypatch):
+    """--json mC with --out mC flew the whole study, then exit 3; --json .mC.lock: exit 0 and the file
+    gone (the lock's release removed it)."""
+    suite = _suite(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    status = cli.main(["margins", "--suite", suite, "--controllers", "acrc", "--workers", "0", "--out", "mC",
+                       "--json", json_name])
+    assert clash in one_line(capsys, status)
+    assert not (tmp_path / "mC").exists() and not (tmp_path / json_name).exists()
+
+
+def test_a_studys_inputs_are_the_same_however_their_path_is_spelled(tmp_path, capsys, monkeypatch):
+    """A relative scenario went to the workers as typed (another working folder: every task 'failed',
+    exit 0), and --resume with its absolute path was refused as a different study."""
+    from acrc_jsb.studies import suite as SU
+
+    monkeypatch.chdir(tmp_path)
+    _short(tmp_path)
+    args = ["sweep", *GRID, "--controllers", "baseline", "--workers", "0", "--out", "sw"]
+    assert cli.main(["sweep", "--scenario", "short.toml", *args[1:]]) == 0
+    spec = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    assert spec["scenario"] == str(tmp_path / "short.toml")
+    assert cli.main(["sweep", "--scenario", str(tmp_path / "short.toml"), *args[1:], "--resume"]) == 0
+    assert cli.main(["sweep", "--scenario", "./short.toml", *args[1:], "--resume"]) == 0
+    assert tasks.digest(["short.toml"]) == tasks.digest([str(tmp_path / "short.toml")])
+    _suite(tmp_path)
+    assert all(os.path.isabs(t["source"]) for t in SU.tasks_of(SU.load("g.toml"), ["baseline"]))
+
+
+def test_a_worker_that_does_not_see_the_inputs_stops_the_study_and_keeps_the_records(tmp_path):
+    """Checked: on each worker, once, the study's files as the submitting process read them."""
+    from acrc_jsb.errors import RuntimeFault
+
+    f = tmp_path / "in.toml"
+    f.write_text("a = 1\n")
+    checked = tasks.Checked(lambda t: {"key": t["key"], "status": "ok"}, [str(f)])
+    f.write_text("a = 2\n")
+    with pytest.raises(tasks.InputsDiffer, match=r"in\.toml is a different file"):
+        checked({"key": "x"})
+    f.unlink()
+    with pytest.raises(tasks.InputsDiffer, match=r"in\.toml is missing"):
+        checked({"key": "x"})
+    f.write_text("a = 1\n")
+    assert checked({"key": "x"}) == {"key": "x", "status": "ok"}
+
+    class Client:
+        def submit(self, fn, t, key, pure):
+            return key
+    import dask.distributed
+    rec = tasks.Record(tmp_path / "cells.jsonl")
+    original = dask.distributed.as_completed
+    dask.distributed.as_completed = lambda futures: _Completed([_Future({"key": "a", "status": "ok"}),
+                                                               _Future(None, tasks.InputsDiffer("x is missing"))])
+    try:
+        with pytest.raises(RuntimeFault, match="a worker does not see the study's input files as this process does: "
+                                               "x is missing"):
+            tasks.run([{"key": "a"}, {"key": "b"}], None, rec, client=Client(), progress=False, inputs=[str(f)])
+    finally:
+        dask.distributed.as_completed = original
+    assert [json.loads(x)["key"] for x in (tmp_path / "cells.jsonl").read_text().splitlines()] == ["a"]
+
+
+def test_a_scheduler_with_no_worker_stops_the_study_within_its_timeout(tmp_path, capsys):
+    """A scheduler nobody started workers for (or whose last worker was lost) waited for ever."""
+    from acrc_jsb.errors import RuntimeFault
+
+    class Client:
+        def submit(self, fn, t, key, pure):
+            return key
+
+        def scheduler_info(self):
+            return {"workers": {}}
+
+    class Never:
+        def __init__(self, futures):
+            pass
+
+        def is_empty(self):
+            return False
+
+        def next_batch(self, block=True):
+            return []
+    import dask.distributed
+    original = dask.distributed.as_completed
+    dask.distributed.as_completed = Never
+    try:
+        with pytest.raises(RuntimeFault, match=r"the scheduler at tcp://127\.0\.0\.1:1 has had no worker for 0\.2 s, "
+                                               r"so nothing can run: start workers"):
+            tasks.run([{"key": "a"}], None, tasks.Record(tmp_path / "r.jsonl"), client=Client(),
+                      scheduler="tcp://127.0.0.1:1", scheduler_timeout=0.2, progress=False)
+    finally:
+        dask.distributed.as_completed = original
+    assert "has no worker; waiting up to 0.2 s for one" in capsys.readouterr().err
+
+
+def test_a_resume_names_the_key_a_foreign_spec_adds(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    spec = json.loads((out / "sweep.json").read_text())
+    (out / "sweep.json").write_text(json.dumps({**spec, "extra": 5}))
+    capsys.readouterr()
+    assert "differs in extra)" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+
+
+def test_a_study_that_takes_a_dead_runs_name_removes_its_temporary_folder(tmp_path, capsys):
+    """A run killed into s7 left .s7.acrc-tmp-<pid>-*; a sweep then claimed s7 and left it for good."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()                                            # a process id that is gone
+    dead = tmp_path / f".sw.acrc-tmp-{p.pid}-abcdefgh"
+    dead.mkdir()
+    (dead / "timeseries_baseline.csv").write_text("x\n")
+    assert _sweep(tmp_path, tmp_path / "sw") == 0
+    assert not dead.exists() and f"removed {dead}, left by a run that died" in capsys.readouterr().err
+
+
+def test_a_local_cluster_leaves_port_8787_alone(tmp_path):
+    """Dask's scheduler took 8787 for its HTTP server: with it in use (another study), four lines of
+    Dask's own warning on stderr."""
+    import socket
+    import warnings
+
+    taken = socket.socket()
+    try:
+        taken.bind(("127.0.0.1", 8787))
+        taken.listen()
+    except OSError:
+        pass                                            # in use already: the case itself
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            client, cluster = tasks.client_for(1)
+            client.close()
+            cluster.close()
+    finally:
+        taken.close()
+    assert not [w for w in seen if "8787" in str(w.message)], [str(w.message) for w in seen]
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["run", "--scenario", "case2", "--duration-s", "3_0"], "invalid float value: '3_0' (plain ASCII digits"),
+    (["trim", "--altitude-m", "\uff12\uff10\uff10", "--speed-kmh", "120"], "invalid float value"),
+    (["sweep", "--scenario", "case1", "--altitude-m", "1_00:200:2", "--speed-kmh", "120:120:1"], "give lo:hi:n"),
+    (["sweep", "--scenario", "case1", *GRID, "--workers", "1_0"], "invalid int value: '1_0'"),
+])
+def test_numbers_python_reads_but_a_reader_would_not_are_refused(argv, message, capsys):
+    """--duration-s 3_0 flew 30 s; full-width or Arabic-Indic digits were read (TOML refuses both)."""
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:               # argparse's own errors, in the project's one line
+        status = exc.code
+    assert message in one_line(capsys, status)
+
+
+def test_a_scenarios_own_delay_is_refused_where_the_delay_is_what_is_searched(tmp_path, capsys):
+    """margins replaced a scenario's own delay_s = 0.2 and reported 0.5 s as if on top of it; tune's
+    delay check flew 0.04 s in its place."""
+    scen = tmp_path / "d.toml"
+    scen.write_text(BARE + "[controllers.acrc]\ndelay_s = 0.2\n")
+    status = cli.main(["margins", "--scenario", str(scen), "--controllers", "acrc"])
+    assert "d.toml: controllers.acrc.delay_s = 0.2: margins flies the delay" in one_line(capsys, status)
+    (tmp_path / "t.toml").write_text('name = "t"\n[[scenarios]]\nscenario = "d.toml"\nvariants = ["calm"]\n'
+                                     'part = "tuning"\n')
+    status = cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc", "--workers", "0",
+                       "--out", str(tmp_path / "tu")])
+    assert "tune's delay check flies the delay" in one_line(capsys, status) and not (tmp_path / "tu").exists()
+
+
+@pytest.mark.parametrize("prop", ["fcs/throttle-cmd-norm", "ic/h-sl-ft", "propulsion/engine/set-running",
+                                  "fcs/pitch-trim-cmd-norm"])
+def test_an_engine_setting_the_harness_itself_overwrites_is_refused(prop, tmp_path, capsys):
+    """Each was accepted, and the flight byte-identical to the airframe without it."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("spin_up_throttle = 0.3", f'spin_up_throttle = 0.3\nset = {{ "{prop}" = 0.5 }}'))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert f"engine.set.'{prop}' = 0.5: acrc-jsb sets this property itself" in one_line(capsys, status)
+
+
+def test_an_element_that_changes_the_working_folder_loses_nothing(tmp_path, monkeypatch, capsys):
+    """Its os.chdir sent the run's relative --out elsewhere: exit 3, every flight lost."""
+    away = tmp_path / "elsewhere"
+    away.mkdir()
+    _plugin(tmp_path, monkeypatch, "moves_cwd", "import os\n" + PLAIN + "    def __init__(self, *a):\n"
+            f"        super().__init__(*a)\n        os.chdir({str(away)!r})\n"
+            "    def evaluate(self, x): return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "--scenario", "s.toml", "--controllers", "baseline,moves_cwd:E", "--out", "rel",
+                     "--no-plots"]) == 0
+    assert json.loads((tmp_path / "rel" / "metrics.json").read_text())["complete"] is True
+    assert Path.cwd() == tmp_path and not list(away.iterdir())
+    assert "the element changed the working folder; it was changed back" in capsys.readouterr().err
+
+
+def test_a_signal_an_element_swallows_still_interrupts_the_run(tmp_path, monkeypatch):
+    """It caught the KeyboardInterrupt SIGTERM raised in it and went on: the run completed, exit 0."""
+    _plugin(tmp_path, monkeypatch, "swallows", "import os, signal\n" + PLAIN + "    n = 0\n"
+            "    def evaluate(self, x):\n        self.n += 1\n        if self.n == 50:\n"
+            "            try:\n                os.kill(os.getpid(), signal.SIGTERM)\n"
+            "                for _ in range(10 ** 6): pass\n            except KeyboardInterrupt:\n                pass\n"
+            "        return self.u\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,swallows:E") == 143
+    doc = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
+    assert doc["complete"] is False and doc["controllers"]["swallows:E"]["status"] == "interrupted"
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_element_that_fails_mid_flight_keeps_what_it_flew(tmp_path, monkeypatch, capsys):
+    """A NaN at t = 1.5 s left a header-only timeseries and '0 of 2 s simulated'."""
+    import pandas as pd
+
+    _plugin(tmp_path, monkeypatch, "late_nan", PLAIN + "    n = 0\n    def evaluate(self, x):\n"
+            "        self.n += 1\n        return [math.nan if self.n > 150 else 0.0, 0.0]\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,late_nan:E") == 0
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["late_nan:E"]
+    assert m["status"] == "failed" and "returned [nan, 0.0] at t = 1.500 s" in m["reason"]
+    assert m["ended_at_s"] == pytest.approx(1.49, abs=0.011)
+    assert len(pd.read_csv(next((tmp_path / "o").glob("timeseries_late_nan*.csv")))) == 150
+    assert "1.49 of 2 s simulated" in capsys.readouterr().err
+
+
+def test_a_signal_an_element_wraps_in_its_own_exception_keeps_what_it_flew(tmp_path, monkeypatch):
+    """Its partial record said 'interrupted before it flew' and kept nothing."""
+    import pandas as pd
+
+    _plugin(tmp_path, monkeypatch, "wraps", "import os, signal\n" + PLAIN + "    n = 0\n"
+            "    def evaluate(self, x):\n        self.n += 1\n        if self.n == 50:\n"
+            "            try:\n                os.kill(os.getpid(), signal.SIGTERM)\n"
+            "                for _ in range(10 ** 6): pass\n            except BaseException as e:\n"
+            "                raise RuntimeError('wrapped') from e\n        return self.u\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,wraps:E") == 143
+    m = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())["controllers"]["wraps:E"]
+    assert m["status"] == "interrupted" and m["reason"].startswith("interrupted at t = 0.49")
+    assert len(pd.read_csv(next((tmp_path / "o.partial").glob("timeseries_wraps*.csv")))) == 49
+
+
+def test_a_sweep_warns_of_cells_whose_moved_command_leaves_the_envelope(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[initial]\naltitude_m = 1000.0\nspeed_kmh = 110.0\n"
+                    "[[commands]]\ntime_s = 1.0\naltitude_m = 1500.0\n[controllers]\nrun = [\"baseline\"]\n")
+    assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "3000:4400:2", "--speed-kmh", "110:110:1",
+                     "--workers", "0", "--out", str(tmp_path / "sw")]) == 0
+    err = capsys.readouterr().err
+    assert ("commands[0]: in the cell at 4400 m and 110 km/h, the altitude 4900 m is outside bwb_uav's envelope "
+            "[0, 4500] m") in err
+
+
+def test_a_description_of_more_than_one_line_is_refused(tmp_path, capsys):
+    assert "description = 'a\\nb': one line: no line breaks" in one_line(
+        capsys, _run_text(tmp_path, 'description = "a\\nb"\n' + BARE))
+
+
+def test_an_increment_of_the_wrong_shape_fails_the_element(tmp_path, monkeypatch):
+    _plugin(tmp_path, monkeypatch, "col_inc", "import numpy as np\n" + PLAIN +
+            "    def evaluate(self, x): return np.zeros((2, 1))\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,col_inc:E") == 0
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["col_inc:E"]
+    assert m["status"] == "failed" and "(a vector of shape (2,))" in m["reason"]

@@ -228,14 +228,15 @@ def kernel_kind(el):
 
 
 def checked_increment(u, t_s):
-    """An element's ``evaluate()``: two finite real numbers, or :class:`ElementError`."""
+    """An element's ``evaluate()``: two finite real numbers (a vector of shape (2,): a (2, 1) or
+    (1, 2) array is a sign of a law that mixed up its shapes), or :class:`ElementError`."""
     a = np.asarray(u)
-    if a.dtype.kind in "iuf" and a.size == 2 and bool(np.all(np.isfinite(a))):
-        return a.reshape(2)
+    if a.dtype.kind in "iuf" and a.shape == (2,) and bool(np.all(np.isfinite(a))):
+        return a
     from ..errors import ElementError
 
     raise ElementError(f"the element's evaluate() returned {u!r} at t = {t_s:.3f} s: it must be two finite real "
-                       "numbers, [elevator, throttle]")
+                       "numbers, [elevator, throttle] (a vector of shape (2,))")
 
 
 def guarded(source, prefix, what, call):

@@ -20,7 +20,7 @@ import numpy as np
 
 from .acrc import CHEBYSHEV, acrc_evaluate, acrc_update
 from .baseline import AUTOPILOT, autopilot_law
-from ..interrupts import is_signal
+from ..interrupts import is_signal, raised_count, swallowed_since
 from .element import KIND_ACRC, KIND_NN, KIND_NONE, checked_increment, checked_norm, kernel_kind, stray_interrupt
 from .jit import COMPILED, fast_call, njit, records
 from .network import NETWORK, nn_evaluate, nn_update
@@ -232,6 +232,7 @@ class Controller:
             if status != OK:
                 return float(status), 0.0, 0.0, 0.0, 0.0
             if control:
+                signals = raised_count()
                 try:
                     u[:] = checked_increment(el.evaluate(x.copy()), t)    # two finite increments, never one broadcast
                     saturate(ctl)
@@ -241,6 +242,9 @@ class Controller:
                     if is_signal(exc):
                         raise
                     raise stray_interrupt(f"at t = {t:.3f} s the element", exc) from None
+                swallowed = swallowed_since(signals)    # a signal the element caught and went on from
+                if swallowed is not None:
+                    raise swallowed
             return finish(ctl, log, k, t, control)
         return step
 

@@ -422,6 +422,42 @@ def release_held():
 TMP_TAG = "acrc-tmp"          # .NAME.acrc-tmp-<pid>-XXXX: a run's temporary folder beside NAME
 
 
+def clean_dead(out):
+    """Remove the temporary folders that runs which died left beside the folder ``out`` (their
+    names carry the tag and the dead process's id; nothing else is touched); return them. Called
+    by whatever claims the folder's lock (a run, or a study taking the name over)."""
+    import glob
+
+    out, cleaned = Path(out), []
+    head = f".{out.name}.{TMP_TAG}-"
+    for p in out.parent.glob(f"{glob.escape(head)}*"):      # a name may hold * ? [
+        pid = p.name[len(head):].split("-", 1)[0]
+        if p.is_dir() and not p.is_symlink() and pid.isdigit() and not _pid_alive(int(pid)):
+            shutil.rmtree(p, ignore_errors=True)
+            cleaned.append(p)
+    return cleaned
+
+
+def part_of(out, path):
+    """What ``path`` is of the output folder ``out``: the folder, inside it, or a name the tool keeps
+    beside it (its lock, temporary and kept names); None where it is none of these. A file asked
+    for by another option (``--json``) at such a name would be lost or would break the study."""
+    o, p = Path(os.path.realpath(out)), Path(os.path.realpath(path))
+    if p == o:
+        return "the --out folder itself"
+    if o in p.parents:
+        return "inside the --out folder"
+    if p.parent == o.parent:
+        n, base = p.name, o.name
+        if n == f".{base}.lock":
+            return "the --out folder's lock"
+        if n.startswith((f".{base}.{TMP_TAG}-", f".{base}.acrc-old-")):
+            return "a temporary name of the --out folder"
+        if n == f"{base}.partial" or n.startswith((f"{base}.partial.kept-", f"{base}.kept-")):
+            return "a name the --out folder's interrupted or kept results take"
+    return None
+
+
 def remove_empty(folders):
     """Remove ``folders`` (deepest first) where they are empty; stop at the first that is not (one
     that was never made, the claim having failed above it, is passed over)."""
@@ -506,14 +542,7 @@ class Destination:
                               "(nothing was run)") from None
 
     def _clean_dead(self):
-        """Remove the temporary folders that runs which died left beside the destination (their
-        names carry the tag and the dead process's id; nothing else is touched)."""
-        head = f".{self.out.name}.{TMP_TAG}-"
-        for p in self.out.parent.glob(f"{head}*"):
-            pid = p.name[len(head):].split("-", 1)[0]
-            if p.is_dir() and not p.is_symlink() and pid.isdigit() and not _pid_alive(int(pid)):
-                shutil.rmtree(p, ignore_errors=True)
-                self.cleaned.append(p)
+        self.cleaned += clean_dead(self.out)
 
     def commit(self, partial=False):
         """Move the written folder into place; return where it landed. Where a folder this tool did

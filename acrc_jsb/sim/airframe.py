@@ -101,6 +101,10 @@ def _jsbsim_root():
     return Path(jsbsim.get_default_root_dir())
 
 
+# what the harness writes itself, after engine.set (jsbsim_adapter.Simulator.trim, the commands):
+# every initial condition, the controls and trims, every throttle command, the engines' start
+HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])?|fcs/(pitch|roll|yaw)-trim-cmd-norm"
+                r"|propulsion/(engine(\[\d+\])?/)?set-running")
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -179,6 +183,10 @@ def _checked(doc, source):
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
+            if table == "engine.set" and re.fullmatch(HARNESS_SETS, name):
+                raise field_error(source, f"{table}.{name!r}", val, "acrc-jsb sets this property itself (the "
+                                  "initial condition, the engines' start, the trim or the commands), so a value here "
+                                  "would change nothing; leave it out", AircraftError)
     for name, val in out.get("retrofit", {}).items():
         if not isinstance(val, dict):
             raise field_error(source, f"retrofit.{name}", val, "must be a table of an element's settings",
@@ -190,6 +198,13 @@ def _check_profile(p, source):
     """What the schema cannot say alone: the design point lies in the envelope, and the elevator's
     stop is within the full scale of its command (the command is clipped there: beyond it a stop
     would change nothing)."""
+    cmds = p["commands"]
+    written = {*cmds["throttle"], cmds["elevator"], cmds["aileron"], cmds["rudder"]}
+    for name, val in p["engine"]["set"].items():
+        if name in written:           # the profile's own command names: written every control step
+            raise field_error(source, f"engine.set.{name!r}", val, "is one of this profile's commands, which "
+                              "acrc-jsb writes itself (the trim, then every control step), so a value here would "
+                              "change nothing; leave it out", AircraftError)
     surf = p["surfaces"]
     if surf["limit_deg"] > surf["full_scale_deg"]:
         raise field_error(source, "surfaces.limit_deg", surf["limit_deg"], f"must be at most full_scale_deg = "

@@ -195,7 +195,7 @@ def sweep_throughput(quick=False):
     cells = sweep.cells(alts, [100.0, 115.0], ["acrc"], 1)
     out = {}
     for n in (1, 2):
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                           silence_logs=40) as cluster, Client(cluster) as client:
             warm = [client.submit(sweep.run_cell, src, None, None, dict(c, key=f"warm{i}"), pure=False)
                     for i, c in enumerate(cells[:2 * n])]

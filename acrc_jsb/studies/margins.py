@@ -19,12 +19,14 @@ unstable, a flight stays unstable at larger factors and delays (checked at the e
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from . import suite as SU
 from . import tasks
+from ..errors import ScenarioError
 from ..interrupts import is_signal, reraise_signal
 
 GAIN_MAX = 100.0
@@ -167,6 +169,25 @@ def valid_record(rec):
             isinstance(rec.get("flights"), int) and not isinstance(rec.get("flights"), bool) and rec["flights"] >= 0)
 
 
+def check_no_delay(suite, controllers, parts=("tuning", "held_out"), what="margins"):
+    """The delay margin is the pure delay on the increment that the loop tolerates, searched from
+    none (and the tuning's delay check flies :data:`TARGET_DELAY_S`): a delay already in force in a
+    scenario (its own ``delay_s``, or its profile's) would be replaced, and the margin read as if on
+    top of it, so it is refused, naming where it was given."""
+    from . import scenario
+
+    for e in suite.entries:
+        if e["part"] not in parts:
+            continue
+        sc = scenario.load(e["source"])
+        for c in controllers:
+            d = sc.settings.get(c, {}).get("delay_s", 0.0)
+            if float(d) != 0.0:
+                raise ScenarioError(f"{sc.named(c, 'delay_s')} = {d!r}: {what} flies the delay on the increment "
+                                    "itself (the delay margin is searched from none), so this one would be "
+                                    "replaced; leave delay_s out of the scenarios it flies")
+
+
 def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
     out = []
     for e in suite.entries:
@@ -176,7 +197,8 @@ def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
                 for c in controllers:
                     for m in margins:
                         out.append({"key": f"{e['label']}/{variant}/s{seed}/{c}/{m}", "scenario": e["label"],
-                                    "source": e["source"], "part": e["part"], "variant": variant, "seed": seed,
+                                    "source": os.path.abspath(e["source"]), "part": e["part"], "variant": variant,
+                                    "seed": seed,
                                     "controller": c, "margin": m, "duration_s": e.get("duration_s"),
                                     "passes": None, "turbulence": suite.turbulence, "settings": {}})
     return out
@@ -239,14 +261,16 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
 
     s = SU.load(suite_name)
     SU.check(s, controllers)
+    check_no_delay(s, controllers)
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
-    spec = {"kind": "acrc-jsb margins", "suite": s.source, "controllers": list(controllers), "inputs_sha256": SU.inputs_digest(s)}
+    spec = {"kind": "acrc-jsb margins", "suite": os.path.abspath(s.source), "controllers": list(controllers), "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
+                     inputs=SU.input_files(s),
                      valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)

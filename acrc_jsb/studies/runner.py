@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 import math
+import os
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -234,11 +236,15 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     if controller == "baseline":
         return None
     cls, own, retro = element_settings(scenario, controller)
-    from ..interrupts import handlers_kept
+    from ..interrupts import handlers_kept, raised_count, swallowed_since
 
+    signals = raised_count()
     with EL.own_code(f"{controller}: the element, made,"), handlers_kept():   # its signals stay the harness's
         element = cls(copy.deepcopy(own), copy.deepcopy(retro))     # its own copies: the harness's stay as validated
         EL.checked_count(element.n_params)
+    swallowed = swallowed_since(signals)          # a signal the element's constructor caught and went on from
+    if swallowed is not None:
+        raise swallowed
     retrofit = Retrofit(element, retro, dt_s)
     model = RM.build(dp.airframe, dt_s, float(retro["k_obs"]), retro["throttle_direction"])
     t = dp.trim
@@ -317,7 +323,41 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
     The control step is compiled where numba is installed (compiled once and cached, before the
     clock starts), interpreted where not; both give the same timeseries. With ``progress``, a flight
     longer than a minute of simulated time shows a bar on stderr where stderr is a terminal.
+
+    Ctrl-C or SIGTERM, and an element's failure in mid-flight, are raised with what was flown
+    attached (``exc.partial``, a :class:`RunResult` marked interrupted or failed); a signal an element
+    caught and went on from is raised again. The working folder is what it was before the flight.
     """
+    cwd = _cwd()
+    try:
+        return _fly(scenario, controller, dp, progress)
+    finally:
+        _back_to(cwd, controller)
+
+
+def _cwd():
+    try:
+        return os.getcwd()
+    except OSError:                  # a working folder removed under us: nothing to go back to
+        return None
+
+
+def _back_to(cwd, controller):
+    """The working folder as it was before the flight: an element that changes it (``os.chdir``)
+    would otherwise send every relative path the harness writes later (the run's folder, a study's
+    records) elsewhere, and lose what was flown."""
+    if cwd is not None and _cwd() != cwd:
+        try:
+            os.chdir(cwd)
+            done = f"it was changed back to {cwd}"
+        except OSError as exc:
+            done = f"it cannot be changed back to {cwd} ({exc.strerror or exc})"
+        print(f"acrc-jsb: warning: {controller}: the element changed the working folder; {done}", file=sys.stderr)
+
+
+def _fly(scenario, controller, dp, progress):
+    from ..errors import AcrcError, described, text_of
+    from ..interrupts import interrupt_in_chain, is_signal
     from ..sim import disturbances as DS
 
     compile_all()
@@ -342,7 +382,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
                       noise_on=noise is not None)
     log = new_log(n_steps + 1)
     noise = noise if noise is not None else np.zeros((1, len(sim.measured)))
-    interrupt, bar = None, None
+    interrupt, failure, bar = None, None, None
     if progress and scenario.duration_s > LONG_FLIGHT_S:
         from .tasks import Progress
 
@@ -356,6 +396,14 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
         interrupt = exc
         rows = int(np.sum(~np.isnan(log["time_s"])))
         status, reason = "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
+    except BaseException as exc:   # noqa: B036 an element's failure mid-flight: what was flown is kept, then re-raised
+        rows = int(np.sum(~np.isnan(log["time_s"])))
+        intr = interrupt_in_chain(exc)
+        if intr is not None and is_signal(intr):       # a signal the element wrapped in an exception of its own
+            interrupt, status, reason = intr, "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
+        else:
+            failure, status = exc, "failed"
+            reason = text_of(exc) if isinstance(exc, AcrcError) else f"an exception while flying: {described(exc)}"
     finally:
         loop_s = time.perf_counter() - loop0
         if bar is not None:
@@ -368,7 +416,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
     extra = {}
     if status != "ok":
         extra["ended_at_s"] = round(max(len(df) - 1, 0) * scenario.dt_s, 6)
-    if retrofit is not None:
+    if retrofit is not None and failure is None and interrupt is None:
         el = retrofit.element
         with EL.own_code(f"{controller}: after the flight, the element"):
             norm = el.param_norm()            # a built-in's may be NaN after a divergence (null in metrics.json)
@@ -379,6 +427,12 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
     if interrupt is not None:
         interrupt.partial = result
         raise interrupt
+    if failure is not None:
+        try:                             # what was flown, for the caller that keeps timeseries (a run)
+            failure.partial = result
+        except Exception:                # noqa: BLE001 an exception that takes no attributes: its flight is not kept
+            pass
+        raise failure
     return result
 
 
@@ -495,9 +549,10 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
             intr = interrupt_in_chain(exc)
             if intr is not None and is_signal(intr):     # a signal inside a native call, arrived wrapped
                 interrupt = intr
-                r = not_flown(name, "interrupted before it flew")
+                r = _partial_of(intr) or not_flown(name, "interrupted before it flew")
             else:
-                r = not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else f"an exception while flying: {described(exc)}")
+                r = _partial_of(exc) or not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else
+                                         f"an exception while flying: {described(exc)}")
         flown.append(r)
         if echo:
             flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0
@@ -505,6 +560,15 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
                  f"{scenario.duration_s:g} s simulated in {r.wall_time_s:.2f} s")
     fill_not_flown(scenario, flown)
     return interrupt
+
+
+def _partial_of(exc):
+    """What was flown before ``exc`` ended a flight (:func:`fly` attaches it), or None."""
+    try:
+        r = getattr(exc, "partial", None)
+    except Exception:          # noqa: BLE001 an exception class of an element's own, with an odd __getattr__
+        return None
+    return r if isinstance(r, RunResult) else None
 
 
 def fill_not_flown(scenario, flown):

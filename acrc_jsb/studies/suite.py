@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 import sys
 from pathlib import Path
 
@@ -41,7 +42,7 @@ ENTRY = S.Table(fields={
 })
 SUITE = S.Table(fields={
     "name": S.Text(S.ABSENT, pattern=r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", pattern_doc="an identifier"),
-    "description": S.Text("", max_len=500),
+    "description": S.Text("", max_len=500, pattern=r"[^\n\r]*", pattern_doc="one line: no line breaks"),
     "seeds": S.ListOf(default=[1, 2, 3], item=S.Number(lo=0, hi=2**31 - 1, integer=True), min_len=1,
                       max_len=MAX_SEEDS, unique=True, doc=f"the turbulent variant's seeds (at most {MAX_SEEDS})"),
     "turbulence": TURBULENCE,
@@ -116,15 +117,22 @@ def load(name_or_path):
 
 def inputs_digest(suite):
     """The fingerprint of a suite's file and of every scenario it names (:func:`tasks.digest`)."""
-    from ..sim import airframe as AF
-    from . import scenario
     from .tasks import digest
 
+    return digest(input_files(suite))
+
+
+def input_files(suite):
+    """The suite's file, every scenario it names and the aircraft each flies (XML, profile,
+    engines, systems): what a study of it reads (its fingerprint; what each worker checks it sees)."""
+    from ..sim import airframe as AF
+    from . import scenario
+
     files = [suite.source]
-    for e in suite.entries:          # each scenario, and the aircraft it flies (XML, profile, engines, systems)
+    for e in suite.entries:
         sc = scenario.load(e["source"])
         files += [e["source"], *AF.model_files(AF.find(sc.aircraft, sc.aircraft_dir))]
-    return digest(files)
+    return files
 
 
 def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
@@ -141,7 +149,9 @@ def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
             for seed in (suite.seeds if variant == "turbulent" else (0,)):
                 for c in controllers:
                     key = f"{e['label']}/{variant}/s{seed}/{c}{tag}"
-                    task = {"key": key, "scenario": e["label"], "source": e["source"], "part": e["part"],
+                    # the absolute path: a worker started in another folder reads the same file
+                    task = {"key": key, "scenario": e["label"], "source": os.path.abspath(e["source"]),
+                            "part": e["part"],
                             "variant": variant, "seed": seed, "controller": c,
                             "duration_s": e.get("duration_s"), "passes": e.get("passes"),
                             "turbulence": suite.turbulence, "settings": (settings or {}).get(c, {})}

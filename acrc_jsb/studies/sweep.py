@@ -19,6 +19,7 @@ import json
 import math
 import os
 import shutil
+import sys
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -41,7 +42,7 @@ def parse_grid(text, field):
     """``lo:hi:n`` -> n evenly spaced values (n = 1 gives lo)."""
     parts = text.split(":")
     try:
-        if len(parts) != 3:
+        if len(parts) != 3 or "_" in text or not text.isascii():   # 3_0 would be read as 30
             raise ValueError
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
@@ -180,6 +181,24 @@ def _check_moved_commands(sc, altitudes, speeds):
                                             "narrow the grid or change the step") from None
 
 
+def moved_command_warnings(sc, altitudes, speeds):
+    """The warning ``run`` gives for a command outside the envelope, for the commands as the grid's
+    lowest, highest, slowest and fastest cells move them (each command once, at its worst cell). A
+    command moved out of what ``run`` takes at all is the error of :func:`_check_moved_commands`."""
+    _check_moved_commands(sc, altitudes, speeds)
+    env, out = sc.profile["envelope"], {}
+    for alt in (min(altitudes), max(altitudes)):
+        for spd in (min(speeds), max(speeds)):
+            for j, c in enumerate(cell_scenario(sc, alt, spd).commands):
+                for key, value, (lo, hi), unit in (("altitude", c.altitude_m, env["altitude_m"], "m"),
+                                                   ("airspeed", c.speed_kmh, env["speed_kmh"], "km/h")):
+                    if value is not None and not lo <= value <= hi and (j, key) not in out:
+                        out[(j, key)] = (f"{sc.source}: commands[{j}]: in the cell at {alt:g} m and {spd:g} km/h, "
+                                         f"the {key} {value:g} {unit} is outside {sc.aircraft}'s envelope "
+                                         f"[{lo:g}, {hi:g}] {unit}: a flight that reaches it ends as diverged")
+    return list(out.values())
+
+
 def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     """Fly one cell; return its record (never raises for a flight that cannot be flown).
 
@@ -221,10 +240,13 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
 
     sc = SC.load(source, controllers=tuple(controllers), aircraft=aircraft, aircraft_dir=aircraft_dir)
     af = AF.find(sc.aircraft, sc.aircraft_dir)
-    spec = {"kind": "acrc-jsb sweep", "scenario": str(source), "aircraft": aircraft,
-            "aircraft_dir": str(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
-            "controllers": list(controllers), "seeds": seeds,
-            "inputs_sha256": tasks.digest([sc.source, *AF.model_files(af)])}
+    inputs = [sc.source, *AF.model_files(af)]
+    # absolute paths: the same file however it was named, and one a worker elsewhere reads
+    source = os.path.abspath(sc.source)
+    aircraft_dir = None if aircraft_dir is None else os.path.abspath(aircraft_dir)
+    spec = {"kind": "acrc-jsb sweep", "scenario": source, "aircraft": aircraft,
+            "aircraft_dir": os.path.abspath(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
+            "controllers": list(controllers), "seeds": seeds, "inputs_sha256": tasks.digest(inputs)}
     check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)),
                         seeds)
     tasks.reach(scheduler, scheduler_timeout)
@@ -232,6 +254,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
+                     inputs=inputs,
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
                                                                              needed=METRIC_KEYS),
                      progress=progress, what="cells")
@@ -299,7 +322,8 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                                   "or --force to start again") from None
             if old != spec:
                 what = old.get("kind", "something else") if isinstance(old, dict) else "something else"
-                changed = [k for k in spec if isinstance(old, dict) and old.get(k) != spec[k]]
+                changed = [k for k in [*spec, *(k for k in old if k not in spec)] if old.get(k) != spec.get(k)] \
+                    if isinstance(old, dict) else []
                 raise OutputError(f"{spec_path}: --resume: this folder holds a different study ({what}; differs "
                                   f"in {', '.join(changed) or 'kind'}); give the same arguments and input files, "
                                   "or a new --out")
@@ -328,6 +352,8 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     try:
         parent.mkdir(parents=True, exist_ok=True)
         R.take_lock(lock, out, hold_for_process=True)
+        for p in R.clean_dead(out):          # a run that died into this name: its temporary folder
+            print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
         if force and out.exists() and not resume:
             for pattern in outputs:
                 for p in out.glob(pattern):

@@ -215,8 +215,10 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
                 f"({type(exc).__name__}); start one with 'dask scheduler' or leave --scheduler out to use local "
                 "workers (nothing was run or written)") from None
     # silence_logs 50 (critical only): a worker's heartbeat that races the scheduler's shutdown logs a
-    # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried.
+    # dashboard_address ":0": the scheduler's HTTP server on a free port (Dask starts one even without
+    # a dashboard; on its default 8787, a second study at once printed Dask's four-line port warning)
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=50)
     return Client(cluster), cluster
 
@@ -239,15 +241,95 @@ def _answers(scheduler, timeout_s):
 
 
 def digest(paths):
-    """A short fingerprint of input files (their names and bytes): a study's spec holds it, so that
-    --resume refuses a folder whose scenario, suite or aircraft files have changed since."""
+    """A short fingerprint of input files (their absolute names and bytes): a study's spec holds it,
+    so that --resume refuses a folder whose scenario, suite or aircraft files have changed since
+    (the same file named another way, ``x.toml`` or ``./x.toml`` or its absolute path, is the same)."""
     import hashlib
 
     h = hashlib.sha256()
-    for p in sorted({str(x) for x in paths}):
-        h.update(p.encode() + b"\0")
-        h.update(Path(p).read_bytes() if Path(p).is_file() else b"(absent)")
+    for p, d in sorted(file_digests(paths).items()):
+        h.update(p.encode() + b"\0" + d.encode())
     return h.hexdigest()[:16]
+
+
+def file_digests(paths):
+    """{absolute path: the SHA-256 of its bytes, or "(absent)"} of input files."""
+    import hashlib
+
+    out = {}
+    for x in paths:
+        p = os.path.abspath(str(x))
+        out[p] = hashlib.sha256(Path(p).read_bytes()).hexdigest() if Path(p).is_file() else "(absent)"
+    return out
+
+
+class InputsDiffer(Exception):
+    """A worker does not see a study's input files as the process that checked them did."""
+
+
+_SEEN_ON_THIS_WORKER = set()
+
+
+class Checked:
+    """A task function that first checks, once per worker process, that the study's input files
+    are there, at the same absolute paths, with the bytes the submitting process checked and read.
+    A worker started where those paths hold other files (or none) would fly something else, or
+    record every task as failed: it raises :class:`InputsDiffer` instead, which stops the study."""
+
+    def __init__(self, fn, files):
+        self.fn, self.expected = fn, file_digests(files)
+        self.token = digest(files)
+
+    def __call__(self, task):
+        if self.token not in _SEEN_ON_THIS_WORKER:
+            import socket
+
+            here = file_digests(self.expected)
+            for p, d in self.expected.items():
+                if here[p] != d:
+                    what = "missing" if here[p] == "(absent)" else "a different file"
+                    raise InputsDiffer(f"on the worker at {socket.gethostname()} (pid {os.getpid()}), {p} is {what}")
+            _SEEN_ON_THIS_WORKER.add(self.token)
+        return self.fn(task)
+
+
+class _Workers:
+    """Whether a cluster can still run anything: one with no worker for ``limit`` seconds stops the
+    study (a scheduler nobody started workers for, or whose last worker was lost, waits for ever);
+    while it has none, one line on stderr says so, once."""
+
+    def __init__(self, client, scheduler, limit, path):
+        self.client, self.scheduler, self.limit, self.path = client, scheduler, limit, path
+        self.none_since, self.said, self.next_look = None, False, 0.0
+
+    def progressed(self):
+        self.none_since = None
+
+    def check(self):
+        now = time.monotonic()
+        if now < self.next_look:
+            return
+        self.next_look = now + POLL_S
+        try:
+            n = len(self.client.scheduler_info().get("workers", {}))
+        except Exception as exc:       # noqa: BLE001 the scheduler itself is gone
+            raise RuntimeFault(f"{self.path}: the Dask cluster was lost during the study ({type(exc).__name__}); "
+                               "what was finished is recorded there: rerun with --resume") from None
+        if n:
+            self.none_since = None
+            return
+        if self.none_since is None:
+            self.none_since = now
+        where = f"the scheduler at {self.scheduler}" if self.scheduler else "the local cluster"
+        if not self.said:
+            self.said = True
+            print(f"acrc-jsb: {where} has no worker; waiting up to {self.limit:g} s for one", file=sys.stderr,
+                  flush=True)
+        if now - self.none_since >= self.limit:
+            what = (f"start workers with 'dask worker {self.scheduler}' (or raise --scheduler-timeout)"
+                    if self.scheduler else "its workers could not be started again")
+            raise RuntimeFault(f"{self.path}: {where} has had no worker for {self.limit:g} s, so nothing can run: "
+                               f"{what}; what was finished is recorded there: rerun with --resume")
 
 
 def reach(scheduler, scheduler_timeout=5.0):
@@ -258,10 +340,19 @@ def reach(scheduler, scheduler_timeout=5.0):
         client.close()
 
 
+LOCAL_NO_WORKERS_S = 60.0      # a local cluster's nanny restarts a lost worker: it may have none a while
+POLL_S = 1.0                   # how often a study with nothing finished looks at the cluster's workers
+
+
 def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",
-        client=None, valid=None):
+        client=None, valid=None, inputs=()):
     """Run every task whose key ``record`` does not hold yet (as a valid record of that task);
-    return {key: record} of all tasks."""
+    return {key: record} of all tasks.
+
+    ``inputs``: the study's input files; on a cluster, each worker checks first that it sees them
+    as this process does (:class:`Checked`). A cluster that has had no worker for
+    ``scheduler_timeout`` seconds (a scheduler of its own: :data:`LOCAL_NO_WORKERS_S`) stops the
+    study with a :class:`RuntimeFault`, what was finished recorded."""
     done = record.done(tasks, valid)
     todo = [t for t in tasks if t["key"] not in done]
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
@@ -281,18 +372,34 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
             if own:
                 client, cluster = client_for(workers, scheduler, scheduler_timeout)
             try:
-                futures = [client.submit(fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
-                for fut in as_completed(futures):
-                    try:                   # a task never raises (its failure is its record): this is Dask's
-                        rec = fut.result()
-                    except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
-                        raise RuntimeFault(f"{record.path}: the Dask cluster was lost during the study "
-                                           f"({type(exc).__name__}); what was finished is recorded there: "
-                                           "rerun with --resume") from None
-                    record.append(rec)
-                    done[rec["key"]] = rec
-                    if bar:
-                        bar.step()
+                task_fn = Checked(fn, inputs) if inputs else fn
+                futures = [client.submit(task_fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
+                limit = scheduler_timeout if scheduler is not None else LOCAL_NO_WORKERS_S
+                watch = _Workers(client, scheduler, limit, record.path)
+                finished = as_completed(futures)
+                while not finished.is_empty():
+                    batch = finished.next_batch(block=False)
+                    if not batch:
+                        watch.check()
+                        time.sleep(POLL_S / 20)
+                        continue
+                    for fut in batch:
+                        try:               # a task never raises (its failure is its record): this is Dask's
+                            rec = fut.result()
+                        except InputsDiffer as exc:
+                            raise RuntimeFault(f"{record.path}: a worker does not see the study's input files as "
+                                               f"this process does: {exc}; start the workers where the same paths "
+                                               "hold the same files; what was finished is recorded there: rerun "
+                                               "with --resume") from None
+                        except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
+                            raise RuntimeFault(f"{record.path}: the Dask cluster was lost during the study "
+                                               f"({type(exc).__name__}); what was finished is recorded there: "
+                                               "rerun with --resume") from None
+                        record.append(rec)
+                        done[rec["key"]] = rec
+                        watch.progressed()
+                        if bar:
+                            bar.step()
             finally:
                 if own:
                     client.close()

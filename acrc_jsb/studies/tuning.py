@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from pathlib import Path
 
 from . import evaluation
@@ -229,10 +230,11 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     SU.check_airframes(s)
     SU.check(s, ["baseline", *elements])     # what run checks, before anything flies (the defaults' settings)
     check_own_settings(s, elements)
+    MG.check_no_delay(s, elements, parts=("tuning",), what="tune's delay check")
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
-    spec = {"kind": "acrc-jsb tune", "suite": s.source, "elements": list(elements), "grid": {
+    spec = {"kind": "acrc-jsb tune", "suite": os.path.abspath(s.source), "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
         "inputs_sha256": SU.inputs_digest(s)}
     tasks.reach(scheduler, scheduler_timeout)
@@ -241,6 +243,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     for e in elements:
         todo += [t for t in tasks_of(s, e) if not (t["candidate"] == "baseline" and e != elements[0])]
     done = tasks.run(todo, fly, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
+                     inputs=SU.input_files(s),
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
                          needed=SU.METRICS if r.get("check") is None else ()),
