@@ -2753,13 +2753,18 @@ def test_an_element_that_changes_the_working_folder_loses_nothing(tmp_path, monk
     assert "the element changed the working folder; it was changed back" in capsys.readouterr().err
 
 
-def test_a_signal_an_element_swallows_still_interrupts_the_run(tmp_path, monkeypatch):
-    """It caught the KeyboardInterrupt SIGTERM raised in it and went on: the run completed, exit 0."""
-    _plugin(tmp_path, monkeypatch, "swallows", "import os, signal\n" + PLAIN + "    n = 0\n"
+def _signals_itself(tmp_path, monkeypatch, name, handler):
+    """A plug-in that sends itself SIGTERM in its 50th evaluate() and handles it with ``handler``
+    (the body of an ``except`` clause, at its indentation)."""
+    _plugin(tmp_path, monkeypatch, name, "import os, signal\n" + PLAIN + "    n = 0\n"
             "    def evaluate(self, x):\n        self.n += 1\n        if self.n == 50:\n"
             "            try:\n                os.kill(os.getpid(), signal.SIGTERM)\n"
-            "                for _ in range(10 ** 6): pass\n            except KeyboardInterrupt:\n                pass\n"
-            "        return self.u\n")
+            f"                for _ in range(10 ** 6): pass\n            {handler}\n        return self.u\n")
+
+
+def test_a_signal_an_element_swallows_still_interrupts_the_run(tmp_path, monkeypatch):
+    """It caught the KeyboardInterrupt SIGTERM raised in it and went on: the run completed, exit 0."""
+    _signals_itself(tmp_path, monkeypatch, "swallows", "except KeyboardInterrupt:\n                pass")
     assert _run_text(tmp_path, BARE, "--controllers", "baseline,swallows:E") == 143
     doc = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
     assert doc["complete"] is False and doc["controllers"]["swallows:E"]["status"] == "interrupted"
@@ -2784,11 +2789,8 @@ def test_a_signal_an_element_wraps_in_its_own_exception_keeps_what_it_flew(tmp_p
     """Its partial record said 'interrupted before it flew' and kept nothing."""
     import pandas as pd
 
-    _plugin(tmp_path, monkeypatch, "wraps", "import os, signal\n" + PLAIN + "    n = 0\n"
-            "    def evaluate(self, x):\n        self.n += 1\n        if self.n == 50:\n"
-            "            try:\n                os.kill(os.getpid(), signal.SIGTERM)\n"
-            "                for _ in range(10 ** 6): pass\n            except BaseException as e:\n"
-            "                raise RuntimeError('wrapped') from e\n        return self.u\n")
+    _signals_itself(tmp_path, monkeypatch, "wraps",
+                    "except BaseException as e:\n                raise RuntimeError('wrapped') from e")
     assert _run_text(tmp_path, BARE, "--controllers", "baseline,wraps:E") == 143
     m = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())["controllers"]["wraps:E"]
     assert m["status"] == "interrupted" and m["reason"].startswith("interrupted at t = 0.49")
