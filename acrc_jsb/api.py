@@ -166,7 +166,8 @@ class Result:
         try:
             return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)
         except OutputError as exc:             # the command line's words for the API's arguments
-            raise OutputError(str(exc).replace("--out = ", "out_dir = ").replace("pass --force", "pass force=True")
+            raise OutputError(str(exc).replace("--out = ", "out_dir = ").replace("--out:", "out_dir:")
+                              .replace("pass --force", "pass force=True")
                               .replace("--force:", "force=True:").replace("another --out", "another out_dir")
                               .replace("(nothing was run or written)", "(nothing was written)")
                               .replace("(nothing was run)", "(nothing was written)")) from None

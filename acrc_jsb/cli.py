@@ -984,12 +984,26 @@ def _interrupted(args, exc):
     return exit_status_of_interrupt(exc)
 
 
+def _stray_threads():
+    """The names of the threads still running that the interpreter would wait for at its exit (not
+    daemons, nor the workers of a thread pool, which the interpreter stops itself): acrc-jsb leaves
+    none (its Dask clients are closed), so they are a plug-in's."""
+    import threading
+    from concurrent.futures import thread as pool
+
+    pooled = set(getattr(pool, "_threads_queues", {}))     # stopped and joined at exit by concurrent.futures
+    return [t.name for t in threading.enumerate()
+            if t is not threading.main_thread() and not t.daemon and t.is_alive() and t not in pooled]
+
+
 def entry():
     """The console script: :func:`main`, and after an interrupt (everything flown already written
     and the streams flushed) an immediate exit with 130, 143 or 129. The interpreter's own shutdown is
     skipped then: a signal that landed inside an import or a native library's call can leave it in
     a state where finalising aborts (SIGABRT) or re-raises the signal (exit -2), and the status would
-    no longer say what happened. The locks a study holds are released first."""
+    no longer say what happened. The same where a thread that is not ours is still running (a
+    plug-in's), which the interpreter would wait for for ever. The locks a study holds are released
+    first."""
     import os
 
     from . import interrupts
@@ -1011,7 +1025,14 @@ def entry():
     adapter = sys.modules.get("acrc_jsb.sim.jsbsim_adapter")
     from .errors import EXIT_INTERRUPTED
 
-    if status in EXIT_INTERRUPTED or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
+    stray = _stray_threads()
+    if stray:                            # a plug-in's thread: the interpreter would wait for it for ever
+        try:
+            print(f"acrc-jsb: warning: a thread that is not acrc-jsb's ({', '.join(stray)}) is still running; "
+                  "exiting without waiting for it", file=sys.stderr)
+        except (OSError, ValueError):
+            pass
+    if status in EXIT_INTERRUPTED or stray or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
         results = sys.modules.get("acrc_jsb.outputs.results")
         if results is not None:          # the locks a study holds, released as at a normal exit
             results.release_held()

@@ -143,6 +143,11 @@ class Text(Field):
         return "text" + (f" ({self.pattern_doc})" if self.pattern_doc else "")
 
 
+# one line of text: none of the breaks str.splitlines() splits at (\n, \r, \v, \f, the file, group
+# and record separators, NEL, the line and paragraph separators)
+ONE_LINE = "[^\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]*"
+
+
 @dataclass(frozen=True)
 class ListOf(Field):
     item: Field = None

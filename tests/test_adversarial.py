@@ -1258,7 +1258,7 @@ def test_a_lock_taken_over_is_said_and_a_held_one_released(tmp_path, capsys):
     from acrc_jsb.outputs import results
 
     lock = tmp_path / ".o.lock"
-    lock.write_text("not a pid\n")
+    lock.write_text("4000000\n")               # a process id whose process holds no lock
     results.take_lock(lock, tmp_path / "o", hold_for_process=True)
     assert "took over " in capsys.readouterr().err and lock.is_file()
     results.release_held()
@@ -1476,7 +1476,7 @@ PLUGIN_HEAD = ("import math\nfrom acrc_jsb.control.element import AdaptiveElemen
     ("nan_norm", PLUGIN_HEAD + "    n_params = 1\n    def param_norm(self): return math.nan\n",
      "param_norm() returned nan at t = 0.000 s: it must be a finite number, 0 or more"),
     ("neg_count", PLUGIN_HEAD + "    n_params = -5\n    def param_norm(self): return 0.0\n",
-     "n_params is -5: it must be a whole number, 0 or more"),
+     "n_params is -5: it must be a whole number from 0 to"),
     ("own_ctrl_c", PLUGIN_HEAD + "    n_params = 1\n    def param_norm(self): raise KeyboardInterrupt\n",
      "the element raised KeyboardInterrupt itself, with no signal: a failure of the element, not an interrupt"),
 ])
@@ -2612,7 +2612,7 @@ def test_a_worker_that_does_not_see_the_inputs_stops_the_study_and_keeps_the_rec
     dask.distributed.as_completed = lambda futures: _Completed([_Future({"key": "a", "status": "ok"}),
                                                                _Future(None, tasks.InputsDiffer("x is missing"))])
     try:
-        with pytest.raises(RuntimeFault, match="a worker does not see the study's input files as this process does: "
+        with pytest.raises(RuntimeFault, match="a worker cannot fly the study as this process checked it: "
                                                "x is missing"):
             tasks.run([{"key": "a"}, {"key": "b"}], None, rec, client=Client(), progress=False, inputs=[str(f)])
     finally:
@@ -2750,7 +2750,7 @@ def test_an_element_that_changes_the_working_folder_loses_nothing(tmp_path, monk
                      "--no-plots"]) == 0
     assert json.loads((tmp_path / "rel" / "metrics.json").read_text())["complete"] is True
     assert Path.cwd() == tmp_path and not list(away.iterdir())
-    assert "the element changed the working folder; it was changed back" in capsys.readouterr().err
+    assert f"the element changed the working folder (back to {tmp_path}); put back" in capsys.readouterr().err
 
 
 def _signals_itself(tmp_path, monkeypatch, name, handler):
@@ -2771,14 +2771,19 @@ def test_a_signal_an_element_swallows_still_interrupts_the_run(tmp_path, monkeyp
     assert not (tmp_path / "o").exists()
 
 
+def _flown_plugin(tmp_path, monkeypatch, name, body):
+    """The plug-in ``name``'s E flown beside the baseline (exit 0); its controller's metrics."""
+    _plugin(tmp_path, monkeypatch, name, body)
+    assert _run_text(tmp_path, BARE, "--controllers", f"baseline,{name}:E") == 0
+    return json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"][f"{name}:E"]
+
+
 def test_an_element_that_fails_mid_flight_keeps_what_it_flew(tmp_path, monkeypatch, capsys):
     """A NaN at t = 1.5 s left a header-only timeseries and '0 of 2 s simulated'."""
     import pandas as pd
 
-    _plugin(tmp_path, monkeypatch, "late_nan", PLAIN + "    n = 0\n    def evaluate(self, x):\n"
-            "        self.n += 1\n        return [math.nan if self.n > 150 else 0.0, 0.0]\n")
-    assert _run_text(tmp_path, BARE, "--controllers", "baseline,late_nan:E") == 0
-    m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["late_nan:E"]
+    m = _flown_plugin(tmp_path, monkeypatch, "late_nan", PLAIN + "    n = 0\n    def evaluate(self, x):\n"
+                      "        self.n += 1\n        return [math.nan if self.n > 150 else 0.0, 0.0]\n")
     assert m["status"] == "failed" and "returned [nan, 0.0] at t = 1.500 s" in m["reason"]
     assert m["ended_at_s"] == pytest.approx(1.49, abs=0.011)
     assert len(pd.read_csv(next((tmp_path / "o").glob("timeseries_late_nan*.csv")))) == 150
@@ -2819,3 +2824,160 @@ def test_an_increment_of_the_wrong_shape_fails_the_element(tmp_path, monkeypatch
     assert _run_text(tmp_path, BARE, "--controllers", "baseline,col_inc:E") == 0
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["col_inc:E"]
     assert m["status"] == "failed" and "(a vector of shape (2,))" in m["reason"]
+
+
+# --- the sixteenth pass ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("how", ["close", "replace", "close_fd"])
+def test_an_element_that_breaks_stdout_loses_no_result_and_no_status(how, tmp_path, monkeypatch):
+    """sys.stdout closed: a traceback and exit 1; replaced by a writer that raises: exit 120;
+    os.close(1): exit 3 'Bad file descriptor'. Each in a process of its own (pytest holds stdout)."""
+    import subprocess
+    import sys
+
+    breaks = {"close": "sys.stdout.close()",
+              "replace": "sys.stdout = type('W', (), {'write': lambda s, t: 1 / 0, 'flush': lambda s: 1 / 0})()",
+              "close_fd": "os.close(1)"}[how]
+    (tmp_path / "breaks_out.py").write_text("import os, sys\n" + PLAIN + "    n = 0\n    def evaluate(self, x):\n"
+                                            f"        self.n += 1\n        if self.n == 10: {breaks}\n"
+                                            "        return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE)
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    r = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", str(tmp_path / "s.toml"),
+                        "--controllers", "baseline,breaks_out:E", "--no-plots", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "put back after its flight" in r.stderr
+    assert "written to" in r.stdout and (tmp_path / "o" / "metrics.json").is_file()
+
+
+def test_an_element_that_leaves_a_thread_running_does_not_hang_the_exit(tmp_path):
+    """A non-daemon thread kept the process alive for ever after 'written to', deaf to signals."""
+    import subprocess
+    import sys
+
+    (tmp_path / "threads.py").write_text("import threading, time\n" + PLAIN + "    def __init__(self, *a):\n"
+                                         "        super().__init__(*a)\n"
+                                         "        threading.Thread(target=time.sleep, args=(3600,), name='forever')"
+                                         ".start()\n    def evaluate(self, x): return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE)
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    r = subprocess.run([sys.executable, "-c", "import sys; from acrc_jsb.cli import entry; sys.exit(entry())",
+                        "run", "--scenario", str(tmp_path / "s.toml"), "--controllers", "baseline,threads:E",
+                        "--no-plots", "--out", str(tmp_path / "o")], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "a thread that is not acrc-jsb's (forever) is still running; exiting without waiting" in r.stderr
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t.replace("[engine]", '[commands]\nelevator = "fcs/throttle-cmd-norm"\n[engine]'),
+     "commands.elevator = 'fcs/throttle-cmd-norm': is also commands.throttle[0]"),
+    (lambda t: t.replace("spin_up_throttle = 0.3", 'spin_up_throttle = 0.3\nset = { "fault/pitch-damping-factor" = 0.5 }'),
+     "engine.set.'fault/pitch-damping-factor' = 0.5: acrc-jsb sets this property itself"),
+])
+def test_profile_values_the_harness_would_lose_are_refused(edit, message, tmp_path, capsys):
+    """Two commands on one property (the elevator never commanded, the flight 'ok'); a fault
+    property set by the profile (a scenario's fault of the same factor then changed nothing)."""
+    ac = _users_uav(tmp_path, edit)
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert message in one_line(capsys, status)
+
+
+def test_result_write_names_out_dir_and_refuses_a_nul(tmp_path):
+    from acrc_jsb import api
+    from acrc_jsb.errors import OutputError
+
+    r = api.Flight("case2", controllers=["baseline"], duration_s=1.0).fly()
+    with pytest.raises(OutputError, match="holds a NUL character"):
+        r.write(str(tmp_path / "w\x00x"), plots=False)
+    with pytest.raises(OutputError, match=r"out_dir: the name 'x+'\.\.\. is 300 bytes long") as info:
+        r.write(str(tmp_path / ("x" * 300)), plots=False)
+    assert "--out" not in str(info.value)
+
+
+def test_a_huge_parameter_count_and_a_description_with_a_line_separator_are_refused(tmp_path, monkeypatch, capsys):
+    m = _flown_plugin(tmp_path, monkeypatch, "huge_n", PLUGIN_HEAD + "    n_params = 10 ** 400\n"
+                      "    def param_norm(self): return 0.0\n")
+    assert m["status"] == "failed" and "it must be a whole number from 0 to 9007199254740992" in m["reason"]
+    capsys.readouterr()
+    assert "one line: no line breaks" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
+
+
+@pytest.mark.parametrize("name", [".x.lock", ".x.acrc-tmp-123-abcdefgh", ".x.acrc-old-77"])
+def test_an_out_named_like_what_the_tool_keeps_beside_a_folder_is_refused(name, tmp_path, capsys):
+    """A finished run at .NAME.acrc-tmp-<dead pid>-* was later removed as a dead run's leftover."""
+    (tmp_path / "s.toml").write_text(BARE)
+    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--out", str(tmp_path / name)])
+    assert "is a name acrc-jsb gives what it keeps beside a folder" in one_line(capsys, status)
+    capsys.readouterr()
+    assert "is a name acrc-jsb gives" in one_line(capsys, _sweep(tmp_path, tmp_path / name))
+
+
+@pytest.mark.parametrize("kind", ["text", "hard_link"])
+def test_a_lock_file_of_someones_is_never_truncated_or_removed(kind, tmp_path, capsys):
+    """Any regular file at .NAME.lock was taken for a stale lock: truncated, written and removed, a
+    hard link's other name (a file outside the folder) overwritten with the process id."""
+    precious = tmp_path / "precious.txt"
+    precious.write_text("my notes\n" if kind == "text" else "12345\n")
+    lock = tmp_path / ".o.lock"
+    if kind == "text":
+        shutil.copy(precious, lock)
+    else:
+        os.link(precious, lock)
+    (tmp_path / "s.toml").write_text(BARE)
+    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--out", str(tmp_path / "o")])
+    assert "is in the way of the folder's lock" in one_line(capsys, status)
+    assert precious.read_text() == ("my notes\n" if kind == "text" else "12345\n") and lock.exists()
+
+
+def test_a_record_that_is_a_hard_link_is_never_written_through(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    outside = tmp_path / "outside.jsonl"
+    os.link(out / "cells.jsonl", outside)
+    (out / "cells.jsonl").write_text("")            # a cell to fly again, through the link
+    before = outside.read_bytes()
+    capsys.readouterr()
+    assert "is a hard link (2 names for one file)" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+    assert outside.read_bytes() == before
+
+
+@pytest.mark.parametrize("forged", [{"status": "baseline_did_not_complete"}, {"status": "unstable"},
+                                    {"seed": False}])
+def test_a_resumed_record_the_study_never_writes_is_flown_again(forged, tmp_path, capsys):
+    """A sweep kept a baseline cell 'baseline_did_not_complete' or 'unstable' (statuses of other
+    studies), and a seed of false for seed 0 (False == 0), shown as 'False' in sweep.csv."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = json.loads((out / "cells.jsonl").read_text())
+    (out / "cells.jsonl").write_text(json.dumps({**rec, **forged}) + "\n")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    again = json.loads((out / "cells.jsonl").read_text())
+    assert again["status"] == "ok" and again["seed"] == 0 and again["seed"] is not False
+
+
+def test_a_spec_that_says_true_for_one_is_another_study(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    spec = json.loads((out / "sweep.json").read_text())
+    (out / "sweep.json").write_text(json.dumps({**spec, "seeds": True}))
+    capsys.readouterr()
+    assert "differs in seeds)" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+
+
+def test_a_worker_whose_environment_cannot_make_a_controller_stops_the_study(tmp_path, monkeypatch):
+    """A worker without the plug-in's PYTHONPATH (or with ACRC_JSB_KERNEL=bogus) recorded every task
+    as failed, exit 0, and --resume kept them."""
+    f = tmp_path / "in.toml"
+    f.write_text("a = 1\n")
+    checked = tasks.Checked(lambda t: {"key": t["key"], "status": "ok"}, [str(f)], ["baseline", "nowhere_mod:E"])
+    with pytest.raises(tasks.InputsDiffer, match=r"on the worker at .*cannot import module 'nowhere_mod'"):
+        checked({"key": "x"})
+    from acrc_jsb.control import jit
+
+    monkeypatch.setattr(jit, "PROBLEM", "environment: ACRC_JSB_KERNEL = 'bogus': allowed 'auto'")
+    with pytest.raises(tasks.InputsDiffer, match=r"ACRC_JSB_KERNEL = 'bogus'"):
+        tasks.Checked(lambda t: t, [str(f)], ["baseline"])({"key": "x"})

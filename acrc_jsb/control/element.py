@@ -281,14 +281,17 @@ def _as(kind, value, types):
 
 
 def checked_count(n):
-    """An element's ``n_params``: a whole number of 0 or more, or :class:`ElementError`."""
+    """An element's ``n_params``: a whole number from 0 to :data:`MAX_PARAMS`, or :class:`ElementError`."""
     value = _as(int, n, (int, np.integer))
-    if value is not None and value >= 0:
+    if value is not None and 0 <= value <= MAX_PARAMS:
         return value
     from ..errors import ElementError, shown
 
-    raise ElementError(f"the element's n_params is {shown(n)}: it must be a whole number, 0 or more (how many "
-                       "parameters it adapts)")
+    raise ElementError(f"the element's n_params is {shown(n)[:60]}: it must be a whole number from 0 to "
+                       f"{MAX_PARAMS} (how many parameters it adapts)")
+
+
+MAX_PARAMS = 2 ** 53     # a count every JSON reader takes exactly (a double's integers); no memory holds more
 
 
 def layer(under, over):

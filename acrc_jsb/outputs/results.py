@@ -179,10 +179,23 @@ NAME_SPARE_BYTES = 40      # what the tool adds beside a name: .NAME.acrc-tmp-<p
 PATH_MAX_BYTES = 4096      # a whole path, on Linux (PATH_MAX)
 
 
+# .NAME.lock, .NAME.acrc-tmp-<pid>-XXXX, .NAME.acrc-old-<pid>: what the tool keeps beside NAME
+KEPT_NAME = r"\..+\.(lock|acrc-tmp-\d+-.*|acrc-old-\d+)"
+
+
 def check_name(path, field="--out"):
     """Refuse a path with a name too long for the file system (with room for what is added to it),
     or a whole path too long for the system, with room for the names written inside it."""
     path = Path(path)
+    if "\x00" in str(path):
+        raise OutputError(f"{field} = {str(path)!r}: holds a NUL character, which no file name may hold (nothing was "
+                          "run or written)")
+    import re
+
+    if field == "--out" and re.fullmatch(KEPT_NAME, path.name):
+        raise OutputError(f"{path}: {field} = {str(path)!r}: is a name acrc-jsb gives what it keeps beside a folder "
+                          "(its lock, a run's temporary or replaced folder), which a later run would take for its "
+                          "own and remove; give another name (nothing was run or written)")
     total = len(os.fsencode(os.path.abspath(path)))
     if total > PATH_MAX_BYTES - 2 * NAME_SPARE_BYTES:
         raise OutputError(f"{str(path)[:80]}...: {field}: the path is {total} bytes long; at most "
@@ -377,7 +390,13 @@ def take_lock(lock, out, hold_for_process=False):
         if not same:
             os.close(fd)
             continue
-        left = os.read(fd, 64).decode(errors="replace").strip()
+        left = os.read(fd, 65).decode(errors="replace")
+        import re
+
+        if os.fstat(fd).st_nlink > 1 or (left and not re.fullmatch(r"\d+( [^\n]*)?\n", left)):
+            os.close(fd)             # a file of someone's (what this tool writes is its process id, one line),
+            raise in_the_way         # or a hard link to one: never truncated, written or removed
+        left = left.strip()
         if left:                     # a lock file whose process is gone: taken over
             print(f"acrc-jsb: took over {lock}, a lock left by a process that is gone ({left.split()[0]})",
                   file=sys.stderr)

@@ -101,10 +101,11 @@ def _jsbsim_root():
     return Path(jsbsim.get_default_root_dir())
 
 
-# what the harness writes itself, after engine.set (jsbsim_adapter.Simulator.trim, the commands):
-# every initial condition, the controls and trims, every throttle command, the engines' start
+# what the harness writes itself, after engine.set (jsbsim_adapter.Simulator.trim, the commands,
+# the scenario's faults): every initial condition, the controls and trims, every throttle command,
+# the engines' start, the fault properties (acrc_jsb.sim.disturbances: a fault is the scenario's)
 HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])?|fcs/(pitch|roll|yaw)-trim-cmd-norm"
-                r"|propulsion/(engine(\[\d+\])?/)?set-running")
+                r"|propulsion/(engine(\[\d+\])?/)?set-running|fault/.*")
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -199,7 +200,14 @@ def _check_profile(p, source):
     stop is within the full scale of its command (the command is clipped there: beyond it a stop
     would change nothing)."""
     cmds = p["commands"]
-    written = {*cmds["throttle"], cmds["elevator"], cmds["aileron"], cmds["rudder"]}
+    roles = [(f"commands.throttle[{i}]", t) for i, t in enumerate(cmds["throttle"])] + \
+        [(f"commands.{k}", cmds[k]) for k in ("elevator", "aileron", "rudder")]
+    for i, (role, name) in enumerate(roles):
+        other = next((r for r, n in roles[:i] if n == name), None)
+        if other:                     # one property written for two commands: one of them is lost
+            raise field_error(source, role, name, f"is also {other}: each command needs a property of its own",
+                              AircraftError)
+    written = {name for _, name in roles}
     for name, val in p["engine"]["set"].items():
         if name in written:           # the profile's own command names: written every control step
             raise field_error(source, f"engine.set.{name!r}", val, "is one of this profile's commands, which "

@@ -166,7 +166,7 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     prepare_folder(out, spec, "suite.json", resume, force, OUTPUTS)
     todo = SU.tasks_of(s, controllers, parts, settings=settings)
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s),
+                     inputs=SU.input_files(s), controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")

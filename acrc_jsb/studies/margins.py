@@ -161,7 +161,7 @@ def search(task):
 def valid_record(rec):
     """A resumed margin record as :func:`search` writes it: a status it writes, and where "ok" a
     margin that is a finite number of 0 or more, ``bounded`` true or false and a whole count of flights."""
-    if not tasks.finite_or_none(rec, ("margin_value", "wall_s")) or "status" not in rec:
+    if not tasks.finite_or_none(rec, ("margin_value", "wall_s"), statuses=tasks.MARGIN_STATUSES) or "status" not in rec:
         return False
     if rec["status"] != "ok":
         return True
@@ -270,7 +270,7 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s),
+                     inputs=SU.input_files(s), controllers=controllers,
                      valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)

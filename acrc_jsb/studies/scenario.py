@@ -125,7 +125,7 @@ CONTROLLERS_TABLE = S.Table(open_keys=True, fields={
 TOP = S.Table(fields={
     "name": S.Text(S.ABSENT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC,
                    doc="the scenario's name (default: the file's); it names the output folder under runs/"),
-    "description": S.Text("", max_len=500, pattern=r"[^\n\r]*", pattern_doc="one line: no line breaks",
+    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc="one line: no line breaks",
                           doc="one line on what is flown"),
     "aircraft": S.Text("bwb_uav", pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
     "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first); a relative one is beside this file"),

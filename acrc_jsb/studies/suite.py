@@ -42,7 +42,7 @@ ENTRY = S.Table(fields={
 })
 SUITE = S.Table(fields={
     "name": S.Text(S.ABSENT, pattern=r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", pattern_doc="an identifier"),
-    "description": S.Text("", max_len=500, pattern=r"[^\n\r]*", pattern_doc="one line: no line breaks"),
+    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc="one line: no line breaks"),
     "seeds": S.ListOf(default=[1, 2, 3], item=S.Number(lo=0, hi=2**31 - 1, integer=True), min_len=1,
                       max_len=MAX_SEEDS, unique=True, doc=f"the turbulent variant's seeds (at most {MAX_SEEDS})"),
     "turbulence": TURBULENCE,

@@ -254,7 +254,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
-                     inputs=inputs,
+                     inputs=inputs, controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
                                                                              needed=METRIC_KEYS),
                      progress=progress, what="cells")
@@ -320,9 +320,11 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
             except (ValueError, UnicodeDecodeError, RecursionError) as exc:
                 raise OutputError(f"{spec_path}: --resume: cannot be read ({type(exc).__name__}); give a new --out, "
                                   "or --force to start again") from None
-            if old != spec:
+            def same(a, b):                  # as written: true is no 1, 1 is no "1"
+                return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+            if not same(old, spec):
                 what = old.get("kind", "something else") if isinstance(old, dict) else "something else"
-                changed = [k for k in [*spec, *(k for k in old if k not in spec)] if old.get(k) != spec.get(k)] \
+                changed = [k for k in [*spec, *(k for k in old if k not in spec)] if not same(old.get(k), spec.get(k))] \
                     if isinstance(old, dict) else []
                 raise OutputError(f"{spec_path}: --resume: this folder holds a different study ({what}; differs "
                                   f"in {', '.join(changed) or 'kind'}); give the same arguments and input files, "

@@ -50,19 +50,25 @@ def _matches(rec, task):
     """The record is its task's: every plain value they both hold is the same."""
     if task is None:
         return False
-    return all(rec[k] == v for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
+    return all(rec[k] == v and isinstance(rec[k], bool) == isinstance(v, bool)      # false is no seed 0
+               for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
 
 
-STATUSES = ("ok", "diverged", "failed", "untrimmable", "baseline_did_not_complete", "unstable")   # what a task records
+# what a task records: a flight's (a sweep's cell, an evaluation's or a tuning's flight), a margin
+# search's, a tuning's margin check's; each study takes back only the statuses it writes itself
+FLIGHT_STATUSES = ("ok", "diverged", "failed", "untrimmable")
+MARGIN_STATUSES = ("ok", "failed", "baseline_did_not_complete")
+CHECK_STATUSES = ("ok", "unstable", "failed")
 
 
-def finite_or_none(rec, keys, needed=()):
+def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES):
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
-    flown whole has them all); the status one this tool writes; the reason, if any, a text."""
+    flown whole has them all); the status one of ``statuses``, those this study writes; the
+    reason, if any, a text."""
     return (rec.get("status", "ok") != "ok" or all(rec.get(k) is not None for k in needed)) \
         and all(rec.get(k) is None or _metric(rec[k]) for k in keys) \
-        and rec.get("status", "ok") in STATUSES and isinstance(rec.get("reason", ""), (str, type(None))) \
+        and rec.get("status", "ok") in statuses and isinstance(rec.get("reason", ""), (str, type(None))) \
         and len(rec.get("reason") or "") <= REASON_MAX_CHARS
 
 
@@ -101,6 +107,11 @@ class Record:
             return {}
         if not self.path.is_file():
             raise OutputError(f"{self.path}: --resume: is not a file; give a new --out, or --force to start again")
+        links = self.path.stat().st_nlink
+        if links > 1:                      # a hard link (a cp -al snapshot): appending would change the other name's too
+            raise OutputError(f"{self.path}: --resume: is a hard link ({links} names for one file), so appending to it "
+                              "would change a file outside this study; copy the folder with cp -a, or give a new "
+                              "--out")
         raw = self.path.read_bytes()
         if raw and not raw.endswith(b"\n"):            # torn by a kill mid-write: cut it off
             cut = raw.rfind(b"\n") + 1
@@ -271,24 +282,39 @@ _SEEN_ON_THIS_WORKER = set()
 
 
 class Checked:
-    """A task function that first checks, once per worker process, that the study's input files
-    are there, at the same absolute paths, with the bytes the submitting process checked and read.
-    A worker started where those paths hold other files (or none) would fly something else, or
-    record every task as failed: it raises :class:`InputsDiffer` instead, which stops the study."""
+    """A task function that first checks, once per worker process, that the worker can fly the
+    study as the submitting process checked it: the study's input files there, at the same absolute
+    paths, with the same bytes; the kernel's environment variables readable; every controller's
+    element importable (a plug-in's module on the worker's path). A worker that cannot would fly
+    something else, or record every task as failed (exit 0, and --resume would keep them): it raises
+    :class:`InputsDiffer` instead, which stops the study."""
 
-    def __init__(self, fn, files):
-        self.fn, self.expected = fn, file_digests(files)
-        self.token = digest(files)
+    def __init__(self, fn, files, controllers=()):
+        self.fn, self.expected, self.controllers = fn, file_digests(files), tuple(controllers)
+        self.token = (digest(files), self.controllers)
 
     def __call__(self, task):
         if self.token not in _SEEN_ON_THIS_WORKER:
             import socket
 
+            where = f"on the worker at {socket.gethostname()} (pid {os.getpid()})"
             here = file_digests(self.expected)
             for p, d in self.expected.items():
                 if here[p] != d:
                     what = "missing" if here[p] == "(absent)" else "a different file"
-                    raise InputsDiffer(f"on the worker at {socket.gethostname()} (pid {os.getpid()}), {p} is {what}")
+                    raise InputsDiffer(f"{where}, {p} is {what}")
+            from ..errors import AcrcError, text_of
+
+            try:
+                from ..control.element import element_class
+                from ..control.jit import check_environment
+
+                check_environment()
+                for c in self.controllers:
+                    if c != "baseline":
+                        element_class(c, "--controllers", "--controllers")
+            except AcrcError as exc:
+                raise InputsDiffer(f"{where}, {text_of(exc)}") from None
             _SEEN_ON_THIS_WORKER.add(self.token)
         return self.fn(task)
 
@@ -345,15 +371,19 @@ POLL_S = 1.0                   # how often a study with nothing finished looks a
 
 
 def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",
-        client=None, valid=None, inputs=()):
+        client=None, valid=None, inputs=(), controllers=()):
     """Run every task whose key ``record`` does not hold yet (as a valid record of that task);
     return {key: record} of all tasks.
 
-    ``inputs``: the study's input files; on a cluster, each worker checks first that it sees them
-    as this process does (:class:`Checked`). A cluster that has had no worker for
+    ``inputs``, ``controllers``: the study's input files and controllers; on a cluster, each worker
+    checks first that it sees the files as this process does and can make every controller
+    (:class:`Checked`). A cluster that has had no worker for
     ``scheduler_timeout`` seconds (a scheduler of its own: :data:`LOCAL_NO_WORKERS_S`) stops the
     study with a :class:`RuntimeFault`, what was finished recorded."""
     done = record.done(tasks, valid)
+    if record.dropped:
+        print(f"acrc-jsb: warning: {record.path}: {record.dropped} line(s) dropped (torn, not strict JSON, or not "
+              "a record of this study's tasks); their tasks are flown again", file=sys.stderr)
     todo = [t for t in tasks if t["key"] not in done]
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
     if todo:
@@ -367,12 +397,19 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
         else:
             from dask.distributed import as_completed
 
+            import logging
+
             own = client is None
             cluster = None
             if own:
                 client, cluster = client_for(workers, scheduler, scheduler_timeout)
+            # Dask's own log lines (a lost scheduler's "Failed to reconnect"): the study says it in one
+            quiet = {name: logging.getLogger(name).level for name in ("distributed.client", "distributed.core",
+                                                                      "distributed.comm", "distributed.batched")}
+            for name in quiet:
+                logging.getLogger(name).setLevel(logging.CRITICAL)
             try:
-                task_fn = Checked(fn, inputs) if inputs else fn
+                task_fn = Checked(fn, inputs, controllers) if inputs or controllers else fn
                 futures = [client.submit(task_fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
                 limit = scheduler_timeout if scheduler is not None else LOCAL_NO_WORKERS_S
                 watch = _Workers(client, scheduler, limit, record.path)
@@ -387,9 +424,10 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
                         try:               # a task never raises (its failure is its record): this is Dask's
                             rec = fut.result()
                         except InputsDiffer as exc:
-                            raise RuntimeFault(f"{record.path}: a worker does not see the study's input files as "
-                                               f"this process does: {exc}; start the workers where the same paths "
-                                               "hold the same files; what was finished is recorded there: rerun "
+                            raise RuntimeFault(f"{record.path}: a worker cannot fly the study as this process "
+                                               f"checked it: {exc}; start the workers where the same paths hold "
+                                               "the same files, with the same environment (PYTHONPATH, "
+                                               "ACRC_JSB_KERNEL); what was finished is recorded there: rerun "
                                                "with --resume") from None
                         except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
                             raise RuntimeFault(f"{record.path}: the Dask cluster was lost during the study "
@@ -405,6 +443,8 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
                     client.close()
                     if cluster is not None:
                         cluster.close()
+                for name, level in quiet.items():
+                    logging.getLogger(name).setLevel(level)
     if bar:
         bar.close()
     return {t["key"]: done[t["key"]] for t in tasks}

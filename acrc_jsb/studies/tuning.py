@@ -243,10 +243,11 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     for e in elements:
         todo += [t for t in tasks_of(s, e) if not (t["candidate"] == "baseline" and e != elements[0])]
     done = tasks.run(todo, fly, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s),
+                     inputs=SU.input_files(s), controllers=elements,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
-                         needed=SU.METRICS if r.get("check") is None else ()),
+                         needed=SU.METRICS if r.get("check") is None else (),
+                         statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
