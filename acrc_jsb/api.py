@@ -17,11 +17,14 @@ message) and the same files as the command line.
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 from .outputs import results
 from .studies import runner
 from .studies import scenario as SC
+
+_FLYING = threading.Lock()     # one flight at a time in a process (Flight.fly): JSBSim's output is quieted process-wide
 
 
 def _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir):
@@ -119,13 +122,24 @@ class Flight:
         """
         from .interrupts import tagged_ctrl_c
 
+        if not _FLYING.acquire(blocking=False):
+            from .errors import ScenarioError
+
+            raise ScenarioError("Flight.fly: another flight is flying in this process (from another thread); the "
+                                "harness quiets JSBSim's output for the whole process while it loads, so flights "
+                                "run one at a time here: fly in processes for parallel flights (acrc-jsb evaluate, "
+                                "sweep, or a process pool)")
         flown = []
-        with tagged_ctrl_c():              # an element's own KeyboardInterrupt then fails it alone
-            interrupt = runner.fly_all(self.scenario, flown)
+        try:
+            with tagged_ctrl_c():              # an element's own KeyboardInterrupt then fails it alone
+                interrupt = runner.fly_all(self.scenario, flown)
+        finally:
+            _FLYING.release()
         if interrupt is not None:
             interrupt.partial = Result(self.scenario, tuple(flown))
             raise interrupt
         return Result(self.scenario, tuple(flown))
+
 
 
 @dataclass(frozen=True)
@@ -151,7 +165,9 @@ class Result:
     def write(self, out_dir, plots=True, force=False):
         """Write the timeseries, ``metrics.json`` and (``plots``) the figures into ``out_dir`` as
         ``acrc-jsb run --out DIR`` does, all or nothing; an existing folder is replaced only with
-        ``force``. Returns the metrics document, with ``written_to``."""
+        ``force``. Returns the metrics document, with ``written_to``. A result that holds an
+        interrupted flight (an interrupt's ``partial``) is written as ``run`` writes one: to
+        ``out_dir.partial``, its metrics saying ``"complete": false``."""
         import os
 
         from .errors import ScenarioError
@@ -164,7 +180,9 @@ class Result:
         from .errors import OutputError
 
         try:
-            return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force)
+            partial = any(r.status == "interrupted" for r in self.runs)
+            return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force,
+                                     partial=partial)
         except OutputError as exc:             # the command line's words for the API's arguments
             raise OutputError(str(exc).replace("--out = ", "out_dir = ").replace("--out:", "out_dir:")
                               .replace("pass --force", "pass force=True")

@@ -2847,7 +2847,7 @@ def test_an_element_that_breaks_stdout_loses_no_result_and_no_status(how, tmp_pa
                         "--controllers", "baseline,breaks_out:E", "--no-plots", "--out", str(tmp_path / "o")],
                        capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert "Traceback" not in r.stderr and "put back after its flight" in r.stderr
+    assert "Traceback" not in r.stderr and "; put back" in r.stderr
     assert "written to" in r.stdout and (tmp_path / "o" / "metrics.json").is_file()
 
 
@@ -2981,3 +2981,81 @@ def test_a_worker_whose_environment_cannot_make_a_controller_stops_the_study(tmp
     monkeypatch.setattr(jit, "PROBLEM", "environment: ACRC_JSB_KERNEL = 'bogus': allowed 'auto'")
     with pytest.raises(tasks.InputsDiffer, match=r"ACRC_JSB_KERNEL = 'bogus'"):
         tasks.Checked(lambda t: t, [str(f)], ["baseline"])({"key": "x"})
+
+
+# --- the seventeenth pass ----------------------------------------------------------------------
+
+def test_a_plugin_module_that_changes_process_state_when_imported_has_it_put_back(tmp_path, monkeypatch, capsys):
+    """Its import-time os.chdir moved a relative --out to /tmp; its import-time SIG_IGN made a run
+    deaf to SIGTERM (flown to the end, exit 0)."""
+    away = tmp_path / "away"
+    away.mkdir()
+    _plugin(tmp_path, monkeypatch, "imp_state", f"import os, signal\nos.chdir({str(away)!r})\n"
+            "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" + PLAIN + "    def evaluate(self, x): return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE)
+    monkeypatch.chdir(tmp_path)
+    before = signal.getsignal(signal.SIGTERM)
+    assert cli.main(["run", "--scenario", "s.toml", "--controllers", "baseline,imp_state:E", "--out", "rel",
+                     "--no-plots"]) == 0
+    assert (tmp_path / "rel" / "metrics.json").is_file() and not list(away.iterdir())
+    assert signal.getsignal(signal.SIGTERM) is before
+    assert "imp_state:E: its module, imported, changed the working folder" in capsys.readouterr().err
+
+
+def test_an_element_that_changes_the_umask_has_it_put_back(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "umask0", "import os\n" + PLAIN + "    def __init__(self, *a):\n"
+            "        super().__init__(*a)\n        os.umask(0o777)\n    def evaluate(self, x): return self.u\n")
+    before = os.umask(0o022)
+    os.umask(before)
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,umask0:E") == 0
+    now = os.umask(before)
+    assert now == before and (tmp_path / "o" / "metrics.json").stat().st_mode & 0o400
+    assert "changed the umask" in capsys.readouterr().err
+
+
+def test_a_wind_in_the_profile_is_refused(tmp_path, capsys):
+    """engine.set atmosphere/wind-north-fps: the trim's initial condition cleared it; nothing changed."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("spin_up_throttle = 0.3",
+                                                  'spin_up_throttle = 0.3\nset = { "atmosphere/wind-north-fps" = 10.0 }'))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "engine.set.'atmosphere/wind-north-fps' = 10.0: acrc-jsb sets this property itself" in one_line(capsys, status)
+
+
+def test_an_interrupted_result_written_through_the_api_is_partial(tmp_path):
+    """e.partial.write() wrote "complete": true for a flight that was interrupted."""
+    from acrc_jsb import api
+    from acrc_jsb.studies import runner
+
+    r = api.Flight("case2", controllers=["baseline"], duration_s=1.0).fly()
+    part = api.Result(r.scenario, (r.runs[0], runner.not_flown("acrc", "interrupted before it flew")))
+    doc = part.write(str(tmp_path / "o"), plots=False)
+    assert doc["complete"] is False and str(doc["written_to"]).endswith("o.partial")
+    assert json.loads((tmp_path / "o.partial" / "metrics.json").read_text())["complete"] is False
+
+
+def test_a_throttle_position_in_degrees_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t.replace('throttle = "fcs/throttle-actuator-pos-norm"',
+                                                  'throttle = "fcs/elevator-left-pos-deg"'))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "surfaces.throttle = 'fcs/elevator-left-pos-deg': must be a normalised position" in one_line(capsys, status)
+
+
+def test_two_flights_at_once_in_one_process_are_refused_not_garbled():
+    """Two threads' flights raced on the process-wide quieting of JSBSim: misleading failures, and
+    once the caller's sys.stdout left closed."""
+    import threading
+
+    from acrc_jsb import api
+    from acrc_jsb.errors import ScenarioError
+
+    api._FLYING.acquire()                     # a flight in progress in another thread
+    try:
+        errors = []
+        t = threading.Thread(target=lambda: errors.append(
+            pytest.raises(ScenarioError, api.Flight("case2", controllers=["baseline"], duration_s=1.0).fly)))
+        t.start()
+        t.join()
+        assert errors and "another flight is flying in this process" in str(errors[0].value)
+    finally:
+        api._FLYING.release()
+    assert api.Flight("case2", controllers=["baseline"], duration_s=1.0).fly().runs[0].status == "ok"

@@ -336,6 +336,7 @@ def element_class(name, source="<controllers>", field="controllers.run"):
 
     from ..errors import described, did_you_mean, field_error
     from ..interrupts import reraise_signal
+    from ..process_state import kept
 
     if name in BUILTIN:
         module, attr = BUILTIN[name]
@@ -353,7 +354,8 @@ def element_class(name, source="<controllers>", field="controllers.run"):
                                                    "not starting with '.' or '-', no '/' or space; register it "
                                                    "under one, or name it module:Class")
         try:
-            cls = registered[name].load()
+            with kept(f"{name}: its module, imported,"):
+                cls = registered[name].load()
         except BaseException as exc:     # noqa: B036 a module that calls sys.exit() or raises its own BaseException
             reraise_signal(exc)
             raise field_error(source, field, name, f"the element registered as {name!r} cannot be loaded: "
@@ -361,7 +363,8 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     elif ":" in name:
         module, _, attr = name.partition(":")
         try:
-            mod = importlib.import_module(module)
+            with kept(f"{name}: its module, imported,"):
+                mod = importlib.import_module(module)
         except BaseException as exc:     # noqa: B036 an import error, any error the module raises, sys.exit(), its own
             reraise_signal(exc)
             raise field_error(source, field, name, f"cannot import module {module!r}: {described(exc)}") from None

@@ -102,10 +102,11 @@ def _jsbsim_root():
 
 
 # what the harness writes itself, after engine.set (jsbsim_adapter.Simulator.trim, the commands,
-# the scenario's faults): every initial condition, the controls and trims, every throttle command,
-# the engines' start, the fault properties (acrc_jsb.sim.disturbances: a fault is the scenario's)
+# the scenario's faults and disturbances): every initial condition, the controls and trims, every
+# throttle command, the engines' start, the fault properties and the atmosphere's (wind, gusts,
+# turbulence: acrc_jsb.sim.disturbances; they are the scenario's, and the trim resets the wind)
 HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])?|fcs/(pitch|roll|yaw)-trim-cmd-norm"
-                r"|propulsion/(engine(\[\d+\])?/)?set-running|fault/.*")
+                r"|propulsion/(engine(\[\d+\])?/)?set-running|fault/.*|atmosphere/.*")
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -214,6 +215,9 @@ def _check_profile(p, source):
                               "acrc-jsb writes itself (the trim, then every control step), so a value here would "
                               "change nothing; leave it out", AircraftError)
     surf = p["surfaces"]
+    if not surf["throttle"].endswith("-norm"):      # logged and used as a 0-1 position: a -deg one is no throttle
+        raise field_error(source, "surfaces.throttle", surf["throttle"], "must be a normalised position (a name "
+                          "ending in -norm, 0 to 1), as the throttle is logged and used", AircraftError)
     if surf["limit_deg"] > surf["full_scale_deg"]:
         raise field_error(source, "surfaces.limit_deg", surf["limit_deg"], f"must be at most full_scale_deg = "
                           f"{surf['full_scale_deg']:g}: a command stops at full scale, so a stop beyond it changes "

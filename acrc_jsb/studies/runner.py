@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -328,76 +326,10 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
     attached (``exc.partial``, a :class:`RunResult` marked interrupted or failed); a signal an element
     caught and went on from is raised again. The working folder is what it was before the flight.
     """
-    kept = _ProcessState()
-    try:
+    from ..process_state import kept
+
+    with kept(f"{controller}: the element"):
         return _fly(scenario, controller, dp, progress)
-    finally:
-        kept.restore(controller)
-
-
-def _cwd():
-    try:
-        return os.getcwd()
-    except OSError:                  # a working folder removed under us: nothing to go back to
-        return None
-
-
-class _ProcessState:
-    """What an element (code that is not ours) could change in the process that the harness relies
-    on after the flight: the working folder (an ``os.chdir`` would send every relative path written
-    later, the run's folder, a study's records, elsewhere), ``sys.stdout`` and ``sys.stderr`` (closed
-    or replaced: the results could not be printed) and the descriptors 1 and 2 beneath them (an
-    ``os.close(1)``). Each is put back after the flight, with a warning that names it."""
-
-    def __init__(self):
-        self.cwd, self.streams = _cwd(), (sys.stdout, sys.stderr)
-        self.was_closed = [getattr(s, "closed", False) for s in self.streams]
-        self.fds = {}
-        for fd in (1, 2):
-            try:
-                self.fds[fd] = (os.dup(fd), os.fstat(fd))
-            except OSError:           # not open when the flight began (a run started with >&-): left so
-                pass
-
-    def restore(self, controller):
-        changed = []
-        for fd, (copy_fd, st) in self.fds.items():
-            try:
-                now = os.fstat(fd)
-                same = (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino)
-            except OSError:
-                same = False
-            if not same:
-                os.dup2(copy_fd, fd)
-                changed.append(f"file descriptor {fd}")
-            os.close(copy_fd)
-        if (sys.stdout, sys.stderr) != self.streams:
-            changed += [n for n, a, b in (("sys.stdout", sys.stdout, self.streams[0]),
-                                          ("sys.stderr", sys.stderr, self.streams[1])) if a is not b]
-            sys.stdout, sys.stderr = self.streams
-        for i, (name, fd) in enumerate((("sys.stdout", 1), ("sys.stderr", 2))):
-            s = self.streams[i]
-            if getattr(s, "closed", False) and not self.was_closed[i]:     # closed by the element: a new one
-                try:
-                    fresh = os.fdopen(os.dup(fd), "w", buffering=1, encoding=getattr(s, "encoding", None),
-                                      errors=getattr(s, "errors", None))
-                except (OSError, ValueError, LookupError):
-                    continue
-                setattr(sys, name[4:], fresh)
-                changed.append(f"{name} (closed)")
-        if self.cwd is not None and _cwd() != self.cwd:
-            try:
-                os.chdir(self.cwd)
-                changed.append(f"the working folder (back to {self.cwd})")
-            except OSError as exc:
-                changed.append(f"the working folder, which cannot be changed back to {self.cwd} "
-                               f"({exc.strerror or exc})")
-        if changed:
-            try:
-                print(f"acrc-jsb: warning: {controller}: the element changed {', '.join(changed)}; "
-                      "put back after its flight", file=sys.stderr)
-            except (OSError, ValueError):     # a stderr that was broken before the flight too
-                pass
 
 
 def _fly(scenario, controller, dp, progress):

@@ -1,0 +1,92 @@
+"""Process state that code which is not ours (a plug-in element, its module) may change and the
+harness relies on afterwards: :func:`kept` puts it back, with a warning that names what changed."""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+
+
+@contextlib.contextmanager
+def kept(who):
+    """Within the block, code that is not ours may change the working folder, ``sys.stdout`` and
+    ``sys.stderr``, the descriptors 1 and 2, the umask and the signal handlers; afterwards they are
+    what they were, and one line on stderr says what ``who`` changed."""
+    from .interrupts import handlers_kept
+
+    state = ProcessState()
+    try:
+        with handlers_kept():
+            yield
+    finally:
+        state.restore(who)
+
+
+def _cwd():
+    try:
+        return os.getcwd()
+    except OSError:                  # a working folder removed under us: nothing to go back to
+        return None
+
+
+class ProcessState:
+    """What an element (code that is not ours) could change in the process that the harness relies
+    on after the flight: the working folder (an ``os.chdir`` would send every relative path written
+    later, the run's folder, a study's records, elsewhere), ``sys.stdout`` and ``sys.stderr`` (closed
+    or replaced: the results could not be printed) and the descriptors 1 and 2 beneath them (an
+    ``os.close(1)``), the umask (the outputs' modes). Each is put back afterwards, with a warning
+    that names it. The signal handlers are :func:`acrc_jsb.interrupts.handlers_kept`'s."""
+
+    def __init__(self):
+        self.cwd, self.streams = _cwd(), (sys.stdout, sys.stderr)
+        self.was_closed = [getattr(s, "closed", False) for s in self.streams]
+        self.umask = os.umask(0)
+        os.umask(self.umask)
+        self.fds = {}
+        for fd in (1, 2):
+            try:
+                self.fds[fd] = (os.dup(fd), os.fstat(fd))
+            except OSError:           # not open when the flight began (a run started with >&-): left so
+                pass
+
+    def restore(self, who):
+        changed = []
+        for fd, (copy_fd, st) in self.fds.items():
+            try:
+                now = os.fstat(fd)
+                same = (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino)
+            except OSError:
+                same = False
+            if not same:
+                os.dup2(copy_fd, fd)
+                changed.append(f"file descriptor {fd}")
+            os.close(copy_fd)
+        if (sys.stdout, sys.stderr) != self.streams:
+            changed += [n for n, a, b in (("sys.stdout", sys.stdout, self.streams[0]),
+                                          ("sys.stderr", sys.stderr, self.streams[1])) if a is not b]
+            sys.stdout, sys.stderr = self.streams
+        for i, (name, fd) in enumerate((("sys.stdout", 1), ("sys.stderr", 2))):
+            s = self.streams[i]
+            if getattr(s, "closed", False) and not self.was_closed[i]:     # closed by the element: a new one
+                try:
+                    fresh = os.fdopen(os.dup(fd), "w", buffering=1, encoding=getattr(s, "encoding", None),
+                                      errors=getattr(s, "errors", None))
+                except (OSError, ValueError, LookupError):
+                    continue
+                setattr(sys, name[4:], fresh)
+                changed.append(f"{name} (closed)")
+        now = os.umask(self.umask)
+        if now != self.umask:
+            changed.append(f"the umask (back to {self.umask:03o})")
+        if self.cwd is not None and _cwd() != self.cwd:
+            try:
+                os.chdir(self.cwd)
+                changed.append(f"the working folder (back to {self.cwd})")
+            except OSError as exc:
+                changed.append(f"the working folder, which cannot be changed back to {self.cwd} "
+                               f"({exc.strerror or exc})")
+        if changed:
+            try:
+                print(f"acrc-jsb: warning: {who} changed {', '.join(changed)}; put back", file=sys.stderr)
+            except (OSError, ValueError):     # a stderr that was broken before the flight too
+                pass
