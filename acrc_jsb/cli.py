@@ -335,6 +335,14 @@ def cmd_margins(args):
     from .studies import margins
     from .studies import suite as SU
 
+    if args.suite and args.json:             # before the --json file's own checks: the clash is the reason
+        from .outputs.results import part_of
+
+        out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
+        clash = part_of(out, args.json)
+        if clash:
+            raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
+                                "give a --json file outside it (nothing was run)")
     _json_destination(args.json, args.force)
 
     controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
@@ -349,12 +357,6 @@ def cmd_margins(args):
     t0 = time.perf_counter()
     if args.suite:
         out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
-        from .outputs.results import part_of
-
-        clash = part_of(out, args.json) if args.json else None
-        if clash:
-            raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
-                                "give a --json file outside it (nothing was run)")
         args.resolved_out = out          # where an interrupt's message points
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
@@ -704,7 +706,7 @@ def _parses_as_address(address):
 
     try:
         _, loc = parse_address(address)          # tcp: the only scheme SCHEDULER_ADDRESS lets through
-        _, port = parse_host_port(loc, 8786)
+        _, port = parse_host_port(loc)           # a port given: Dask connects to none it would fill in
         return 0 < int(port) < 65536
     except (ValueError, TypeError):
         return False

@@ -3059,3 +3059,46 @@ def test_two_flights_at_once_in_one_process_are_refused_not_garbled():
     finally:
         api._FLYING.release()
     assert api.Flight("case2", controllers=["baseline"], duration_s=1.0).fly().runs[0].status == "ok"
+
+
+def test_a_link_at_the_records_temporary_name_is_never_written_through(tmp_path):
+    """A symbolic link at .cells.jsonl.tmp: a resume that dropped a line wrote the records into its
+    target, outside the folder, and renamed the link over the record."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    victim = tmp_path / "victim.txt"
+    victim.write_text("mine\n")
+    (out / ".cells.jsonl.tmp").symlink_to(victim)
+    with open(out / "cells.jsonl", "a") as f:
+        f.write("not a record\n")                  # a line to drop: the records are rewritten
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert victim.read_text() == "mine\n" and not (out / "cells.jsonl").is_symlink()
+
+
+@pytest.mark.parametrize("forged", [{"seed": 0.0}, {"altitude_m": 200}])
+def test_a_resumed_value_of_another_number_type_is_flown_again(forged, tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = json.loads((out / "cells.jsonl").read_text())
+    (out / "cells.jsonl").write_text(json.dumps({**rec, **forged}) + "\n")
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+
+
+def test_an_empty_numba_flag_and_a_scheduler_without_a_port_are_bad_input(capsys, monkeypatch):
+    from acrc_jsb.control import jit
+
+    monkeypatch.setenv("NUMBA_DISABLE_JIT", "")
+    assert "NUMBA_DISABLE_JIT = ''" in jit._environment_problem()
+    monkeypatch.delenv("NUMBA_DISABLE_JIT")
+    status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", "tcp://127.0.0.1"])
+    assert "--scheduler = 'tcp://127.0.0.1': give a Dask scheduler's address" in one_line(capsys, status)
+
+
+def test_margins_json_inside_its_out_is_named_as_such_even_with_force(tmp_path, capsys):
+    suite = _suite(tmp_path)
+    (tmp_path / "m1").mkdir()
+    (tmp_path / "m1" / "margins.json").write_text('{"written_by": "acrc-jsb margins"}')
+    status = cli.main(["margins", "--suite", suite, "--controllers", "acrc", "--workers", "0", "--out",
+                       str(tmp_path / "m1"), "--force", "--json", str(tmp_path / "m1" / "margins.json")])
+    assert "the --json file would be inside the --out folder" in one_line(capsys, status)

@@ -35,7 +35,7 @@ def _environment_problem():
         return (f"environment: ACRC_JSB_KERNEL = {REQUESTED!r}: allowed "
                 + ", ".join(f"{k!r} ({v})" for k, v in KERNELS.items()) + "; unset or empty: 'auto'")
     flag = os.environ.get("NUMBA_DISABLE_JIT")
-    if flag is not None and flag.strip():
+    if flag is not None:                      # set but empty too: numba itself then prints a traceback
         try:
             int(flag)
         except ValueError:

@@ -50,7 +50,7 @@ def _matches(rec, task):
     """The record is its task's: every plain value they both hold is the same."""
     if task is None:
         return False
-    return all(rec[k] == v and isinstance(rec[k], bool) == isinstance(v, bool)      # false is no seed 0
+    return all(rec[k] == v and type(rec[k]) is type(v)     # as written: false is no seed 0, 0.0 no seed 0
                for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
 
 
@@ -83,6 +83,12 @@ def _metric(v):
         return math.isfinite(v) and v >= 0
     except OverflowError:          # 10**400, valid JSON, beyond every float
         return False
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 class Record:
@@ -143,9 +149,17 @@ class Record:
                 del out[key]
                 bad += n
         if bad:                                          # rewrite without them, atomically
-            tmp = self.path.with_name(f".{self.path.name}.tmp")
-            tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()), encoding="utf-8")
-            os.replace(tmp, self.path)
+            import tempfile                # a name of its own (O_EXCL): never a link left there, written through
+
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+            try:
+                with open(fd, "w", encoding="utf-8") as f:
+                    f.write("".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()))
+                os.chmod(tmp, 0o666 & ~_umask())
+                os.replace(tmp, self.path)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
             self.dropped += bad
         return out
 
