@@ -141,7 +141,6 @@ class Flight:
         return Result(self.scenario, tuple(flown))
 
 
-
 @dataclass(frozen=True)
 class Result:
     """What a :class:`Flight` flew: the scenario as flown and one

@@ -335,10 +335,10 @@ def cmd_margins(args):
     from .studies import margins
     from .studies import suite as SU
 
-    if args.suite and args.json:             # before the --json file's own checks: the clash is the reason
+    out = (Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}") if args.suite else None
+    if out is not None and args.json:        # before the --json file's own checks: the clash is the reason
         from .outputs.results import part_of
 
-        out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
         clash = part_of(out, args.json)
         if clash:
             raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
@@ -356,7 +356,6 @@ def cmd_margins(args):
                                 "search (the factor scales them); give the element a LEARNING_RATES tuple")
     t0 = time.perf_counter()
     if args.suite:
-        out = Path(args.out) if args.out else Path("runs") / f"margins_{Path(args.suite).stem}"
         args.resolved_out = out          # where an interrupt's message points
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)

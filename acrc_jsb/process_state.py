@@ -61,20 +61,17 @@ class ProcessState:
                 os.dup2(copy_fd, fd)
                 changed.append(f"file descriptor {fd}")
             os.close(copy_fd)
-        if (sys.stdout, sys.stderr) != self.streams:
-            changed += [n for n, a, b in (("sys.stdout", sys.stdout, self.streams[0]),
-                                          ("sys.stderr", sys.stderr, self.streams[1])) if a is not b]
-            sys.stdout, sys.stderr = self.streams
-        for i, (name, fd) in enumerate((("sys.stdout", 1), ("sys.stderr", 2))):
-            s = self.streams[i]
-            if getattr(s, "closed", False) and not self.was_closed[i]:     # closed by the element: a new one
+        for (name, fd), s, was_closed in zip((("stdout", 1), ("stderr", 2)), self.streams, self.was_closed):
+            if getattr(sys, name) is not s:                              # replaced: the one it was
+                setattr(sys, name, s)
+                changed.append(f"sys.{name}")
+            if getattr(s, "closed", False) and not was_closed:           # closed: a new one on its descriptor
                 try:
-                    fresh = os.fdopen(os.dup(fd), "w", buffering=1, encoding=getattr(s, "encoding", None),
-                                      errors=getattr(s, "errors", None))
+                    setattr(sys, name, os.fdopen(os.dup(fd), "w", buffering=1, encoding=getattr(s, "encoding", None),
+                                                 errors=getattr(s, "errors", None)))
+                    changed.append(f"sys.{name} (closed)")
                 except (OSError, ValueError, LookupError):
-                    continue
-                setattr(sys, name[4:], fresh)
-                changed.append(f"{name} (closed)")
+                    pass
         now = os.umask(self.umask)
         if now != self.umask:
             changed.append(f"the umask (back to {self.umask:03o})")

@@ -198,8 +198,7 @@ def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
                     for m in margins:
                         out.append({"key": f"{e['label']}/{variant}/s{seed}/{c}/{m}", "scenario": e["label"],
                                     "source": os.path.abspath(e["source"]), "part": e["part"], "variant": variant,
-                                    "seed": seed,
-                                    "controller": c, "margin": m, "duration_s": e.get("duration_s"),
+                                    "seed": seed, "controller": c, "margin": m, "duration_s": e.get("duration_s"),
                                     "passes": None, "turbulence": suite.turbulence, "settings": {}})
     return out
 

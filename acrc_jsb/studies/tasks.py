@@ -85,12 +85,6 @@ def _metric(v):
         return False
 
 
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 class Record:
     """The JSON-lines file of finished tasks."""
 
@@ -148,18 +142,10 @@ class Record:
             if n > 1:                      # cannot be known, so neither does, and the task is flown again
                 del out[key]
                 bad += n
-        if bad:                                          # rewrite without them, atomically
-            import tempfile                # a name of its own (O_EXCL): never a link left there, written through
+        if bad:                  # rewritten without them, atomically, under a temporary name of its own
+            from ..outputs.results import replace_text
 
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
-            try:
-                with open(fd, "w", encoding="utf-8") as f:
-                    f.write("".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()))
-                os.chmod(tmp, 0o666 & ~_umask())
-                os.replace(tmp, self.path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+            replace_text(self.path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in out.values()))
             self.dropped += bad
         return out
 
@@ -305,7 +291,7 @@ class Checked:
 
     def __init__(self, fn, files, controllers=()):
         self.fn, self.expected, self.controllers = fn, file_digests(files), tuple(controllers)
-        self.token = (digest(files), self.controllers)
+        self.token = (tuple(sorted(self.expected.items())), self.controllers)
 
     def __call__(self, task):
         if self.token not in _SEEN_ON_THIS_WORKER:
@@ -333,6 +319,11 @@ class Checked:
         return self.fn(task)
 
 
+def _lost(path, exc):
+    return RuntimeFault(f"{path}: the Dask cluster was lost during the study ({type(exc).__name__}); what was "
+                        "finished is recorded there: rerun with --resume")
+
+
 class _Workers:
     """Whether a cluster can still run anything: one with no worker for ``limit`` seconds stops the
     study (a scheduler nobody started workers for, or whose last worker was lost, waits for ever);
@@ -353,8 +344,7 @@ class _Workers:
         try:
             n = len(self.client.scheduler_info().get("workers", {}))
         except Exception as exc:       # noqa: BLE001 the scheduler itself is gone
-            raise RuntimeFault(f"{self.path}: the Dask cluster was lost during the study ({type(exc).__name__}); "
-                               "what was finished is recorded there: rerun with --resume") from None
+            raise _lost(self.path, exc) from None
         if n:
             self.none_since = None
             return
@@ -444,9 +434,7 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
                                                "ACRC_JSB_KERNEL); what was finished is recorded there: rerun "
                                                "with --resume") from None
                         except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
-                            raise RuntimeFault(f"{record.path}: the Dask cluster was lost during the study "
-                                               f"({type(exc).__name__}); what was finished is recorded there: "
-                                               "rerun with --resume") from None
+                            raise _lost(record.path, exc) from None
                         record.append(rec)
                         done[rec["key"]] = rec
                         watch.progressed()
