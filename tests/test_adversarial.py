@@ -2391,7 +2391,7 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
     rec = tasks.Record(tmp_path / "cells.jsonl")
     todo = [{"key": "a"}, {"key": "b"}]
     original = dask.distributed.as_completed
-    dask.distributed.as_completed = lambda futures: _Completed([_Future({"key": "a", "status": "ok"}),
+    dask.distributed.as_completed = lambda futures, **kw: _Completed([_Future({"key": "a", "status": "ok"}),
                                                                _Future(None, Gone("scheduler-connection-lost"))])
     try:
         with pytest.raises(RuntimeFault) as info:
@@ -2403,7 +2403,8 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
 
 
 class _Completed:
-    """dask.distributed.as_completed as the study reads it: batches of what has finished."""
+    """dask.distributed.as_completed(with_results=True, raise_errors=False) as the study reads it:
+    batches of (future, result) of what has finished; an error's result is (type, exception, tb)."""
 
     def __init__(self, futures):
         self.futures = list(futures)
@@ -2412,17 +2413,16 @@ class _Completed:
         return not self.futures
 
     def next_batch(self, block=True):
-        return [self.futures.pop(0)] if self.futures else []
+        if not self.futures:
+            return []
+        f = self.futures.pop(0)
+        return [(f, (type(f.exc), f.exc, None) if f.exc is not None else f.value)]
 
 
 class _Future:
     def __init__(self, value, exc=None):
         self.value, self.exc = value, exc
-
-    def result(self):
-        if self.exc is not None:
-            raise self.exc
-        return self.value
+        self.status = "finished" if exc is None else "error"
 
 
 def test_a_registered_element_name_that_is_a_path_is_refused(monkeypatch, capsys):
@@ -2609,7 +2609,7 @@ def test_a_worker_that_does_not_see_the_inputs_stops_the_study_and_keeps_the_rec
     import dask.distributed
     rec = tasks.Record(tmp_path / "cells.jsonl")
     original = dask.distributed.as_completed
-    dask.distributed.as_completed = lambda futures: _Completed([_Future({"key": "a", "status": "ok"}),
+    dask.distributed.as_completed = lambda futures, **kw: _Completed([_Future({"key": "a", "status": "ok"}),
                                                                _Future(None, tasks.InputsDiffer("x is missing"))])
     try:
         with pytest.raises(RuntimeFault, match="a worker cannot fly the study as this process checked it: "
@@ -2632,7 +2632,7 @@ def test_a_scheduler_with_no_worker_stops_the_study_within_its_timeout(tmp_path,
             return {"workers": {}}
 
     class Never:
-        def __init__(self, futures):
+        def __init__(self, futures, **kw):
             pass
 
         def is_empty(self):
@@ -3102,3 +3102,156 @@ def test_margins_json_inside_its_out_is_named_as_such_even_with_force(tmp_path, 
     status = cli.main(["margins", "--suite", suite, "--controllers", "acrc", "--workers", "0", "--out",
                        str(tmp_path / "m1"), "--force", "--json", str(tmp_path / "m1" / "margins.json")])
     assert "the --json file would be inside the --out folder" in one_line(capsys, status)
+
+
+# --- the eighteenth sitting: left from pass 17 --------------------------------------------------
+class _Bomb:
+    """A task result that kills its worker when it is sent (gathered): the worker dies after its
+    task finished and before the study has the result, as a worker SIGKILLed at that moment does."""
+
+    def __reduce__(self):
+        os._exit(1)
+
+
+def _bomb_task(t):
+    return {"key": t["key"], "status": "ok", "bomb": _Bomb()}
+
+
+@pytest.mark.slow
+def test_a_worker_lost_before_its_result_is_gathered_stops_the_study_within_the_timeout(tmp_path, capsys):
+    """Pass 17: a scheduler study hung for ever, 1 try in 5, after its only worker was SIGKILLed
+    (the study waited in Future.result() for a result that was being flown again on no worker)."""
+    import subprocess
+    import sys
+    import time
+
+    from dask.distributed import Client, LocalCluster
+
+    from acrc_jsb.errors import RuntimeFault
+
+    cluster = LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", scheduler_port=0,
+                           dashboard_address=":0", silence_logs=50)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent.parent), os.environ.get("PYTHONPATH", "")])}
+    worker = subprocess.Popen([str(Path(sys.executable).with_name("dask")), "worker", cluster.scheduler_address,
+                               "--no-nanny", "--nthreads", "1", "--no-dashboard"], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    client = Client(cluster)
+    try:
+        client.wait_for_workers(1, timeout=60)
+        t0 = time.monotonic()
+        with pytest.raises(RuntimeFault, match="has had no worker for 2 s"):
+            tasks.run([{"key": "a"}], _bomb_task, tasks.Record(tmp_path / "r.jsonl"), client=client,
+                      scheduler=cluster.scheduler_address, scheduler_timeout=2, progress=False)
+        assert time.monotonic() - t0 < 30
+    finally:
+        worker.kill()
+        worker.wait()
+        client.close()
+        cluster.close()
+    assert not (tmp_path / "r.jsonl").exists() or not (tmp_path / "r.jsonl").read_text()
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_an_input_file_edited_while_a_study_runs_stops_it_before_a_second_version_flies(tmp_path):
+    """Pass 17: a scenario edited mid-study was flown, and the spec kept the first version's
+    fingerprint, so a later --resume called the mixed study finished."""
+    from acrc_jsb.errors import RuntimeFault
+
+    f = tmp_path / "in.toml"
+    f.write_text("a = 1\n")
+
+    def fly(t):
+        if t["key"] == "b":
+            f.write_text("a = 2\n")            # edited while "b" flies
+        return {"key": t["key"], "status": "ok"}
+
+    rec = tasks.Record(tmp_path / "r.jsonl")
+    with pytest.raises(RuntimeFault, match=r"in\.toml changed while the study ran, so its tasks would fly two "
+                                           r"versions of its inputs; what was flown before the change is recorded"):
+        tasks.run([{"key": k} for k in "abc"], fly, rec, workers=0, progress=False, inputs=[str(f)])
+    assert [json.loads(x)["key"] for x in rec.path.read_text().splitlines()] == ["a"]   # not "b", flown with both
+    before = tasks.file_digests([str(f)])
+    f.write_text("a = 3\n")                    # edited between the spec's fingerprint and the first task
+    with pytest.raises(RuntimeFault, match="changed while the study ran"):
+        tasks.run([{"key": "c"}], fly, rec, workers=0, progress=False, inputs=before)
+    assert tasks.digest(before) != tasks.digest([str(f)])
+
+
+def test_a_sweep_fingerprints_the_bytes_its_tasks_check(tmp_path, monkeypatch):
+    """The spec's fingerprint and each task's check are one reading of the files."""
+    seen = {}
+    original = tasks.run
+
+    def run(*a, **kw):
+        seen["inputs"] = kw["inputs"]
+        return original(*a, **kw)
+
+    monkeypatch.setattr(tasks, "run", run)
+    assert _sweep(tmp_path, tmp_path / "sw") == 0
+    spec = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    assert isinstance(seen["inputs"], dict) and spec["inputs_sha256"] == tasks.digest(seen["inputs"])
+
+
+def test_a_flight_in_another_thread_is_as_quiet_as_in_the_main_thread(tmp_path, capfd):
+    """Pass 17: from a thread, JSBSim's warnings ("Property propulsion/power-available-norm is
+    already defined", three lines each) reached stderr: its logger is per thread, and only the thread
+    that imported the module had the quiet one."""
+    import threading
+
+    from acrc_jsb import api
+
+    scen = tmp_path / "b.toml"
+    scen.write_text('name = "b"\nduration_s = 1.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n'
+                    '[controllers]\nrun = ["baseline"]\n')
+    assert api.Flight(str(scen)).fly().metrics["baseline"]["status"] == "ok"   # JSBSim imported here first
+    capfd.readouterr()
+    got = {}
+    t = threading.Thread(target=lambda: got.update(m=api.Flight(str(scen)).fly().metrics["baseline"]))
+    t.start()
+    t.join()
+    out, err = capfd.readouterr()
+    assert got["m"]["status"] == "ok"
+    assert "already defined" not in err + out and "In file" not in err + out
+
+
+@pytest.mark.parametrize("prop", ["fcs/throttle-actuator-pos-norm", "fcs/elevator-left-pos-deg"])
+def test_an_engine_setting_the_model_recomputes_as_it_flies_is_refused(prop, tmp_path, capsys):
+    """Pass 16: an actuator's position in engine.set was taken, overwritten by the model at its next
+    step, and the run flew the stock airframe without a word."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("spin_up_throttle = 0.3",
+                                                  f'spin_up_throttle = 0.3\nset = {{ "{prop}" = 0.25 }}'))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert f"engine.set.'{prop}' = 0.25: the model recomputes '{prop}' as it flies (" in one_line(capsys, status)
+
+
+def test_the_stock_airframes_engine_settings_are_ones_their_models_keep(capsys):
+    """The c172x's own automatic mixture control writes fcs/mixture-cmd-norm every step: its profile
+    sets nothing; the J3Cub's mixture is its pilot's, and kept."""
+    assert airframe.BUILTIN["c172x"]["engine"]["set"] == {}
+    assert cli.main(["trim", "--aircraft", "J3Cub", "--altitude-m", "300", "--speed-kmh", "120"]) == 0
+
+
+@pytest.mark.slow
+def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(tmp_path):
+    """Pass 18: a terminal's Ctrl-C reaches the whole process group; each local worker raised
+    KeyboardInterrupt and printed two tracebacks before the tool's one line (exit 130)."""
+    import subprocess
+    import sys
+    import time
+
+    scen = _short(tmp_path)
+    out = tmp_path / "sw"
+    p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", str(scen), "--altitude-m",
+                          "200:1400:12", "--speed-kmh", "100:120:4", "--controllers", "baseline", "--workers", "2",
+                          "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    cells = out / "cells.jsonl"
+    deadline = time.time() + 240
+    while time.time() < deadline and p.poll() is None and not (cells.exists() and cells.read_text().strip()):
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)            # while the workers fly their cells
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err and "leaked" not in err, err
+    assert err.strip().splitlines() == [f"acrc-jsb: interrupted; what was finished is recorded in {out}: rerun with "
+                                        "--resume"]

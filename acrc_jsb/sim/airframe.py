@@ -68,7 +68,9 @@ DEFAULTS = {
 BUILTIN = {
     # Cessna 172 (tricycle, high wing). Its elevator maps a command of -1..1 to -28..23 deg
     # (25.5 on average), through a 60 rad/s lag with a 0.05 rad hysteresis, clipped at 0.34 rad.
-    "c172x": {"engine": {"set": {"fcs/mixture-cmd-norm": 1.0}, "spin_up_throttle": 0.6},
+    # No mixture setting: its own "Automatic Mixture Control" system writes fcs/mixture-cmd-norm
+    # every step (P_amb / P_std / 1.3, 0.887 at 1000 m), so a set value would change nothing.
+    "c172x": {"engine": {"set": {}, "spin_up_throttle": 0.6},
               "design_point": {"altitude_m": 1000.0, "speed_kmh": 180.0},
               "envelope": {"altitude_m": [0.0, 4500.0], "speed_kmh": [100.0, 240.0], "alpha_deg": [-10.0, 18.0]},
               "surfaces": {"full_scale_deg": 25.5, "limit_deg": 19.5}},

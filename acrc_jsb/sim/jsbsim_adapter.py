@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,10 +30,20 @@ SYSTEMS_DIR = AF.REPO_SYSTEMS
 UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed: never destroyed in this process
 
 
+_THREAD = threading.local()
+
+
 def _jsbsim():
     import jsbsim
 
     jsbsim.FGJSBBase().debug_lvl = 0
+    if not getattr(_THREAD, "logger_set", False):
+        # JSBSim's logger is per thread (thread_local in its FGLog.cpp): importing the module gives
+        # the importing thread its Python DefaultLogger, which prints through sys.stdout (hidden and
+        # captured by _quiet_stdout); any other thread had JSBSim's console logger, whose warnings
+        # ("Property ... is already defined") went to std::cerr, through every quieting.
+        jsbsim.set_logger(jsbsim.DefaultLogger())
+        _THREAD.logger_set = True
     return jsbsim
 
 
@@ -371,6 +382,12 @@ class Simulator:
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             "(outside the flight envelope: too slow to stay below stall, or beyond "
                             "the engine's power)") from None
+        for name, value in self.profile["engine"]["set"].items():     # flown 1 s and trimmed since it was set
+            held = self.get(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"))
+            if not abs(held - float(value)) <= 1e-9 * max(1.0, abs(float(value))):
+                raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: the model "
+                                    f"recomputes {name!r} as it flies ({held:g} after the trim), so the setting "
+                                    "changes nothing; name a property the model only reads, or leave it out")
         elevator = self.get(P.ELEVATOR_CMD) + self.get(P.PITCH_TRIM_CMD)
         aileron = self.get(P.AILERON_CMD) + self.get(P.ROLL_TRIM_CMD)
         rudder = self.get(P.RUDDER_CMD) + self.get(P.YAW_TRIM_CMD)

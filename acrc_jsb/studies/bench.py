@@ -186,17 +186,16 @@ def sweep_throughput(quick=False):
     The cluster is started and every worker warmed up (imports, compiled kernels, the design
     point) before the clock starts: what is timed is the cells themselves.
     """
-    from dask.distributed import Client, LocalCluster, wait
+    from dask.distributed import Client, wait
 
-    from . import sweep
+    from . import sweep, tasks
 
     src = scenario.load("case1").source
     alts = [500.0, 1000.0, 1500.0] if quick else [400.0, 800.0, 1200.0, 1600.0, 2000.0, 2400.0]
     cells = sweep.cells(alts, [100.0, 115.0], ["acrc"], 1)
     out = {}
     for n in (1, 2):
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                          silence_logs=40) as cluster, Client(cluster) as client:
+        with tasks.local_cluster(n, silence_logs=40) as cluster, Client(cluster) as client:
             warm = [client.submit(sweep.run_cell, src, None, None, dict(c, key=f"warm{i}"), pure=False)
                     for i, c in enumerate(cells[:2 * n])]
             wait(warm)

@@ -160,13 +160,14 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
+    inputs = SU.input_digests(s)               # read once: the spec's fingerprint and each task's check
     spec = {"kind": "acrc-jsb evaluate", "suite": os.path.abspath(s.source), "controllers": controllers, "parts": list(parts),
-            "settings": settings or {}, "inputs_sha256": SU.inputs_digest(s)}
+            "settings": settings or {}, "inputs_sha256": tasks.digest(inputs)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "suite.json", resume, force, OUTPUTS)
     todo = SU.tasks_of(s, controllers, parts, settings=settings)
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s), controllers=controllers,
+                     inputs=inputs, controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")

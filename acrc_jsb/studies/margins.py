@@ -264,12 +264,14 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
-    spec = {"kind": "acrc-jsb margins", "suite": os.path.abspath(s.source), "controllers": list(controllers), "inputs_sha256": SU.inputs_digest(s)}
+    inputs = SU.input_digests(s)               # read once: the spec's fingerprint and each task's check
+    spec = {"kind": "acrc-jsb margins", "suite": os.path.abspath(s.source), "controllers": list(controllers),
+            "inputs_sha256": tasks.digest(inputs)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s), controllers=controllers,
+                     inputs=inputs, controllers=controllers,
                      valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)

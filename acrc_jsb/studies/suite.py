@@ -115,11 +115,12 @@ def load(name_or_path):
                  turbulence=d["turbulence"], entries=tuple(entries))
 
 
-def inputs_digest(suite):
-    """The fingerprint of a suite's file and of every scenario it names (:func:`tasks.digest`)."""
-    from .tasks import digest
+def input_digests(suite):
+    """{path: SHA-256} of :func:`input_files`, read once: a study's spec holds their fingerprint
+    (:func:`tasks.digest`) and each of its tasks checks that they have not changed."""
+    from .tasks import file_digests
 
-    return digest(input_files(suite))
+    return file_digests(input_files(suite))
 
 
 def input_files(suite):

@@ -214,7 +214,7 @@ class Progress:
 def client_for(workers, scheduler=None, scheduler_timeout=5.0):
     """A Dask client: on an existing scheduler (reached within the timeout, or a one-line
     RuntimeFault naming it), or on a new local cluster of ``workers`` processes."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     if scheduler is not None:
         try:
@@ -227,11 +227,70 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
                 "workers (nothing was run or written)") from None
     # silence_logs 50 (critical only): a worker's heartbeat that races the scheduler's shutdown logs a
     # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried.
-    # dashboard_address ":0": the scheduler's HTTP server on a free port (Dask starts one even without
-    # a dashboard; on its default 8787, a second study at once printed Dask's four-line port warning)
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=50)
-    return Client(cluster), cluster
+    cluster = local_cluster(workers, silence_logs=50)
+    try:
+        return Client(cluster), cluster
+    except BaseException:
+        cluster.close()
+        raise
+
+
+def _start_resource_tracker():
+    """multiprocessing's resource tracker, started here rather than by the cluster's first worker:
+    it is started with SIGINT blocked, which is then unblocked in the thread that started it (the
+    cluster's event loop, whose threads spawn the workers), and at an interrupted exit (no
+    finalisers run: :func:`acrc_jsb.cli.entry`) it removes the workers' semaphores with a two-line
+    "leaked semaphore objects" warning, for what is its job: quieted in its environment."""
+    from multiprocessing import resource_tracker
+
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    before = os.environ.get("PYTHONWARNINGS")
+    os.environ["PYTHONWARNINGS"] = quiet if not before else f"{before},{quiet}"
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        if before is None:
+            del os.environ["PYTHONWARNINGS"]
+        else:
+            os.environ["PYTHONWARNINGS"] = before
+
+
+def local_cluster(workers, silence_logs):
+    """A Dask LocalCluster of ``workers`` processes, one thread each, whose worker processes never
+    see Ctrl-C. A terminal's Ctrl-C goes to its whole process group: each worker raised
+    KeyboardInterrupt and printed two tracebacks before this process's one line. SIGINT is blocked
+    while the cluster starts: its event-loop thread, which spawns every worker (the nanny's restarts
+    too), inherits the block, and so does each worker process; this process's own Ctrl-C of that
+    time is raised when the start is done (the cluster then closed).
+
+    ``dashboard_address=":0"``: the scheduler's HTTP server on a free port (Dask starts one even
+    without a dashboard; on its default 8787, a second study at once printed Dask's four-line port
+    warning)."""
+    import signal
+    import threading
+
+    from dask.distributed import LocalCluster
+
+    block = threading.current_thread() is threading.main_thread() and \
+        signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    _start_resource_tracker()
+    if block:
+        signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGINT])
+    cluster = None
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=silence_logs)
+        if block:
+            block = False
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])    # a Ctrl-C of the start: raised here
+        return cluster
+    except BaseException:
+        if cluster is not None:
+            cluster.close()
+        raise
+    finally:
+        if block:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
 
 
 def _answers(scheduler, timeout_s):
@@ -252,13 +311,14 @@ def _answers(scheduler, timeout_s):
 
 
 def digest(paths):
-    """A short fingerprint of input files (their absolute names and bytes): a study's spec holds it,
-    so that --resume refuses a folder whose scenario, suite or aircraft files have changed since
-    (the same file named another way, ``x.toml`` or ``./x.toml`` or its absolute path, is the same)."""
+    """A short fingerprint of input files (their absolute names and bytes; ``paths`` may be what
+    :func:`file_digests` read of them): a study's spec holds it, so that --resume refuses a folder
+    whose scenario, suite or aircraft files have changed since (the same file named another way,
+    ``x.toml`` or ``./x.toml`` or its absolute path, is the same)."""
     import hashlib
 
     h = hashlib.sha256()
-    for p, d in sorted(file_digests(paths).items()):
+    for p, d in sorted((paths if isinstance(paths, dict) else file_digests(paths)).items()):
         h.update(p.encode() + b"\0" + d.encode())
     return h.hexdigest()[:16]
 
@@ -282,27 +342,35 @@ _SEEN_ON_THIS_WORKER = set()
 
 
 class Checked:
-    """A task function that first checks, once per worker process, that the worker can fly the
-    study as the submitting process checked it: the study's input files there, at the same absolute
-    paths, with the same bytes; the kernel's environment variables readable; every controller's
-    element importable (a plug-in's module on the worker's path). A worker that cannot would fly
-    something else, or record every task as failed (exit 0, and --resume would keep them): it raises
-    :class:`InputsDiffer` instead, which stops the study."""
+    """A task function that checks that it flies the study as the submitting process checked it.
+
+    Once per process: the kernel's environment variables readable; every controller's element
+    importable (a plug-in's module on the worker's path). Before and after every task: the study's
+    input files at the same absolute paths, with the same bytes (a worker in another folder would fly
+    something else; a file edited while the study runs would give a study of two versions under the
+    first one's fingerprint, which --resume would call finished). Either raises
+    :class:`InputsDiffer`, which stops the study; a task during which a file changed is not recorded."""
 
     def __init__(self, fn, files, controllers=()):
-        self.fn, self.expected, self.controllers = fn, file_digests(files), tuple(controllers)
+        self.fn, self.controllers = fn, tuple(controllers)
+        self.expected = dict(files) if isinstance(files, dict) else file_digests(files)
         self.token = (tuple(sorted(self.expected.items())), self.controllers)
 
-    def __call__(self, task):
-        if self.token not in _SEEN_ON_THIS_WORKER:
-            import socket
+    def _where(self):
+        import socket
 
-            where = f"on the worker at {socket.gethostname()} (pid {os.getpid()})"
-            here = file_digests(self.expected)
-            for p, d in self.expected.items():
-                if here[p] != d:
-                    what = "missing" if here[p] == "(absent)" else "a different file"
-                    raise InputsDiffer(f"{where}, {p} is {what}")
+        return f"on the worker at {socket.gethostname()} (pid {os.getpid()})"
+
+    def _same_files(self):
+        here = file_digests(self.expected)
+        for p, d in self.expected.items():
+            if here[p] != d:
+                what = "missing" if here[p] == "(absent)" else "a different file"
+                raise InputsDiffer(f"{self._where()}, {p} is {what}")
+
+    def __call__(self, task):
+        self._same_files()
+        if self.token not in _SEEN_ON_THIS_WORKER:
             from ..errors import AcrcError, text_of
 
             try:
@@ -314,9 +382,25 @@ class Checked:
                     if c != "baseline":
                         element_class(c, "--controllers", "--controllers")
             except AcrcError as exc:
-                raise InputsDiffer(f"{where}, {text_of(exc)}") from None
+                raise InputsDiffer(f"{self._where()}, {text_of(exc)}") from None
             _SEEN_ON_THIS_WORKER.add(self.token)
-        return self.fn(task)
+        rec = self.fn(task)
+        self._same_files()
+        return rec
+
+
+def _differs(path, exc, expected):
+    """The study's fault for a task that raised :class:`InputsDiffer`: an input file edited here while
+    the study ran (this process no longer reads what it fingerprinted), or a worker that sees other
+    files or another environment."""
+    changed = [p for p, d in file_digests(expected).items() if d != expected[p]]
+    if changed:
+        return RuntimeFault(f"{path}: {changed[0]} changed while the study ran, so its tasks would fly two versions "
+                            "of its inputs; what was flown before the change is recorded there: put the file back "
+                            "and rerun with --resume, or start again with --force")
+    return RuntimeFault(f"{path}: a worker cannot fly the study as this process checked it: {exc}; start the "
+                        "workers where the same paths hold the same files, with the same environment (PYTHONPATH, "
+                        "ACRC_JSB_KERNEL); what was finished is recorded there: rerun with --resume")
 
 
 def _lost(path, exc):
@@ -379,11 +463,13 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
     """Run every task whose key ``record`` does not hold yet (as a valid record of that task);
     return {key: record} of all tasks.
 
-    ``inputs``, ``controllers``: the study's input files and controllers; on a cluster, each worker
-    checks first that it sees the files as this process does and can make every controller
-    (:class:`Checked`). A cluster that has had no worker for
-    ``scheduler_timeout`` seconds (a scheduler of its own: :data:`LOCAL_NO_WORKERS_S`) stops the
-    study with a :class:`RuntimeFault`, what was finished recorded."""
+    ``inputs``, ``controllers``: the study's input files (or what :func:`file_digests` read of them
+    when its spec was written) and controllers. Each task checks that the files are still those
+    bytes, before and after it flies, and once per worker that it can make every controller
+    (:class:`Checked`). A file edited while the study runs, a worker that sees other files, and a
+    cluster that has had no worker for ``scheduler_timeout`` seconds (a scheduler of its own:
+    :data:`LOCAL_NO_WORKERS_S`) each stop the study with a :class:`RuntimeFault`, what was finished
+    recorded."""
     done = record.done(tasks, valid)
     if record.dropped:
         print(f"acrc-jsb: warning: {record.path}: {record.dropped} line(s) dropped (torn, not strict JSON, or not "
@@ -391,62 +477,72 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
     todo = [t for t in tasks if t["key"] not in done]
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
     if todo:
+        task_fn = Checked(fn, inputs, controllers) if inputs or controllers else fn
         if workers == 0 and scheduler is None and client is None:
             for t in todo:
-                rec = fn(t)
+                try:
+                    rec = task_fn(t)
+                except InputsDiffer as exc:
+                    raise _differs(record.path, exc, task_fn.expected) from None
                 record.append(rec)
                 done[rec["key"]] = rec
                 if bar:
                     bar.step()
         else:
-            from dask.distributed import as_completed
-
-            import logging
-
-            own = client is None
-            cluster = None
-            if own:
-                client, cluster = client_for(workers, scheduler, scheduler_timeout)
-            # Dask's own log lines (a lost scheduler's "Failed to reconnect"): the study says it in one
-            quiet = {name: logging.getLogger(name).level for name in ("distributed.client", "distributed.core",
-                                                                      "distributed.comm", "distributed.batched")}
-            for name in quiet:
-                logging.getLogger(name).setLevel(logging.CRITICAL)
-            try:
-                task_fn = Checked(fn, inputs, controllers) if inputs or controllers else fn
-                futures = [client.submit(task_fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
-                limit = scheduler_timeout if scheduler is not None else LOCAL_NO_WORKERS_S
-                watch = _Workers(client, scheduler, limit, record.path)
-                finished = as_completed(futures)
-                while not finished.is_empty():
-                    batch = finished.next_batch(block=False)
-                    if not batch:
-                        watch.check()
-                        time.sleep(POLL_S / 20)
-                        continue
-                    for fut in batch:
-                        try:               # a task never raises (its failure is its record): this is Dask's
-                            rec = fut.result()
-                        except InputsDiffer as exc:
-                            raise RuntimeFault(f"{record.path}: a worker cannot fly the study as this process "
-                                               f"checked it: {exc}; start the workers where the same paths hold "
-                                               "the same files, with the same environment (PYTHONPATH, "
-                                               "ACRC_JSB_KERNEL); what was finished is recorded there: rerun "
-                                               "with --resume") from None
-                        except Exception as exc:   # noqa: BLE001 the scheduler lost, the future cancelled
-                            raise _lost(record.path, exc) from None
-                        record.append(rec)
-                        done[rec["key"]] = rec
-                        watch.progressed()
-                        if bar:
-                            bar.step()
-            finally:
-                if own:
-                    client.close()
-                    if cluster is not None:
-                        cluster.close()
-                for name, level in quiet.items():
-                    logging.getLogger(name).setLevel(level)
+            _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_timeout, what, client)
     if bar:
         bar.close()
     return {t["key"]: done[t["key"]] for t in tasks}
+
+
+def _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_timeout, what, client):
+    """:func:`run`'s tasks on Dask. The results come with the futures (``with_results``): a result
+    is gathered in the background, so one whose worker dies before it is gathered (its task then
+    waits to be flown again) never blocks the loop that watches for a cluster with no worker."""
+    import logging
+
+    from dask.distributed import as_completed
+
+    own = client is None
+    cluster = None
+    if own:
+        client, cluster = client_for(workers, scheduler, scheduler_timeout)
+    # Dask's own log lines (a lost scheduler's "Failed to reconnect"; "Task exception was never
+    # retrieved" of a gather left waiting when the study stops): the study says it in one
+    quiet = {name: logging.getLogger(name).level for name in ("distributed.client", "distributed.core",
+                                                              "distributed.comm", "distributed.batched", "asyncio")}
+    for name in quiet:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    try:
+        futures = [client.submit(task_fn, t, key=f"{what}-{t['key']}", pure=False) for t in todo]
+        limit = scheduler_timeout if scheduler is not None else LOCAL_NO_WORKERS_S
+        watch = _Workers(client, scheduler, limit, record.path)
+        finished = as_completed(futures, with_results=True, raise_errors=False)
+        while not finished.is_empty():
+            batch = finished.next_batch(block=False)
+            if not batch:
+                watch.check()
+                time.sleep(POLL_S / 20)
+                continue
+            for fut, res in batch:
+                # a task never raises (its failure is its record): an error is Dask's, or InputsDiffer
+                exc = res[1] if fut.status == "error" else res if isinstance(res, BaseException) else None
+                if isinstance(exc, InputsDiffer):
+                    raise _differs(record.path, exc, task_fn.expected) from None
+                if exc is not None:         # the scheduler lost, the future cancelled
+                    raise _lost(record.path, exc) from None
+                record.append(res)
+                done[res["key"]] = res
+                watch.progressed()
+                if bar:
+                    bar.step()
+    finally:
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+            import gc
+
+            gc.collect()                    # the left gathers' "never retrieved" lines, while quiet
+        for name, level in quiet.items():
+            logging.getLogger(name).setLevel(level)

@@ -234,16 +234,17 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
+    inputs = SU.input_digests(s)               # read once: the spec's fingerprint and each task's check
     spec = {"kind": "acrc-jsb tune", "suite": os.path.abspath(s.source), "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
-        "inputs_sha256": SU.inputs_digest(s)}
+        "inputs_sha256": tasks.digest(inputs)}
     tasks.reach(scheduler, scheduler_timeout)
     prepare_folder(out, spec, "tune_spec.json", resume, force, OUTPUTS)
     todo = []
     for e in elements:
         todo += [t for t in tasks_of(s, e) if not (t["candidate"] == "baseline" and e != elements[0])]
     done = tasks.run(todo, fly, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
-                     inputs=SU.input_files(s), controllers=elements,
+                     inputs=inputs, controllers=elements,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
                          needed=SU.METRICS if r.get("check") is None else (),
