@@ -31,10 +31,14 @@ OPTIONS = {
 
 def _check_options(args):
     """The one-line error for the first numeric option outside :data:`OPTIONS`, and for an option
-    that would be ignored: ``--force`` of ``design`` and ``bench`` replaces the ``--json`` file only."""
+    that would be ignored: ``--force`` of ``design`` and ``bench`` replaces the ``--json`` file only,
+    and ``run``'s the ``--out`` folder only (a default one is new every time)."""
     if args.command in ("design", "bench") and getattr(args, "force", False) and not getattr(args, "json", None):
         raise ScenarioError(f"--force: {args.command} writes nothing but its --json FILE, and none is given; "
                             "--force applies to --json only")
+    if args.command == "run" and getattr(args, "force", False) and getattr(args, "out", None) is None:
+        raise ScenarioError("--force: without --out every run writes a new folder (runs/<scenario>/<time>), so "
+                            "there is nothing to replace; give --out DIR with it, or leave --force out")
     for key, f in OPTIONS.items():
         value = getattr(args, key, None)
         if value is None or isinstance(value, str):          # absent, or a grid (sweep parses those)
@@ -63,11 +67,12 @@ def _controllers(text):
     return items
 
 
-def _elements_only(controllers):
-    """The margins and the tuning act on adaptive elements; the baseline is what they are added to."""
+def _elements_only(controllers, allowed="acrc, nn or module:Class of an element"):
+    """The margins and the tuning act on adaptive elements; the baseline is what they are added to
+    (``allowed``: what the command takes instead; the tuning's grid covers the built-in ones only)."""
     if "baseline" in controllers:
         raise ScenarioError(f"--controllers = {','.join(controllers)!r}: the baseline is the reference, not an "
-                            "adaptive element; give acrc, nn or module:Class of an element")
+                            f"adaptive element; give {allowed}")
     return controllers
 
 
@@ -383,9 +388,7 @@ def cmd_margins(args):
             print(f"  {c:6s} {scen:30s} gain margin {'>= ' if m.get('gain_bounded') else ''}{g:.3g}, "
                   f"delay margin {'>= ' if m.get('delay_s_bounded') else ''}{d * 1000:.0f} ms")
     for c, v in verdict.items():
-        print(f"  {c}: smallest gain margin {v['min_gain']:.3g} (aim {margins.TARGET_GAIN:g}: "
-              f"{'met' if v['gain_aim_met'] else 'NOT met'}), smallest delay margin {v['min_delay_s'] * 1000:.0f} ms "
-              f"(aim {margins.TARGET_DELAY_S * 1000:.0f}: {'met' if v['delay_aim_met'] else 'NOT met'})")
+        print(f"  {c}: {margins.verdict_text(v, 'gain')}, {margins.verdict_text(v, 'delay_s')}")
     print(f"({time.perf_counter() - t0:.1f} s)")
     if args.json and args.suite:
         _write_json_output(args.json, {"suite": args.suite, "margins": per, "verdict": verdict}, args)
@@ -396,7 +399,8 @@ def cmd_tune(args):
     _study_args(args)
     from .studies import tuning
 
-    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
+    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"],
+                              "acrc, nn or both (the tuning grid covers these)")
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points
     t0 = time.perf_counter()
@@ -976,6 +980,9 @@ def _interrupted(args, exc):
                 "start again" if there else "")
     elif recorded:
         tail = f"; what was finished is recorded in {out}: rerun with --resume"
+    elif getattr(args, "resume", False):     # interrupted before its folder was looked at: untouched
+        given = getattr(args, "out", None)
+        tail = f"; what the study had recorded{' in ' + str(given) if given else ''} is kept: rerun with --resume"
     elif args.command in ("sweep", "evaluate", "margins", "tune"):
         tail = (f"; nothing was recorded yet in {out}: rerun with --resume, or --force" if there else
                 "; nothing was recorded yet")

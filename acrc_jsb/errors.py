@@ -85,13 +85,20 @@ def unknown_key(source, field, value, known, what="unknown key", allowed="allowe
     return field_error(source, field, value, f"{what}; {hint}", cls)
 
 
+MESSAGE_MAX_CHARS = 2000        # of a message from code that is not ours, in a reason, a record, a line
+
+
 def text_of(exc):
     """``str(exc)`` of an exception raised by code that is not ours (a plug-in's), or a note that it
-    has none to give: its ``__str__`` may itself raise, and the message must still be one line."""
+    has none to give: its ``__str__`` may itself raise, and the message must still be one line, and
+    a short one (at most :data:`MESSAGE_MAX_CHARS` of it are kept)."""
     try:
-        return " ".join(str(exc).split())
+        text = " ".join(str(exc).split())
     except BaseException:          # noqa: B036 a __str__ that raises anything, even SystemExit
         return "(its message cannot be shown: its __str__ raises)"
+    if len(text) > MESSAGE_MAX_CHARS:
+        text = f"{text[:MESSAGE_MAX_CHARS]}... (cut: {len(text)} characters in all)"
+    return text
 
 
 def described(exc):

@@ -143,9 +143,11 @@ class Text(Field):
         return "text" + (f" ({self.pattern_doc})" if self.pattern_doc else "")
 
 
-# one line of text: none of the breaks str.splitlines() splits at (\n, \r, \v, \f, the file, group
-# and record separators, NEL, the line and paragraph separators)
-ONE_LINE = "[^\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]*"
+# one line of printable text: none of the breaks str.splitlines() splits at (\n, \r, \v, \f, the
+# file, group and record separators, NEL, the line and paragraph separators), and no other control
+# character (C0 but the tab, DEL, C1: a NUL, an escape sequence, a bell went raw into report.html)
+ONE_LINE = "[^\x00-\x08\x0a-\x1f\x7f-\x9f\u2028\u2029]*"
+ONE_LINE_DOC = "one line of printable text: no line breaks or control characters"
 
 
 @dataclass(frozen=True)

@@ -238,9 +238,11 @@ def test_a_step_and_another_command_at_the_same_time_both_fly(tmp_path):
 def test_turbulence_that_the_low_altitude_model_ignores_is_named(tmp_path):
     from acrc_jsb.studies import scenario
 
-    doc = {**__import__("tomllib").loads(BARE), "disturbances": {"turbulence": {"severity": 6}}}
-    sc = scenario.from_document(doc, "t.toml")
+    at_400_m = BARE.replace("altitude_above_design_m = 0.0", "altitude_above_design_m = 200.0")
+    doc = {**__import__("tomllib").loads(at_400_m), "disturbances": {"turbulence": {"severity": 6}}}
+    sc = scenario.from_document(doc, "t.toml")        # weaker between 1000 and 2000 ft (absent below: refused)
     assert any("windspeed_20ft_mps is 0" in w for w in sc.warnings), sc.warnings
+    doc = {**__import__("tomllib").loads(BARE), "disturbances": {"turbulence": {"severity": 6}}}
     doc["disturbances"]["turbulence"]["windspeed_20ft_mps"] = 15.0      # at 200 m the wind alone sets it
     warnings = scenario.from_document(doc, "t.toml").warnings
     assert not any("is 0" in w for w in warnings) and any("severity changes nothing here" in w for w in warnings)
@@ -621,11 +623,16 @@ def test_sweep_seeds_where_nothing_is_random_are_refused(tmp_path, capsys):
 def test_a_suites_low_altitude_turbulence_without_wind_is_named(tmp_path, capsys):
     from acrc_jsb.studies import suite as SU
 
-    (tmp_path / "s.toml").write_text(BARE)
+    from acrc_jsb.errors import ScenarioError
+
+    (tmp_path / "s.toml").write_text(BARE.replace("altitude_above_design_m = 0.0", "altitude_above_design_m = 200.0"))
     (tmp_path / "st.toml").write_text('name = "st"\nturbulence = { severity = 6, windspeed_20ft_mps = 0.0 }\n'
                                       '[[scenarios]]\nscenario = "s.toml"\nvariants = ["turbulent"]\n')
-    SU.check(SU.load(str(tmp_path / "st.toml")), ["baseline"])
+    SU.check(SU.load(str(tmp_path / "st.toml")), ["baseline"])          # at 400 m: weaker, a warning
     assert "its turbulent variant flies nearly or wholly calm" in capsys.readouterr().err
+    (tmp_path / "s.toml").write_text(BARE)                                # at 200 m: none at all, refused
+    with pytest.raises(ScenarioError, match=r"st\.toml: turbulence = .*: for s, it has no intensity at 200 m"):
+        SU.check(SU.load(str(tmp_path / "st.toml")), ["baseline"])
 
 
 def test_margins_of_an_element_without_learning_rates_is_bad_input(tmp_path, monkeypatch, capsys):
@@ -2391,8 +2398,9 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
     rec = tasks.Record(tmp_path / "cells.jsonl")
     todo = [{"key": "a"}, {"key": "b"}]
     original = dask.distributed.as_completed
-    dask.distributed.as_completed = lambda futures, **kw: _Completed([_Future({"key": "a", "status": "ok"}),
-                                                               _Future(None, Gone("scheduler-connection-lost"))])
+    lost = _Future(None, Gone("scheduler-connection-lost"))
+    lost.status = "cancelled"                  # the futures of a client whose scheduler is gone
+    dask.distributed.as_completed = lambda futures, **kw: _Completed([_Future({"key": "a", "status": "ok"}), lost])
     try:
         with pytest.raises(RuntimeFault) as info:
             tasks.run(todo, None, rec, workers=1, client=Lost(), progress=False)
@@ -2416,6 +2424,8 @@ class _Completed:
         if not self.futures:
             return []
         f = self.futures.pop(0)
+        if f.status == "cancelled":            # with_results gives a cancelled future's exception itself
+            return [(f, f.exc)]
         return [(f, (type(f.exc), f.exc, None) if f.exc is not None else f.value)]
 
 
@@ -2814,7 +2824,7 @@ def test_a_sweep_warns_of_cells_whose_moved_command_leaves_the_envelope(tmp_path
 
 
 def test_a_description_of_more_than_one_line_is_refused(tmp_path, capsys):
-    assert "description = 'a\\nb': one line: no line breaks" in one_line(
+    assert "description = 'a\\nb': one line of printable text: no line breaks or control characters" in one_line(
         capsys, _run_text(tmp_path, 'description = "a\\nb"\n' + BARE))
 
 
@@ -2901,7 +2911,7 @@ def test_a_huge_parameter_count_and_a_description_with_a_line_separator_are_refu
                       "    def param_norm(self): return 0.0\n")
     assert m["status"] == "failed" and "it must be a whole number from 0 to 9007199254740992" in m["reason"]
     capsys.readouterr()
-    assert "one line: no line breaks" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
+    assert "one line of printable text: no line breaks or control characters" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
 
 
 @pytest.mark.parametrize("name", [".x.lock", ".x.acrc-tmp-123-abcdefgh", ".x.acrc-old-77"])
@@ -3255,3 +3265,156 @@ def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(tmp_pa
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and "leaked" not in err, err
     assert err.strip().splitlines() == [f"acrc-jsb: interrupted; what was finished is recorded in {out}: rerun with "
                                         "--resume"]
+
+
+# --- the eighteenth pass ------------------------------------------------------------------------
+@pytest.mark.parametrize("where", ["evaluate", "update"])
+def test_a_sweep_cell_whose_element_raises_is_recorded_as_failed_and_the_others_fly(where, tmp_path, monkeypatch,
+                                                                                     capsys):
+    """A plug-in's exception stopped the whole sweep: a traceback with --workers 0, "cluster lost"
+    (exit 3) on workers, and every --resume the same."""
+    body = ELEMENT_HEAD.replace("    def update(self, s, dt, active): pass\n",
+                                "    def update(self, s, dt, active):\n        raise RuntimeError('up')\n"
+                                if where == "update" else "    def update(self, s, dt, active): pass\n")
+    _plugin(tmp_path, monkeypatch, f"raises_{where}", body + "    def evaluate(self, x):\n"
+            + ("        raise RuntimeError('ev')\n" if where == "evaluate" else "        return self.u\n"))
+    scen = _short(tmp_path)
+    out = tmp_path / "sw"
+    assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "200:300:2", "--speed-kmh", "120:120:1",
+                     "--controllers", f"baseline,raises_{where}:E", "--workers", "0", "--out", str(out)]) == 0
+    recs = [json.loads(x) for x in (out / "cells.jsonl").read_text().splitlines()]
+    assert len(recs) == 4 and sum(r["status"] == "ok" for r in recs) == 2
+    failed = [r for r in recs if r["status"] == "failed"]
+    assert len(failed) == 2 and all("RuntimeError" in r["reason"] for r in failed)
+
+
+def test_a_reason_too_long_for_the_record_is_cut_when_written_never_dropped_on_resume(tmp_path):
+    rec = tasks.Record(tmp_path / "r.jsonl")
+    rec.append({"key": "a", "status": "failed", "reason": "y" * 20000})
+    line = json.loads((tmp_path / "r.jsonl").read_text())
+    assert len(line["reason"]) == tasks.REASON_MAX_CHARS and line["reason"].endswith("(cut: 20000 characters in all)")
+    again = tasks.Record(tmp_path / "r.jsonl")
+    assert set(again.done()) == {"a"} and not again.dropped
+    from acrc_jsb.errors import MESSAGE_MAX_CHARS, text_of
+
+    assert len(text_of(ValueError("z" * 50000))) < MESSAGE_MAX_CHARS + 60
+
+
+def test_a_gain_margin_only_bounded_by_the_declared_ranges_is_not_known_not_failed():
+    from acrc_jsb.studies import margins
+
+    def rec(value, bounded, scen="s"):
+        return {"status": "ok", "controller": "acrc", "scenario": scen, "margin": "gain", "margin_value": value,
+                "bounded": bounded, "reason": ""}
+
+    _, verdict = margins.summary([rec(1.0, True)])
+    assert verdict["acrc"]["gain_aim_met"] is None
+    assert margins.verdict_text(verdict["acrc"], "gain").startswith("smallest gain margin at least 1 (aim 5: not known")
+    _, verdict = margins.summary([rec(1.0, False), rec(2.0, True, "t")])
+    assert verdict["acrc"]["gain_aim_met"] is False and "NOT met" in margins.verdict_text(verdict["acrc"], "gain")
+    _, verdict = margins.summary([rec(6.0, True), rec(7.0, False, "t")])
+    assert verdict["acrc"]["gain_aim_met"] is True
+
+
+@pytest.mark.parametrize("turb,message", [
+    ("severity = 4", "no intensity at 200 m, every altitude the flight is flown at (JSBSim's MIL-F-8785C model: "
+                     "below 1000 ft (305 m) it comes from windspeed_20ft_mps alone, here 0), so it would change "
+                     "nothing: give windspeed_20ft_mps"),
+])
+def test_turbulence_with_no_intensity_anywhere_in_the_flight_is_bad_input(turb, message, tmp_path, capsys):
+    scen = tmp_path / "t.toml"
+    scen.write_text(f"duration_s = 2.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n"
+                    f"[disturbances.turbulence]\n{turb}\n")
+    status = cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(tmp_path / "o")])
+    assert message in one_line(capsys, status)
+    scen.write_text(scen.read_text().replace("speed_kmh = 120.0\n", "speed_kmh = 120.0\n[[commands]]\ntime_s = 1.0\n"
+                                             "altitude_m = 800.0\n"))
+    from acrc_jsb.studies import scenario
+
+    assert scenario.load(str(scen)).conditions.turbulence    # a climb into its band: it acts there
+
+
+def test_the_mass_faults_act_on_the_point_mass_named_payload(tmp_path):
+    from acrc_jsb.sim import disturbances as D
+
+    xml = tmp_path / "a.xml"
+    xml.write_text('<fdm_config><mass_balance><pointmass name="ballast"/><pointmass name="Payload"/>'
+                   '</mass_balance></fdm_config>')
+    assert D.payload_of(xml) == (1, ", 'Payload'")
+    xml2 = tmp_path / "b.xml"
+    xml2.write_text('<fdm_config><mass_balance><pointmass name="PILOT"/></mass_balance></fdm_config>')
+    assert D.payload_of(xml2) == (0, ", 'PILOT'")
+
+
+def test_tune_asks_for_the_elements_its_grid_covers(capsys):
+    status = cli.main(["tune", "--controllers", "baseline"])
+    msg = one_line(capsys, status)
+    assert "give acrc, nn or both (the tuning grid covers these)" in msg and "module:Class" not in msg
+
+
+@pytest.mark.parametrize("desc", ["a\\u0000b", "\\u001b[31mred", "bell\\u0007", "del\\u007f", "c1\\u009b"])
+def test_a_description_with_a_control_character_is_bad_input(desc, tmp_path, capsys):
+    assert "one line of printable text" in one_line(capsys, _run_text(tmp_path, f'description = "{desc}"\n' + BARE))
+
+
+def test_a_table_key_with_a_stray_space_is_quoted(tmp_path, capsys):
+    status = _run_text(tmp_path, BARE + '[controllers."acrc "]\ngamma = [1.0, 1.0]\n')
+    assert "controllers.'acrc ' = " in one_line(capsys, status)
+
+
+@pytest.mark.parametrize("env,message", [
+    ({"NUMBA_NUM_THREADS": "0"}, "numba cannot start with this environment (ValueError: Number of threads specified "
+                                 "must be > 0.); the NUMBA_* variables set: NUMBA_NUM_THREADS = '0'"),
+    ({"NUMBA_OPT": "x"}, "NUMBA_OPT = 'x': numba cannot read it (ValueError:"),
+])
+def test_a_numba_variable_numba_cannot_take_is_one_line(env, message, tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "list"], capture_output=True, text=True,
+                       env={**os.environ, **env}, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+
+
+def test_a_task_that_raises_on_its_worker_names_the_workers_environment(tmp_path):
+    from acrc_jsb.errors import RuntimeFault
+
+    class Client:
+        def submit(self, fn, t, key, pure):
+            return key
+    import dask.distributed
+    original = dask.distributed.as_completed
+    dask.distributed.as_completed = lambda futures, **kw: _Completed([_Future(None, ValueError("threads > 0"))])
+    try:
+        with pytest.raises(RuntimeFault, match=r"a worker could not run a task \(ValueError: threads > 0\): its "
+                                               r"environment differs"):
+            tasks.run([{"key": "a"}], None, tasks.Record(tmp_path / "r.jsonl"), client=Client(), progress=False)
+    finally:
+        dask.distributed.as_completed = original
+
+
+def test_run_force_without_out_is_refused(capsys):
+    status = cli.main(["run", "--scenario", "case2", "--force"])
+    assert "--force: without --out every run writes a new folder" in one_line(capsys, status)
+
+
+def test_resume_refuses_a_folder_without_the_marker_as_force_does(tmp_path, capsys):
+    out = tmp_path / "s1"
+    assert _sweep(tmp_path, out) == 0
+    other = tmp_path / "s2"
+    other.mkdir()
+    shutil.copy(out / "sweep.json", other / "sweep.json")
+    (other / "cells.jsonl").write_text("precious\n")
+    capsys.readouterr()
+    status = _sweep(tmp_path, other, "--resume")
+    assert "--resume: this folder was not written by this command (it holds sweep.json but no .acrc-jsb)" in \
+        one_line(capsys, status)
+    assert (other / "cells.jsonl").read_text() == "precious\n" and not (other / ".acrc-jsb").exists()
+
+
+def test_an_interrupted_resume_says_the_records_are_kept(capsys):
+    import argparse
+
+    args = argparse.Namespace(command="sweep", resume=True, out="s3")
+    cli._interrupted(args, KeyboardInterrupt())
+    assert "what the study had recorded in s3 is kept: rerun with --resume" in capsys.readouterr().err

@@ -92,6 +92,39 @@ def _writable_cache():
         return None
 
 
+def _import_numba():
+    """numba, imported; or None and :data:`PROBLEM` set, where its environment variables stop it
+    (``NUMBA_NUM_THREADS=0``: a ValueError) or are ignored with numba's ten-line warning holding a
+    traceback (``NUMBA_OPT=x``): bad input, one line, exit 2."""
+    global PROBLEM
+    import re
+    import warnings
+
+    from ..errors import described
+
+    given = ", ".join(f"{k} = {v!r}" for k, v in sorted(os.environ.items())
+                      if k.startswith("NUMBA_") and k != "NUMBA_CACHE_DIR") or "none"
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        try:
+            import numba
+        except ImportError:
+            raise
+        except Exception as exc:              # noqa: BLE001 numba's own check of its environment
+            PROBLEM = (f"environment: numba cannot start with this environment ({described(exc)}); the NUMBA_* "
+                       f"variables set: {given}")
+            return None
+    for w in said:
+        m = re.match(r"Environment variable '(\w+)' is defined but its associated value '(.*?)' could not be parsed",
+                     str(w.message), flags=re.DOTALL)
+        if m:
+            why = [ln.strip() for ln in str(w.message).splitlines() if ln.strip()]
+            PROBLEM = (f"environment: {m.group(1)} = {m.group(2)!r}: numba cannot read it ({why[-1]}); unset it or "
+                       "give a value numba takes")
+            return None
+    return numba
+
+
 def _numba():
     global CACHE
     if REQUESTED != "auto" or PROBLEM:          # python, or a problem to be reported before any work
@@ -105,9 +138,8 @@ def _numba():
         CACHE = folder is not None
         if "NUMBA_CACHE_DIR" not in os.environ and folder is not None:
             os.environ["NUMBA_CACHE_DIR"] = str(folder)
-        import numba
-
-        if numba.config.DISABLE_JIT:         # NUMBA_DISABLE_JIT=1: numba hands the functions back as they are
+        numba = _import_numba()
+        if numba is None or numba.config.DISABLE_JIT:         # NUMBA_DISABLE_JIT=1: numba hands the functions back as they are
             return None
         if CACHE and numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
             numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us

@@ -34,6 +34,7 @@ airframe without them is told so when the run starts.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -94,7 +95,9 @@ FAULTS = {
                                                              doc="aft positive: the payload moves, so Iyy grows with it (+24 % for 5 cm on "
                                                                  "bwb_uav), and no further than half the wing span")}),
     "mass_change": S.Table(fields={"time_s": WHEN, "delta_kg": N(S.REQUIRED, lo=-1e4, hi=1e4, unit="kg",
-                                                                 doc="the payload's change")}),
+                                                                 doc="the payload's change (the payload: the point mass "
+                                                                     "named payload, else the airframe's first, such as the "
+                                                                     "c172x's PILOT)")}),
     "engine_power": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
                                                                  doc="the fraction of the power available")}),
     "pitch_damping": S.Table(fields={"time_s": WHEN, "factor": N(S.REQUIRED, lo=0.0, hi=1.0,
@@ -247,7 +250,8 @@ def check(sim, cond: Conditions, source=None):
     to it. Errors name ``source`` (the scenario holding the faults) and the aircraft."""
     events(sim, cond)
     where = f"{source} (aircraft {sim.xml_path.stem})" if source else str(sim.xml_path)
-    weight = P.pointmass_weight(0)
+    i, name = payload_of(sim.xml_path)
+    weight = P.pointmass_weight(i)
     payload_kg = sim.get(weight) if sim.has(weight) else 0.0
     left = payload_kg
     for j, f in enumerate(cond.faults):
@@ -256,12 +260,28 @@ def check(sim, cond: Conditions, source=None):
             left += float(f["delta_kg"])
             if left < 0:
                 raise AircraftError(f"{where}: faults[{k}].delta_kg = {f['delta_kg']:.10g}: takes off more than "
-                                    f"the payload ({payload_kg:.10g} kg, point mass 0); allowed down to "
+                                    f"the payload ({payload_kg:.10g} kg, point mass {i}{name}); allowed down to "
                                     f"{-(left - float(f['delta_kg'])):.10g} kg")
         elif f["kind"] == "cg_shift" and payload_kg <= 0:
             raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': needs a payload point mass with "
                                 "weight, which this aircraft does not have")
     _check_payload_moves(sim, cond, where)
+
+
+@functools.lru_cache(maxsize=32)
+def payload_of(xml_path):
+    """(index, ", 'NAME'") of the point mass the mass and CG faults act on: the one named "payload"
+    (any case) in the aircraft's mass balance, else the first (index 0, as JSBSim numbers them in
+    the XML's order: the c172x's PILOT)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        masses = ET.parse(str(xml_path)).getroot().findall("./mass_balance/pointmass")
+    except (ET.ParseError, OSError):
+        return 0, ""
+    names = [m.get("name", "") for m in masses]
+    i = next((k for k, n in enumerate(names) if n.strip().lower() == "payload"), 0)
+    return i, (f", {names[i]!r}" if i < len(names) and names[i] else "")
 
 
 def payload_move_m(total_kg, payload_kg, shift_m):
@@ -278,10 +298,11 @@ def _check_payload_moves(sim, cond, where):
     moves = [(cond.index(j), f) for j, f in enumerate(cond.faults) if f["kind"] in ("mass_change", "cg_shift")]
     if not any(f["kind"] == "cg_shift" for _, f in moves) or not sim.has(P.WINGSPAN):
         return
-    x = P.pointmass_x(0)
+    i, _ = payload_of(sim.xml_path)
+    x = P.pointmass_x(i)
     x0, iyy0, reach = sim.get(x), sim.get(P.IYY), 0.5 * sim.get(P.WINGSPAN)
     for k, f in moves:
-        payload_kg = sim.get(P.pointmass_weight(0))
+        payload_kg = sim.get(P.pointmass_weight(i))
         if f["kind"] == "cg_shift" and not payload_kg > 0:
             raise AircraftError(f"{where}: faults[{k}].kind = 'cg_shift': the mass changes before it leave no payload "
                                 "to move (a CG shift is flown as the payload moving); shift the CG before, or take "
@@ -319,7 +340,7 @@ def _fault_action(sim, f):
         def act():
             sim.set(need[0], float(f["factor"]))
     elif kind == "mass_change":
-        need = [P.pointmass_weight(0)]
+        need = [P.pointmass_weight(payload_of(sim.xml_path)[0])]
 
         def act():
             w = sim.get(need[0]) + float(f["delta_kg"])
@@ -327,7 +348,8 @@ def _fault_action(sim, f):
                 raise AircraftError(f"{sim.xml_path}: mass_change delta_kg = {f['delta_kg']}: more than the payload")
             sim.set(need[0], w)
     else:  # cg_shift: move the payload so that the CG moves by shift_m
-        need = [P.pointmass_weight(0), P.pointmass_x(0), P.TOTAL_WEIGHT]
+        i = payload_of(sim.xml_path)[0]
+        need = [P.pointmass_weight(i), P.pointmass_x(i), P.TOTAL_WEIGHT]
 
         def act():
             m_p = sim.get(need[0])

@@ -27,7 +27,6 @@ import numpy as np
 from . import suite as SU
 from . import tasks
 from ..errors import ScenarioError
-from ..interrupts import is_signal, reraise_signal
 
 GAIN_MAX = 100.0
 DELAY_MAX_S = 0.5
@@ -89,7 +88,6 @@ def search(task):
     """One margin of one element in one flight: the bisection, as a task record."""
     import time
 
-    from ..errors import AcrcError, ScenarioError, described
     from . import runner
 
     t0 = time.perf_counter()
@@ -147,13 +145,9 @@ def search(task):
                         lo = m
                 rec.update(status="ok", margin_value=hi, bounded=False, reason=last_why)
         rec["flights"] = flights
-    except AcrcError as exc:
-        rec.update(status="failed", reason=" ".join(str(exc).split()))
     except BaseException as exc:  # noqa: B036 an element's own failure (its sys.exit() too): recorded, the others searched
-        reraise_signal(exc)                # a signal that arrived wrapped is still the signal
-        if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
-            raise
-        rec.update(status="failed", reason=f"an exception while flying: {described(exc)}")
+        status, reason = tasks.failure_of(exc, task["controller"], untrimmable=False)
+        rec.update(status=status, reason=reason)
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 
@@ -216,12 +210,38 @@ def summary(records):
         e[key + "_reason"] = r.get("reason", "")
     verdict = {}
     for c, per in out.items():
-        g = [v["gain"] for v in per.values() if "gain" in v]
-        d = [v["delay_s"] for v in per.values() if "delay_s" in v]
-        verdict[c] = {"min_gain": min(g) if g else math.nan, "min_delay_s": min(d) if d else math.nan,
-                      "gain_aim_met": bool(g) and min(g) >= TARGET_GAIN,
-                      "delay_aim_met": bool(d) and min(d) >= TARGET_DELAY_S}
+        verdict[c] = {}
+        for key, aim, target in (("gain", "gain", TARGET_GAIN), ("delay_s", "delay", TARGET_DELAY_S)):
+            found = [(v[key], v[key + "_bounded"]) for v in per.values() if key in v]
+            low = min((x for x, _ in found), default=math.nan)
+            verdict[c][f"min_{key}"] = low
+            verdict[c][f"min_{key}_bounded"] = any(b for x, b in found if x == low)
+            verdict[c][f"{aim}_aim_met"] = _aim(found, target)
     return out, verdict
+
+
+def _aim(found, target):
+    """Whether every (margin, bounded) of ``found`` meets ``target``: True, False, or None where
+    the ones below it are only bounds (stable as far as the search could go: the learning rates'
+    declared ranges end first), so the aim is not known, not failed."""
+    if not found:
+        return False
+    if all(x >= target for x, _ in found):
+        return True
+    return False if any(x < target and not b for x, b in found) else None
+
+
+def verdict_text(v, key):
+    """The smallest margin of a verdict and its aim, as the command line and margins.md say it:
+    ``smallest gain margin at least 1 (aim 5: not known: ...)``."""
+    low, bounded, met = v[f"min_{key}"], v[f"min_{key}_bounded"], v[f"{'gain' if key == 'gain' else 'delay'}_aim_met"]
+    if key == "gain":
+        what, value, aim = "gain margin", f"{low:.3g}", f"{TARGET_GAIN:g}"
+    else:
+        what, value, aim = "delay margin", f"{low * 1000:.0f} ms", f"{TARGET_DELAY_S * 1000:.0f} ms"
+    said = "met" if met else "NOT met" if met is False else \
+        "not known: stable as far as the search could go, which is short of the aim"
+    return f"smallest {what} {'at least ' if bounded else ''}{value} (aim {aim}: {said})"
 
 
 def markdown(records, per, verdict):
@@ -232,9 +252,7 @@ def markdown(records, per, verdict):
              f"Aims: gain margin at least {TARGET_GAIN:g}, delay margin at least {TARGET_DELAY_S * 1000:.0f} ms, "
              "in every scenario.", ""]
     for c, v in verdict.items():
-        lines += [f"## {c}: smallest gain margin {v['min_gain']:.3g} ({'met' if v['gain_aim_met'] else 'NOT met'}), "
-                  f"smallest delay margin {v['min_delay_s'] * 1000:.0f} ms "
-                  f"({'met' if v['delay_aim_met'] else 'NOT met'})", "",
+        lines += [f"## {c}: {verdict_text(v, 'gain')}, {verdict_text(v, 'delay_s')}", "",
                   "| scenario | gain margin | delay margin [ms] | what went unstable |", "| --- | --- | --- | --- |"]
         for s, m in per.get(c, {}).items():
             g = m.get("gain", math.nan)

@@ -125,7 +125,7 @@ CONTROLLERS_TABLE = S.Table(open_keys=True, fields={
 TOP = S.Table(fields={
     "name": S.Text(S.ABSENT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC,
                    doc="the scenario's name (default: the file's); it names the output folder under runs/"),
-    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc="one line: no line breaks",
+    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc=S.ONE_LINE_DOC,
                           doc="one line on what is flown"),
     "aircraft": S.Text("bwb_uav", pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
     "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first); a relative one is beside this file"),
@@ -235,6 +235,33 @@ def calm_turbulence(turbulence, altitude_m):
     return (f"windspeed_20ft_mps is 0, and at {altitude_m:g} m, below 2000 ft (610 m), JSBSim's MIL-F-8785C model "
             "takes the intensity from it (wholly below 1000 ft, 305 m), not from the severity: the turbulence is "
             "weaker or absent; give windspeed_20ft_mps (15 m/s is moderate)")
+
+
+def absent_turbulence(turbulence, altitudes_m):
+    """Why ``turbulence`` has no intensity at all at every one of ``altitudes_m`` (a flight's
+    initial and commanded altitudes), or "": a turbulence that would change nothing in the flight
+    (JSBSim's MIL-F-8785C model: zero below 1000 ft with a 20 ft wind speed of 0, and zero high up
+    for the lightest severities), refused where :func:`calm_turbulence` only warns of a weaker one."""
+    if not turbulence or not altitudes_m:
+        return ""
+    top = TURBULENCE_NONE_ABOVE_M.get(int(turbulence.get("severity", 0)))
+    low = not turbulence.get("windspeed_20ft_mps")
+
+    def none_at(a):
+        return (top is not None and a >= top) or (low and a < TURBULENCE_LOW_ALTITUDE_M)
+
+    if not all(none_at(a) for a in altitudes_m):
+        return ""
+    where = ", ".join(f"{a:g}" for a in dict.fromkeys(altitudes_m))
+    low_why = low and any(a < TURBULENCE_LOW_ALTITUDE_M for a in altitudes_m)
+    high_why = top is not None and any(a >= top for a in altitudes_m)
+    why = "; ".join(w for w in (
+        "below 1000 ft (305 m) it comes from windspeed_20ft_mps alone, here 0" if low_why else "",
+        f"severity {int(turbulence.get('severity', 0))} falls to zero at {top:g} m" if high_why else "") if w)
+    fix = " or ".join(w for w in ("give windspeed_20ft_mps (15 m/s is moderate)" if low_why else "",
+                                  "give a higher severity" if high_why else "") if w)
+    return (f"it has no intensity at {where} m, every altitude the flight is flown at (JSBSim's MIL-F-8785C model: "
+            f"{why}), so it would change nothing: {fix}")
 
 
 def check_whole_steps(source, field, duration_s, sim_hz):
@@ -450,7 +477,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for k in tables:
         if k not in settings:
             hint = did_you_mean(k, list(settings))
-            raise field_error(source, f"controllers.{k}", tables[k], f"a table for a controller that is not flown "
+            shown_key = k if re.fullmatch(r"[A-Za-z0-9_.:]+", k) else repr(k)    # a stray space made visible
+            raise field_error(source, f"controllers.{shown_key}", tables[k], f"a table for a controller that is not flown "
                               f"or known; {hint}known: {', '.join(settings)}")
     check_table(source, "controllers.baseline.", settings["baseline"], {"gains": (dict, None, None, False)})
     from ..control.baseline import BaselineGains
@@ -478,6 +506,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); "
                         f"at {initial.altitude_m:g} m, and every altitude commanded, the intensity comes from the "
                         "severity alone, so it changes nothing here")
+    absent = absent_turbulence(turb, [initial.altitude_m, *(c.altitude_m for c in steps if c.altitude_m is not None)])
+    if absent:
+        raise field_error(source, "disturbances.turbulence", turb, absent)
     low = calm_turbulence(turb, initial.altitude_m)
     if low:
         warnings.append(f"{source}: disturbances.turbulence: {low}")

@@ -18,9 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import schema as S
-from ..control.element import stray_interrupt
-from ..errors import AcrcError, ScenarioError, described, did_you_mean
-from ..interrupts import is_signal, reraise_signal
+from ..errors import AcrcError, ScenarioError, did_you_mean
 
 SUITE_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "suites"
 VARIANTS = ("calm", "turbulent")
@@ -42,7 +40,7 @@ ENTRY = S.Table(fields={
 })
 SUITE = S.Table(fields={
     "name": S.Text(S.ABSENT, pattern=r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", pattern_doc="an identifier"),
-    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc="one line: no line breaks"),
+    "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc=S.ONE_LINE_DOC),
     "seeds": S.ListOf(default=[1, 2, 3], item=S.Number(lo=0, hi=2**31 - 1, integer=True), min_len=1,
                       max_len=MAX_SEEDS, unique=True, doc=f"the turbulent variant's seeds (at most {MAX_SEEDS})"),
     "turbulence": TURBULENCE,
@@ -246,6 +244,11 @@ def check(suite, controllers, settings=None):
                       "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
             for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
+        absent = scenario.absent_turbulence(turb, [sc.initial.altitude_m, *(c.altitude_m for c in sc.commands
+                                                                             if c.altitude_m is not None)]) \
+            if task["variant"] == "turbulent" else ""
+        if absent:
+            raise ScenarioError(f"{suite.source}: turbulence = {turb!r}: for {task['scenario']}, {absent}")
         low = scenario.calm_turbulence(turb, sc.initial.altitude_m) if task["variant"] == "turbulent" else ""
         if low and task["source"] not in turb_warned:
             turb_warned.add(task["source"])
@@ -289,16 +292,10 @@ def fly_task(task):
             rec.update({k: m[k] for k in METRICS})
             if task.get("passes") and r.status == "ok":
                 rec["second_pass_over_first_pass"] = pass_ratio(r.timeseries, task["passes"])
-    except AcrcError as exc:
-        rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
-        rec["reason"] = " ".join(str(exc).split())
-    except KeyboardInterrupt as exc:
-        if is_signal(exc):
-            raise
-        rec["status"], rec["reason"] = "failed", str(stray_interrupt(f"{task['controller']}: the element", exc))
-    except BaseException as exc:  # noqa: B036 a bug in an element (its sys.exit(), its own BaseException): recorded, the others still fly
-        reraise_signal(exc)                # a signal that arrived wrapped is still the signal
-        rec["status"], rec["reason"] = "failed", f"an exception while flying: {described(exc)}"
+    except BaseException as exc:  # noqa: B036 an element's own failure (its sys.exit() too): recorded, the others still fly
+        from .tasks import failure_of
+
+        rec["status"], rec["reason"] = failure_of(exc, task["controller"])
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 

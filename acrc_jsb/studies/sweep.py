@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import tasks
-from ..errors import AcrcError, OutputError, ScenarioError
+from ..errors import OutputError, ScenarioError
 
 METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
                "airspeed_max_dev_kmh", "alpha_max_dev_deg")
@@ -218,9 +218,8 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
         if len(r.timeseries):
             m = summarize(r.timeseries)
             rec.update({k: m[k] for k in METRIC_KEYS})
-    except AcrcError as exc:
-        rec["status"] = "untrimmable" if "trim" in str(exc) else "failed"
-        rec["reason"] = " ".join(str(exc).split())
+    except BaseException as exc:  # noqa: B036 an element's own failure (its sys.exit() too): recorded, the other cells flown
+        rec["status"], rec["reason"] = tasks.failure_of(exc, cell["controller"])
     rec["wall_s"] = round(time.perf_counter() - t0, 3)
     return rec
 
@@ -313,6 +312,9 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
                           f"{'it holds ' + repr(found) if isinstance(found, str) else 'nothing this tool wrote (it cannot be read)'}"
                           f", not {kind!r}, so nothing in it is used or removed; give a new --out")
+    if resume and out.exists() and spec_path.exists() and not R.written_by_us(out):
+        raise OutputError(f"{out}: --resume: this folder was not written by this command (it holds {spec_name} but "
+                          f"no {R.MARKER}), so nothing in it is used or rewritten; give a new --out")
     if resume and out.exists():
         if spec_path.exists():
             try:

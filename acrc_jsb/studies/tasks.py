@@ -152,6 +152,10 @@ class Record:
     def append(self, rec):
         from ..outputs.results import strict
 
+        reason = rec.get("reason")
+        if isinstance(reason, str) and len(reason) > REASON_MAX_CHARS:   # never a record its reader drops
+            cut = f"... (cut: {len(reason)} characters in all)"
+            rec = {**rec, "reason": reason[:REASON_MAX_CHARS - len(cut)] + cut}
         line = json.dumps(strict(rec), sort_keys=True, allow_nan=False) + "\n"
         # never through a symbolic link (O_NOFOLLOW): the record stays inside the study's folder
         fd = None
@@ -403,6 +407,34 @@ def _differs(path, exc, expected):
                         "ACRC_JSB_KERNEL); what was finished is recorded there: rerun with --resume")
 
 
+def failure_of(exc, controller, untrimmable=True):
+    """(status, reason) a task records for what its flight raised, so that the study's other tasks
+    still fly: one of our errors (``untrimmable`` where it is the trim's), a plug-in's own
+    KeyboardInterrupt, any other exception of an element (its sys.exit() too); a signal, even one
+    that arrived wrapped, is raised again."""
+    from ..control.element import stray_interrupt
+    from ..errors import AcrcError, described
+    from ..interrupts import reraise_signal
+
+    if isinstance(exc, AcrcError):
+        return ("untrimmable" if untrimmable and "trim" in str(exc) else "failed"), " ".join(str(exc).split())
+    reraise_signal(exc)
+    if isinstance(exc, KeyboardInterrupt):
+        return "failed", str(stray_interrupt(f"{controller}: the element", exc))
+    return "failed", f"an exception while flying: {described(exc)}"
+
+
+def _could_not_run(path, exc):
+    """A task raised on its worker, which a task never does (its failure is its record): the worker
+    could not even start it (unpickling it imports this package, and numba, under the worker's own
+    environment: NUMBA_NUM_THREADS=0 there was a ValueError), so its environment differs."""
+    from ..errors import described
+
+    return RuntimeFault(f"{path}: a worker could not run a task ({described(exc)}): its environment differs from "
+                        "this process's (PYTHONPATH, NUMBA_*, ACRC_JSB_*); start the workers with this one's; what was "
+                        "finished is recorded there: rerun with --resume")
+
+
 def _lost(path, exc):
     return RuntimeFault(f"{path}: the Dask cluster was lost during the study ({type(exc).__name__}); what was "
                         "finished is recorded there: rerun with --resume")
@@ -529,7 +561,10 @@ def _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_
                 exc = res[1] if fut.status == "error" else res if isinstance(res, BaseException) else None
                 if isinstance(exc, InputsDiffer):
                     raise _differs(record.path, exc, task_fn.expected) from None
-                if exc is not None:         # the scheduler lost, the future cancelled
+                if exc is not None and fut.status == "error" and \
+                        not type(exc).__module__.startswith(("distributed", "asyncio", "concurrent")):
+                    raise _could_not_run(record.path, exc) from None
+                if exc is not None:         # the scheduler lost, the future cancelled, its workers killed
                     raise _lost(record.path, exc) from None
                 record.append(res)
                 done[res["key"]] = res

@@ -115,9 +115,6 @@ def fly(task):
     else:
         import dataclasses
 
-        from ..errors import AcrcError, described
-        from ..interrupts import is_signal, reraise_signal
-
         rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
         try:
             sc = SU.scenario_of(task)
@@ -133,13 +130,9 @@ def fly(task):
             bad, why = MG.unstable(runner.fly(dataclasses.replace(sc, settings=st), name, dp=dp),
                                    MG._last_quarter_q_rms(base.timeseries))
             rec.update(status="unstable" if bad else "ok", reason=why)
-        except AcrcError as exc:
-            rec.update(status="failed", reason=" ".join(str(exc).split()))
         except BaseException as exc:  # noqa: B036 an element's own failure: recorded, the other candidates flown
-            reraise_signal(exc)                # a signal that arrived wrapped is still the signal
-            if isinstance(exc, KeyboardInterrupt) and is_signal(exc):
-                raise
-            rec.update(status="failed", reason=f"an exception while flying: {described(exc)}")
+            status, reason = tasks.failure_of(exc, task["controller"], untrimmable=False)
+            rec.update(status=status, reason=reason)
     rec["candidate"] = task["candidate"]
     rec["check"] = task.get("check")
     return rec
