@@ -83,6 +83,9 @@ class Flight:
 
     def __init__(self, scenario, settings=None, controllers=None, duration_s=None, aircraft=None, aircraft_dir=None):
         _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir)
+        import copy
+
+        settings = copy.deepcopy(settings)      # what was checked is what flies: the caller's dict may change later
         try:
             sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         except SC.ScenarioError as exc:          # the loader speaks of the command line's options: these are ours

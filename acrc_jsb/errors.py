@@ -67,8 +67,12 @@ def exit_status_of_interrupt(exc):
 
 
 def field_error(source, field, value, allowed, cls=ScenarioError):
-    """Build the project's one-line message: ``source: field = value: allowed``."""
-    return cls(f"{source}: {field} = {value!r}: {allowed}")
+    """Build the project's one-line message: ``source: field = value: allowed`` (a value whose repr
+    spans lines, a numpy array's, on one)."""
+    shown_value = repr(value)
+    if "\n" in shown_value:
+        shown_value = " ".join(shown_value.split())
+    return cls(f"{source}: {field} = {shown_value}: {allowed}")
 
 
 def did_you_mean(name, known):

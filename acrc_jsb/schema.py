@@ -25,6 +25,8 @@ ABSENT = object()            # an optional field without a default: left out of 
 
 def _show(value, limit=60):
     text = repr(value)
+    if "\n" in text:                 # a numpy array's repr spans lines: the message is one
+        text = " ".join(text.split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
@@ -95,10 +97,18 @@ class Number(Field):
         return int(value) if self.integer else float(value)
 
     def describe_range(self):
-        lo = "-inf" if self.lo is None else _num(self.lo)
-        hi = "inf" if self.hi is None else _num(self.hi)
+        """The range in words; an open end is "or more" / "or less" (every number is finite: "0 to
+        inf" read as if inf were taken)."""
+        lo = None if self.lo is None else _num(self.lo)
+        hi = None if self.hi is None else _num(self.hi)
         if self.above:
-            return f"above {lo}" + ("" if self.hi is None else f" up to {hi}")
+            return f"above {lo}" + ("" if hi is None else f" up to {hi}")
+        if lo is None and hi is None:
+            return "any finite value"
+        if hi is None:
+            return f"{lo} or more"
+        if lo is None:
+            return f"{hi} or less"
         return f"{lo} to {hi}"
 
     def describe(self):

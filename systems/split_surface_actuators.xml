@@ -24,7 +24,7 @@
 -->
 <system name="split_surface_actuators">
 
-  <!-- Fault hooks, 1 when healthy (acrc_jsb/disturbances.py sets them during a fault scenario):
+  <!-- Fault hooks, 1 when healthy (acrc_jsb/sim/disturbances.py sets them during a fault scenario):
        the effectiveness of each elevator (the aircraft's elevator coefficients are multiplied by
        it: the surface moves, its moment is lost) and the fraction of the engine's power available
        (it scales the throttle the engine sees, after the throttle actuator). -->

@@ -7,6 +7,7 @@ import shutil
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from acrc_jsb import cli
@@ -3418,3 +3419,92 @@ def test_an_interrupted_resume_says_the_records_are_kept(capsys):
     args = argparse.Namespace(command="sweep", resume=True, out="s3")
     cli._interrupted(args, KeyboardInterrupt())
     assert "what the study had recorded in s3 is kept: rerun with --resume" in capsys.readouterr().err
+
+
+# --- the nineteenth pass ------------------------------------------------------------------------
+def test_a_file_the_airframe_references_outside_its_folder_is_in_the_fingerprint(tmp_path):
+    """A thruster at ../../../shared/prop was read by JSBSim and left out of the fingerprint: a
+    --resume after editing it mixed two propellers without a word."""
+    ac = Path(_users_uav(tmp_path))
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    (ac / "bwb_uav" / "Engines" / "bwb_uav_prop.xml").rename(shared / "prop.xml")
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace('<thruster file="bwb_uav_prop">', '<thruster file="../../../shared/prop">'))
+    af = airframe.find("bwb_uav", str(ac))
+    assert (shared / "prop.xml").resolve() in {p.resolve() for p in airframe.model_files(af)}
+    before = tasks.digest(airframe.model_files(af))
+    (shared / "prop.xml").write_text((shared / "prop.xml").read_text().replace("<ixx", "<!-- edited --><ixx"))
+    assert tasks.digest(airframe.model_files(af)) != before
+
+
+def test_a_controller_name_too_long_for_its_files_is_refused_before_anything_flies(tmp_path, capsys):
+    long = "C" * 300
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--controllers", f"baseline,mod:{long}", "--out",
+                       str(tmp_path / "o")])
+    assert "is 304 bytes long; a controller's name is at most 200" in one_line(capsys, status)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("gains,message", [
+    ("k_r_s = 0.0\nwashout_tau_s = 2.0\n", "washout_tau_s = 2.0: shapes a path whose gain k_r_s is 0"),
+    ("k_psi = 0.0\nphi_cmd_limit_rad = 0.3\n", "phi_cmd_limit_rad = 0.3: shapes a path whose gain k_psi is 0"),
+    ("k_h_rad_per_m = 0.0\nki_h_rad_per_m_s = 0.0\nk_hdot_rad_per_mps = 0.0\naltitude_cmd_tau_s = 10.0\n",
+     "altitude_cmd_tau_s = 10.0: shapes a path whose gains k_h_rad_per_m, ki_h_rad_per_m_s are 0"),
+    ("k_h_rad_per_m = 0.0\nki_h_rad_per_m_s = 0.0\nk_hdot_rad_per_mps = 0.0\ntheta_cmd_limit_rad = 0.2\n",
+     "theta_cmd_limit_rad = 0.2: shapes a path whose gains k_h_rad_per_m, k_hdot_rad_per_mps, ki_h_rad_per_m_s are 0"),
+])
+def test_a_baseline_filter_or_limit_on_a_path_with_no_gain_is_refused(gains, message, tmp_path, capsys):
+    text = BARE + '[controllers]\nrun = ["baseline"]\n[controllers.baseline.gains]\n' + gains
+    assert message in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_an_extreme_finite_value_leaves_the_figures_drawn(tmp_path, capsys):
+    import pandas as pd
+
+    from acrc_jsb.outputs import plotting
+
+    t = np.arange(0.0, 2.0, 0.01)
+    df = pd.DataFrame({"time_s": t, "altitude_m": 200.0 + 0 * t, "adaptive_param_norm": 1.7e308 + 0 * t})
+    runs, dropped = plotting.plottable({"x": df})
+    assert dropped == [("x", "adaptive_param_norm")] and runs["x"]["adaptive_param_norm"].isna().all()
+    assert df["adaptive_param_norm"].iloc[0] == 1.7e308                   # the caller's frame is untouched
+
+
+def test_an_api_setting_that_is_an_array_is_named_on_one_line_and_settings_are_copied(tmp_path):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError) as info:
+        api.Flight(str(_short(tmp_path)), controllers=["acrc"],
+                   settings={"acrc": {"intervals": np.array([[20.0, 45.0], [-0.6, 0.6]])}})
+    assert "\n" not in str(info.value) and "array([[20. , 45. ], [-0.6, 0.6]])" in str(info.value)
+    st = {"acrc": {"gamma": [3.0, 3.0]}}
+    f = api.Flight(str(_short(tmp_path)), settings=st, controllers=["acrc"])
+    st["acrc"]["gamma"][0] = float("nan")                # after the check: not what flies
+    assert f.scenario.settings["acrc"]["gamma"] == [3.0, 3.0]
+
+
+def test_an_integer_learning_rate_is_refused_where_the_element_is_named(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "int_rate", ELEMENT_HEAD + "    SETTINGS = {'n': Number(2, lo=1, hi=10, integer=True)}\n"
+            "    LEARNING_RATES = ('n',)\n    def evaluate(self, x): return self.u\n")
+    status = cli.main(["margins", "--scenario", str(_short(tmp_path)), "--controllers", "int_rate:E"])
+    assert "each a Number that is not integer=True" in one_line(capsys, status)
+
+
+def test_every_module_path_the_repository_cites_exists():
+    """A message and the shipped profile cited acrc_jsb/disturbances.py and acrc_jsb/airframe.py
+    after they moved under sim/."""
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    texts = [*root.glob("acrc_jsb/**/*.py"), *root.glob("aircraft/**/*.toml"), *root.glob("aircraft/**/*.xml"),
+             *root.glob("systems/*.xml"), *root.glob("docs/**/*.md"), root / "README.md"]
+    cited = {m for f in texts for m in re.findall(r"acrc_jsb/[A-Za-z_/]+\.py", f.read_text(encoding="utf-8"))}
+    assert cited and [c for c in sorted(cited) if not (root / c).is_file()] == []
+
+
+def test_an_open_range_is_described_as_finite():
+    from acrc_jsb import schema as S
+
+    assert S.Number(lo=0.0).describe_range() == "0 or more" and S.Number(hi=1.0).describe_range() == "1 or less"

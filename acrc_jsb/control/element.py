@@ -328,6 +328,9 @@ BUILTIN = {"acrc": ("acrc_jsb.control.acrc", "ChebyshevElement"),
 ENTRY_POINT_GROUP = "acrc_jsb.elements"
 
 
+NAME_MAX_BYTES = 200   # a controller's name in a file name: .heatmap_rms_NAME.png.XXXXXXXX.acrc-part within 255
+
+
 def element_class(name, source="<controllers>", field="controllers.run"):
     """The element class a controller name stands for: ``acrc``, ``nn``, an element registered by an
     installed package under the entry-point group ``acrc_jsb.elements``, or ``module:Class``."""
@@ -341,6 +344,10 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     if name in BUILTIN:
         module, attr = BUILTIN[name]
         return getattr(importlib.import_module(module), attr)
+    if len(str(name).encode("utf-8", "surrogatepass")) > NAME_MAX_BYTES:
+        raise field_error(source, field, f"{str(name)[:40]}...", f"is {len(str(name).encode('utf-8', 'surrogatepass'))} "
+                          f"bytes long; a controller's name is at most {NAME_MAX_BYTES} (it names its output files, "
+                          f"timeseries_NAME.csv and the heat maps, which the file system limits to 255)")
     try:
         registered = {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
     except Exception:                      # a broken installation's metadata: only the other ways
@@ -414,11 +421,14 @@ def _check_declarations(cls, declared, bad):
             except S.Invalid as exc:
                 raise bad(f"its SETTINGS[{key!r}] default {f.default!r} is outside its own declaration: {exc}") from None
     rates = getattr(cls, "LEARNING_RATES", ())
-    numbers = (lambda f: isinstance(f, S.Number) or (isinstance(f, S.ListOf) and isinstance(f.item, S.Number)))
+    # a learning rate is a real number: margins scales it by real factors (a whole-number one failed
+    # the gain search on a value of its own making, 9.99999999)
+    real = (lambda f: isinstance(f, S.Number) and not f.integer)
+    numbers = (lambda f: real(f) or (isinstance(f, S.ListOf) and real(f.item)))
     if not isinstance(rates, (tuple, list)) or any(not isinstance(k, str) or k not in declared or not numbers(declared[k])
                                                    for k in rates):
-        raise bad(f"its LEARNING_RATES = {rates!r} must name settings it declares in SETTINGS, each a Number or a "
-                  "ListOf numbers")
+        raise bad(f"its LEARNING_RATES = {rates!r} must name settings it declares in SETTINGS, each a Number that is "
+                  "not integer=True, or a ListOf such numbers (margins scales the learning rates by real factors)")
     acts = getattr(cls, "ACTS_ONLY_IF", {})
     if not isinstance(acts, dict) or any(
             k not in declared or not (isinstance(v, tuple) and len(v) == 2 and callable(v[0]) and isinstance(v[1], str))

@@ -204,7 +204,7 @@ def response_figure(runs, column, ylabel, command=None, title=""):
     ax.set_title(title, fontsize=10)
     if ax.lines:
         ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
+    tight(fig)
     return fig
 
 
@@ -234,8 +234,18 @@ def overview_figure(runs, title=""):
     fig.suptitle(title, fontsize=12)
     fig.legend(handles.values(), handles.keys(), loc="upper center", bbox_to_anchor=(0.5, 0.96),
                ncol=max(len(handles), 1), fontsize=9, frameon=False)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.935))
+    tight(fig, rect=(0.0, 0.0, 1.0, 0.935))
     return fig
+
+
+def tight(fig, **kw):
+    """``fig.tight_layout``; where it cannot fit (long controller names) the layout stays as it is,
+    without matplotlib's two-line UserWarning on stderr."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Tight layout not applied", category=UserWarning)
+        fig.tight_layout(**kw)
 
 
 def _save(fig, path):
@@ -244,10 +254,42 @@ def _save(fig, path):
     return path.name
 
 
+PLOT_MAX = 1e100     # beyond it a value cannot share an axis with anything (its span overflows)
+
+
+def plottable(runs):
+    """``runs`` with every value beyond :data:`PLOT_MAX` in magnitude (finite, from an element that
+    is not ours: a parameter norm of 1.7e308) left out as NaN, and the (controller, column) pairs
+    that had one: their axes overflowed, and every figure of every controller was lost."""
+    out, dropped = {}, []
+    for name, df in runs.items():
+        cols = [c for c in df.columns if df[c].dtype.kind == "f"]
+        huge = [c for c in cols if (np.abs(df[c].to_numpy()) > PLOT_MAX).any()]
+        if huge:
+            df = df.copy()
+            for c in huge:
+                df.loc[np.abs(df[c].to_numpy()) > PLOT_MAX, c] = np.nan
+            dropped += [(name, c) for c in huge]
+        out[name] = df
+    return out, dropped
+
+
 def save_all(runs, out_dir, scenario_name, condition=""):
     """Write the overview and every response figure into ``out_dir``; return the file names
-    written, the overview first. ``condition`` (the flight condition as text) goes in every title."""
+    written, the overview first. ``condition`` (the flight condition as text) goes in every title.
+    Values no axis can hold are left out, with one line on stderr naming them (:func:`plottable`)."""
+    import sys
+
     out_dir = Path(out_dir)
+    runs, dropped = plottable(runs)
+    if dropped:
+        print(f"acrc-jsb: warning: the figures leave out values beyond {PLOT_MAX:g} in magnitude (the CSVs hold them): "
+              + ", ".join(f"{n} {c}" for n, c in dropped), file=sys.stderr)
+    with np.errstate(all="ignore"):
+        return _save_all(runs, out_dir, scenario_name, condition)
+
+
+def _save_all(runs, out_dir, scenario_name, condition):
     overview = overview_figure(runs, figure_title(scenario_name, condition, "overview"))
     written = [_save(overview, out_dir / "overview.png")]
     for stem, column, ylabel, command in RESPONSES:
@@ -297,5 +339,5 @@ def suite_figure(df, controllers, harm_ratio, title=""):
     ax.set_title(title or "the controllers across the suite")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
+    tight(fig)
     return fig

@@ -291,13 +291,38 @@ def _check_retrofit(profile, source):
 
 def model_files(af):
     """Every file that defines how ``af`` flies: its XML, its profile, the XML beside it (engines,
-    propellers) and the systems JSBSim reads from its root. A study's fingerprint covers them."""
+    propellers), the systems JSBSim reads from its root, and every file an XML of these names with
+    a ``file`` attribute wherever it lies (a thruster at ``../../../shared/prop`` was read, and left
+    out of the fingerprint). A study's fingerprint covers them."""
     folder = af.xml_path.parent
     files = [af.xml_path, folder / "profile.toml", *sorted(folder.rglob("*.xml"))]
     systems = Path(af.root) / "systems"
     if af.source != "jsbsim" and systems.is_dir():
         files += sorted(systems.glob("*.xml"))
+    seen = {p.resolve() for p in files}
+    todo = [p for p in files if p.suffix == ".xml"]
+    bases = [folder, folder / "Engines", Path(af.root) / "engine", systems]
+    while todo and len(seen) < 1000:       # the files JSBSim would look in for each reference
+        for ref in _file_references(todo.pop()):
+            for base in bases:
+                for cand in (base / ref, base / f"{ref}.xml"):
+                    if cand.is_file() and cand.resolve() not in seen:
+                        seen.add(cand.resolve())
+                        files.append(cand)
+                        if cand.suffix == ".xml":
+                            todo.append(cand)
     return files
+
+
+def _file_references(xml):
+    """The ``file`` attributes of an XML file's elements (engines, thrusters, systems), or none
+    where it cannot be read (JSBSim then says so itself when it loads the model)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        return [e.get("file") for e in ET.parse(str(xml)).getroot().iter() if e.get("file")]
+    except (ET.ParseError, OSError, ValueError):
+        return []
 
 
 def find(name, aircraft_dir=None):

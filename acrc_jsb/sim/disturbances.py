@@ -359,5 +359,5 @@ def _fault_action(sim, f):
     for p in need:
         if not sim.has(p):
             raise AircraftError(f"{sim.xml_path}: fault {kind!r} needs the property {p.name!r}, which this "
-                                "aircraft does not have (see acrc_jsb/disturbances.py)")
+                                "aircraft does not have (see acrc_jsb/sim/disturbances.py)")
     return act

@@ -64,7 +64,7 @@ ROLL_TRIM_CMD = _p("fcs/roll-trim-cmd-norm", "norm", "norm", 1.0, "roll trim")
 YAW_TRIM_CMD = _p("fcs/yaw-trim-cmd-norm", "norm", "norm", 1.0, "yaw trim")
 
 # --- positions after the actuators (read): the paper's UAV; other airframes name theirs in their
-# profile (acrc_jsb/airframe.py) ---------------------------------------------------------------
+# profile (acrc_jsb/sim/airframe.py) ---------------------------------------------------------------
 THROTTLE_POS = _p("fcs/throttle-pos-norm", "norm", "norm", 1.0, "throttle after its lag")
 ELEVATOR_LEFT_POS = _p("fcs/elevator-left-pos-deg", "deg", "rad", RAD_PER_DEG, "left elevator, TE down")
 ELEVATOR_RIGHT_POS = _p("fcs/elevator-right-pos-deg", "deg", "rad", RAD_PER_DEG, "right elevator, TE down")

@@ -408,6 +408,7 @@ def heatmaps(out, df, altitudes, speeds, controllers):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..outputs import plotting
     from ..outputs.results import replace_figure
 
     grids = {c: _grid(df, altitudes, speeds, c) for c in controllers}
@@ -439,7 +440,7 @@ def heatmaps(out, df, altitudes, speeds, controllers):
                 else:      # not flown to the end: untrimmable, diverged or failed
                     ax.text(j, i, "x", ha="center", va="center", fontsize=8, color="r")
         fig.colorbar(im, ax=ax)
-        fig.tight_layout()
+        plotting.tight(fig)
         replace_figure(out / f"{stem}.png", fig)
         plt.close(fig)
 
