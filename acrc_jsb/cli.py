@@ -695,9 +695,18 @@ def _json_destination(path, force):
 
 
 def _write_json_output(path, doc, args):
-    """A --json document, marked as this tool's (what a later --force may replace)."""
+    """A --json document, marked as this tool's (what a later --force may replace). Its destination
+    is checked again first: one that changed during the work (its folder removed, the file replaced
+    by a user's, a pipe or a link) is a runtime fault, exit 3, not bad input "(nothing was run)"."""
+    from .errors import OutputError, RuntimeFault
     from .outputs.results import write_json
 
+    try:
+        _json_destination(path, getattr(args, "force", False))
+    except OutputError as exc:
+        text = str(exc).replace(" (nothing was run)", "")
+        raise RuntimeFault(f"{text}; it changed while the work ran, which was done but is not written: rerun") \
+            from None
     write_json(path, {"written_by": f"acrc-jsb {args.command}", **doc})
 
 

@@ -3243,9 +3243,11 @@ def test_the_stock_airframes_engine_settings_are_ones_their_models_keep(capsys):
 
 
 @pytest.mark.slow
-def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(tmp_path):
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGHUP, 129)])
+def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(sig, code, tmp_path):
     """Pass 18: a terminal's Ctrl-C reaches the whole process group; each local worker raised
-    KeyboardInterrupt and printed two tracebacks before the tool's one line (exit 130)."""
+    KeyboardInterrupt and printed two tracebacks before the tool's one line (exit 130). Pass 19: a
+    hang-up killed multiprocessing's resource tracker, a dozen tracebacks (exit 129)."""
     import subprocess
     import sys
     import time
@@ -3255,14 +3257,14 @@ def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(tmp_pa
     p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", str(scen), "--altitude-m",
                           "200:1400:12", "--speed-kmh", "100:120:4", "--controllers", "baseline", "--workers", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                         preexec_fn=lambda: [signal.signal(x, signal.SIG_DFL) for x in (signal.SIGINT, signal.SIGHUP)])
     cells = out / "cells.jsonl"
     deadline = time.time() + 240
     while time.time() < deadline and p.poll() is None and not (cells.exists() and cells.read_text().strip()):
         time.sleep(0.05)
-    os.killpg(p.pid, signal.SIGINT)            # while the workers fly their cells
+    os.killpg(p.pid, sig)                      # while the workers fly their cells
     _, err = p.communicate(timeout=120)
-    assert p.returncode == 130, err
+    assert p.returncode == code, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and "leaked" not in err, err
     assert err.strip().splitlines() == [f"acrc-jsb: interrupted; what was finished is recorded in {out}: rerun with "
                                         "--resume"]
@@ -3508,3 +3510,43 @@ def test_an_open_range_is_described_as_finite():
     from acrc_jsb import schema as S
 
     assert S.Number(lo=0.0).describe_range() == "0 or more" and S.Number(hi=1.0).describe_range() == "1 or less"
+
+
+@pytest.mark.parametrize("what", ["folder", "pipe"])
+def test_a_refused_study_force_removes_nothing_of_the_old_study(what, tmp_path, capsys):
+    """A folder or a pipe at cells.jsonl: --force deleted sweep.csv, the heat maps and worst.md,
+    then exited 2 with a message about --resume."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    (out / "cells.jsonl").unlink()
+    (out / "cells.jsonl").mkdir() if what == "folder" else os.mkfifo(out / "cells.jsonl")
+    before = sorted(p.name for p in out.iterdir())
+    capsys.readouterr()
+    status = _sweep(tmp_path, out, "--force")
+    assert f"cells.jsonl: --force: is a {'folder' if what == 'folder' else 'pipe'}, not a file this study writes" in \
+        one_line(capsys, status)
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_a_worker_running_other_acrc_jsb_code_stops_the_study(tmp_path, monkeypatch):
+    f = tmp_path / "in.toml"
+    f.write_text("a = 1\n")
+    checked = tasks.Checked(lambda t: {"key": t["key"], "status": "ok"}, [str(f)])
+    monkeypatch.setattr(tasks, "code_digest", lambda: "another checkout")
+    with pytest.raises(tasks.InputsDiffer, match="acrc-jsb's own code .* is not this process's"):
+        checked({"key": "x"})
+
+
+def test_a_json_destination_that_changes_during_the_work_is_a_runtime_fault(tmp_path):
+    import argparse
+
+    from acrc_jsb.errors import RuntimeFault
+
+    args = argparse.Namespace(command="design", force=False)
+    with pytest.raises(RuntimeFault, match=r"its folder does not exist; it changed while the work ran, which was "
+                                           r"done but is not written: rerun"):
+        cli._write_json_output(str(tmp_path / "gone" / "d.json"), {}, args)
+    (tmp_path / "d.json").write_text("mine\n")             # a user's file appeared where the result goes
+    with pytest.raises(RuntimeFault, match="already exists"):
+        cli._write_json_output(str(tmp_path / "d.json"), {}, args)
+    assert (tmp_path / "d.json").read_text() == "mine\n"

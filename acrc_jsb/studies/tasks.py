@@ -14,6 +14,7 @@ that key), and must not raise for a flight that merely cannot be flown.
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -260,12 +261,13 @@ def _start_resource_tracker():
 
 
 def local_cluster(workers, silence_logs):
-    """A Dask LocalCluster of ``workers`` processes, one thread each, whose worker processes never
-    see Ctrl-C. A terminal's Ctrl-C goes to its whole process group: each worker raised
-    KeyboardInterrupt and printed two tracebacks before this process's one line. SIGINT is blocked
-    while the cluster starts: its event-loop thread, which spawns every worker (the nanny's restarts
-    too), inherits the block, and so does each worker process; this process's own Ctrl-C of that
-    time is raised when the start is done (the cluster then closed).
+    """A Dask LocalCluster of ``workers`` processes, one thread each, whose worker processes (and
+    multiprocessing's resource tracker) never see Ctrl-C or a hang-up. A terminal's Ctrl-C and
+    SIGHUP go to its whole process group: each worker raised KeyboardInterrupt and printed two
+    tracebacks, and a tracker killed by SIGHUP a dozen, before this process's one line. SIGINT and
+    SIGHUP are blocked while the cluster starts: its event-loop thread, which spawns every worker
+    (the nanny's restarts too), inherits the block, and so does each worker process; this process's
+    own signal of that time is raised when the start is done (the cluster then closed).
 
     ``dashboard_address=":0"``: the scheduler's HTTP server on a free port (Dask starts one even
     without a dashboard; on its default 8787, a second study at once printed Dask's four-line port
@@ -275,26 +277,29 @@ def local_cluster(workers, silence_logs):
 
     from dask.distributed import LocalCluster
 
-    block = threading.current_thread() is threading.main_thread() and \
-        signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
-    _start_resource_tracker()
-    if block:
-        signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGINT])
+    held = [] if threading.current_thread() is not threading.main_thread() else \
+        [x for x in (signal.SIGINT, getattr(signal, "SIGHUP", None)) if x is not None
+         and x not in signal.pthread_sigmask(signal.SIG_BLOCK, [])]
+    if held:        # the tracker inherits SIGHUP blocked (its own start unblocks only SIGINT and SIGTERM)
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
     cluster = None
     try:
+        _start_resource_tracker()
+        if held:
+            signal.pthread_sigmask(signal.SIG_BLOCK, held)       # SIGINT again: the tracker's start unblocked it
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=silence_logs)
-        if block:
-            block = False
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])    # a Ctrl-C of the start: raised here
+        if held:
+            held, was = [], held
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, was)     # a Ctrl-C or hang-up of the start: raised here
         return cluster
     except BaseException:
         if cluster is not None:
             cluster.close()
         raise
     finally:
-        if block:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
+        if held:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
 def _answers(scheduler, timeout_s):
@@ -338,6 +343,19 @@ def file_digests(paths):
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def code_digest():
+    """A fingerprint of this package's source (every module's name and bytes): a worker that runs
+    other code (another checkout on its PYTHONPATH, another version) computes other metrics."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
 class InputsDiffer(Exception):
     """A worker does not see a study's input files as the process that checked them did."""
 
@@ -358,7 +376,8 @@ class Checked:
     def __init__(self, fn, files, controllers=()):
         self.fn, self.controllers = fn, tuple(controllers)
         self.expected = dict(files) if isinstance(files, dict) else file_digests(files)
-        self.token = (tuple(sorted(self.expected.items())), self.controllers)
+        self.code = code_digest()
+        self.token = (tuple(sorted(self.expected.items())), self.controllers, self.code)
 
     def _where(self):
         import socket
@@ -376,6 +395,10 @@ class Checked:
         self._same_files()
         if self.token not in _SEEN_ON_THIS_WORKER:
             from ..errors import AcrcError, text_of
+
+            if code_digest() != self.code:   # another checkout or version: its records would mix in unseen
+                raise InputsDiffer(f"{self._where()}, acrc-jsb's own code (at {Path(__file__).parents[1]}) is not "
+                                   "this process's")
 
             try:
                 from ..control.element import element_class
