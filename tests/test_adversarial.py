@@ -3512,19 +3512,23 @@ def test_an_open_range_is_described_as_finite():
     assert S.Number(lo=0.0).describe_range() == "0 or more" and S.Number(hi=1.0).describe_range() == "1 or less"
 
 
-@pytest.mark.parametrize("what", ["folder", "pipe"])
+@pytest.mark.parametrize("what", ["folder", "pipe", "symbolic link to no file"])
 def test_a_refused_study_force_removes_nothing_of_the_old_study(what, tmp_path, capsys):
     """A folder or a pipe at cells.jsonl: --force deleted sweep.csv, the heat maps and worst.md,
     then exited 2 with a message about --resume."""
     out = tmp_path / "sw"
     assert _sweep(tmp_path, out) == 0
     (out / "cells.jsonl").unlink()
-    (out / "cells.jsonl").mkdir() if what == "folder" else os.mkfifo(out / "cells.jsonl")
+    if what == "folder":
+        (out / "cells.jsonl").mkdir()
+    elif what == "pipe":
+        os.mkfifo(out / "cells.jsonl")
+    else:
+        (out / "cells.jsonl").symlink_to(tmp_path)
     before = sorted(p.name for p in out.iterdir())
     capsys.readouterr()
     status = _sweep(tmp_path, out, "--force")
-    assert f"cells.jsonl: --force: is a {'folder' if what == 'folder' else 'pipe'}, not a file this study writes" in \
-        one_line(capsys, status)
+    assert f"cells.jsonl: --force: is a {what}, not a file this study writes" in one_line(capsys, status)
     assert sorted(p.name for p in out.iterdir()) == before
 
 

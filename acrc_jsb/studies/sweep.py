@@ -313,10 +313,11 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
                           f"{'it holds ' + repr(found) if isinstance(found, str) else 'nothing this tool wrote (it cannot be read)'}"
                           f", not {kind!r}, so nothing in it is used or removed; give a new --out")
     if (resume or force) and out.is_dir():   # what the study would read, append to or remove: files only
-        for pattern in outputs:
+        for pattern in outputs:              # (a link to a file is replaced, never written through)
             for p in sorted(out.glob(pattern)):
-                if p.is_symlink() or not p.is_file():
-                    what = "a symbolic link" if p.is_symlink() else "a folder" if p.is_dir() else R._what_is(p)
+                if not p.is_file():
+                    what = "a symbolic link to no file" if p.is_symlink() else "a folder" if p.is_dir() else \
+                        R._what_is(p)
                     raise OutputError(f"{p}: --{'resume' if resume else 'force'}: is {what}, not a file this study "
                                       "writes, so nothing in the folder is used or removed; give a new --out")
     if resume and out.exists() and spec_path.exists() and not R.written_by_us(out):
