@@ -3554,3 +3554,45 @@ def test_a_json_destination_that_changes_during_the_work_is_a_runtime_fault(tmp_
     with pytest.raises(RuntimeFault, match="already exists"):
         cli._write_json_output(str(tmp_path / "d.json"), {}, args)
     assert (tmp_path / "d.json").read_text() == "mine\n"
+
+
+# --- the twentieth pass -------------------------------------------------------------------------
+@pytest.mark.parametrize("gains,message", [
+    ("k_phi = 0.0\nk_psi = 1.0\n", "k_psi = 1.0: shapes a path whose gain k_phi is 0"),
+    ("k_theta = 0.0\nk_h_rad_per_m = 0.01\n", "k_h_rad_per_m = 0.01: shapes a path whose gain k_theta is 0"),
+    ("k_theta = 0.0\ntheta_cmd_limit_rad = 0.2\n", "theta_cmd_limit_rad = 0.2: shapes a path whose gain k_theta is 0"),
+])
+def test_an_outer_loop_behind_a_zero_inner_gain_is_refused(gains, message, tmp_path, capsys):
+    text = BARE + '[controllers]\nrun = ["baseline"]\n[controllers.baseline.gains]\n' + gains
+    assert message in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_a_pipe_named_xml_in_an_aircraft_folder_never_blocks_a_study(tmp_path):
+    ac = Path(_users_uav(tmp_path))
+    os.mkfifo(ac / "bwb_uav" / "Engines" / "extra.xml")
+    files = airframe.model_files(airframe.find("bwb_uav", str(ac)))     # returned: nothing opened the pipe
+    assert not any(p.name == "extra.xml" for p in files)
+
+
+def test_an_alpha_band_where_the_protection_never_engages_is_refused(tmp_path, capsys):
+    text = BARE + ('[controllers]\nrun = ["acrc"]\n[controllers.acrc]\nalpha_protection_deg = [-80.0, 80.0]\n'
+                   'alpha_protection_band_deg = 5.0\n')
+    assert "alpha_protection_band_deg = 5: the alpha protection [-80, 80] deg holds the whole envelope's alpha" in \
+        one_line(capsys, _run_text(tmp_path, text))
+
+
+@pytest.mark.parametrize("setting,message", [("baseline.gains={}", "--set: baseline.gains = {}: sets nothing"),
+                                             ("acrc={}", "--set = 'acrc={}': give CONTROLLER.KEY=VALUE")])
+def test_an_empty_set_table_is_refused(setting, message, capsys):
+    status = cli.main(["evaluate", "--suite", "quick", "--workers", "0", "--set", setting])
+    assert message in one_line(capsys, status)
+
+
+def test_an_empty_api_settings_table_is_refused(tmp_path):
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    for settings, message in (({"acrc": {}}, "acrc = {}: sets nothing"),
+                              ({"baseline": {"gains": {}}}, "baseline.gains = {}: sets nothing")):
+        with pytest.raises(AcrcError, match=message):
+            api.Flight(str(_short(tmp_path)), settings=settings, controllers=["baseline", "acrc"])

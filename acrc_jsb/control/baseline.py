@@ -83,12 +83,20 @@ class BaselineGains:
                 where = "" if gain in checked else " (in the gains these are laid over)"
                 raise ScenarioError(f"{source}: {prefix}{limit} = {checked[limit]!r}: bounds an integrator whose gain "
                                     f"{gain} is 0{where}, so it changes nothing; leave it out")
-        # a filter or a limit on a path whose every gain is 0 (autopilot_law): it shapes nothing
+        # a filter, a limit or an outer loop's gain on a path whose every gain is 0 (autopilot_law): the
+        # bank command reaches the ailerons through k_phi alone, the pitch command the elevator through
+        # k_theta alone
         ki_h = ("ki_h_rad_per_m_s",) if out.altitude_integrator else ()
-        for shaper, gains in (("washout_tau_s", ("k_r_s",)), ("phi_cmd_limit_rad", ("k_psi",)),
-                              ("altitude_cmd_tau_s", ("k_h_rad_per_m", *ki_h)),
-                              ("theta_cmd_limit_rad", ("k_h_rad_per_m", "k_hdot_rad_per_mps", *ki_h))):
-            if shaper in checked and all(getattr(out, g) == 0.0 for g in gains):
+        altitude_loop = ("k_h_rad_per_m", "ki_h_rad_per_m_s", "k_hdot_rad_per_mps", "altitude_cmd_tau_s",
+                         "theta_cmd_limit_rad", "altitude_integral_limit_rad")
+        for shapers, gains in ((("washout_tau_s",), ("k_r_s",)), (("phi_cmd_limit_rad",), ("k_psi",)),
+                               (("k_psi", "phi_cmd_limit_rad"), ("k_phi",)),
+                               (("altitude_cmd_tau_s",), ("k_h_rad_per_m", *ki_h)),
+                               (("theta_cmd_limit_rad",), ("k_h_rad_per_m", "k_hdot_rad_per_mps", *ki_h)),
+                               (altitude_loop, ("k_theta",))):
+            given = [k for k in shapers if k in checked and not (k in gains)]
+            if given and all(getattr(out, g) == 0.0 for g in gains):
+                shaper = given[0]
                 where = "" if all(g in checked for g in gains) else " (with the gains these are laid over)"
                 raise ScenarioError(f"{source}: {prefix}{shaper} = {checked[shaper]!r}: shapes a path whose "
                                     f"gain{'s' if len(gains) > 1 else ''} {', '.join(gains)} "

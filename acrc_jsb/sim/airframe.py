@@ -295,12 +295,12 @@ def model_files(af):
     a ``file`` attribute wherever it lies (a thruster at ``../../../shared/prop`` was read, and left
     out of the fingerprint). A study's fingerprint covers them."""
     folder = af.xml_path.parent
-    files = [af.xml_path, folder / "profile.toml", *sorted(folder.rglob("*.xml"))]
+    files = [af.xml_path, folder / "profile.toml", *sorted(p for p in folder.rglob("*.xml") if p.is_file())]
     systems = Path(af.root) / "systems"
     if af.source != "jsbsim" and systems.is_dir():
-        files += sorted(systems.glob("*.xml"))
+        files += sorted(p for p in systems.glob("*.xml") if p.is_file())
     seen = {p.resolve() for p in files}
-    todo = [p for p in files if p.suffix == ".xml"]
+    todo = [p for p in files if p.suffix == ".xml" and p.is_file()]     # a pipe named *.xml would block
     bases = [folder, folder / "Engines", Path(af.root) / "engine", systems]
     while todo and len(seen) < 1000:       # the files JSBSim would look in for each reference
         for ref in _file_references(todo.pop()):

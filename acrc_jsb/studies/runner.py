@@ -161,9 +161,15 @@ def check_overrides(overrides, origin):
     """Each value of ``overrides`` ({controller: {key: value}}) against its declaration alone, the
     error naming where it came from (``--set``, the API's ``settings``) rather than the scenario
     file it is laid over; what only the whole table can say is left to :func:`with_settings`."""
+    from ..errors import ScenarioError
+
     for name, table in overrides.items():
+        if isinstance(table, dict) and not table or (name == "baseline" and table.get("gains") == {}):
+            empty = f"{name} = {{}}" if not table else f"{name}.gains = {{}}"
+            raise ScenarioError(f"{origin}: {empty}: sets nothing, so it changes nothing; give a key and a value, "
+                                "or leave it out")
         if name == "baseline":
-            from ..errors import ScenarioError, unknown_key
+            from ..errors import unknown_key
 
             for key, value in table.items():
                 if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
@@ -482,6 +488,13 @@ def check_controllers(scenario, controllers, dp, alpha_rad):
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
                                 "widen it")
+        env_lo, env_hi = scenario.profile["envelope"]["alpha_deg"]
+        if "alpha_protection_band_deg" in scenario.settings.get(c, {}) and "elevator" in retro["channels"] and \
+                lo <= env_lo and hi >= env_hi:     # the flight stops at the envelope's alpha before the fade
+            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_band_deg')} = "
+                                f"{retro['alpha_protection_band_deg']:g}: the alpha protection [{lo:g}, {hi:g}] deg "
+                                f"holds the whole envelope's alpha range [{env_lo:g}, {env_hi:g}], so it never engages "
+                                "and its band changes nothing; leave it out, or narrow the protection")
         start = retro["airspeed_protection_kmh"][0]
         if "elevator" in retro["channels"] and start >= max(speeds_kmh):
             raise ScenarioError(f"{scenario.named(c, 'airspeed_protection_kmh')} = {retro['airspeed_protection_kmh']}: "
