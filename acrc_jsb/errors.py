@@ -69,10 +69,13 @@ def exit_status_of_interrupt(exc):
 def field_error(source, field, value, allowed, cls=ScenarioError):
     """Build the project's one-line message: ``source: field = value: allowed`` (a value whose repr
     spans lines, a numpy array's, on one)."""
-    shown_value = repr(value)
-    if "\n" in shown_value:
-        shown_value = " ".join(shown_value.split())
-    return cls(f"{source}: {field} = {shown_value}: {allowed}")
+    return cls(f"{source}: {field} = {one_line_repr(value)}: {allowed}")
+
+
+def one_line_repr(value):
+    """``repr(value)`` on one line (a numpy array's spans several)."""
+    text = repr(value)
+    return " ".join(text.split()) if "\n" in text else text
 
 
 def did_you_mean(name, known):
@@ -115,6 +118,6 @@ def shown(value):
     """``repr(value)`` of a value from code that is not ours, or its type's name where its
     ``__repr__`` raises."""
     try:
-        return repr(value)
+        return one_line_repr(value)
     except Exception:              # noqa: BLE001
         return f"a {type(value).__name__}"

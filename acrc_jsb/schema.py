@@ -16,7 +16,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from .errors import ScenarioError, did_you_mean
+from .errors import ScenarioError, did_you_mean, one_line_repr
 
 REQUIRED = object()          # a field with this default must be given
 RESOLUTION = 1e-9            # a number's finest step, as a part of its range (Number.resolution)
@@ -24,9 +24,7 @@ ABSENT = object()            # an optional field without a default: left out of 
 
 
 def _show(value, limit=60):
-    text = repr(value)
-    if "\n" in text:                 # a numpy array's repr spans lines: the message is one
-        text = " ".join(text.split())
+    text = one_line_repr(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 

@@ -94,7 +94,7 @@ class BaselineGains:
                                (("altitude_cmd_tau_s",), ("k_h_rad_per_m", *ki_h)),
                                (("theta_cmd_limit_rad",), ("k_h_rad_per_m", "k_hdot_rad_per_mps", *ki_h)),
                                (altitude_loop, ("k_theta",))):
-            given = [k for k in shapers if k in checked and not (k in gains)]
+            given = [k for k in shapers if k in checked and k not in gains]
             if given and all(getattr(out, g) == 0.0 for g in gains):
                 shaper = given[0]
                 where = "" if all(g in checked for g in gains) else " (with the gains these are laid over)"

@@ -344,8 +344,9 @@ def element_class(name, source="<controllers>", field="controllers.run"):
     if name in BUILTIN:
         module, attr = BUILTIN[name]
         return getattr(importlib.import_module(module), attr)
-    if len(str(name).encode("utf-8", "surrogatepass")) > NAME_MAX_BYTES:
-        raise field_error(source, field, f"{str(name)[:40]}...", f"is {len(str(name).encode('utf-8', 'surrogatepass'))} "
+    size = len(str(name).encode("utf-8", "surrogatepass"))
+    if size > NAME_MAX_BYTES:
+        raise field_error(source, field, f"{str(name)[:40]}...", f"is {size} "
                           f"bytes long; a controller's name is at most {NAME_MAX_BYTES} (it names its output files, "
                           f"timeseries_NAME.csv and the heat maps, which the file system limits to 255)")
     try:

@@ -341,6 +341,15 @@ class Simulator:
         self.set(P.IC_GAMMA, 0.0)
         self.set(P.IC_HEADING, np.radians(heading_deg))
 
+    def _engine_setting_lost(self, rel_tol):
+        """(name, value, what JSBSim holds) of the first ``engine.set`` property not holding its
+        value within ``rel_tol``, or None."""
+        for name, value in self.profile["engine"]["set"].items():
+            held = self.get(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"))
+            if not abs(held - float(value)) <= rel_tol * max(1.0, abs(float(value))):
+                return name, value, held
+        return None
+
     def trim(self, altitude_m, airspeed_kmh, heading_deg=0.0):
         """Trim in steady, level, wings-level flight; raise :class:`TrimError` where impossible.
 
@@ -355,13 +364,13 @@ class Simulator:
         self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
         self.run_ic()
         for name, value in self.profile["engine"]["set"].items():
-            prop = P.Prop(name, "-", "-", 1.0, "engine setting from the profile")
-            self.set(prop, float(value))
-            held = self.get(prop)
-            if not abs(held - float(value)) <= 1e-12 * max(1.0, abs(float(value))):
-                raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: JSBSim keeps "
-                                    f"{name!r} at {held:g} (a property the model does not let be set: read-only, "
-                                    "or computed by it); name one it takes, or leave it out")
+            self.set(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"), float(value))
+        lost = self._engine_setting_lost(1e-12)
+        if lost:
+            name, value, held = lost
+            raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: JSBSim keeps "
+                                f"{name!r} at {held:g} (a property the model does not let be set: read-only, "
+                                "or computed by it); name one it takes, or leave it out")
         self.start_engines()
         self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
         for _ in range(int(round(1.0 / self.dt_s))):
@@ -382,12 +391,12 @@ class Simulator:
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             "(outside the flight envelope: too slow to stay below stall, or beyond "
                             "the engine's power)") from None
-        for name, value in self.profile["engine"]["set"].items():     # flown 1 s and trimmed since it was set
-            held = self.get(P.Prop(name, "-", "-", 1.0, "engine setting from the profile"))
-            if not abs(held - float(value)) <= 1e-9 * max(1.0, abs(float(value))):
-                raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: the model "
-                                    f"recomputes {name!r} as it flies ({held:g} after the trim), so the setting "
-                                    "changes nothing; name a property the model only reads, or leave it out")
+        lost = self._engine_setting_lost(1e-9)       # flown 1 s and trimmed since it was set
+        if lost:
+            name, value, held = lost
+            raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: the model "
+                                f"recomputes {name!r} as it flies ({held:g} after the trim), so the setting "
+                                "changes nothing; name a property the model only reads, or leave it out")
         elevator = self.get(P.ELEVATOR_CMD) + self.get(P.PITCH_TRIM_CMD)
         aileron = self.get(P.AILERON_CMD) + self.get(P.ROLL_TRIM_CMD)
         rudder = self.get(P.RUDDER_CMD) + self.get(P.YAW_TRIM_CMD)

@@ -211,13 +211,16 @@ def summary(records):
     verdict = {}
     for c, per in out.items():
         verdict[c] = {}
-        for key, aim, target in (("gain", "gain", TARGET_GAIN), ("delay_s", "delay", TARGET_DELAY_S)):
+        for key, (met_key, target) in AIMS.items():
             found = [(v[key], v[key + "_bounded"]) for v in per.values() if key in v]
             low = min((x for x, _ in found), default=math.nan)
             verdict[c][f"min_{key}"] = low
             verdict[c][f"min_{key}_bounded"] = any(b for x, b in found if x == low)
-            verdict[c][f"{aim}_aim_met"] = _aim(found, target)
+            verdict[c][met_key] = _aim(found, target)
     return out, verdict
+
+
+AIMS = {"gain": ("gain_aim_met", TARGET_GAIN), "delay_s": ("delay_aim_met", TARGET_DELAY_S)}   # verdict keys
 
 
 def _aim(found, target):
@@ -234,7 +237,7 @@ def _aim(found, target):
 def verdict_text(v, key):
     """The smallest margin of a verdict and its aim, as the command line and margins.md say it:
     ``smallest gain margin at least 1 (aim 5: not known: ...)``."""
-    low, bounded, met = v[f"min_{key}"], v[f"min_{key}_bounded"], v[f"{'gain' if key == 'gain' else 'delay'}_aim_met"]
+    low, bounded, met = v[f"min_{key}"], v[f"min_{key}_bounded"], v[AIMS[key][0]]
     if key == "gain":
         what, value, aim = "gain margin", f"{low:.3g}", f"{TARGET_GAIN:g}"
     else:

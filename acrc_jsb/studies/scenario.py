@@ -237,6 +237,11 @@ def calm_turbulence(turbulence, altitude_m):
             "weaker or absent; give windspeed_20ft_mps (15 m/s is moderate)")
 
 
+def flown_altitudes_m(initial, commands):
+    """The altitudes a flight is flown at: the initial one and every one commanded."""
+    return [initial.altitude_m, *(c.altitude_m for c in commands if c.altitude_m is not None)]
+
+
 def absent_turbulence(turbulence, altitudes_m):
     """Why ``turbulence`` has no intensity at all at every one of ``altitudes_m`` (a flight's
     initial and commanded altitudes), or "": a turbulence that would change nothing in the flight
@@ -506,7 +511,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); "
                         f"at {initial.altitude_m:g} m, and every altitude commanded, the intensity comes from the "
                         "severity alone, so it changes nothing here")
-    absent = absent_turbulence(turb, [initial.altitude_m, *(c.altitude_m for c in steps if c.altitude_m is not None)])
+    absent = absent_turbulence(turb, flown_altitudes_m(initial, steps))
     if absent:
         raise field_error(source, "disturbances.turbulence", turb, absent)
     low = calm_turbulence(turb, initial.altitude_m)

@@ -244,8 +244,7 @@ def check(suite, controllers, settings=None):
                       "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
             for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
-        absent = scenario.absent_turbulence(turb, [sc.initial.altitude_m, *(c.altitude_m for c in sc.commands
-                                                                             if c.altitude_m is not None)]) \
+        absent = scenario.absent_turbulence(turb, scenario.flown_altitudes_m(sc.initial, sc.commands)) \
             if task["variant"] == "turbulent" else ""
         if absent:
             raise ScenarioError(f"{suite.source}: turbulence = {turb!r}: for {task['scenario']}, {absent}")
