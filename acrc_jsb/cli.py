@@ -228,11 +228,12 @@ def cmd_regression(args):
 
     failed = False
     refs = {} if args.update else {case: regression.load_reference(case) for case in regression.CASES}   # before flying
+    if args.update:                          # every case flown before any reference is replaced
+        for path in regression.write_references({case: regression.current_metrics(case) for case in regression.CASES}):
+            print(f"wrote {path}")
+        return 0
     for case in regression.CASES:
         cur = regression.current_metrics(case)
-        if args.update:
-            print(f"wrote {regression.write_reference(case, cur)}")
-            continue
         problems, table = regression.compare(case, refs[case], cur)
         print(table)
         for p in problems:

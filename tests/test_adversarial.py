@@ -3596,3 +3596,131 @@ def test_an_empty_api_settings_table_is_refused(tmp_path):
                               ({"baseline": {"gains": {}}}, "baseline.gains = {}: sets nothing")):
         with pytest.raises(AcrcError, match=message):
             api.Flight(str(_short(tmp_path)), settings=settings, controllers=["baseline", "acrc"])
+
+
+def test_a_worker_that_finds_aircraft_in_other_folders_stops_the_study(tmp_path, monkeypatch):
+    # another checkout with the same code: an aircraft named without a folder would be its own files
+    f = tmp_path / "in.toml"
+    f.write_text("a = 1\n")
+    checked = tasks.Checked(lambda t: {"key": t["key"], "status": "ok"}, [str(f)])
+    monkeypatch.setattr(airframe, "REPO_AIRCRAFT", tmp_path / "other-checkout" / "aircraft")
+    with pytest.raises(tasks.InputsDiffer, match=r"the repository's aircraft are at .*other-checkout/aircraft, not at "
+                                                  r".*aircraft as for this process"):
+        checked({"key": "x"})
+    monkeypatch.undo()
+    assert checked({"key": "x"}) == {"key": "x", "status": "ok"}
+
+
+# --- the twenty-first sitting: left from pass 20 ------------------------------------------------
+def _earlier_reproduce(out):
+    from acrc_jsb.outputs import results
+
+    out.mkdir()
+    results.mark(out, "reproduce")
+    (out / "claims.md").write_text("# the earlier claims\n")
+    results.mark(out, "reproduce", digests=("claims.md",))
+
+
+def test_an_interrupted_reproduce_force_never_leaves_old_claims_beside_new_cases(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.studies import reproduce, runner, scenario
+
+    out = tmp_path / "rp"
+    _earlier_reproduce(out)
+    monkeypatch.setattr(reproduce, "CASES", (("defaults", "case1"), ("defaults", "case2")))
+    real_load, real_fly_all = scenario.load, runner.fly_all
+    monkeypatch.setattr(reproduce.scenario, "load",
+                        lambda name, **kw: scenario.with_duration(real_load(name, **kw), 1.0))
+    calls = []
+
+    def fly_all(sc, flown, **kw):
+        calls.append(sc.name)
+        real_fly_all(sc, flown, **kw)
+        return KeyboardInterrupt() if len(calls) == 2 else None     # Ctrl-C in the second case
+    monkeypatch.setattr(reproduce.runner, "fly_all", fly_all)
+    said = []
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.run(out, quick=True, plots=False, force=True, echo=said.append)
+    assert (out / "case1" / "metrics.json").is_file() and (out / "case2.partial" / "metrics.json").is_file()
+    assert not (out / "claims.md").exists()         # the earlier claims judged the case1 just replaced
+    assert "the previous claims.md was removed when its first case was replaced" in said[-1]
+
+
+def test_a_reproduce_force_interrupted_before_any_case_is_replaced_keeps_the_old_claims(tmp_path, monkeypatch):
+    from acrc_jsb.studies import reproduce, runner, scenario
+
+    out = tmp_path / "rp"
+    _earlier_reproduce(out)
+    real_load, real_fly_all = scenario.load, runner.fly_all
+    monkeypatch.setattr(reproduce.scenario, "load",
+                        lambda name, **kw: scenario.with_duration(real_load(name, **kw), 1.0))
+
+    def fly_all(sc, flown, **kw):
+        real_fly_all(sc, flown, **kw)
+        return KeyboardInterrupt()               # Ctrl-C in the first case: it is kept as case1.partial
+    monkeypatch.setattr(reproduce.runner, "fly_all", fly_all)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.run(out, quick=True, plots=False, force=True, echo=lambda s: None)
+    assert (out / "claims.md").read_text() == "# the earlier claims\n"
+    assert (out / "case1.partial" / "metrics.json").is_file() and not (out / "case1").exists()
+
+
+def test_an_interrupted_regression_update_replaces_no_reference(tmp_path, monkeypatch, capsys):
+    import argparse
+
+    from acrc_jsb.studies import regression
+
+    for case in regression.CASES:
+        (tmp_path / f"metrics_{case}.json").write_text(f"old {case}\n")
+    monkeypatch.setattr(regression, "REFERENCE_DIR", tmp_path)
+    flown = []
+
+    def current_metrics(case):
+        flown.append(case)
+        if case == "case2":
+            raise KeyboardInterrupt              # Ctrl-C while case 2 flies
+        return {"scenario": case, "controllers": {"baseline": dict.fromkeys(regression.KEYS, 1.0)}}
+    monkeypatch.setattr(regression, "current_metrics", current_metrics)
+    with pytest.raises(KeyboardInterrupt):
+        cli.cmd_regression(argparse.Namespace(update=True))
+    assert flown == ["case1", "case2"]
+    assert [(tmp_path / f"metrics_{c}.json").read_text() for c in regression.CASES] == ["old case1\n", "old case2\n"]
+
+
+def test_a_set_value_written_another_way_resumes_the_same_study(tmp_path, capsys):
+    argv = ["evaluate", "--suite", str(_tiny_suite(tmp_path)), "--workers", "0", "--out", str(tmp_path / "e"),
+            "--controllers", "baseline,acrc"]
+    assert cli.main([*argv, "--set", "acrc.gamma=[1,2]"]) == 0
+    spec = json.loads((tmp_path / "e" / "suite.json").read_text())
+    assert spec["settings"] == {"acrc": {"gamma": [1.0, 2.0]}}      # as validated, not as typed
+    capsys.readouterr()
+    assert cli.main([*argv, "--set", "acrc.gamma=[1.0, 2.0]", "--resume"]) == 0
+    assert "inputs_sha256" not in capsys.readouterr().err
+    assert cli.main([*argv, "--set", "acrc.gamma=[1.0, 3.0]", "--resume"]) == 2     # another study: refused
+
+
+@pytest.mark.parametrize("edit", [
+    lambda r: {**r, "zz": 1},                                      # a key the tool never writes
+    lambda r: {**r, "status": "diverged", "reason": ""},           # a failure that says nothing of why
+    lambda r: {**r, "status": "failed", "reason": None},
+])
+def test_a_record_the_tool_would_never_write_is_dropped_on_resume(edit, tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    cells = out / "cells.jsonl"
+    rec = json.loads(cells.read_text())
+    cells.write_text(json.dumps(edit(rec)) + "\n")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    assert json.loads(cells.read_text()) .keys() == rec.keys()
+    assert json.loads(cells.read_text())["status"] == "ok"
+
+
+def test_every_record_a_study_writes_is_one_its_resume_keeps(tmp_path, capsys):
+    out = tmp_path / "ev"
+    argv = ["evaluate", "--suite", str(_tiny_suite(tmp_path)), "--workers", "0", "--out", str(out),
+            "--controllers", "baseline,acrc"]
+    assert cli.main(argv) == 0
+    capsys.readouterr()
+    assert cli.main([*argv, "--resume"]) == 0
+    assert "dropped" not in capsys.readouterr().err

@@ -103,6 +103,12 @@ def _jsbsim_root():
     return Path(jsbsim.get_default_root_dir())
 
 
+def search_roots():
+    """{what: folder} where :func:`find` looks for an aircraft not in a given ``aircraft_dir``: the
+    repository's and JSBSim's. A process whose folders differ flies other files for the same name."""
+    return {"the repository's aircraft": str(REPO_AIRCRAFT), "JSBSim's aircraft": str(_jsbsim_root() / "aircraft")}
+
+
 # what the harness writes itself, after engine.set (jsbsim_adapter.Simulator.trim, the commands,
 # the scenario's faults and disturbances): every initial condition, the controls and trims, every
 # throttle command, the engines' start, the fault properties and the atmosphere's (wind, gusts,

@@ -156,7 +156,7 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     controllers = list(controllers)
     if "baseline" not in controllers:
         controllers = ["baseline", *controllers]          # the reference every verdict needs
-    SU.check(s, controllers, settings)
+    settings = SU.check(s, controllers, settings)    # as validated: [1, 2] and [1.0, 2.0] are one study
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
@@ -169,7 +169,8 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     done = tasks.run(todo, SU.fly_task, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
                      inputs=inputs, controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
-                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS),
+                         r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS,
+                         fields=SU.RECORD_KEYS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
     records = [done[t["key"]] for t in todo]
     df = write_outputs(out, records, s, controllers)

@@ -91,7 +91,7 @@ def search(task):
     from . import runner
 
     t0 = time.perf_counter()
-    rec = {k: task[k] for k in ("key", "scenario", "variant", "seed", "controller", "margin")}
+    rec = {k: task[k] for k in SEARCH_FIELDS}
     try:
         sc = SU.scenario_of(task)
         dp = SU._design(task["source"])
@@ -152,10 +152,15 @@ def search(task):
     return rec
 
 
+SEARCH_FIELDS = ("key", "scenario", "variant", "seed", "controller", "margin")     # a search's, in its record
+RECORD_KEYS = SEARCH_FIELDS + tasks.RECORD_FIELDS + ("margin_value", "bounded", "flights")   # all its record holds
+
+
 def valid_record(rec):
     """A resumed margin record as :func:`search` writes it: a status it writes, and where "ok" a
     margin that is a finite number of 0 or more, ``bounded`` true or false and a whole count of flights."""
-    if not tasks.finite_or_none(rec, ("margin_value", "wall_s"), statuses=tasks.MARGIN_STATUSES) or "status" not in rec:
+    if not tasks.finite_or_none(rec, ("margin_value", "wall_s"), statuses=tasks.MARGIN_STATUSES,
+                                fields=RECORD_KEYS) or "status" not in rec:
         return False
     if rec["status"] != "ok":
         return True

@@ -4,7 +4,8 @@
 controller's altitude-error metrics with ``tests/reference/metrics_<case>.json``; it fails, with a
 table of reference against current, when one moves by more than the tolerance, or when ACRC's
 altitude-error RMS is not below the baseline's. ``acrc-jsb regression --update`` rewrites the
-references on purpose (after a deliberate change to the model or the laws; say why in the commit).
+references on purpose (after a deliberate change to the model or the laws; say why in the commit),
+both once both cases are flown: interrupted, it leaves the old set.
 """
 from __future__ import annotations
 
@@ -57,14 +58,21 @@ def compare(case, reference, current):
     return problems, f"{case}\n{table}"
 
 
-def write_reference(case, doc):
-    REFERENCE_DIR.mkdir(parents=True, exist_ok=True)
-    keep = {"scenario": doc["scenario"], "tolerance": {"relative": REL_TOL, "absolute_m": ABS_TOL_M},
-            "controllers": {c: {k: m[k] for k in KEYS} for c, m in doc["controllers"].items()}}
-    path = reference_path(case)
+def write_references(docs):
+    """Replace the references of every case in ``docs`` ({case: metrics document}), called once all
+    of them are flown: the references are one set, so a signal while they are written is raised after
+    the last (an interrupted --update leaves the old set or the new one, never half of each)."""
+    from ..interrupts import deferred
     from ..outputs.results import replace_text
 
-    return replace_text(path, json.dumps(keep, indent=2) + "\n")
+    REFERENCE_DIR.mkdir(parents=True, exist_ok=True)
+    written = []
+    with deferred():
+        for case, doc in docs.items():
+            keep = {"scenario": doc["scenario"], "tolerance": {"relative": REL_TOL, "absolute_m": ABS_TOL_M},
+                    "controllers": {c: {k: m[k] for k in KEYS} for c, m in doc["controllers"].items()}}
+            written.append(replace_text(reference_path(case), json.dumps(keep, indent=2) + "\n"))
+    return written
 
 
 def load_reference(case):

@@ -136,6 +136,10 @@ def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
     from .bench import element_costs
 
     ours = fresh or results.marker_kind(out) == "reproduce"
+    old_claims = out / "claims.md"
+    if not (force and old_claims.is_file() and not old_claims.is_symlink()):
+        old_claims = None                    # none to replace (_check_folders: one of ours, if any)
+    dropped = False
     found = []
     for config, name in CASES:
         sc = scenario.load(name, controllers=["baseline", "acrc", "nn"])
@@ -149,9 +153,17 @@ def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
             raise
         if interrupt is not None:           # what this case flew is kept, as run keeps it: NAME.partial
             doc = results.write_run(dest, sc, runs, plots=False, partial=True)
-            echo(f"interrupted: what {name} flew is in {doc['written_to']}; the finished cases are in {out}")
+            removed = " (the previous claims.md was removed when its first case was replaced)" if dropped else ""
+            echo(f"interrupted: what {name} flew is in {doc['written_to']}; the finished cases are in {out}{removed}")
             raise interrupt
-        doc = results.write_run(dest, sc, runs, plots=plots)
+        try:
+            doc = results.write_run(dest, sc, runs, plots=plots)
+        finally:
+            if dest.written is not None and old_claims is not None:
+                # the previous claims judge the case folders now being replaced: never left beside
+                # new ones (an interrupted --force); its replacement is written once every case is
+                old_claims.unlink(missing_ok=True)
+                old_claims, dropped = None, True
         stale = out / f"{name}.partial"           # an interrupted reproduce's case, now flown whole: --force replaces it
         if force and stale.is_dir() and not stale.is_symlink() and results.written_by_us(stale) \
                 and results._why_force_may_not_replace(stale) is None:

@@ -160,9 +160,14 @@ def element_settings(scenario, controller):
 def check_overrides(overrides, origin):
     """Each value of ``overrides`` ({controller: {key: value}}) against its declaration alone, the
     error naming where it came from (``--set``, the API's ``settings``) rather than the scenario
-    file it is laid over; what only the whole table can say is left to :func:`with_settings`."""
+    file it is laid over; what only the whole table can say is left to :func:`with_settings`.
+    Returns the overrides as validated (``[1, 2]`` for a list of reals is ``[1.0, 2.0]``): what a
+    study's spec records, so that one resumed with the same values written another way is the same
+    study."""
+    from ..control.baseline import GAIN_SCHEMA
     from ..errors import ScenarioError
 
+    checked = {}
     for name, table in overrides.items():
         if isinstance(table, dict) and not table or (name == "baseline" and table.get("gains") == {}):
             empty = f"{name} = {{}}" if not table else f"{name}.gains = {{}}"
@@ -182,9 +187,12 @@ def check_overrides(overrides, origin):
                                     "({name: value})")
             if "gains" in table:
                 BaselineGains().with_overrides(table["gains"], origin, "baseline.gains.")
+                checked[name] = {"gains": GAIN_SCHEMA.validate(origin, "baseline.gains.", table["gains"], fill=False,
+                                                               cls=ScenarioError)}
             continue
         cls = EL.element_class(name, origin, "controllers")
-        EL.schema_for(cls).validate(origin, f"{name}.", table, fill=False)
+        checked[name] = EL.schema_for(cls).validate(origin, f"{name}.", table, fill=False)
+    return checked
 
 
 def with_settings(scenario, overrides, origin=None):

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import schema as S
 from ..errors import AcrcError, ScenarioError, did_you_mean
+from .tasks import RECORD_FIELDS
 
 SUITE_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "suites"
 VARIANTS = ("calm", "turbulent")
@@ -48,6 +49,8 @@ SUITE = S.Table(fields={
 })
 METRICS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "airspeed_max_dev_kmh", "alpha_max_dev_deg",
            "elevator_max_abs_deg")
+TASK_FIELDS = ("key", "scenario", "part", "variant", "seed", "controller")     # a task's, in its record
+RECORD_KEYS = TASK_FIELDS + RECORD_FIELDS + METRICS + ("second_pass_over_first_pass",)    # all a flight's record holds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -220,14 +223,14 @@ def check(suite, controllers, settings=None):
     """Before anything flies: every controller known and every setting valid, in every scenario of
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
     controller or key, a value out of range, or settings for a controller not flown, is the
-    project's one-line error."""
+    project's one-line error. Returns ``settings`` as validated (:func:`runner.check_overrides`)."""
     not_flown = [c for c in settings or {} if c not in controllers and c != "baseline"]   # the baseline flies under all
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
                             f"{did_you_mean(not_flown[0], controllers)}flown: {', '.join(controllers)}")
     from . import runner, scenario
 
-    runner.check_overrides(settings or {}, "--set")
+    settings = runner.check_overrides(settings or {}, "--set")
     seen, warned, turb_warned, severity_inert = set(), set(), set(), []
     turb = suite.turbulence
     for task in tasks_of(suite, controllers, settings=settings):
@@ -260,6 +263,7 @@ def check(suite, controllers, settings=None):
         print(f"acrc-jsb: warning: {suite.source}: turbulence.severity changes nothing where "
               f"{', '.join(severity_inert)} fly (below 1000 ft, 305 m, JSBSim's MIL-F-8785C model takes the intensity "
               "from windspeed_20ft_mps alone)", file=sys.stderr)
+    return settings
 
 
 MIN_PASS_S = 1.0          # the shortest pass window: 100 samples at 100 Hz
@@ -281,7 +285,7 @@ def fly_task(task):
     from . import runner
 
     t0 = time.perf_counter()
-    rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
+    rec = {k: task[k] for k in TASK_FIELDS}
     try:
         sc = scenario_of(task)
         r = runner.fly(sc, task["controller"], dp=_design(task["source"]))

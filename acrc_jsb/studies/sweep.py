@@ -31,6 +31,8 @@ from ..errors import OutputError, ScenarioError
 
 METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
                "airspeed_max_dev_kmh", "alpha_max_dev_deg")
+CELL_FIELDS = ("key", "altitude_m", "speed_kmh", "controller", "seed")   # a cell's, in its record
+RECORD_KEYS = CELL_FIELDS + tasks.RECORD_FIELDS + METRIC_KEYS           # all a cell's record holds
 
 
 # At most this many flights in one sweep: 20 000 flights of 80 s are about an hour on two workers;
@@ -208,7 +210,7 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     from ..outputs.metrics import summarize
 
     t0 = time.perf_counter()
-    rec = {k: cell[k] for k in ("key", "altitude_m", "speed_kmh", "controller", "seed")}
+    rec = {k: cell[k] for k in CELL_FIELDS}
     try:
         sc = scenario.load(source, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         sc = _seeded(cell_scenario(sc, cell["altitude_m"], cell["speed_kmh"]), int(cell["seed"]), cell["controller"])
@@ -255,7 +257,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
                      inputs=inputs, controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
-                                                                             needed=METRIC_KEYS),
+                                                                             needed=METRIC_KEYS, fields=RECORD_KEYS),
                      progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     write_outputs(out, records, altitudes, speeds, controllers)

@@ -62,15 +62,21 @@ MARGIN_STATUSES = ("ok", "failed", "baseline_did_not_complete")
 CHECK_STATUSES = ("ok", "unstable", "failed")
 
 
-def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES):
+def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
     flown whole has them all); the status one of ``statuses``, those this study writes; the
-    reason, if any, a text."""
-    return (rec.get("status", "ok") != "ok" or all(rec.get(k) is not None for k in needed)) \
+    reason, if any, a text, and one that says something wherever the status is not "ok" (the
+    writer always says why); given ``fields`` (every key the study's records hold), no other key."""
+    status, reason = rec.get("status", "ok"), rec.get("reason")
+    return (status != "ok" or all(rec.get(k) is not None for k in needed)) \
         and all(rec.get(k) is None or _metric(rec[k]) for k in keys) \
-        and rec.get("status", "ok") in statuses and isinstance(rec.get("reason", ""), (str, type(None))) \
-        and len(rec.get("reason") or "") <= REASON_MAX_CHARS
+        and status in statuses and isinstance(reason, (str, type(None))) \
+        and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
+        and (fields is None or set(rec) <= set(fields))
+
+
+RECORD_FIELDS = ("status", "reason", "wall_s")     # in every task's record, beside its task's own and its results
 
 
 REASON_MAX_CHARS = 10000        # the longest reason this tool writes is a few hundred characters
@@ -366,18 +372,24 @@ _SEEN_ON_THIS_WORKER = set()
 class Checked:
     """A task function that checks that it flies the study as the submitting process checked it.
 
-    Once per process: the kernel's environment variables readable; every controller's element
-    importable (a plug-in's module on the worker's path). Before and after every task: the study's
+    Once per process: the same package source (:func:`code_digest`); the same folders to find an
+    aircraft in (:func:`airframe.search_roots`: another checkout's would fly its own files); the
+    kernel's environment variables readable; every controller's element importable (a plug-in's
+    module on the worker's path). Before and after every task: the study's
     input files at the same absolute paths, with the same bytes (a worker in another folder would fly
     something else; a file edited while the study runs would give a study of two versions under the
     first one's fingerprint, which --resume would call finished). Either raises
     :class:`InputsDiffer`, which stops the study; a task during which a file changed is not recorded."""
 
     def __init__(self, fn, files, controllers=()):
+        from ..sim.airframe import search_roots
+
         self.fn, self.controllers = fn, tuple(controllers)
         self.expected = dict(files) if isinstance(files, dict) else file_digests(files)
         self.code = code_digest()
-        self.token = (tuple(sorted(self.expected.items())), self.controllers, self.code)
+        self.roots = search_roots()
+        self.token = (tuple(sorted(self.expected.items())), self.controllers, self.code,
+                      tuple(sorted(self.roots.items())))
 
     def _where(self):
         import socket
@@ -399,7 +411,14 @@ class Checked:
             if code_digest() != self.code:   # another checkout or version: its records would mix in unseen
                 raise InputsDiffer(f"{self._where()}, acrc-jsb's own code (at {Path(__file__).parents[1]}) is not "
                                    "this process's")
+            from ..sim.airframe import search_roots
 
+            for what, here in search_roots().items():
+                # another checkout (or JSBSim) with the same code: an aircraft named without a folder
+                # would be its own files, which the study's fingerprint never saw
+                if here != self.roots[what]:
+                    raise InputsDiffer(f"{self._where()}, {what} are at {here}, not at {self.roots[what]} as for "
+                                       "this process")
             try:
                 from ..control.element import element_class
                 from ..control.jit import check_environment

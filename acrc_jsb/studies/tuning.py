@@ -115,7 +115,7 @@ def fly(task):
     else:
         import dataclasses
 
-        rec = {k: task[k] for k in ("key", "scenario", "part", "variant", "seed", "controller")}
+        rec = {k: task[k] for k in SU.TASK_FIELDS}
         try:
             sc = SU.scenario_of(task)
             dp = SU._design(task["source"])
@@ -241,7 +241,8 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
                          needed=SU.METRICS if r.get("check") is None else (),
-                         statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES),
+                         statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES,
+                         fields=SU.RECORD_KEYS + ("candidate", "check")),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
