@@ -391,8 +391,6 @@ def take_lock(lock, out, hold_for_process=False):
             os.close(fd)
             continue
         left = os.read(fd, 65).decode(errors="replace")
-        import re
-
         if os.fstat(fd).st_nlink > 1 or (left and not re.fullmatch(r"\d+( [^\n]*)?\n", left)):
             os.close(fd)             # a file of someone's (what this tool writes is its process id, one line),
             raise in_the_way         # or a hard link to one: never truncated, written or removed

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 
@@ -149,7 +148,6 @@ def write_outputs(out, records, suite, controllers):
 def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, scheduler=None,
         scheduler_timeout=5.0, resume=False, force=False, progress=True, parts=SU.PARTS, settings=None):
     """Fly (or finish flying) a suite; return (DataFrame of the tasks, verdicts)."""
-    from ..outputs.results import write_json  # noqa: F401 - the folder's spec is written by prepare_folder
     from .sweep import prepare_folder
 
     s = SU.load(suite_name)

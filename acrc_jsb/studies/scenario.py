@@ -355,11 +355,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
                           f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
     ac_name = aircraft if aircraft is not None else d["aircraft"]
     ac_dir = aircraft_dir if aircraft_dir is not None else d.get("aircraft_dir")
-    for field, value in (("--aircraft" if aircraft is not None else "aircraft", ac_name),
+    for fname, value in (("--aircraft" if aircraft is not None else "aircraft", ac_name),
                          ("--aircraft-dir" if aircraft_dir is not None else "aircraft_dir", ac_dir)):
         if value is not None and not str(value).strip():
-            raise field_error("the command line" if field.startswith("--") else source, field, value,
-                              "is empty; give a name" if "dir" not in field else
+            raise field_error("the command line" if fname.startswith("--") else source, fname, value,
+                              "is empty; give a name" if "dir" not in fname else
                               "is empty; give a folder, or leave it out")
     if aircraft is not None and not re.fullmatch(IDENTIFIER, str(aircraft)):      # as the file's own key
         raise field_error("the command line", "--aircraft", aircraft, f"{IDENTIFIER_DOC} (a folder is given with "

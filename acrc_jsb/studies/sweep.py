@@ -22,7 +22,6 @@ import shutil
 import sys
 import time
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 import itertools
 import math
 import os
-from pathlib import Path
 
 from . import evaluation
 from . import margins as MG
@@ -206,7 +205,6 @@ def choose(records, element):
 def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None, scheduler_timeout=5.0,
         resume=False, force=False, progress=True):
     """Tune every element by the protocol; return {element: (table, chosen row, how it was chosen)}."""
-    from ..outputs.results import write_json  # noqa: F401
     from .sweep import prepare_folder
 
     from ..errors import ScenarioError, did_you_mean
