@@ -178,7 +178,8 @@ def cmd_run(args):
         print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     out, base = _run_folder(sc, args)
     if base is None:                                      # a folder in the way: before the trims (a default
-        results.check_destination(out, args.force)       # one is never in the way: _claim picks a free name)
+        results.check_not_reproduce_part(out, args.force)   # one is never in the way: _claim picks a free name)
+        results.check_destination(out, args.force)
     dp = runner.preflight(sc)                            # bad input: before anything is written
     dest = _claim(results, out, base, args.force)       # claimed before anything flies
     out = dest.out
@@ -294,6 +295,7 @@ def cmd_sweep(args):
                             f"{sweep.MAX_FLIGHTS} (about an hour on two workers); make the grid coarser")
     out = Path(args.out) if args.out else Path("runs") / f"sweep_{sc.name}"
     args.resolved_out = out          # where an interrupt's message points
+    _not_reproduce_part(out, args.force)
     t0 = time.perf_counter()
     records = sweep.run(sc.source, out, altitudes, speeds, sc.controllers, seeds=args.seeds, workers=args.workers,
                         scheduler=args.scheduler, scheduler_timeout=args.scheduler_timeout, resume=args.resume,
@@ -312,6 +314,7 @@ def cmd_evaluate(args):
     controllers = _controllers(args.controllers) if args.controllers is not None else ["baseline", "acrc", "nn"]
     out = Path(args.out) if args.out else Path("runs") / f"evaluate_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points
+    _not_reproduce_part(out, args.force)
     t0 = time.perf_counter()
     df, v = evaluation.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                            scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force,
@@ -363,6 +366,7 @@ def cmd_margins(args):
     t0 = time.perf_counter()
     if args.suite:
         args.resolved_out = out          # where an interrupt's message points
+        _not_reproduce_part(out, args.force)
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
         print(f"written to {out}: margins.md, margins.json, margins.csv")
@@ -404,6 +408,7 @@ def cmd_tune(args):
                               "acrc, nn or both (the tuning grid covers these)")
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points
+    _not_reproduce_part(out, args.force)
     t0 = time.perf_counter()
     result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
                         scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
@@ -422,7 +427,8 @@ def cmd_trim(args):
     check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m)
     check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
-    d = tp.as_dict()
+    d = tp.as_dict()                     # read before the check flies the model on
+    sim.check_elevator_scale()           # the elevator's degrees below are the profile's scale
     print(f"trim of {args.aircraft} at {args.altitude_m:g} m, {args.speed_kmh:g} km/h (level, wings level)")
     for key, unit in (("alpha_deg", "deg"), ("theta_deg", "deg"), ("elevator_deg", "deg, TE down"),
                       ("throttle_norm", "0-1"), ("engine_rpm", "rpm"), ("power_kw", "kW, used"),
@@ -723,6 +729,12 @@ def _parses_as_address(address):
         return 0 < int(port) < 65536
     except (ValueError, TypeError):
         return False
+
+
+def _not_reproduce_part(out, force):
+    from .outputs.results import check_not_reproduce_part
+
+    check_not_reproduce_part(out, force)
 
 
 def _study_args(args):

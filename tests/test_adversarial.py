@@ -481,6 +481,12 @@ GOOD_REF = json.dumps({"scenario": "case1", "tolerance": {"relative": 0.02, "abs
     ('{"scenario": "case1", "tolerance": {"relative": 0.5, "absolute_m": 0.02}, "controllers": {}}',
      "tolerance = {'relative': 0.5, 'absolute_m': 0.02}: must be the gate's"),
     ('{"scenario": "case9", "controllers": {}}', "scenario = 'case9': must be 'case1'"),
+    # pass 21: what the gate would never read, and a key given twice
+    (GOOD_REF.replace('"altitude_error_rms_m": 1', '"altitude_error_rms_m": 1, "airspeed_max_dev_kmh": 999', 1),
+     "controllers.baseline.airspeed_max_dev_kmh = 999: not a metric the gate compares"),
+    (GOOD_REF.replace('{"scenario"', '{"note": "hi", "scenario"', 1), "note = 'hi': unknown key"),
+    (GOOD_REF.replace('"altitude_error_rms_m": 1', '"altitude_error_rms_m": 999.0, "altitude_error_rms_m": 1', 1),
+     "the key 'altitude_error_rms_m' is given twice in one table"),
 ])
 def test_a_broken_regression_reference_is_bad_input_not_a_pass_or_a_regression(text, message, tmp_path, monkeypatch,
                                                                               capsys):
@@ -3724,3 +3730,126 @@ def test_every_record_a_study_writes_is_one_its_resume_keeps(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main([*argv, "--resume"]) == 0
     assert "dropped" not in capsys.readouterr().err
+
+
+# --- the twenty-first pass ----------------------------------------------------------------------
+@pytest.mark.parametrize("turbulence,message", [
+    ("severity = 1\nwindspeed_20ft_mps = 0.0\n", "for x, it has no intensity at 200 m"),
+])
+def test_a_suites_turbulence_without_intensity_is_refused_beside_a_calm_variant(turbulence, message, tmp_path,
+                                                                                capsys):
+    suite = _tiny_suite(tmp_path, BARE.replace("duration_s", 'name = "x"\nduration_s'))
+    suite.write_text(suite.read_text().replace('variants = ["calm"]\n', "") + "[turbulence]\n" + turbulence)
+    status = cli.main(["evaluate", "--suite", str(suite), "--controllers", "baseline", "--workers", "0",
+                       "--out", str(tmp_path / "e")])
+    assert message in one_line(capsys, status)
+    assert not (tmp_path / "e").exists()
+
+
+def test_margins_says_that_a_suites_turbulent_variant_is_not_flown(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.studies import margins
+
+    (tmp_path / "s.toml").write_text(BARE)
+    suite = tmp_path / "su.toml"
+    suite.write_text(f'seeds = [7]\n[turbulence]\nseverity = 1\nwindspeed_20ft_mps = 0.0\n'
+                     f'[[scenarios]]\nscenario = "{tmp_path / "s.toml"}"\n')
+
+    def stop(*a, **k):                        # stopped after the checks: what is said before anything flies
+        raise SystemExit
+    monkeypatch.setattr(margins, "check_no_delay", stop)
+    with pytest.raises(SystemExit):           # its turbulence, which evaluate refuses here, is not refused
+        margins.run(str(suite), tmp_path / "m", controllers=("acrc",), workers=0, progress=False)
+    assert "margins searches each scenario calm: the turbulent variant of s (its seeds and the suite's " \
+           "turbulence) is not flown" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("step,gains,message", [
+    ("heading_change_deg = 20.0", "k_psi = 0.0", "steps the heading, but the baseline's heading loop is open "
+                                                "(k_psi is 0 in the gains flown)"),
+    ("heading_change_deg = 20.0", "k_phi = 0.0", "heading loop is open (k_phi is 0"),
+    ("speed_kmh = 125.0", "k_v_per_mps = 0.0\nki_v_per_m = 0.0", "speed loop is open (k_v_per_mps and ki_v_per_m are 0"),
+    ("altitude_change_m = 5.0", "k_h_rad_per_m = 0.0\nki_h_rad_per_m_s = 0.0\nk_hdot_rad_per_mps = 0.0",
+     "altitude loop is open (k_h_rad_per_m and ki_h_rad_per_m_s are 0"),
+])
+def test_a_step_into_an_open_baseline_loop_is_refused(step, gains, message, tmp_path, capsys):
+    text = BARE + f"[[commands]]\ntime_s = 1.0\n{step}\n[controllers.baseline.gains]\n{gains}\n"
+    assert message in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_the_open_loops_follow_the_law():
+    from acrc_jsb.control.baseline import BaselineGains
+
+    g = BaselineGains()
+    assert g.open_loops() == {}
+    assert g.with_overrides({"k_v_per_mps": 0.0}).open_loops() == {}             # the integrator still acts
+    assert "speed" in g.with_overrides({"k_v_per_mps": 0.0, "speed_integrator": False}).open_loops()
+    assert g.with_overrides({"k_h_rad_per_m": 0.0}).open_loops() == {}           # its integral still acts
+    assert g.with_overrides({"k_theta": 0.0}).open_loops() == {"altitude": "k_theta"}
+
+
+def test_a_profile_full_scale_that_the_model_contradicts_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=lambda t: t.replace("full_scale_deg = 30.0", "full_scale_deg = 15.0")
+                    .replace("limit_deg = 30.0", "limit_deg = 15.0"))
+    status = _run_text(tmp_path, BARE, "--aircraft-dir", str(ac))
+    assert "surfaces.full_scale_deg = 15: a unit elevator command moves fcs/elevator-left-pos-deg by 30 deg in " \
+           "bwb_uav.xml" in one_line(capsys, status)
+    status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "surfaces.full_scale_deg = 15" in one_line(capsys, status)
+
+
+@pytest.mark.parametrize("aircraft,point", [("bwb_uav", (200.0, 120.0)), ("c172x", (1000.0, 180.0)),
+                                            ("J3Cub", (300.0, 120.0))])
+def test_the_shipped_and_built_in_profiles_match_their_models_elevator(aircraft, point):
+    from acrc_jsb.sim.jsbsim_adapter import Simulator
+
+    sim = Simulator(aircraft, None, 0.01)
+    sim.trim(*point, 0.0)
+    measured = sim.elevator_scale_deg()
+    assert sim.full_scale_deg / 1.5 <= measured <= sim.full_scale_deg * 1.5, measured
+    if aircraft == "bwb_uav":
+        assert measured == pytest.approx(30.0, rel=1e-6)          # its actuators are linear
+
+
+@pytest.mark.parametrize("table", ["[controllers.baseline.gains]", "[controllers.acrc]", "[disturbances]",
+                                   "[controllers.baseline]", "[rates]"])
+def test_an_empty_table_in_a_scenario_is_refused_as_from_set(table, tmp_path, capsys):
+    text = BARE + '[controllers]\nrun = ["baseline", "acrc"]\n' + table + "\n"
+    assert f"{table.strip('[]')} = {{}}: sets nothing, so it changes nothing" in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_a_suites_severity_is_called_inert_only_where_it_acts_in_no_turbulent_flight(tmp_path, capsys):
+    from acrc_jsb.studies import suite as SU
+
+    low = tmp_path / "low.toml"
+    low.write_text(BARE)                                  # the design point, 200 m: below 1000 ft
+    high = tmp_path / "high.toml"
+    high.write_text(BARE.replace("altitude_above_design_m = 0.0", "altitude_above_design_m = 800.0"))
+    for files, given, warned in (([low], "severity = 5\n", True), ([low, high], "severity = 5\n", False),
+                                 ([low], "", False)):     # acts at 1000 m; a default is no value given
+        suite = tmp_path / "su.toml"
+        suite.write_text("[turbulence]\nwindspeed_20ft_mps = 15.0\n" + given +
+                         "".join(f'[[scenarios]]\nscenario = "{f}"\n' for f in files))
+        SU.check(SU.load(str(suite)), ["baseline"])
+        err = capsys.readouterr().err
+        assert ("turbulence.severity changes nothing where low fly" in err) == warned, (files, given, err)
+
+
+@pytest.mark.parametrize("command", ["run", "evaluate"])
+def test_force_onto_a_case_of_a_reproduce_beside_its_claims_is_refused(command, tmp_path, capsys):
+    from acrc_jsb.outputs import results
+
+    rp = tmp_path / "rp"
+    _earlier_reproduce(rp)
+    name = "case1" if command == "run" else "suite_su"
+    (rp / name).mkdir()
+    (rp / name / "metrics.json").write_text("{}\n")
+    results.mark(rp / name, "run" if command == "run" else "acrc-jsb evaluate")
+    results.mark(rp, "reproduce", digests=("claims.md",))          # the reproduce lists its case
+    before = sorted(p.name for p in (rp / name).iterdir())
+    argv = {"run": ["run", "--scenario", str(_short(tmp_path)), "--no-plots"],
+            "evaluate": ["evaluate", "--suite", str(_tiny_suite(tmp_path)), "--workers", "0",
+                         "--controllers", "baseline"]}[command]
+    line = one_line(capsys, cli.main([*argv, "--out", str(rp / name), "--force"]))
+    assert f"--force: is the {name} of the acrc-jsb reproduce in {rp}, whose claims.md judges it" in line
+    assert sorted(p.name for p in (rp / name).iterdir()) == before
+    assert (rp / "claims.md").read_text() == "# the earlier claims\n"

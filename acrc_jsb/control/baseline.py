@@ -103,6 +103,22 @@ class BaselineGains:
                                     f"{'are' if len(gains) > 1 else 'is'} 0{where}, so it changes nothing; leave it out")
         return out
 
+    def open_loops(self):
+        """{command: the gains at 0 that keep it from every surface} for each command of
+        :func:`autopilot_law` that reaches none: the airspeed through the throttle (``k_v_per_mps``
+        or the integrator), the altitude through the pitch command and ``k_theta``, the heading
+        through the bank command and ``k_phi``. A step in such a command would command nothing."""
+        out = {}
+        if self.k_v_per_mps == 0.0 and not (self.speed_integrator and self.ki_v_per_m != 0.0):
+            out["speed"] = "k_v_per_mps" + (" and ki_v_per_m" if self.speed_integrator else "")
+        if self.k_theta == 0.0:
+            out["altitude"] = "k_theta"
+        elif self.k_h_rad_per_m == 0.0 and not (self.altitude_integrator and self.ki_h_rad_per_m_s != 0.0):
+            out["altitude"] = "k_h_rad_per_m" + (" and ki_h_rad_per_m_s" if self.altitude_integrator else "")
+        if self.k_phi == 0.0 or self.k_psi == 0.0:
+            out["heading"] = "k_phi" if self.k_phi == 0.0 else "k_psi"
+        return out
+
 
 # Bounds on the gains. A loop gain may have either sign (an automatic design for another airframe
 # may flip one where its control convention is the opposite); beyond +-1000 it saturates its

@@ -160,6 +160,19 @@ def marker_kind(folder):
     return doc.get("kind") if isinstance(doc, dict) and doc.get("tool") == "acrc-jsb" else None
 
 
+def check_not_reproduce_part(out, force):
+    """Refuse ``--force`` onto a folder an ``acrc-jsb reproduce`` wrote inside its own (a case, its
+    suite) while that reproduce's claims.md, which judges it, is there: replaced alone, it would
+    leave the claims beside other numbers. ``reproduce --force`` replaces them together."""
+    out = out_path(out)
+    parent = out.parent
+    if force and out.exists() and marker_kind(parent) == "reproduce" and out.name in (marker_files(parent) or ()) \
+            and (parent / "claims.md").is_file():
+        raise OutputError(f"{out}: --force: is the {out.name} of the acrc-jsb reproduce in {parent}, whose claims.md "
+                          "judges it; replaced alone it would leave those claims beside other numbers: rerun "
+                          "acrc-jsb reproduce --force there, or give another --out (nothing was run)")
+
+
 # what a run writes, all of which its --force replaces (anything else in the folder is the user's)
 
 

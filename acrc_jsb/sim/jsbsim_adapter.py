@@ -460,6 +460,47 @@ class Simulator:
             self.set(cmd, self.get(cmd) + self.get(trim))
             self.set(trim, 0.0)
 
+    SCALE_PROBE_S = 2.0            # each side of the probe held this long: the actuators settle
+    SCALE_TOLERANCE = 1.5          # a model's deflection per unit command within this factor of the profile's
+
+    def elevator_scale_deg(self):
+        """The elevator's deflection per unit command in the model [deg], measured about the current
+        (trimmed) state: the command stepped to +p and to -p about where it is, each held
+        :data:`SCALE_PROBE_S`, the position surfaces' change over 2 p, averaged over the elevator
+        positions the profile names in deg or rad (None where it names them in -norm, which cannot
+        say). ``p`` is 0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight
+        goes on from there, so it is the last thing done with this simulator."""
+        props = [self.positions[k] for k in ("elevator_left", "elevator_right")
+                 if self.positions[k].jsbsim_unit in ("deg", "rad")]
+        if not props:
+            return None
+        surf = self.profile["surfaces"]
+        p = min(0.5, 0.5 * float(surf["limit_deg"]) / self.full_scale_deg)
+        cmd = self.commands["elevator"]
+        base = self.get(cmd)
+        seen = []
+        for value in (base + p, base - p):
+            self.set(cmd, value)
+            for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
+                self.fdm.run()
+            seen.append(np.mean([self.get(q) for q in props]))
+        self.set(cmd, base)
+        return abs(seen[0] - seen[1]) / (2 * p) * DEG_PER_RAD
+
+    def check_elevator_scale(self):
+        """The profile's ``surfaces.full_scale_deg`` against the model (:meth:`elevator_scale_deg`):
+        beyond :data:`SCALE_TOLERANCE` either way, every degree the harness converts (the logged
+        command, an element's ``authority_deg``, the design model's input) would be wrong by that
+        factor, so it is refused. The stock models' nonlinear maps (the c172x's -28/+23 deg, a
+        hysteresis) stay well inside."""
+        measured = self.elevator_scale_deg()
+        fs = self.full_scale_deg
+        if measured is not None and not fs / self.SCALE_TOLERANCE <= measured <= fs * self.SCALE_TOLERANCE:
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.full_scale_deg = {fs:g}: a unit elevator "
+                                f"command moves {self.positions['elevator_left'].name} by {measured:.3g} deg in "
+                                f"{self.xml_path.name} (measured about a trim), not {fs:g}; give the model's "
+                                "deflection per unit command")
+
     def linearize(self):
         """The airframe linearized about the current (trimmed) state, SI, the propeller's rpm a state.
 

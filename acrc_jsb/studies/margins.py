@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -186,7 +187,10 @@ def check_no_delay(suite, controllers, parts=("tuning", "held_out"), what="margi
                                     "replaced; leave delay_s out of the scenarios it flies")
 
 
-def tasks_of(suite, controllers, margins=("gain", "delay"), variants=("calm",)):
+VARIANTS = ("calm",)     # a margin is searched in calm air: turbulence would blur where the loop goes unstable
+
+
+def tasks_of(suite, controllers, margins=("gain", "delay"), variants=VARIANTS):
     out = []
     for e in suite.entries:
         for variant in [v for v in e["variants"] if v in variants]:
@@ -284,7 +288,11 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     from .sweep import prepare_folder
 
     s = SU.load(suite_name)
-    SU.check(s, controllers)
+    SU.check(s, controllers, variants=VARIANTS)
+    turbulent = [e["label"] for e in s.entries if "turbulent" in e["variants"]]
+    if turbulent:                            # the suite's seeds and turbulence act in no margin search
+        print(f"acrc-jsb: warning: {s.source}: margins searches each scenario calm: the turbulent variant of "
+              f"{', '.join(turbulent)} (its seeds and the suite's turbulence) is not flown", file=sys.stderr)
     check_no_delay(s, controllers)
     from ..outputs.results import out_path
 

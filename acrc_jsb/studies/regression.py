@@ -91,14 +91,24 @@ def load_reference(case):
     def no_constant(name):
         raise ValueError(f"{name} is not strict JSON")
 
+    def once(pairs):                         # a key given twice: which one the gate checks cannot be known
+        keys = [k for k, _ in pairs]
+        twice = next((k for k in keys if keys.count(k) > 1), None)
+        if twice is not None:
+            raise ValueError(f"the key {twice!r} is given twice in one table")
+        return dict(pairs)
+
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"), parse_constant=no_constant)
+        doc = json.loads(path.read_text(encoding="utf-8"), parse_constant=no_constant, object_pairs_hook=once)
     except FileNotFoundError:
         refuse("no such reference file")
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         refuse(f"cannot be read as strict JSON: {' '.join(str(exc).split())}")
     if not isinstance(doc, dict):
         refuse("must be a table")
+    extra = sorted(set(doc) - {"scenario", "tolerance", "controllers"})
+    if extra:                                # what --update never writes, and the gate would never read
+        refuse(f"{extra[0]} = {doc[extra[0]]!r}: unknown key; a reference holds scenario, tolerance and controllers")
     if doc.get("scenario") != case:
         refuse(f"scenario = {doc.get('scenario')!r}: must be {case!r}, the case this file is the reference of")
     tol = doc.get("tolerance")
@@ -112,6 +122,10 @@ def load_reference(case):
         refuse(f"controllers = {sorted(ctls) if isinstance(ctls, dict) else ctls!r}: must hold the metrics of "
                f"exactly the controllers {case} flies ({', '.join(flown)})")
     for ctl, m in ctls.items():
+        extra = sorted(set(m) - set(KEYS)) if isinstance(m, dict) else []
+        if extra:                            # a metric the gate does not compare would pass whatever it says
+            refuse(f"controllers.{ctl}.{extra[0]} = {m[extra[0]]!r}: not a metric the gate compares; it compares "
+                   f"{', '.join(KEYS)}")
         for k in KEYS:
             v = m.get(k) if isinstance(m, dict) else None
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:

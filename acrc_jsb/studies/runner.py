@@ -44,6 +44,7 @@ def design_point(scenario):
     dp = scenario.design_point
     tp = sim.trim(dp.altitude_m, dp.speed_kmh, dp.heading_deg)
     A, B, names, inputs = sim.linearize()
+    sim.check_elevator_scale()            # last: it flies the model on from the trim
     return DesignPoint(trim=tp, airframe=airframe_model(A, B, names, inputs))
 
 
@@ -482,7 +483,15 @@ def check_controllers(scenario, controllers, dp, alpha_rad):
     from . import scenario as SC
     from ..errors import ScenarioError
 
-    baseline_gains(scenario, dp, scenario.origin_of("baseline", "gains")[0])
+    gains = baseline_gains(scenario, dp, scenario.origin_of("baseline", "gains")[0])
+    open_loops = gains.open_loops()
+    for j, c in enumerate(scenario.commands):     # every controller flies over the baseline's loops
+        for command, value in (("speed", c.speed_kmh), ("altitude", c.altitude_m), ("heading", c.heading_deg)):
+            if value is not None and command in open_loops:
+                zero = open_loops[command]
+                raise ScenarioError(f"{scenario.source}: commands[{j}]: steps the {command}, but the baseline's "
+                                    f"{command} loop is open ({zero} {'are' if ' and ' in zero else 'is'} 0 in the "
+                                    "gains flown), so the step commands nothing; give the gain, or leave the step out")
     ini = scenario.initial
     alpha_deg = None if alpha_rad is None else math.degrees(alpha_rad)
     speeds_kmh = [ini.speed_kmh] + [c.speed_kmh for c in scenario.commands if c.speed_kmh is not None]

@@ -334,6 +334,17 @@ def read_toml(path, cls=ScenarioError):
         raise cls(f"{path}: cannot be read: {exc.strerror or exc}") from None
 
 
+def _no_empty_table(source, prefix, doc):
+    """An empty table anywhere in a scenario (``[controllers.acrc]``, ``[rates]``, ...) sets nothing,
+    so it changes nothing: refused, as an empty ``--set`` table is (one that needs a key says which)."""
+    for key, val in doc.items():
+        if isinstance(val, dict):
+            if not val:
+                raise field_error(source, f"{prefix}{key}", val, "sets nothing, so it changes nothing; give a key "
+                                  "and a value, or leave it out")
+            _no_empty_table(source, f"{prefix}{key}.", val)
+
+
 def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,
                   aircraft_dir=None):
     from ..control import element as EL
@@ -527,6 +538,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], _too_late(duration, control_hz))
     if conditions.gust and conditions.gust["time_s"] > last:
         raise field_error(source, "disturbances.gust.time_s", conditions.gust["time_s"], _too_late(duration, control_hz))
+    _no_empty_table(source, "", doc)       # last: a misspelt one is an unknown key first
     return Scenario(
         name=str(d.get("name", _identifier(default_name))), source=source, description=d["description"],
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,

@@ -61,6 +61,7 @@ class Suite:
     seeds: tuple
     turbulence: dict
     entries: tuple             # validated ENTRY tables, each with the scenario's resolved path
+    turbulence_given: tuple = ()   # the turbulence keys the file gives (the others are defaults)
 
 
 def list_suites():
@@ -113,7 +114,8 @@ def load(name_or_path):
     if len(set(labels)) != len(labels):
         raise ScenarioError(f"{src}: scenarios = {labels}: names a scenario twice")
     return Suite(name=d.get("name", path.stem), source=src, description=d["description"], seeds=tuple(d["seeds"]),
-                 turbulence=d["turbulence"], entries=tuple(entries))
+                 turbulence=d["turbulence"], entries=tuple(entries),
+                 turbulence_given=tuple(raw["turbulence"]) if isinstance(raw.get("turbulence"), dict) else ())
 
 
 def input_digests(suite):
@@ -219,11 +221,12 @@ def check_airframes(suite):
         runner.check_airframe(scenario.load(e["source"]))
 
 
-def check(suite, controllers, settings=None):
+def check(suite, controllers, settings=None, variants=VARIANTS):
     """Before anything flies: every controller known and every setting valid, in every scenario of
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
     controller or key, a value out of range, or settings for a controller not flown, is the
-    project's one-line error. Returns ``settings`` as validated (:func:`runner.check_overrides`)."""
+    project's one-line error. Only the ``variants`` a study flies are checked (``margins``: calm).
+    Returns ``settings`` as validated (:func:`runner.check_overrides`)."""
     not_flown = [c for c in settings or {} if c not in controllers and c != "baseline"]   # the baseline flies under all
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
@@ -231,13 +234,17 @@ def check(suite, controllers, settings=None):
     from . import runner, scenario
 
     settings = runner.check_overrides(settings or {}, "--set")
-    seen, warned, turb_warned, severity_inert = set(), set(), set(), []
+    seen, warned, turb_checked, turb_warned, severity_inert, turbulent = set(), set(), set(), set(), [], set()
     turb = suite.turbulence
-    for task in tasks_of(suite, controllers, settings=settings):
-        if (task["source"], task["controller"]) in seen:
+    for task in (t for t in tasks_of(suite, controllers, settings=settings) if t["variant"] in variants):
+        # each scenario's turbulent variant once (its calm one comes first, and is no check of it)
+        if (task["source"], task["controller"]) in seen and \
+                (task["variant"] != "turbulent" or task["source"] in turb_checked):
             continue
         seen.add((task["source"], task["controller"]))
         sc = scenario_of(task, "--set" if settings else None)
+        if task["variant"] == "turbulent":
+            turb_checked.add(task["source"])
         runner.check_airframe(sc)
         runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]))
         if task["source"] not in warned:
@@ -252,6 +259,8 @@ def check(suite, controllers, settings=None):
         if absent:
             raise ScenarioError(f"{suite.source}: turbulence = {turb!r}: for {task['scenario']}, {absent}")
         low = scenario.calm_turbulence(turb, sc.initial.altitude_m) if task["variant"] == "turbulent" else ""
+        if task["variant"] == "turbulent":
+            turbulent.add(task["scenario"])
         if low and task["source"] not in turb_warned:
             turb_warned.add(task["source"])
             if "severity changes nothing" in low:            # said once, for all of them, below
@@ -259,7 +268,8 @@ def check(suite, controllers, settings=None):
             else:
                 print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly "
                       f"calm for {task['scenario']}: {low}", file=sys.stderr)
-    if severity_inert:
+    if "severity" in suite.turbulence_given and severity_inert and set(severity_inert) == turbulent:
+        # a severity the file gives that acts in none of its turbulent flights (one that acts in some acts)
         print(f"acrc-jsb: warning: {suite.source}: turbulence.severity changes nothing where "
               f"{', '.join(severity_inert)} fly (below 1000 ft, 305 m, JSBSim's MIL-F-8785C model takes the intensity "
               "from windspeed_20ft_mps alone)", file=sys.stderr)
