@@ -59,12 +59,30 @@
   </channel>
 
   <channel name="Fuel">
+    <!-- JSBSim's FGElectric leaves its shaft power (power-hp) uninitialised until the engine's first
+         step, and the flight control system runs before the propulsion: the first drain, in run_ic,
+         reads whatever the memory held. At dt = 0 a finite value burns nothing, but a NaN or an
+         infinity made the tank empty (2 kg lighter, another trim) in about one load in 2000. Here
+         anything that is not a number from 0 to 1e6 hp burns nothing. -->
+    <fcs_function name="propulsion/shaft-power-burning-hp">
+      <description>the shaft power the fuel flow is computed from: 0 where power-hp is no power</description>
+      <function>
+        <ifthen>
+          <and>
+            <ge><property>propulsion/engine/power-hp</property><value>0.0</value></ge>
+            <le><property>propulsion/engine/power-hp</property><value>1.0e6</value></le>
+          </and>
+          <property>propulsion/engine/power-hp</property>
+          <value>0.0</value>
+        </ifthen>
+      </function>
+    </fcs_function>
     <fcs_function name="propulsion/fuel-flow-lbs_sec">
       <description>BSFC times shaft power</description>
       <function>
         <product>
           <property>propulsion/bsfc-lb_hp_s</property>
-          <property>propulsion/engine/power-hp</property>
+          <property>propulsion/shaft-power-burning-hp</property>
         </product>
       </function>
     </fcs_function>

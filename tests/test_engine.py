@@ -57,3 +57,25 @@ def test_the_rated_power_in_the_system_is_the_engine_files():
     watts = float(re.search(r'<power unit="WATTS">\s*([\d.]+)', engine).group(1))
     hp = float(re.search(r'<property value="([\d.]+)">propulsion/rated-power-hp', system).group(1))
     assert hp * 745.699872 == pytest.approx(watts, rel=1e-4)
+
+
+@pytest.mark.parametrize("garbage", [float("nan"), float("inf"), -1e300])
+def test_the_fuel_survives_a_shaft_power_that_is_no_number_before_the_first_step(garbage):
+    """JSBSim's FGElectric leaves power-hp uninitialised until its first step, and the fuel drain
+    (systems/normally_aspirated_engine.xml) runs before it in run_ic: a NaN there once emptied the
+    tank (2 kg lighter, another trim), about one model load in 2000, measured. It burns nothing now."""
+    import jsbsim
+
+    from acrc_jsb.sim import airframe as AF
+
+    af = AF.find("bwb_uav")
+    fdm = jsbsim.FGFDMExec(str(af.root))
+    fdm.set_dt(0.01)
+    fdm.set_aircraft_path(str(af.aircraft_dir))
+    fdm.load_model("bwb_uav")
+    full = fdm["propulsion/tank[0]/contents-lbs"]
+    fdm["propulsion/engine/power-hp"] = garbage        # what the uninitialised member may hold
+    fdm["ic/h-sl-ft"] = 656.0
+    fdm["ic/vt-kts"] = 65.0
+    fdm.run_ic()
+    assert fdm["propulsion/tank[0]/contents-lbs"] == full == pytest.approx(4.409)
