@@ -3853,3 +3853,37 @@ def test_force_onto_a_case_of_a_reproduce_beside_its_claims_is_refused(command, 
     assert f"--force: is the {name} of the acrc-jsb reproduce in {rp}, whose claims.md judges it" in line
     assert sorted(p.name for p in (rp / name).iterdir()) == before
     assert (rp / "claims.md").read_text() == "# the earlier claims\n"
+
+
+# --- the twenty-second pass ---------------------------------------------------------------------
+def _versioned_element(tmp_path, k):
+    return (ELEMENT_HEAD.replace("from acrc_jsb.schema import Number\n", "from acrc_jsb.schema import Number\n"
+                                 "import numpy as np\n")
+            + "    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n"
+            + f"    def evaluate(self, x): return np.array([{k} * self.own['gain'], 0.0])\n")
+
+
+def test_a_plug_in_edited_between_a_study_and_its_resume_is_another_study(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "versioned_el", _versioned_element(tmp_path, 1e-4))
+    scen = _short(tmp_path)
+    argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline,versioned_el:E", "--workers", "0",
+            "--out", str(tmp_path / "sw")]
+    assert cli.main(argv) == 0
+    spec = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    (tmp_path / "versioned_el.py").write_text(_versioned_element(tmp_path, 2e-4))     # its code, edited
+    capsys.readouterr()
+    assert "inputs_sha256" in one_line(capsys, cli.main([*argv, "--resume"]))
+    assert json.loads((tmp_path / "sw" / "sweep.json").read_text()) == spec
+
+
+def test_a_worker_that_imported_a_plug_in_before_it_was_edited_stops_the_study(tmp_path, monkeypatch):
+    from acrc_jsb.control.element import element_class
+
+    _plugin(tmp_path, monkeypatch, "stale_el", _versioned_element(tmp_path, 1e-4))
+    element_class("stale_el:E")                          # imported by this process (a worker) now
+    f = tmp_path / "stale_el.py"
+    f.write_text(_versioned_element(tmp_path, 2e-4))     # then edited, before a study that reads the new file
+    checked = tasks.Checked(lambda t: {"key": t["key"], "status": "ok"}, [str(f)], ["stale_el:E"])
+    with pytest.raises(tasks.InputsDiffer, match=r"the element stale_el:E flies .*stale_el\.py as it was when that "
+                                                  r"process imported it, not as the study read it"):
+        checked({"key": "x"})

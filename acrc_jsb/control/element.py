@@ -86,6 +86,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import math
+import os
 
 import numpy as np
 
@@ -401,7 +402,49 @@ def element_class(name, source="<controllers>", field="controllers.run"):
             raise field_error(source, field, name, f"its SETTINGS[{key!r}] = {f!r} is not an acrc_jsb.schema field "
                                                    "(Number, Boolean, Text, ListOf, ...)")
     _check_declarations(cls, declared, lambda why: field_error(source, field, name, why))
+    _remember_source(cls)
     return cls
+
+
+_SOURCE_AT_IMPORT = {}      # {module file: SHA-256 of its bytes when this process first made the element}
+
+
+def _module_file(cls):
+    import sys
+
+    f = getattr(sys.modules.get(cls.__module__), "__file__", None)
+    return os.path.abspath(f) if f and os.path.isfile(f) else None
+
+
+def _remember_source(cls):
+    import hashlib
+
+    f = _module_file(cls)
+    if f is not None and f not in _SOURCE_AT_IMPORT:
+        with open(f, "rb") as fh:
+            _SOURCE_AT_IMPORT[f] = hashlib.sha256(fh.read()).hexdigest()
+
+
+def module_files(controllers):
+    """The files of the modules the plug-in elements among ``controllers`` come from (not the
+    built-ins, whose code is the package's): inputs of a study, whose fingerprint and workers' checks
+    take them in, so that an element edited between a study and its --resume is another study."""
+    out = []
+    for c in controllers:
+        if c != "baseline" and c not in BUILTIN:
+            f = _module_file(element_class(c))
+            if f is not None and f not in out:
+                out.append(f)
+    return out
+
+
+def source_at_import(controller):
+    """(module file, SHA-256 of its bytes when this process first made the element) of a plug-in
+    element, or None: the code it flies, which a file edited since no longer is."""
+    if controller == "baseline" or controller in BUILTIN:
+        return None
+    f = _module_file(element_class(controller))
+    return (f, _SOURCE_AT_IMPORT.get(f)) if f is not None else None
 
 
 def _check_declarations(cls, declared, bad):

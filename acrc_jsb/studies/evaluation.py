@@ -158,7 +158,7 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
-    inputs = SU.input_digests(s)               # read once: the spec's fingerprint and each task's check
+    inputs = SU.input_digests(s, controllers)    # read once: the spec's fingerprint and each task's check
     spec = {"kind": "acrc-jsb evaluate", "suite": os.path.abspath(s.source), "controllers": controllers, "parts": list(parts),
             "settings": settings or {}, "inputs_sha256": tasks.digest(inputs)}
     tasks.reach(scheduler, scheduler_timeout)

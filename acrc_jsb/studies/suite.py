@@ -118,17 +118,19 @@ def load(name_or_path):
                  turbulence_given=tuple(raw["turbulence"]) if isinstance(raw.get("turbulence"), dict) else ())
 
 
-def input_digests(suite):
+def input_digests(suite, controllers=()):
     """{path: SHA-256} of :func:`input_files`, read once: a study's spec holds their fingerprint
     (:func:`tasks.digest`) and each of its tasks checks that they have not changed."""
     from .tasks import file_digests
 
-    return file_digests(input_files(suite))
+    return file_digests(input_files(suite, controllers))
 
 
-def input_files(suite):
-    """The suite's file, every scenario it names and the aircraft each flies (XML, profile,
-    engines, systems): what a study of it reads (its fingerprint; what each worker checks it sees)."""
+def input_files(suite, controllers=()):
+    """The suite's file, every scenario it names, the aircraft each flies (XML, profile, engines,
+    systems) and the modules of the plug-in elements among ``controllers``: what a study of it reads
+    (its fingerprint; what each worker checks it sees)."""
+    from ..control.element import module_files
     from ..sim import airframe as AF
     from . import scenario
 
@@ -136,7 +138,7 @@ def input_files(suite):
     for e in suite.entries:
         sc = scenario.load(e["source"])
         files += [e["source"], *AF.model_files(AF.find(sc.aircraft, sc.aircraft_dir))]
-    return files
+    return files + module_files(controllers)
 
 
 def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):

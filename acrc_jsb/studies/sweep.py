@@ -240,7 +240,10 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
 
     sc = SC.load(source, controllers=tuple(controllers), aircraft=aircraft, aircraft_dir=aircraft_dir)
     af = AF.find(sc.aircraft, sc.aircraft_dir)
-    inputs = tasks.file_digests([sc.source, *AF.model_files(af)])   # read once: the spec's and each task's
+    from ..control.element import module_files
+
+    # read once: the spec's and each task's; a plug-in element's module is an input as the files are
+    inputs = tasks.file_digests([sc.source, *AF.model_files(af), *module_files(controllers)])
     # absolute paths: the same file however it was named, and one a worker elsewhere reads
     source = os.path.abspath(sc.source)
     aircraft_dir = None if aircraft_dir is None else os.path.abspath(aircraft_dir)

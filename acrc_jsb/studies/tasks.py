@@ -420,7 +420,7 @@ class Checked:
                     raise InputsDiffer(f"{self._where()}, {what} are at {here}, not at {self.roots[what]} as for "
                                        "this process")
             try:
-                from ..control.element import element_class
+                from ..control.element import element_class, source_at_import
                 from ..control.jit import check_environment
 
                 check_environment()
@@ -429,6 +429,11 @@ class Checked:
                         element_class(c, "--controllers", "--controllers")
             except AcrcError as exc:
                 raise InputsDiffer(f"{self._where()}, {text_of(exc)}") from None
+            for c in self.controllers:       # the code it flies: imported once, maybe before an edit
+                seen = source_at_import(c)
+                if seen is not None and seen[0] in self.expected and seen[1] != self.expected[seen[0]]:
+                    raise InputsDiffer(f"{self._where()}, the element {c} flies {seen[0]} as it was when that "
+                                       "process imported it, not as the study read it; restart the workers")
             _SEEN_ON_THIS_WORKER.add(self.token)
         rec = self.fn(task)
         self._same_files()

@@ -225,7 +225,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     from ..outputs.results import out_path
 
     out = out_path(out_dir)                  # new/../o2 is o2: never taken for absent
-    inputs = SU.input_digests(s)               # read once: the spec's fingerprint and each task's check
+    inputs = SU.input_digests(s, elements)    # read once: the spec's fingerprint and each task's check
     spec = {"kind": "acrc-jsb tune", "suite": os.path.abspath(s.source), "elements": list(elements), "grid": {
         k: (v if not isinstance(v, dict) else {e: list(x[1]) for e, x in v.items()}) for k, v in GRID.items()},
         "inputs_sha256": tasks.digest(inputs)}
