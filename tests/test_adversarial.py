@@ -3887,3 +3887,13 @@ def test_a_worker_that_imported_a_plug_in_before_it_was_edited_stops_the_study(t
     with pytest.raises(tasks.InputsDiffer, match=r"the element stale_el:E flies .*stale_el\.py as it was when that "
                                                   r"process imported it, not as the study read it"):
         checked({"key": "x"})
+
+
+def test_a_study_begun_by_other_acrc_jsb_code_is_not_finished_by_this_one(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    spec = json.loads((out / "sweep.json").read_text())
+    assert spec["code_sha256"] == tasks.code_digest()
+    (out / "sweep.json").write_text(json.dumps({**spec, "code_sha256": "another version"}))
+    capsys.readouterr()
+    assert "code_sha256" in one_line(capsys, _sweep(tmp_path, out, "--resume"))

@@ -294,7 +294,8 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
 
 def _prepare(R, out, spec, spec_name, resume, force, outputs):
     spec_path = out / spec_name
-    spec = json.loads(R.dumps(spec))        # as it is written and read back (tuples become lists)
+    # the code it was begun with is part of it: another acrc-jsb version would finish it with other numbers
+    spec = json.loads(R.dumps({**spec, "code_sha256": tasks.code_digest()}))   # as written and read back
     R.check_name(out)
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
