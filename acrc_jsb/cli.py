@@ -194,19 +194,22 @@ def cmd_run(args):
         dest.abandon()
         raise
     doc = None
+    # a signal after the last flight ended, before the folder: the run is whole, and written as such
+    whole = {r.controller for r in flown} == set(sc.controllers) and all(r.status != "interrupted" for r in flown)
     while doc is None:                   # a signal before the writer held signals back: write again
         try:
             doc = results.write_run(dest, sc, runner.fill_not_flown(sc, flown), plots=not args.no_plots,
-                                    partial=interrupt is not None, command_line=_command_line())
+                                    partial=interrupt is not None and not whole, command_line=_command_line())
         except KeyboardInterrupt as exc:
             interrupt = interrupt or exc
             doc = getattr(exc, "written", None) or dest.written
-    if base is not None and interrupt is None:
+    if base is not None and doc.get("complete"):
         _point_latest(base, Path(doc["written_to"]))
     print(results.comparison_table(doc))
     print(f"written to {doc['written_to']}")
     if interrupt is not None:
-        print(f"acrc-jsb: interrupted; what was flown is in {doc['written_to']}", file=sys.stderr)
+        what = "every flight had ended: the whole run" if doc.get("complete") else "what was flown"
+        print(f"acrc-jsb: interrupted; {what} is in {doc['written_to']}", file=sys.stderr)
         return exit_status_of_interrupt(interrupt)
     return 0
 

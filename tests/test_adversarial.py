@@ -3897,3 +3897,20 @@ def test_a_study_begun_by_other_acrc_jsb_code_is_not_finished_by_this_one(tmp_pa
     (out / "sweep.json").write_text(json.dumps({**spec, "code_sha256": "another version"}))
     capsys.readouterr()
     assert "code_sha256" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+
+
+def test_a_signal_after_the_last_flight_writes_the_whole_run(tmp_path, monkeypatch, capsys):
+    from acrc_jsb.studies import runner
+
+    real = runner.fly_all
+
+    def fly_all(sc, flown, **kw):
+        real(sc, flown, **kw)
+        return KeyboardInterrupt()                # Ctrl-C once every flight has ended, before the folder
+    monkeypatch.setattr(runner, "fly_all", fly_all)
+    out = tmp_path / "o"
+    status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots"])
+    assert status == 130
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["complete"] is True and not (tmp_path / "o.partial").exists()
+    assert "every flight had ended: the whole run is in" in capsys.readouterr().err
