@@ -429,13 +429,7 @@ def module_files(controllers):
     """The files of the modules the plug-in elements among ``controllers`` come from (not the
     built-ins, whose code is the package's): inputs of a study, whose fingerprint and workers' checks
     take them in, so that an element edited between a study and its --resume is another study."""
-    out = []
-    for c in controllers:
-        if c != "baseline" and c not in BUILTIN:
-            f = _module_file(element_class(c))
-            if f is not None and f not in out:
-                out.append(f)
-    return out
+    return list(dict.fromkeys(seen[0] for seen in map(source_at_import, controllers) if seen is not None))
 
 
 def source_at_import(controller):
