@@ -1000,7 +1000,9 @@ def _interrupted(args, exc):
     there = out is not None and Path(out).is_dir()
     # a resumed study had its records before it began (its record may be being repaired right now)
     recorded = there and (any(Path(out).glob("*.jsonl")) or bool(getattr(args, "resume", False)))
-    if args.command == "reproduce":
+    if getattr(exc, "outputs_written", False):     # held back while a study wrote its outputs: all are new
+        tail = f"; every flight had ended, and the study's outputs are all written in {out}"
+    elif args.command == "reproduce":
         tail = (f"; the finished cases are kept in {out} (a case in flight as CASE.partial); rerun with --force to "
                 "start again" if there else "")
     elif recorded:

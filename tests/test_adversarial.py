@@ -3914,3 +3914,95 @@ def test_a_signal_after_the_last_flight_writes_the_whole_run(tmp_path, monkeypat
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["complete"] is True and not (tmp_path / "o.partial").exists()
     assert "every flight had ended: the whole run is in" in capsys.readouterr().err
+
+
+# --- the twenty-third pass ----------------------------------------------------------------------
+TAU = "[controllers.baseline.gains]\naltitude_cmd_tau_s = 5.0\n"
+
+
+def test_an_altitude_prefilter_where_no_altitude_step_is_flown_is_refused(tmp_path, capsys):
+    text = BARE + "[[commands]]\ntime_s = 1.0\nspeed_kmh = 125.0\n" + TAU      # a speed step: no altitude step
+    assert "controllers.baseline.gains.altitude_cmd_tau_s = 5.0: shapes the altitude command, which no step of " \
+           "the flight changes (no command gives altitude_m)" in one_line(capsys, _run_text(tmp_path, text))
+    (tmp_path / "short.toml").write_text(text)
+    status = cli.main(["sweep", "--scenario", str(tmp_path / "short.toml"), *GRID, "--controllers", "baseline",
+                       "--workers", "0", "--out", str(tmp_path / "sw")])
+    assert "altitude_cmd_tau_s = 5.0: shapes the altitude command" in one_line(capsys, status)
+    assert not (tmp_path / "sw").exists()
+
+
+def test_an_altitude_prefilter_with_an_altitude_step_is_flown(tmp_path, capsys):
+    text = BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n" + TAU
+    assert _run_text(tmp_path, text) == 0
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["controllers"]["baseline"]["status"] == "ok"
+
+
+def test_a_suite_wide_altitude_prefilter_is_judged_over_the_whole_suite(tmp_path):
+    from acrc_jsb.errors import ScenarioError
+    from acrc_jsb.studies import suite as SU
+
+    (tmp_path / "flat.toml").write_text(BARE)
+    (tmp_path / "step.toml").write_text(BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n")
+    tau = {"baseline": {"gains": {"altitude_cmd_tau_s": 5.0}}}
+    for names, refused in ((["flat"], True), (["flat", "step"], False)):
+        f = tmp_path / f"su_{len(names)}.toml"
+        f.write_text("".join(f'[[scenarios]]\nscenario = "{tmp_path / n}.toml"\nvariants = ["calm"]\n' for n in names))
+        s = SU.load(str(f))
+        if refused:
+            with pytest.raises(ScenarioError, match=r"--set baseline.gains.altitude_cmd_tau_s = 5.0: shapes the "
+                                                    r"altitude command, which no step of any flight of .*su_1.toml"):
+                SU.check(s, ["baseline", "acrc"], tau)
+        else:                                 # it acts in one of them: the flat one flies it too
+            assert SU.check(s, ["baseline", "acrc"], tau) == tau
+
+
+def _signalled_once_after_writing(monkeypatch, name):
+    from acrc_jsb.outputs import results
+
+    real, sent = results.replace_file, []
+
+    def replace_file(path, *a, **k):
+        out = real(path, *a, **k)
+        if Path(path).name == name and not sent:
+            sent.append(1)
+            os.kill(os.getpid(), signal.SIGTERM)         # between the study's first output and the others
+        return out
+    monkeypatch.setattr(results, "replace_file", replace_file)
+
+
+@pytest.mark.parametrize("study", ["evaluate", "sweep"])
+def test_a_signal_while_a_study_writes_its_outputs_leaves_them_all_written(study, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "st"
+    if study == "evaluate":
+        argv = ["evaluate", "--suite", _suite(tmp_path), "--controllers", "baseline", "--workers", "0"]
+        outputs = ["summary.csv", "summary.md", "suite.png"]
+    else:
+        argv = ["sweep", "--scenario", str(_short(tmp_path)), *GRID, "--controllers", "baseline", "--workers", "0"]
+        outputs = ["sweep.csv", "worst.md", "heatmap_rms_baseline.png"]
+    _signalled_once_after_writing(monkeypatch, outputs[0])
+    status = cli.main([*argv, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 143, err
+    assert [f for f in outputs if not (out / f).is_file()] == []
+    assert "every flight had ended, and the study's outputs are all written in" in err
+
+
+def test_write_whole_raises_the_held_signal_after_the_last_file():
+    from acrc_jsb import interrupts
+
+    written = []
+
+    def write():
+        written.append("first")
+        os.kill(os.getpid(), signal.SIGINT)
+        written.append("last")
+        return "result"
+    old = interrupts.install()
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            tasks.write_whole(write)
+        assert tasks.write_whole(lambda: "quiet") == "quiet"
+    finally:
+        interrupts.restore(old)
+    assert written == ["first", "last"] and caught.value.outputs_written is True

@@ -171,5 +171,5 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
                          fields=SU.RECORD_KEYS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
     records = [done[t["key"]] for t in todo]
-    df = write_outputs(out, records, s, controllers)
+    df = tasks.write_whole(lambda: write_outputs(out, records, s, controllers))
     return df, verdicts(df, [c for c in controllers if c != "baseline"])

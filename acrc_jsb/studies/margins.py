@@ -282,9 +282,6 @@ def markdown(records, per, verdict):
 
 def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=None, scheduler_timeout=5.0,
         resume=False, force=False, progress=True):
-    import pandas as pd
-
-    from ..outputs.results import write_json
     from .sweep import prepare_folder
 
     s = SU.load(suite_name)
@@ -308,10 +305,16 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
                      valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)
-    write_json(out / "margins.json", {"suite": s.name, "margins": per, "verdict": verdict,
-                                      "aims": {"gain": TARGET_GAIN, "delay_s": TARGET_DELAY_S}})
-    from ..outputs.results import replace_file, replace_text
+    tasks.write_whole(lambda: write_outputs(out, records, s, per, verdict))
+    return per, verdict
 
+
+def write_outputs(out, records, suite, per, verdict):
+    import pandas as pd
+
+    from ..outputs.results import replace_file, replace_text, write_json
+
+    write_json(out / "margins.json", {"suite": suite.name, "margins": per, "verdict": verdict,
+                                      "aims": {"gain": TARGET_GAIN, "delay_s": TARGET_DELAY_S}})
     replace_file(out / "margins.csv", lambda tmp: pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.6g"))
     replace_text(out / "margins.md", markdown(records, per, verdict))
-    return per, verdict

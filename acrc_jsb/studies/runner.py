@@ -473,13 +473,27 @@ def trim_start(sim, scenario):
         raise type(exc)(f"{scenario.source}: initial: {exc}") from None
 
 
-def check_controllers(scenario, controllers, dp, alpha_rad):
+# the baseline's gains that shape a command only, with the command whose steps they shape: where no
+# step of it is flown, the gain changes nothing (autopilot_law starts the prefilter at the command)
+COMMAND_SHAPERS = {"altitude_cmd_tau_s": ("altitude", "altitude_m")}
+
+
+def inert_command_shapers(scenario, given):
+    """The command-only gains among ``given`` (gain names) whose command the scenario never steps:
+    {gain: (command, the commands' field that steps it)}."""
+    return {g: COMMAND_SHAPERS[g] for g in given if g in COMMAND_SHAPERS
+            and all(getattr(c, COMMAND_SHAPERS[g][1]) is None for c in scenario.commands)}
+
+
+def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=()):
     """What only the whole flight can say about its controllers' settings: the scenario's baseline
     gains over the profile's (an integrator's gain where the profile switches it off), and an
     element's protections and delay that would keep it from ever acting (an alpha protection that
     excludes the trim alpha ``alpha_rad``, skipped where it is None; an airspeed protection that
-    starts above every airspeed flown; a delay that outlasts the flight). Each error names where the
-    value was given (the scenario, its profile, ``--set``, the API's settings)."""
+    starts above every airspeed flown; a delay that outlasts the flight), and a baseline gain that
+    shapes a command the flight never steps (:data:`COMMAND_SHAPERS`; ``shared_gains``: those laid
+    over every scenario of a study, judged by the study over all of them). Each error names where
+    the value was given (the scenario, its profile, ``--set``, the API's settings)."""
     from . import scenario as SC
     from ..errors import ScenarioError
 
@@ -492,6 +506,11 @@ def check_controllers(scenario, controllers, dp, alpha_rad):
                 raise ScenarioError(f"{scenario.source}: commands[{j}]: steps the {command}, but the baseline's "
                                     f"{command} loop is open ({zero} {'are' if ' and ' in zero else 'is'} 0 in the "
                                     "gains flown), so the step commands nothing; give the gain, or leave the step out")
+    own = scenario.settings.get("baseline", {}).get("gains", {})
+    for gain, (command, key) in inert_command_shapers(scenario, [g for g in own if g not in shared_gains]).items():
+        raise ScenarioError(f"{scenario.named('baseline', 'gains')}.{gain} = {own[gain]!r}: shapes the {command} "
+                            f"command, which no step of the flight changes (no command gives {key}), so it changes "
+                            f"nothing; leave it out, or step the {command}")
     ini = scenario.initial
     alpha_deg = None if alpha_rad is None else math.degrees(alpha_rad)
     speeds_kmh = [ini.speed_kmh] + [c.speed_kmh for c in scenario.commands if c.speed_kmh is not None]

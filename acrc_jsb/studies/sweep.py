@@ -262,7 +262,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
                                                                              needed=METRIC_KEYS, fields=RECORD_KEYS),
                      progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
-    write_outputs(out, records, altitudes, speeds, controllers)
+    tasks.write_whole(lambda: write_outputs(out, records, altitudes, speeds, controllers))
     return records
 
 

@@ -574,6 +574,23 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
     return {t["key"]: done[t["key"]] for t in tasks}
 
 
+def write_whole(write):
+    """Write a study's outputs (``write()``, once every task has ended) with SIGINT, SIGTERM and
+    SIGHUP held back: its files are one set, so a signal meanwhile leaves all of them written, never
+    a new summary beside an old figure. The signal is raised after the last file, marked
+    ``outputs_written``. Returns what ``write`` returns."""
+    from ..interrupts import deferred, interrupt_for
+
+    pending = []
+    with deferred(pending):
+        result = write()
+    if pending:
+        exc = interrupt_for(pending[0])
+        exc.outputs_written = True
+        raise exc
+    return result
+
+
 def _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_timeout, what, client):
     """:func:`run`'s tasks on Dask. The results come with the futures (``with_results``): a result
     is gathered in the background, so one whose worker dies before it is gathered (its task then

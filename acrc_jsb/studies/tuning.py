@@ -254,9 +254,12 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
     from ..outputs.results import replace_file, replace_text
 
     table = pd.concat(frames)
-    replace_file(out / "candidates.csv", lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g"))
-    replace_text(out / "tuning.md", markdown(result, s))
-    replace_text(out / "tuned.toml", tuned_toml(result, s))
+
+    def write():
+        replace_file(out / "candidates.csv", lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g"))
+        replace_text(out / "tuning.md", markdown(result, s))
+        replace_text(out / "tuned.toml", tuned_toml(result, s))
+    tasks.write_whole(write)
     return result
 
 
