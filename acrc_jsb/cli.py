@@ -851,9 +851,11 @@ def _closed_streams_to_devnull():
     null device, so the run flies and writes its folder; what it would have printed goes nowhere."""
     import os
 
+    closed = []
     for name, fd in (("stdout", 1), ("stderr", 2)):
         if getattr(sys, name) is not None:
             continue
+        closed.append(name)
         try:
             os.fstat(fd)
         except OSError:
@@ -862,6 +864,16 @@ def _closed_streams_to_devnull():
                 os.dup2(null, fd)
                 os.close(null)
         setattr(sys, name, open(fd, "w", closefd=False))
+    return closed
+
+
+def _prints_only(args):
+    """Whether what ``args``' command gives is what it prints (nothing written to a file or folder)."""
+    if args.command in ("list", "trim"):
+        return True
+    if args.command in ("design", "bench") or (args.command == "margins" and getattr(args, "scenario", None)):
+        return not getattr(args, "json", None)
+    return False
 
 
 class _Diagnostics:
@@ -927,7 +939,7 @@ def _unraisable(u):
 
 
 def main(argv=None, _ending=False):
-    _closed_streams_to_devnull()
+    closed = _closed_streams_to_devnull()
     if _ending:
         for stream in (sys.stdout, sys.stderr):   # a path the stream cannot encode (PYTHONIOENCODING=ascii)
             try:                                   # is printed escaped, never a traceback after the work
@@ -950,6 +962,12 @@ def main(argv=None, _ending=False):
 
         check_environment()
         _check_options(args)
+        if "stdout" in closed:           # started with >&-: what is printed goes nowhere
+            if _prints_only(args):
+                raise ScenarioError(f"stdout is closed (acrc-jsb {args.command} >&-), and what {args.command} gives "
+                                    "is what it prints; give it a file, a pipe or /dev/null")
+            print("acrc-jsb: warning: stdout is closed: what this command prints is lost; its outputs are still "
+                  "written", file=sys.stderr)
         return args.func(args)
     except AcrcError as exc:
         if args.debug:                   # the traceback, then the same line and status as without

@@ -442,6 +442,8 @@ def test_a_run_with_stdout_closed_flies_and_writes_its_folder(tmp_path):
     p = subprocess.run(["sh", "-c", f'"{sys.executable}" -m acrc_jsb.cli run --scenario "{scen}" --no-plots '
                                     f'--out "{out}" >&-'], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
+    assert "acrc-jsb: warning: stdout is closed: what this command prints is lost; its outputs are still written" \
+        in p.stderr
     assert json.loads((out / "metrics.json").read_text())["controllers"]["baseline"]["status"] == "ok"
 
 
@@ -2414,6 +2416,8 @@ def test_a_cluster_lost_mid_study_is_a_runtime_fault_and_keeps_the_records(tmp_p
     finally:
         dask.distributed.as_completed = original
     assert "the Dask cluster was lost during the study (Gone)" in str(info.value)
+    assert str(info.value).startswith(f"{tmp_path / 'cells.jsonl'}: ") and "what was finished is recorded there" \
+        in str(info.value)
     assert [json.loads(x)["key"] for x in (tmp_path / "cells.jsonl").read_text().splitlines()] == ["a"]
 
 
@@ -2662,11 +2666,15 @@ def test_a_scheduler_with_no_worker_stops_the_study_within_its_timeout(tmp_path,
     dask.distributed.as_completed = Never
     try:
         with pytest.raises(RuntimeFault, match=r"the scheduler at tcp://127\.0\.0\.1:1 has had no worker for 0\.2 s, "
-                                               r"so nothing can run: start workers"):
+                                               r"so nothing can run: start workers") as info:
             tasks.run([{"key": "a"}], None, tasks.Record(tmp_path / "r.jsonl"), client=Client(),
                       scheduler="tcp://127.0.0.1:1", scheduler_timeout=0.2, progress=False)
     finally:
         dask.distributed.as_completed = original
+    # nothing was recorded: the line names the study's folder, not a record that was never written
+    assert str(info.value).startswith(f"{tmp_path}: ") and str(info.value).endswith(
+        "; nothing was recorded yet: rerun with --resume")
+    assert not (tmp_path / "r.jsonl").exists()
     assert "has no worker; waiting up to 0.2 s for one" in capsys.readouterr().err
 
 
@@ -3184,7 +3192,7 @@ def test_an_input_file_edited_while_a_study_runs_stops_it_before_a_second_versio
 
     rec = tasks.Record(tmp_path / "r.jsonl")
     with pytest.raises(RuntimeFault, match=r"in\.toml changed while the study ran, so its tasks would fly two "
-                                           r"versions of its inputs; what was flown before the change is recorded"):
+                                           r"versions of its inputs; what was finished is recorded there"):
         tasks.run([{"key": k} for k in "abc"], fly, rec, workers=0, progress=False, inputs=[str(f)])
     assert [json.loads(x)["key"] for x in rec.path.read_text().splitlines()] == ["a"]   # not "b", flown with both
     before = tasks.file_digests([str(f)])
@@ -4006,3 +4014,83 @@ def test_write_whole_raises_the_held_signal_after_the_last_file():
     finally:
         interrupts.restore(old)
     assert written == ["first", "last"] and caught.value.outputs_written is True
+
+
+# --- the twenty-fourth pass ---------------------------------------------------------------------
+@pytest.mark.parametrize("element,inputs,intervals,message", [
+    ("acrc", None, "[[72.0, 162.0], [-0.6, 0.6]]", "intervals[0] = [72, 162] for Vt lies wholly outside the 20.83 to "
+                                                   "44.44 m/s that Vt can reach (the profile's envelope.speed_kmh)"),
+    ("nn", None, "[[300.0, 9000.0], [-0.6, 0.6]]", "intervals[0] = [300, 9000] for Vt lies wholly outside"),
+    ("acrc", '["theta", "q"]', "[[20.0, 45.0], [-0.6, 0.6]]", "intervals[0] = [20, 45] for theta lies wholly outside "
+                                                            "the -1.571 to 1.571 rad"),
+    ("acrc", '["q", "alpha"]', "[[-0.6, 0.6], [0.5, 1.0]]", "intervals[1] = [0.5, 1] for alpha lies wholly outside"),
+])
+def test_an_input_interval_the_input_never_enters_is_refused(element, inputs, intervals, message, tmp_path, capsys):
+    table = (f"inputs = {inputs}\n" if inputs else "") + f"intervals = {intervals}\n"
+    text = BARE + f'[controllers]\nrun = ["baseline", "{element}"]\n[controllers.{element}]\n{table}'
+    assert message in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_an_input_interval_that_overlaps_what_the_input_reaches_is_taken():
+    from acrc_jsb.control import element as EL
+    from acrc_jsb.errors import ScenarioError
+
+    uav = {"chebyshev": {"vt_mps": [20.0, 45.0], "q_radps": [-0.6, 0.6]},
+           "envelope": {"alpha_deg": [-15.0, 20.0], "speed_kmh": [75.0, 160.0]}}
+    EL.make("acrc", {"intervals": [[40.0, 200.0], [-0.6, 0.6]]}, uav)         # 40-44.4 m/s of it is reachable
+    EL.make("acrc", {"inputs": ["q"], "intervals": [[5.0, 10.0]], "gamma": [3.0]}, uav)   # nothing bounds q
+    with pytest.raises(ScenarioError, match="for Vt lies wholly outside"):
+        EL.make("acrc", {"intervals": [[44.5, 200.0], [-0.6, 0.6]]}, uav)
+    EL.make("acrc", {"intervals": [[-1.0, 1.0], [-1.0, 1.0]]})     # made alone, on a plant of the caller's
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t.replace("intervals = [[20.0, 45.0], [-0.6, 0.6]]\ngamma", "intervals = [[72.0, 162.0], [-0.6, 0.6]]"
+                         "\ngamma"), "profile.toml: retrofit.acrc.intervals = [[72.0, 162.0], [-0.6, 0.6]]: "
+                                     "intervals[0] = [72, 162] for Vt lies wholly outside"),
+    (lambda t: t.replace("vt_mps = [20.0, 45.0]", "vt_mps = [72.0, 162.0]"),
+     "profile.toml: chebyshev.vt_mps = [72.0, 162.0]: lies wholly outside the airspeeds of envelope.speed_kmh"),
+    (lambda t: t.replace('rudder = "fcs/rudder-pos-deg"', 'rudder = "fcs/aileron-left-pos-deg"'),
+     "profile.toml: surfaces.rudder = 'fcs/aileron-left-pos-deg': is also surfaces.aileron_left"),
+    (lambda t: t.replace('aileron_right = "fcs/aileron-right-pos-deg"', 'aileron_right = "fcs/elevator-left-pos-deg"'),
+     "surfaces.aileron_right = 'fcs/elevator-left-pos-deg': is also surfaces.elevator_left"),
+])
+def test_a_profile_whose_positions_or_intervals_contradict_it_is_refused(edit, message, tmp_path, capsys):
+    status = _run_text(tmp_path, BARE, "--aircraft-dir", _users_uav(tmp_path, edit=edit))
+    assert message in one_line(capsys, status)
+
+
+def test_a_profile_may_log_both_sides_of_one_surface_from_one_position(tmp_path):
+    from acrc_jsb.sim import airframe as AF
+
+    ac = _users_uav(tmp_path, edit=lambda t: t.replace('elevator_right = "fcs/elevator-right-pos-deg"',
+                                                       'elevator_right = "fcs/elevator-left-pos-deg"'))
+    af = AF.find("bwb_uav", ac)
+    assert af.profile["surfaces"]["elevator_right"] == af.profile["surfaces"]["elevator_left"]
+
+
+def test_an_aircraft_folder_without_a_profile_names_the_defaults_and_the_undriven_elevator(tmp_path, capsys):
+    ac = _users_uav(tmp_path)
+    (Path(ac) / "bwb_uav" / "profile.toml").unlink()
+    status = _run_text(tmp_path, BARE, "--aircraft-dir", ac)
+    line = one_line(capsys, status)
+    assert f"the defaults (no {Path(ac) / 'bwb_uav' / 'profile.toml'}): surfaces.elevator_left = " \
+           "'fcs/elevator-pos-deg': does not move with the elevator command in bwb_uav.xml" in line
+
+
+def test_sensor_noise_without_a_deviation_quotes_the_table_as_written(tmp_path, capsys):
+    line = one_line(capsys, _run_text(tmp_path, BARE + "[disturbances.sensor_noise]\nseed = 5\n"))
+    assert "disturbances.sensor_noise = {'seed': 5}: sets no standard deviation" in line
+    assert "r_radps, phi_rad, theta_rad, psi_rad above 0" in line
+
+
+@pytest.mark.parametrize("argv", [["list"], ["trim", "--altitude-m", "200", "--speed-kmh", "120"]])
+def test_a_command_that_only_prints_refuses_a_closed_stdout(argv):
+    import subprocess
+    import sys
+
+    p = subprocess.run(["sh", "-c", f'"{sys.executable}" -m acrc_jsb.cli {" ".join(argv)} >&-'], capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [f"acrc-jsb: error: stdout is closed (acrc-jsb {argv[0]} >&-), and what "
+                                             f"{argv[0]} gives is what it prints; give it a file, a pipe or /dev/null"]

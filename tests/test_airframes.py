@@ -20,7 +20,7 @@ def stock(request):
 
 def test_profiles_resolve_from_jsbsim_with_their_design_point():
     af = airframe.find("c172x")
-    assert af.source == "jsbsim" and af.profile_source == "built-in"
+    assert af.source == "jsbsim" and af.profile_source.startswith("the built-in profile of c172x (no ")
     assert af.design_point == {"altitude_m": 1000.0, "speed_kmh": 180.0}
     own = airframe.find("bwb_uav")
     assert own.source == "repository" and own.profile["baseline"]["design"] == "fixed"

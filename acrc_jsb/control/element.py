@@ -507,10 +507,44 @@ def default_interval(input_name, profile, design_speed_kmh):
     return [-0.5, 0.5]                   # theta, rad
 
 
-def settings(cls, source, prefix, table, profile, design_speed_kmh):
+def reachable(input_name, profile):
+    """(low, high, unit, why) that an input cannot leave in flight: the profile's envelope for the
+    airspeed and alpha (beyond it a run has diverged), +-90 deg for the pitch attitude; None for
+    the pitch rate, which nothing bounds."""
+    import math
+
+    env = profile["envelope"]
+    if input_name == "Vt":
+        return env["speed_kmh"][0] / 3.6, env["speed_kmh"][1] / 3.6, "m/s", "the profile's envelope.speed_kmh"
+    if input_name == "alpha":
+        return (math.radians(env["alpha_deg"][0]), math.radians(env["alpha_deg"][1]), "rad",
+                "the profile's envelope.alpha_deg")
+    if input_name == "theta":
+        return -math.pi / 2, math.pi / 2, "rad", "a pitch attitude within +-90 deg"
+    return None
+
+
+def check_reached(source, prefix, inputs, intervals, profile):
+    """An input's interval wholly outside what the input can reach (:func:`reachable`; a Vt given in
+    km/h) holds the input at one end for the whole flight, so which interval it is changes nothing:
+    refused."""
+    from ..errors import field_error
+
+    for j, (name, (lo, hi)) in enumerate(zip(inputs, intervals)):
+        reach = reachable(name, profile)
+        if reach is not None and (hi <= reach[0] or lo >= reach[1]):
+            raise field_error(source, prefix + "intervals", intervals, f"intervals[{j}] = [{lo:g}, {hi:g}] for {name} "
+                              f"lies wholly outside the {reach[0]:.4g} to {reach[1]:.4g} {reach[2]} that {name} can "
+                              f"reach ({reach[3]}), so the input is held at one end for the whole flight "
+                              f"and the interval changes nothing; give it in {reach[2]}, overlapping that range")
+
+
+def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True):
     """Validate a ``[controllers.NAME]`` table for element ``cls``; return (own, retrofit) settings.
 
-    Intervals left out default to the airframe profile's, one per input.
+    Intervals left out default to the airframe profile's, one per input. ``airframe``: the element
+    flies the profile's airframe, so an interval its input can never enter is refused (False for
+    an element made alone, on a plant of the caller's: :func:`make` without a profile).
     """
     from ..errors import field_error
 
@@ -568,6 +602,8 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh):
                           "as the baseline; give a rate above 0")
     if len(retro["intervals"]) != len(retro["inputs"]):
         raise field_error(source, prefix + "intervals", retro["intervals"], "one [low, high] pair per input")
+    if "intervals" in table and airframe:    # the profile's own are checked against its envelope as it loads
+        check_reached(source, prefix, retro["inputs"], retro["intervals"], profile)
     for key, (acts, why) in cls.ACTS_ONLY_IF.items():
         if key in table and not guarded(source, prefix, f"ACTS_ONLY_IF[{key!r}]", lambda: bool(acts(own))):
             raise field_error(source, prefix + key, table[key], f"does nothing here: {why}; leave it out")
@@ -583,9 +619,11 @@ def make(name, table=None, profile=None, design_speed_kmh=120.0, source="<settin
     Without ``intervals`` in the table, ``profile`` (an airframe profile) supplies them; the
     paper's UAV's are used where no profile is given.
     """
+    airframe = profile is not None
     if profile is None:
         profile = {"chebyshev": {"vt_mps": [20.0, 45.0], "q_radps": [-0.6, 0.6]},
                    "envelope": {"alpha_deg": [-15.0, 20.0], "speed_kmh": [75.0, 160.0]}}
     cls = element_class(name)
-    own, retro = settings(cls, source, f"controllers.{name}.", dict(table or {}), profile, design_speed_kmh)
+    own, retro = settings(cls, source, f"controllers.{name}.", dict(table or {}), profile, design_speed_kmh,
+                          airframe)
     return cls(own, retro)

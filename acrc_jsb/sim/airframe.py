@@ -226,6 +226,16 @@ def _check_profile(p, source):
     if not surf["throttle"].endswith("-norm"):      # logged and used as a 0-1 position: a -deg one is no throttle
         raise field_error(source, "surfaces.throttle", surf["throttle"], "must be a normalised position (a name "
                           "ending in -norm, 0 to 1), as the throttle is logged and used", AircraftError)
+    # a position logged for two surfaces would log one of them as the other (both sides of one
+    # surface may share one: a single elevator)
+    groups = [("elevator_left", "elevator_right"), ("aileron_left", "aileron_right"), ("rudder",), ("throttle",)]
+    for i, group in enumerate(groups):
+        for key in group:
+            other = next((k for g in groups[:i] for k in g if surf[k] == surf[key]), None)
+            if other:
+                raise field_error(source, f"surfaces.{key}", surf[key], f"is also surfaces.{other}: each surface "
+                                  "needs a position of its own (only a surface's left and right may share one)",
+                                  AircraftError)
     if surf["limit_deg"] > surf["full_scale_deg"]:
         raise field_error(source, "surfaces.limit_deg", surf["limit_deg"], f"must be at most full_scale_deg = "
                           f"{surf['full_scale_deg']:g}: a command stops at full scale, so a stop beyond it changes "
@@ -236,6 +246,12 @@ def _check_profile(p, source):
         if not lo <= dp[key] <= hi:
             raise field_error(source, f"design_point.{key}", dp[key], f"must lie in envelope.{key} = [{lo:g}, {hi:g}]",
                               AircraftError)
+    vt = p["chebyshev"]["vt_mps"]
+    v_lo, v_hi = (x / 3.6 for x in env["speed_kmh"])
+    if vt is not None and (vt[1] <= v_lo or vt[0] >= v_hi):      # the elements' default Vt interval
+        raise field_error(source, "chebyshev.vt_mps", vt, f"lies wholly outside the airspeeds of envelope.speed_kmh "
+                          f"({v_lo:.4g} to {v_hi:.4g} m/s), so the input would be held at one end for the whole "
+                          "flight; give it in m/s, overlapping that range", AircraftError)
     return p
 
 
@@ -268,7 +284,9 @@ def load_profile(name, folder, builtin=None):
         _check_retrofit(prof, str(path))
         _check_gains(prof, str(path))
         return prof, str(path)
-    return _check_profile(base, "defaults"), ("built-in" if builtin else "defaults")
+    # no profile.toml: the messages name what is flown instead, and where a profile would go
+    psrc = f"{'the built-in profile of ' + name if builtin else 'the defaults'} (no {path})"
+    return _check_profile(base, psrc), psrc
 
 
 def _check_gains(profile, source):

@@ -128,7 +128,7 @@ def parse(source, disturbances, faults):
     d = DISTURBANCES.validate(source, "disturbances.", disturbances or {})
     sn = d.get("sensor_noise")
     if sn is not None and not any(sn.get(k, 0.0) > 0 for k in NOISE_CHANNELS):
-        raise field_error(source, "disturbances.sensor_noise", sn, "sets no standard deviation, so it adds no noise; "
+        raise field_error(source, "disturbances.sensor_noise", disturbances["sensor_noise"], "sets no standard deviation, so it adds no noise; "
                           f"give one of {', '.join(NOISE_CHANNELS)} above 0, or leave the table out")
     w = d.get("wind")
     if w is not None and not any(w.get(k, 0.0) != 0.0 for k in WIND.fields):

@@ -495,6 +495,13 @@ class Simulator:
         hysteresis) stay well inside."""
         measured = self.elevator_scale_deg()
         fs = self.full_scale_deg
+        if measured is not None and measured < 1e-3 * fs:      # a property the model has but never drives
+            names = sorted({self.positions[k].name for k in ("elevator_left", "elevator_right")})
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.elevator_left = {names[0]!r}"
+                                f"{', elevator_right = ' + repr(names[1]) if len(names) > 1 else ''}: does not move "
+                                f"with the elevator command in {self.xml_path.name} ({measured:.3g} deg per unit "
+                                "command, measured about a trim); name the positions the model's elevator actuators "
+                                "write (their <output>)")
         if measured is not None and not fs / self.SCALE_TOLERANCE <= measured <= fs * self.SCALE_TOLERANCE:
             raise AircraftError(f"{self.airframe.profile_source}: surfaces.full_scale_deg = {fs:g}: a unit elevator "
                                 f"command moves {self.positions['elevator_left'].name} by {measured:.3g} deg in "

@@ -446,12 +446,23 @@ def _differs(path, exc, expected):
     files or another environment."""
     changed = [p for p, d in file_digests(expected).items() if d != expected[p]]
     if changed:
-        return RuntimeFault(f"{path}: {changed[0]} changed while the study ran, so its tasks would fly two versions "
-                            "of its inputs; what was flown before the change is recorded there: put the file back "
-                            "and rerun with --resume, or start again with --force")
-    return RuntimeFault(f"{path}: a worker cannot fly the study as this process checked it: {exc}; start the "
-                        "workers where the same paths hold the same files, with the same environment (PYTHONPATH, "
-                        "ACRC_JSB_KERNEL); what was finished is recorded there: rerun with --resume")
+        return _stopped(path, f"{changed[0]} changed while the study ran, so its tasks would fly two versions of its "
+                              "inputs", "put the file back and rerun with --resume, or start again with --force")
+    return _stopped(path, f"a worker cannot fly the study as this process checked it: {exc}; start the workers where "
+                          "the same paths hold the same files, with the same environment (PYTHONPATH, ACRC_JSB_KERNEL)")
+
+
+def _stopped(record_path, why, rerun="rerun with --resume"):
+    """The one-line fault that stops a study, saying truly what it keeps: the record's path where it
+    holds what was finished, the study's folder where nothing was recorded yet."""
+    path = Path(record_path)
+    try:
+        recorded = path.is_file() and path.stat().st_size > 0
+    except OSError:
+        recorded = False
+    if recorded:
+        return RuntimeFault(f"{path}: {why}; what was finished is recorded there: {rerun}")
+    return RuntimeFault(f"{path.parent}: {why}; nothing was recorded yet: {rerun}")
 
 
 def failure_of(exc, controller, untrimmable=True):
@@ -477,14 +488,12 @@ def _could_not_run(path, exc):
     environment: NUMBA_NUM_THREADS=0 there was a ValueError), so its environment differs."""
     from ..errors import described
 
-    return RuntimeFault(f"{path}: a worker could not run a task ({described(exc)}): its environment differs from "
-                        "this process's (PYTHONPATH, NUMBA_*, ACRC_JSB_*); start the workers with this one's; what was "
-                        "finished is recorded there: rerun with --resume")
+    return _stopped(path, f"a worker could not run a task ({described(exc)}): its environment differs from this "
+                          "process's (PYTHONPATH, NUMBA_*, ACRC_JSB_*); start the workers with this one's")
 
 
 def _lost(path, exc):
-    return RuntimeFault(f"{path}: the Dask cluster was lost during the study ({type(exc).__name__}); what was "
-                        "finished is recorded there: rerun with --resume")
+    return _stopped(path, f"the Dask cluster was lost during the study ({type(exc).__name__})")
 
 
 class _Workers:
@@ -521,8 +530,7 @@ class _Workers:
         if now - self.none_since >= self.limit:
             what = (f"start workers with 'dask worker {self.scheduler}' (or raise --scheduler-timeout)"
                     if self.scheduler else "its workers could not be started again")
-            raise RuntimeFault(f"{self.path}: {where} has had no worker for {self.limit:g} s, so nothing can run: "
-                               f"{what}; what was finished is recorded there: rerun with --resume")
+            raise _stopped(self.path, f"{where} has had no worker for {self.limit:g} s, so nothing can run: {what}")
 
 
 def reach(scheduler, scheduler_timeout=5.0):
