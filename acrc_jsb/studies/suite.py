@@ -237,7 +237,7 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
 
     settings = runner.check_overrides(settings or {}, "--set")
     shared = settings.get("baseline", {}).get("gains", {})     # laid over every scenario: judged over all
-    inert = {g: set() for g in runner.COMMAND_SHAPERS if g in shared}
+    acts = {g: False for g in runner.COMMAND_SHAPERS if g in shared}    # in some flight of the suite
     seen, warned, turb_checked, turb_warned, severity_inert, turbulent = set(), set(), set(), set(), [], set()
     turb = suite.turbulence
     for task in (t for t in tasks_of(suite, controllers, settings=settings) if t["variant"] in variants):
@@ -252,8 +252,8 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
         runner.check_airframe(sc)
         runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]),
                                  shared_gains=shared)
-        for gain in inert:
-            inert[gain].add(task["source"] if gain in runner.inert_command_shapers(sc, [gain]) else None)
+        for gain in acts:
+            acts[gain] = acts[gain] or gain not in runner.inert_command_shapers(sc, [gain])
         if task["source"] not in warned:
             warned.add(task["source"])
             if scenario.load(task["source"]).conditions.turbulence:
@@ -275,12 +275,11 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             else:
                 print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly "
                       f"calm for {task['scenario']}: {low}", file=sys.stderr)
-    for gain, where in inert.items():
-        if None not in where:
-            command, field = runner.COMMAND_SHAPERS[gain]
-            raise ScenarioError(f"--set baseline.gains.{gain} = {shared[gain]!r}: shapes the {command} command, which "
-                                f"no step of any flight of {suite.source} changes (no command gives {field}), so it "
-                                "changes nothing; leave it out")
+    for gain in (g for g, a in acts.items() if not a):
+        command, field = runner.COMMAND_SHAPERS[gain]
+        raise ScenarioError(f"--set baseline.gains.{gain} = {shared[gain]!r}: shapes the {command} command, which no "
+                            f"step of any flight of {suite.source} changes (no command gives {field}), so it changes "
+                            "nothing; leave it out")
     if "severity" in suite.turbulence_given and severity_inert and set(severity_inert) == turbulent:
         # a severity the file gives that acts in none of its turbulent flights (one that acts in some acts)
         print(f"acrc-jsb: warning: {suite.source}: turbulence.severity changes nothing where "
