@@ -4094,3 +4094,45 @@ def test_a_command_that_only_prints_refuses_a_closed_stdout(argv):
     assert p.returncode == 2
     assert p.stderr.strip().splitlines() == [f"acrc-jsb: error: stdout is closed (acrc-jsb {argv[0]} >&-), and what "
                                              f"{argv[0]} gives is what it prints; give it a file, a pipe or /dev/null"]
+
+
+# --- the twenty-fifth pass ----------------------------------------------------------------------
+@pytest.mark.parametrize("forge", [{"status": "untrimmable", "reason": "forged"}, {"reason": "forged"}])
+def test_a_resumed_flight_record_that_contradicts_itself_is_dropped_and_flown_once(forge, tmp_path, capsys):
+    """An "untrimmable" cell that holds the metrics of a flight, an "ok" one with a failure's reason."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = out / "cells.jsonl"
+    good = json.loads(rec.read_text().splitlines()[0])
+    rec.write_text(json.dumps({**good, **forge}) + "\n")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    lines = [json.loads(x) for x in rec.read_text().splitlines()]
+    assert len(lines) == 1 and lines[0]["status"] == "ok" and not lines[0]["reason"]
+
+
+def test_the_records_a_flight_writes_agree_with_themselves():
+    keys = ("altitude_error_rms_m", "wall_s")
+    assert tasks.finite_or_none({"status": "untrimmable", "reason": "no trim", "wall_s": 0.1}, keys)
+    assert tasks.finite_or_none({"status": "failed", "reason": "x", "altitude_error_rms_m": 1.0}, keys)  # part flown
+    assert tasks.finite_or_none({"status": "ok", "reason": "", "altitude_error_rms_m": 1.0}, keys)
+    assert not tasks.finite_or_none({"status": "untrimmable", "reason": "x", "altitude_error_rms_m": 1.0}, keys)
+    assert not tasks.finite_or_none({"status": "ok", "reason": "x", "altitude_error_rms_m": 1.0}, keys)
+    # a margin search's "ok" says what bounded it: another study's records, not a flight's
+    assert tasks.finite_or_none({"status": "ok", "reason": "stable up to 2"}, (), statuses=tasks.MARGIN_STATUSES)
+
+
+@pytest.mark.parametrize("where", ["Engines/bwb_uav_prop.xml", "Systems/split_surface_actuators.xml", "aero.xml"])
+def test_a_named_pipe_where_the_model_refers_to_a_file_is_refused_not_waited_on(where, tmp_path, capsys):
+    ac = Path(_users_uav(tmp_path))
+    fifo = ac / "bwb_uav" / where
+    fifo.parent.mkdir(exist_ok=True)
+    if fifo.exists():
+        fifo.unlink()
+    if where == "aero.xml":                           # a section moved out with file=
+        xml = ac / "bwb_uav" / "bwb_uav.xml"
+        xml.write_text(xml.read_text().replace("</fdm_config>", '  <system file="aero.xml"/>\n</fdm_config>'))
+    os.mkfifo(fifo)
+    status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
+    assert f"{fifo}: is a named pipe, which " in one_line(capsys, status)

@@ -318,6 +318,23 @@ def model_files(af):
     propellers), the systems JSBSim reads from its root, and every file an XML of these names with
     a ``file`` attribute wherever it lies (a thruster at ``../../../shared/prop`` was read, and left
     out of the fingerprint). A study's fingerprint covers them."""
+    return _walk(af)[0]
+
+
+def check_openable(af):
+    """Before JSBSim loads ``af``: a file its XML refers to (an engine, a propeller, a system, a
+    section moved out with ``file=``) that is there but is no regular file (a named pipe, a device)
+    would have JSBSim wait on it for ever; refused, naming it and the XML that refers to it."""
+    specials = _walk(af)[1]
+    if specials:
+        path, xml = specials[0]
+        raise AircraftError(f"{path}: is {'a named pipe' if path.is_fifo() else 'not a regular file'}, which "
+                            f"{xml.name} refers to; JSBSim would wait on it for ever; give a file")
+
+
+def _walk(af):
+    """(files, specials): :func:`model_files`, and (path, the XML that refers to it) for each path
+    JSBSim would look at for a reference that exists but is neither a regular file nor a folder."""
     folder = af.xml_path.parent
     files = [af.xml_path, folder / "profile.toml", *sorted(p for p in folder.rglob("*.xml") if p.is_file())]
     systems = Path(af.root) / "systems"
@@ -325,17 +342,21 @@ def model_files(af):
         files += sorted(p for p in systems.glob("*.xml") if p.is_file())
     seen = {p.resolve() for p in files}
     todo = [p for p in files if p.suffix == ".xml" and p.is_file()]     # a pipe named *.xml would block
-    bases = [folder, folder / "Engines", Path(af.root) / "engine", systems]
+    bases = [folder, folder / "Engines", folder / "Systems", Path(af.root) / "engine", systems]
+    specials = []
     while todo and len(seen) < 1000:       # the files JSBSim would look in for each reference
-        for ref in _file_references(todo.pop()):
+        xml = todo.pop()
+        for ref in _file_references(xml):
             for base in bases:
                 for cand in (base / ref, base / f"{ref}.xml"):
+                    if cand.exists() and not (cand.is_file() or cand.is_dir()):
+                        specials.append((cand, xml))
                     if cand.is_file() and cand.resolve() not in seen:
                         seen.add(cand.resolve())
                         files.append(cand)
                         if cand.suffix == ".xml":
                             todo.append(cand)
-    return files
+    return files, specials
 
 
 def _file_references(xml):

@@ -155,6 +155,7 @@ class Simulator:
             raise SimulationError(f"dt_s = {dt_s!r}: allowed 0 < dt <= 0.05 s")
         jsbsim = _jsbsim()
         af = AF.find(aircraft, aircraft_dir)
+        AF.check_openable(af)           # a pipe where JSBSim reads a file would block it for ever
         folder = af.aircraft_dir
         self.airframe = af
         self.profile = af.profile

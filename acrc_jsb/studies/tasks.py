@@ -67,12 +67,18 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
     flown whole has them all); the status one of ``statuses``, those this study writes; the
     reason, if any, a text, and one that says something wherever the status is not "ok" (the
-    writer always says why); given ``fields`` (every key the study's records hold), no other key."""
+    writer always says why); given ``fields`` (every key the study's records hold), no other key.
+    A flight's record agrees with itself: "ok" with no reason (a flight flown whole has none), and
+    "untrimmable" with no metric (nothing was flown); a failed or diverged one may hold the metrics
+    of the part flown."""
     status, reason = rec.get("status", "ok"), rec.get("reason")
+    flight = tuple(statuses) == FLIGHT_STATUSES
     return (status != "ok" or all(rec.get(k) is not None for k in needed)) \
         and all(rec.get(k) is None or _metric(rec[k]) for k in keys) \
         and status in statuses and isinstance(reason, (str, type(None))) \
         and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
+        and not (flight and status == "ok" and reason) \
+        and not (flight and status == "untrimmable" and any(rec.get(k) is not None for k in keys if k != "wall_s")) \
         and (fields is None or set(rec) <= set(fields))
 
 
