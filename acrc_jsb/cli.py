@@ -181,27 +181,39 @@ def cmd_run(args):
         results.check_not_reproduce_part(out, args.force)   # one is never in the way: _claim picks a free name)
         results.check_destination(out, args.force)
     dp = runner.preflight(sc)                            # bad input: before anything is written
-    dest = _claim(results, out, base, args.force)       # claimed before anything flies
-    out = dest.out
-    flown, interrupt = [], None
-    try:
-        for p in dest.cleaned:
-            print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
-        interrupt = runner.fly_all(sc, flown, echo=lambda line: print(line, file=sys.stderr), progress=True, dp=dp)
-    except KeyboardInterrupt as exc:     # between two statements of the flight: what is in `flown` is kept
-        interrupt = exc
-    except BaseException:
-        dest.abandon()
-        raise
-    doc = None
-    # a signal after the last flight ended, before the folder: the run is whole, and written as such
-    whole = {r.controller for r in flown} == set(sc.controllers) and all(r.status != "interrupted" for r in flown)
-    while doc is None:                   # a signal before the writer held signals back: write again
+    from .interrupts import deferred, interrupt_for
+
+    pending = []
+    with deferred(pending):              # a signal while the folder is claimed: honoured below, not lost
+        dest = _claim(results, out, base, args.force)       # claimed before anything flies
+        out = dest.out
+        flown, doc, flying = [], None, not pending
+        interrupt = interrupt_for(pending[0]) if pending else None
+    # one loop from the flights to the folder, so that a signal at any statement between them lands
+    # in its handler: what is in `flown` is kept, and written (again, if the writer was interrupted
+    # before it held signals back)
+    while doc is None:
         try:
+            if flying:
+                flying = False
+                for p in dest.cleaned:
+                    print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
+                try:
+                    interrupt = runner.fly_all(sc, flown, echo=lambda line: print(line, file=sys.stderr),
+                                               progress=True, dp=dp)
+                except KeyboardInterrupt:
+                    raise
+                except BaseException:
+                    dest.abandon()
+                    raise
+            # a signal after the last flight ended, before the folder: the run is whole, and written as such
+            whole = {r.controller for r in flown} == set(sc.controllers) and \
+                all(r.status != "interrupted" for r in flown)
             doc = results.write_run(dest, sc, runner.fill_not_flown(sc, flown), plots=not args.no_plots,
                                     partial=interrupt is not None and not whole, command_line=_command_line())
-        except KeyboardInterrupt as exc:
-            interrupt = interrupt or exc
+        except KeyboardInterrupt as exc:  # between two statements of the flight, or before the writer held
+            interrupt = interrupt or exc  # signals back
+            flying = False
             doc = getattr(exc, "written", None) or dest.written
     if base is not None and doc.get("complete"):
         _point_latest(base, Path(doc["written_to"]))
@@ -932,8 +944,13 @@ _parsed = []         # the console script's parsed command line, for a signal th
 def _unraisable(u):
     """An exception Python can only ignore (a plug-in's ``__del__`` that raises): one line, not its
     traceback; what flew is unchanged."""
+    from . import interrupts
     from .errors import described, shown
 
+    intr = interrupts.interrupt_in_chain(u.exc_value)
+    if intr is not None and interrupts.is_signal(intr):     # a signal that landed in a __del__: not lost
+        interrupts.note_swallowed(intr)
+        return
     print(f"acrc-jsb: warning: an exception in {shown(u.object)} was ignored: {described(u.exc_value)}",
           file=sys.stderr)
 
@@ -968,7 +985,14 @@ def main(argv=None, _ending=False):
                                     "is what it prints; give it a file, a pipe or /dev/null")
             print("acrc-jsb: warning: stdout is closed: what this command prints is lost; its outputs are still "
                   "written", file=sys.stderr)
-        return args.func(args)
+        status = args.func(args)
+        late = interrupts.take_swallowed()      # one no point of the command could honour: said, not lost
+        if late is not None and status == 0:
+            print("acrc-jsb: interrupted as the work ended; everything was flown and written", file=sys.stderr)
+            from .errors import exit_status_of_interrupt
+
+            return exit_status_of_interrupt(late)
+        return status
     except AcrcError as exc:
         if args.debug:                   # the traceback, then the same line and status as without
             import traceback

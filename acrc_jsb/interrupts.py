@@ -76,6 +76,25 @@ def swallowed_since(count):
     return interrupt_for(_RAISED[-1]) if len(_RAISED) > count else None
 
 
+_SWALLOWED = []     # signals whose interrupt Python could only ignore (raised inside a __del__)
+
+
+def note_swallowed(exc):
+    """Keep the interrupt of a signal that landed where Python ignores every exception (a ``__del__``
+    that numba's or llvmlite's objects run, reported to ``sys.unraisablehook``), to be honoured at
+    the next point that can (:func:`take_swallowed`)."""
+    _SWALLOWED.append(exc)
+
+
+def take_swallowed():
+    """The first interrupt :func:`note_swallowed` kept and nothing has honoured yet, or None."""
+    if not _SWALLOWED:
+        return None
+    exc = _SWALLOWED[0]
+    _SWALLOWED.clear()
+    return exc
+
+
 def install():
     """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt, Terminated and HungUp (main thread only; a
     signal ignored at the start stays ignored: a hang-up under nohup, Ctrl-C for a job a script

@@ -4136,3 +4136,52 @@ def test_a_named_pipe_where_the_model_refers_to_a_file_is_refused_not_waited_on(
     os.mkfifo(fifo)
     status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
     assert f"{fifo}: is a named pipe, which " in one_line(capsys, status)
+
+
+# --- the twenty-sixth pass ----------------------------------------------------------------------
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_the_command_line_module_is_read_is_one_line(sig, status):
+    """The console script installs its handlers before it reads acrc_jsb.cli and everything that
+    imports (0.1-0.3 s): a signal then was a KeyboardInterrupt traceback and exit -2."""
+    import subprocess
+    import sys
+
+    code = ("import builtins, os, signal\nimport acrc_jsb.launch as L\nreal = builtins.__import__\n"
+            "def imp(name, globals=None, locals=None, fromlist=(), level=0):\n"
+            f"    if fromlist and 'cli' in fromlist:\n        os.kill(os.getpid(), {int(sig)})\n"
+            "    return real(name, globals, locals, fromlist, level)\n"
+            "builtins.__import__ = imp\nL.entry()\n")
+    p = subprocess.run([sys.executable, "-c", code, "list"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == status, p.stderr
+    assert p.stderr.strip().splitlines() == ["acrc-jsb: interrupted; nothing was flown yet"]
+
+
+def test_a_signal_python_could_only_ignore_is_honoured_at_the_next_task(tmp_path, capsys):
+    """A SIGTERM that landed in a __del__ (llvmlite's ObjectRef) went to sys.unraisablehook, was
+    printed as a warning, and the sweep flew on to exit 0."""
+    from acrc_jsb import interrupts
+
+    def fly(t):
+        if t["key"] == "a":                      # what the unraisable hook is handed for such a signal
+            exc = interrupts.interrupt_for(signal.SIGTERM)
+            cli._unraisable(type("U", (), {"exc_value": exc, "object": None})())
+        return {"key": t["key"], "status": "ok"}
+
+    rec = tasks.Record(tmp_path / "r.jsonl")
+    with pytest.raises(KeyboardInterrupt):
+        tasks.run([{"key": k} for k in "abc"], fly, rec, workers=0, progress=False)
+    assert [json.loads(x)["key"] for x in rec.path.read_text().splitlines()] == ["a"]   # kept; b, c not flown
+    assert "was ignored" not in capsys.readouterr().err
+    assert interrupts.take_swallowed() is None
+
+
+def test_sensor_noise_that_nothing_flown_reads_is_warned_about(tmp_path, capsys):
+    text = BARE + ('[controllers]\nrun = ["baseline", "acrc"]\n[controllers.baseline.gains]\nk_r_s = 0.0\n'
+                   "k_hdot_rad_per_mps = 0.0\n[disturbances.sensor_noise]\nr_radps = 0.01\nclimb_rate_mps = 0.1\n"
+                   "airspeed_mps = 0.1\n")
+    assert _run_text(tmp_path, text) == 0
+    err = capsys.readouterr().err
+    for k, gain in (("r_radps", "k_r_s"), ("climb_rate_mps", "k_hdot_rad_per_mps")):
+        assert f"disturbances.sensor_noise.{k}: nothing flown here reads it (the baseline through {gain}, 0 in the " \
+               "gains flown; the elements do not read it), so it changes nothing" in err
+    assert "sensor_noise.airspeed_mps" not in err          # the baseline's speed loop and the element read it

@@ -485,14 +485,39 @@ def inert_command_shapers(scenario, given):
             and all(getattr(c, COMMAND_SHAPERS[g][1]) is None for c in scenario.commands)}
 
 
-def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=()):
+# what reads each measurement the sensor noise may disturb: the baseline's gains on it (autopilot_law;
+# the altitude and speed integrators count where they are on), and the shipped elements (their
+# inputs, protections and linear model read the airspeed, alpha, pitch attitude and rate); a
+# plug-in element may read anything. (alpha, which only the elements read: the scenario's own warning)
+NOISE_READERS = {"altitude_m": ("k_h_rad_per_m", "ki_h_rad_per_m_s"), "airspeed_mps": ("k_v_per_mps", "ki_v_per_m"),
+                 "climb_rate_mps": ("k_hdot_rad_per_mps",), "theta_rad": ("k_theta",),
+                 "q_radps": ("k_q_s",), "phi_rad": ("k_phi",), "p_radps": ("k_p_s",), "r_radps": ("k_r_s",),
+                 "psi_rad": ("k_psi",)}
+ELEMENT_READS = ("airspeed_mps", "alpha_rad", "theta_rad", "q_radps")
+_NOISE_WARNED = set()
+
+
+def unread_noise(scenario, controllers, gains):
+    """The sensor-noise channels with a deviation that nothing flown reads (:data:`NOISE_READERS`)."""
+    noise = scenario.conditions.sensor_noise or {}
+    off = {"ki_h_rad_per_m_s": not gains.altitude_integrator, "ki_v_per_m": not gains.speed_integrator}
+    if any(c not in ("baseline", "acrc", "nn") for c in controllers):
+        return []                                   # a plug-in's reads are its own
+    elements = any(c != "baseline" for c in controllers)
+    return [k for k, readers in NOISE_READERS.items() if noise.get(k, 0.0) > 0
+            and not (elements and k in ELEMENT_READS)
+            and all(getattr(gains, g) == 0.0 or off.get(g, False) for g in readers)]
+
+
+def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None):
     """What only the whole flight can say about its controllers' settings: the scenario's baseline
     gains over the profile's (an integrator's gain where the profile switches it off), and an
     element's protections and delay that would keep it from ever acting (an alpha protection that
     excludes the trim alpha ``alpha_rad``, skipped where it is None; an airspeed protection that
     starts above every airspeed flown; a delay that outlasts the flight), and a baseline gain that
     shapes a command the flight never steps (:data:`COMMAND_SHAPERS`; ``shared_gains``: those laid
-    over every scenario of a study, judged by the study over all of them). Each error names where
+    over every scenario of a study, judged by the study over all of them), and, as a warning, sensor
+    noise that nothing ``flown`` reads (by default the scenario's controllers). Each error names where
     the value was given (the scenario, its profile, ``--set``, the API's settings)."""
     from . import scenario as SC
     from ..errors import ScenarioError
@@ -506,6 +531,16 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=()):
                 raise ScenarioError(f"{scenario.source}: commands[{j}]: steps the {command}, but the baseline's "
                                     f"{command} loop is open ({zero} {'are' if ' and ' in zero else 'is'} 0 in the "
                                     "gains flown), so the step commands nothing; give the gain, or leave the step out")
+    for k in unread_noise(scenario, flown or scenario.controllers, gains):
+        if (str(scenario.source), k) not in _NOISE_WARNED:
+            _NOISE_WARNED.add((str(scenario.source), k))
+            import sys
+
+            readers = " or ".join(NOISE_READERS[k])
+            print(f"acrc-jsb: warning: {scenario.source}: disturbances.sensor_noise.{k}: nothing flown here reads it "
+                  f"(the baseline through {readers}, 0 in the gains flown"
+                  f"{'' if k in ELEMENT_READS else '; the elements do not read it'}), so it changes nothing",
+                  file=sys.stderr)
     own = scenario.settings.get("baseline", {}).get("gains", {})
     for gain, (command, key) in inert_command_shapers(scenario, [g for g in own if g not in shared_gains]).items():
         raise ScenarioError(f"{scenario.named('baseline', 'gains')}.{gain} = {own[gain]!r}: shapes the {command} "
@@ -552,7 +587,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..control.jit import check_environment
     from ..errors import AcrcError, described, text_of
-    from ..interrupts import interrupt_in_chain, is_signal
+    from ..interrupts import interrupt_in_chain, is_signal, take_swallowed
 
     check_environment()                 # a kernel variable that cannot be read: before anything flies
     interrupt = None
@@ -580,6 +615,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
                 r = _partial_of(exc) or not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else
                                          f"an exception while flying: {described(exc)}")
         flown.append(r)
+        interrupt = interrupt or take_swallowed()     # a signal that landed in a __del__ during the flight
         if echo:
             flown_s = float(r.timeseries["time_s"].iloc[-1]) if len(r.timeseries) else 0.0
             echo(f"  {name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}, {flown_s:g} of "

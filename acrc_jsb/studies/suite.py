@@ -251,7 +251,7 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             turb_checked.add(task["source"])
         runner.check_airframe(sc)
         runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]),
-                                 shared_gains=shared)
+                                 shared_gains=shared, flown=controllers)
         for gain in acts:
             acts[gain] = acts[gain] or gain not in runner.inert_command_shapers(sc, [gain])
         if task["source"] not in warned:

@@ -157,7 +157,7 @@ def check_before_flying(sc, altitudes, speeds, controllers, dp, seeds=1):
     _check_moved_commands(sc, altitudes, speeds)
     sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     DS.check(sim, sc.conditions, sc.source)
-    runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None)
+    runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None, flown=controllers)
     _check_seeds(sc, controllers, seeds)
 
 

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from ..errors import OutputError, RuntimeFault
+from ..interrupts import take_swallowed
 
 
 def _refuse(token):
@@ -581,6 +582,9 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
                 done[rec["key"]] = rec
                 if bar:
                     bar.step()
+                swallowed = take_swallowed()       # a signal that landed in a __del__ while the task flew
+                if swallowed is not None:
+                    raise swallowed
         else:
             _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_timeout, what, client)
     if bar:
@@ -649,6 +653,9 @@ def _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_
                 watch.progressed()
                 if bar:
                     bar.step()
+                swallowed = take_swallowed()       # a signal that landed in a __del__ here
+                if swallowed is not None:
+                    raise swallowed
     finally:
         if own:
             client.close()
