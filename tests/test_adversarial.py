@@ -4185,3 +4185,20 @@ def test_sensor_noise_that_nothing_flown_reads_is_warned_about(tmp_path, capsys)
         assert f"disturbances.sensor_noise.{k}: nothing flown here reads it (the baseline through {gain}, 0 in the " \
                "gains flown; the elements do not read it), so it changes nothing" in err
     assert "sensor_noise.airspeed_mps" not in err          # the baseline's speed loop and the element read it
+
+
+# --- the twenty-seventh pass --------------------------------------------------------------------
+def test_a_trim_outside_the_envelopes_alpha_is_refused_not_flown_as_diverged(tmp_path, capsys):
+    ac = _users_uav(tmp_path, edit=lambda t: t.replace("alpha_deg = [-15.0, 20.0]", "alpha_deg = [-15.0, 2.0]"))
+    status = _run_text(tmp_path, BARE.replace("[initial]", '[controllers]\nrun = ["baseline"]\n[initial]'),
+                       "--aircraft-dir", ac)
+    assert "design_point: trims at alpha 3." in (line := one_line(capsys, status))
+    assert "outside bwb_uav's envelope alpha_deg [-15, 2]" in line
+
+
+def test_a_fault_the_aircraft_has_no_property_for_names_the_scenario_and_the_field(tmp_path, capsys):
+    text = ('aircraft = "c172x"\nduration_s = 3.0\n[initial]\naltitude_m = 1000\nspeed_kmh = 180\n[[faults]]\n'
+            'kind = "elevator_effectiveness"\ntime_s = 1.0\nfactor = 0.5\n')
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert "s.toml (aircraft c172x): faults[0].kind = 'elevator_effectiveness': needs the property " \
+           "'fault/elevator-left-effectiveness', which c172x.xml does not have" in line

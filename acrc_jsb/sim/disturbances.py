@@ -248,8 +248,14 @@ def check(sim, cond: Conditions, source=None):
     building the actions), the payload can lose what the mass changes take off it, and a CG shift
     keeps the payload on the airframe. ``sim`` is a scratch model: the mass and CG faults are applied
     to it. Errors name ``source`` (the scenario holding the faults) and the aircraft."""
-    events(sim, cond)
     where = f"{source} (aircraft {sim.xml_path.stem})" if source else str(sim.xml_path)
+    for j, f in enumerate(cond.faults):      # a property the fault needs: named as the scenario's field
+        need = _missing_property(sim, f)
+        if need is not None:
+            raise AircraftError(f"{where}: faults[{cond.index(j)}].kind = {f['kind']!r}: needs the property "
+                                f"{need!r}, which {sim.xml_path.name} does not have; give a fault this aircraft "
+                                "models, or an aircraft that has the property")
+    events(sim, cond)
     i, name = payload_of(sim.xml_path)
     weight = P.pointmass_weight(i)
     payload_kg = sim.get(weight) if sim.has(weight) else 0.0
@@ -318,6 +324,23 @@ def _check_payload_moves(sim, cond, where):
                 "off before it")
 
 
+class MissingProperty(AircraftError):
+    """A fault needs a property the aircraft does not have (``name``)."""
+
+    def __init__(self, text, name):
+        super().__init__(text)
+        self.name = name
+
+
+def _missing_property(sim, f):
+    """The first property fault ``f`` needs that the aircraft lacks (its name), or None."""
+    try:
+        _fault_action(sim, f)
+    except MissingProperty as exc:
+        return exc.name
+    return None
+
+
 def _fault_action(sim, f):
     kind = f["kind"]
     need = []
@@ -358,6 +381,6 @@ def _fault_action(sim, f):
             sim.set(need[1], sim.get(need[1]) + payload_move_m(sim.get(need[2]), m_p, float(f["shift_m"])))
     for p in need:
         if not sim.has(p):
-            raise AircraftError(f"{sim.xml_path}: fault {kind!r} needs the property {p.name!r}, which this "
-                                "aircraft does not have (see acrc_jsb/sim/disturbances.py)")
+            raise MissingProperty(f"{sim.xml_path}: fault {kind!r} needs the property {p.name!r}, which this "
+                                  "aircraft does not have (see acrc_jsb/sim/disturbances.py)", p.name)
     return act

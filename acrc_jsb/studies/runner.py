@@ -38,11 +38,25 @@ class DesignPoint:
         return DesignTrim.from_trim_point(self.trim)
 
 
+def _trim_in_envelope(scenario, tp, where):
+    """A trim whose alpha lies outside the profile's envelope would be flown as diverged at t = 0:
+    the condition is outside the envelope, refused."""
+    from ..errors import AircraftError
+
+    lo, hi = scenario.profile["envelope"]["alpha_deg"]
+    alpha_deg = math.degrees(tp.alpha_rad)
+    if not lo < alpha_deg < hi:
+        raise AircraftError(f"{where}: trims at alpha {alpha_deg:.2f} deg, outside {scenario.aircraft}'s envelope "
+                            f"alpha_deg [{lo:g}, {hi:g}] (its profile's [envelope]), so every flight would end at "
+                            "t = 0; widen envelope.alpha_deg, or fly another condition")
+
+
 def design_point(scenario):
     """Trim and linearize at the scenario's design point (done once per scenario)."""
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     dp = scenario.design_point
     tp = sim.trim(dp.altitude_m, dp.speed_kmh, dp.heading_deg)
+    _trim_in_envelope(scenario, tp, f"{sim.airframe.profile_source}: design_point")
     A, B, names, inputs = sim.linearize()
     sim.check_elevator_scale()            # last: it flies the model on from the trim
     return DesignPoint(trim=tp, airframe=airframe_model(A, B, names, inputs))
@@ -468,9 +482,11 @@ def trim_start(sim, scenario):
 
     ini = scenario.initial
     try:
-        return sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+        tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
     except AcrcError as exc:
         raise type(exc)(f"{scenario.source}: initial: {exc}") from None
+    _trim_in_envelope(scenario, tp, f"{scenario.source}: initial")
+    return tp
 
 
 # the baseline's gains that shape a command only, with the command whose steps they shape: where no
