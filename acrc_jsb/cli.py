@@ -298,6 +298,12 @@ def cmd_sweep(args):
             raise ScenarioError(f"{sc.source}: --seeds = {args.seeds}: nothing in this scenario is random (no "
                                 "turbulence, no sensor noise, no element with a random start), so every seed would "
                                 "fly the same; give --seeds 1")
+        if not (sc.conditions.turbulence or sc.conditions.sensor_noise):
+            same = [c for c in sc.controllers if c not in seeded]
+            if same:                      # the seeds act only through the elements' random starts
+                print(f"acrc-jsb: warning: {sc.source}: --seeds = {args.seeds}: only the random start of "
+                      f"{', '.join(seeded)} is seeded (no turbulence, no sensor noise), so {', '.join(same)} "
+                      f"{'fly' if len(same) > 1 else 'flies'} the same in every seed", file=sys.stderr)
     low = "; ".join(dict.fromkeys(w for w in (scenario.calm_turbulence(sc.conditions.turbulence, a)
                                               for a in (min(altitudes), max(altitudes))) if w))
     if low:
@@ -975,9 +981,11 @@ def main(argv=None, _ending=False):
     previous = interrupts.install()         # SIGTERM keeps what was flown, as Ctrl-C does
     hook, sys.unraisablehook = sys.unraisablehook, _unraisable
     try:
-        from .control.jit import check_environment
+        from .control.jit import check_environment, environment_warnings
 
         check_environment()
+        for w in environment_warnings():
+            print(f"acrc-jsb: warning: {w}", file=sys.stderr)
         _check_options(args)
         if "stdout" in closed:           # started with >&-: what is printed goes nowhere
             if _prints_only(args):

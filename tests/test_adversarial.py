@@ -4202,3 +4202,19 @@ def test_a_fault_the_aircraft_has_no_property_for_names_the_scenario_and_the_fie
     line = one_line(capsys, _run_text(tmp_path, text))
     assert "s.toml (aircraft c172x): faults[0].kind = 'elevator_effectiveness': needs the property " \
            "'fault/elevator-left-effectiveness', which c172x.xml does not have" in line
+
+
+def test_an_acrc_jsb_variable_nothing_reads_is_warned_about(monkeypatch, capsys):
+    monkeypatch.setenv("ACRC_JSB_KERNAL", "python")
+    assert cli.main(["list"]) == 0
+    assert "acrc-jsb: warning: environment: ACRC_JSB_KERNAL is not a variable acrc-jsb reads, so it changes " \
+           "nothing; did you mean 'ACRC_JSB_KERNEL'?" in capsys.readouterr().err
+
+
+def test_seeds_that_only_an_elements_start_takes_are_said_to_leave_the_others_alone(tmp_path, capsys):
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + '[controllers]\nrun = ["baseline", "nn"]\n')
+    assert cli.main(["sweep", "--scenario", str(scen), *GRID, "--seeds", "2", "--workers", "0",
+                     "--out", str(tmp_path / "sw")]) == 0
+    assert "--seeds = 2: only the random start of nn is seeded (no turbulence, no sensor noise), so baseline " \
+           "flies the same in every seed" in capsys.readouterr().err

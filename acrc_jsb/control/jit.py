@@ -46,6 +46,20 @@ def _environment_problem():
 
 PROBLEM = _environment_problem()
 
+# every ACRC_JSB_* variable something reads: the tool, and the test suite (its hypothesis settings)
+VARIABLES = ("ACRC_JSB_KERNEL", "ACRC_JSB_CACHE_DIR", "ACRC_JSB_DEBUG", "ACRC_JSB_HYPOTHESIS_EXAMPLES",
+             "ACRC_JSB_HYPOTHESIS_RANDOM")
+
+
+def environment_warnings():
+    """One line for each ACRC_JSB_* variable nothing reads (a misspelt ACRC_JSB_KERNAL would
+    otherwise change nothing, unseen), naming the closest one."""
+    from ..errors import did_you_mean
+
+    return [f"environment: {name} is not a variable acrc-jsb reads, so it changes nothing; "
+            f"{did_you_mean(name, VARIABLES)}known: {', '.join(VARIABLES[:3])}"
+            for name in sorted(os.environ) if name.startswith("ACRC_JSB_") and name not in VARIABLES]
+
 
 def check_environment():
     """Raise the one-line error of :data:`PROBLEM` (bad input: exit 2), before anything is done."""
