@@ -301,6 +301,7 @@ def cmd_sweep(args):
         if not (sc.conditions.turbulence or sc.conditions.sensor_noise):
             same = [c for c in sc.controllers if c not in seeded]
             if same:                      # the seeds act only through the elements' random starts
+                sweep.check_seeds(sc, sc.controllers, args.seeds)     # a bad seed: its one line, no warning first
                 print(f"acrc-jsb: warning: {sc.source}: --seeds = {args.seeds}: only the random start of "
                       f"{', '.join(seeded)} is seeded (no turbulence, no sensor noise), so {', '.join(same)} "
                       f"{'fly' if len(same) > 1 else 'flies'} the same in every seed", file=sys.stderr)

@@ -112,7 +112,7 @@ def cell_scenario(sc, altitude_m, speed_kmh):
                        for c in sc.commands))
 
 
-def _check_seeds(sc, controllers, seeds):
+def check_seeds(sc, controllers, seeds):
     """``--seeds`` shifts every seed of the scenario (turbulence, sensor noise, an element's own) by
     the cell's: the last cell's must be seeds too, and an element's shifted seed an integer."""
     from . import runner
@@ -158,7 +158,7 @@ def check_before_flying(sc, altitudes, speeds, controllers, dp, seeds=1):
     sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     DS.check(sim, sc.conditions, sc.source)
     runner.check_controllers(cell_scenario(sc, altitudes[0], max(speeds)), controllers, dp, None, flown=controllers)
-    _check_seeds(sc, controllers, seeds)
+    check_seeds(sc, controllers, seeds)
 
 
 def _check_moved_commands(sc, altitudes, speeds):
