@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -517,7 +518,7 @@ def unread_noise(scenario, controllers, gains):
     """The sensor-noise channels with a deviation that nothing flown reads (:data:`NOISE_READERS`)."""
     noise = scenario.conditions.sensor_noise or {}
     off = {"ki_h_rad_per_m_s": not gains.altitude_integrator, "ki_v_per_m": not gains.speed_integrator}
-    if any(c not in ("baseline", "acrc", "nn") for c in controllers):
+    if any(c != "baseline" and c not in EL.BUILTIN for c in controllers):
         return []                                   # a plug-in's reads are its own
     elements = any(c != "baseline" for c in controllers)
     return [k for k, readers in NOISE_READERS.items() if noise.get(k, 0.0) > 0
@@ -550,8 +551,6 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
     for k in unread_noise(scenario, flown or scenario.controllers, gains):
         if (str(scenario.source), k) not in _NOISE_WARNED:
             _NOISE_WARNED.add((str(scenario.source), k))
-            import sys
-
             readers = " or ".join(NOISE_READERS[k])
             print(f"acrc-jsb: warning: {scenario.source}: disturbances.sensor_noise.{k}: nothing flown here reads it "
                   f"(the baseline through {readers}, 0 in the gains flown"
