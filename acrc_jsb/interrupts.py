@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 
 from .errors import HungUp, Terminated
@@ -132,18 +133,47 @@ def tagged_ctrl_c():
 
 
 @contextlib.contextmanager
-def handlers_kept():
+def handlers_kept(who="code that is not ours", changed=None):
     """Within the block, code that is not ours (a plug-in element being made) may change the
-    handlers of SIGINT, SIGTERM and SIGHUP; afterwards they are what they were, so Ctrl-C still
-    keeps what was flown (main thread only)."""
+    handlers of SIGINT, SIGTERM and SIGHUP and the signal mask; afterwards they are what they were,
+    so Ctrl-C still keeps what was flown (main thread only). A signal that code held back with the
+    mask (``signal.pthread_sigmask``) and that arrived meanwhile is taken, not raised here, where it
+    would cost what the block made: it is kept (:func:`note_swallowed`) and honoured at the next
+    point that can, after the flight. A changed mask is named in ``changed`` (a list) or, without
+    one, in a warning naming ``who``."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     old = {s: signal.getsignal(s) for s in SIGNALS}
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, [])
     try:
         yield
     finally:                       # (None: a handler set outside Python, which cannot be set back from here)
         restore({s: h for s, h in old.items() if h is not None})
+        if _mask_back(mask):
+            if changed is not None:
+                changed.append("the signal mask")
+            else:
+                try:
+                    print(f"acrc-jsb: warning: {who} changed the signal mask; put back", file=sys.stderr)
+                except (OSError, ValueError):
+                    pass
+
+
+def _mask_back(mask):
+    """Put the signal mask back to ``mask``; whether it had changed. The signals it held back that
+    are pending are taken first (``sigtimedwait``), so none is delivered here: the first is kept."""
+    now = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    if now == mask:
+        return False
+    held = (set(now) - set(mask)) & set(SIGNALS)
+    waiting = sorted(held & signal.sigpending())
+    for s in waiting:
+        signal.sigtimedwait([s], 0)
+    if waiting:
+        note_swallowed(interrupt_for(waiting[0]))
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    return True
 
 
 def restore(old):

@@ -10,13 +10,13 @@ import sys
 @contextlib.contextmanager
 def kept(who):
     """Within the block, code that is not ours may change the working folder, ``sys.stdout`` and
-    ``sys.stderr``, the descriptors 1 and 2, the umask and the signal handlers; afterwards they are
+    ``sys.stderr``, the descriptors 1 and 2, the umask, the signal handlers and the signal mask; afterwards they are
     what they were, and one line on stderr says what ``who`` changed."""
     from .interrupts import handlers_kept
 
     state = ProcessState()
     try:
-        with handlers_kept():
+        with handlers_kept(who, state.changed):
             yield
     finally:
         state.restore(who)
@@ -38,6 +38,7 @@ class ProcessState:
     that names it. The signal handlers are :func:`acrc_jsb.interrupts.handlers_kept`'s."""
 
     def __init__(self):
+        self.changed = []             # what changed that is put back elsewhere (the signal mask)
         self.cwd, self.streams = _cwd(), (sys.stdout, sys.stderr)
         self.was_closed = [getattr(s, "closed", False) for s in self.streams]
         self.umask = os.umask(0)
@@ -50,7 +51,7 @@ class ProcessState:
                 pass
 
     def restore(self, who):
-        changed = []
+        changed = self.changed
         for fd, (copy_fd, st) in self.fds.items():
             try:
                 now = os.fstat(fd)

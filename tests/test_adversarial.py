@@ -4218,3 +4218,24 @@ def test_seeds_that_only_an_elements_start_takes_are_said_to_leave_the_others_al
                      "--out", str(tmp_path / "sw")]) == 0
     assert "--seeds = 2: only the random start of nn is seeded (no turbulence, no sensor noise), so baseline " \
            "flies the same in every seed" in capsys.readouterr().err
+
+
+# --- the twenty-eighth pass ---------------------------------------------------------------------
+def test_an_element_that_blocks_the_signals_has_the_mask_put_back_and_its_signal_honoured(tmp_path, monkeypatch,
+                                                                                           capsys):
+    """Its evaluate blocked SIGINT with pthread_sigmask: a Ctrl-C then (to the main thread; one to the process goes
+    to a thread that does not block it) was lost, the run flown whole, exit 0."""
+    _plugin(tmp_path, monkeypatch, "masks", "import signal, threading\n" + PLAIN + "    sent = []\n"
+            "    def evaluate(self, x):\n        signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGINT])\n"
+            "        if not E.sent:\n"
+            "            E.sent.append(signal.pthread_kill(threading.main_thread().ident, signal.SIGINT))\n"
+            "        return self.u\n")
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    status = _run_text(tmp_path, BARE, "--controllers", "masks:E,baseline")
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == before
+    assert status == 130
+    err = capsys.readouterr().err
+    assert "masks:E: the element changed the signal mask; put back" in err
+    kept = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
+    assert kept["complete"] is False and kept["controllers"]["masks:E"]["status"] == "ok"     # its flight kept whole
+    assert kept["controllers"]["baseline"]["reason"] == "interrupted before it flew"              # none flown after

@@ -267,7 +267,7 @@ def make_retrofit(controller, scenario, dp: DesignPoint, sim, dt_s):
     from ..interrupts import handlers_kept, raised_count, swallowed_since
 
     signals = raised_count()
-    with EL.own_code(f"{controller}: the element, made,"), handlers_kept():   # its signals stay the harness's
+    with EL.own_code(f"{controller}: the element, made,"), handlers_kept(f"{controller}: the element, made,"):   # its signals stay the harness's
         element = cls(copy.deepcopy(own), copy.deepcopy(retro))     # its own copies: the harness's stay as validated
         EL.checked_count(element.n_params)
     swallowed = swallowed_since(signals)          # a signal the element's constructor caught and went on from
