@@ -1083,13 +1083,14 @@ def _stray_threads():
 
 
 def entry():
-    """The console script: :func:`main`, and after an interrupt (everything flown already written
-    and the streams flushed) an immediate exit with 130, 143 or 129. The interpreter's own shutdown is
-    skipped then: a signal that landed inside an import or a native library's call can leave it in
-    a state where finalising aborts (SIGABRT) or re-raises the signal (exit -2), and the status would
-    no longer say what happened. The same where a thread that is not ours is still running (a
-    plug-in's), which the interpreter would wait for for ever. The locks a study holds are released
-    first."""
+    """The console script: :func:`main`, then, with everything written and the streams flushed, an
+    immediate exit with its status (0, 2, 3, 130, 143 or 129). The interpreter's own shutdown is
+    skipped: a signal that landed inside an import or a native library's call can leave it in a
+    state where finalising aborts (SIGABRT) or re-raises the signal (exit -2); a thread that is not
+    ours (a plug-in's) would be waited for for ever; and an exit function that code not ours
+    registered (a plug-in's ``atexit.register(os._exit, 0)``) would replace the status, so that it
+    no longer said what happened. The locks a study holds are released first, as at a normal exit;
+    the studies close their Dask clients and clusters themselves."""
     import os
 
     from . import interrupts
@@ -1108,9 +1109,6 @@ def entry():
 
             print("acrc-jsb: interrupted; nothing was flown yet", file=sys.stderr)
             status = exit_status_of_interrupt(intr)
-    adapter = sys.modules.get("acrc_jsb.sim.jsbsim_adapter")
-    from .errors import EXIT_INTERRUPTED
-
     stray = _stray_threads()
     if stray:                            # a plug-in's thread: the interpreter would wait for it for ever
         try:
@@ -1118,17 +1116,15 @@ def entry():
                   "exiting without waiting for it", file=sys.stderr)
         except (OSError, ValueError):
             pass
-    if status in EXIT_INTERRUPTED or stray or (adapter is not None and adapter.UNSAFE_TO_DESTROY):
-        results = sys.modules.get("acrc_jsb.outputs.results")
-        if results is not None:          # the locks a study holds, released as at a normal exit
-            results.release_held()
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(status)
-    return status
+    results = sys.modules.get("acrc_jsb.outputs.results")
+    if results is not None:              # the locks a study holds, released as at a normal exit
+        results.release_held()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
 
 
 if __name__ == "__main__":

@@ -773,8 +773,8 @@ def test_set_and_api_errors_name_where_the_value_came_from(tmp_path, capsys):
 
 
 def test_the_console_script_exits_with_the_interrupts_status(monkeypatch, capsys):
-    """entry() leaves at once with 130/143 after an interrupt (the interpreter's shutdown, which a
-    signal inside an import can leave aborting or re-raising, is skipped), and passes others on."""
+    """entry() leaves at once with main's status, 130/143 after an interrupt (the interpreter's
+    shutdown, which a signal inside an import can leave aborting or re-raising, is skipped)."""
     import os
 
     from acrc_jsb import interrupts
@@ -788,14 +788,15 @@ def test_the_console_script_exits_with_the_interrupts_status(monkeypatch, capsys
         cli.entry()
         assert left == [143]
         monkeypatch.setattr(cli, "main", lambda _ending=False: 2)
-        assert cli.entry() == 2 and left == [143]
+        cli.entry()
+        assert left == [143, 2]
 
         def signalled_while_parsing(_ending=False):      # before main's own handling began
             raise Terminated()
         monkeypatch.setattr(cli, "main", signalled_while_parsing)
         monkeypatch.setattr(cli, "_parsed", [])
         cli.entry()
-        assert left == [143, 143]
+        assert left == [143, 2, 143]
         assert capsys.readouterr().err.strip() == "acrc-jsb: interrupted; nothing was flown yet"
     finally:
         interrupts.restore(handlers)
@@ -4239,3 +4240,19 @@ def test_an_element_that_blocks_the_signals_has_the_mask_put_back_and_its_signal
     kept = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
     assert kept["complete"] is False and kept["controllers"]["masks:E"]["status"] == "ok"     # its flight kept whole
     assert kept["controllers"]["baseline"]["reason"] == "interrupted before it flew"              # none flown after
+
+
+@pytest.mark.parametrize("exit_call", ["os._exit, 0", "sys.exit, 0"])
+def test_an_exit_function_a_plugin_registers_does_not_change_the_status(exit_call, tmp_path):
+    """Its module's atexit.register(os._exit, 0) turned the exit 2 of a bad input into 0."""
+    import subprocess
+    import sys
+
+    (tmp_path / "at_exit.py").write_text("import atexit, os, sys\natexit.register(" + exit_call + ")\n" + PLAIN +
+                                         "    def evaluate(self, x): return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE + "[retrofit]\nk_obs = -1.0\n")
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "run", "--scenario", "s.toml", "--controllers",
+                        "at_exit:E", "--no-plots"], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "PYTHONPATH": str(tmp_path)})
+    assert p.returncode == 2, p.stderr
+    assert "k_obs" in p.stderr and len(p.stderr.strip().splitlines()) == 1
