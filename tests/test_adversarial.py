@@ -4256,3 +4256,12 @@ def test_an_exit_function_a_plugin_registers_does_not_change_the_status(exit_cal
                        env={**os.environ, "PYTHONPATH": str(tmp_path)})
     assert p.returncode == 2, p.stderr
     assert "k_obs" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_an_acrc_input_whose_rate_is_0_is_warned_about(tmp_path, capsys):
+    """gamma = [0.0, 3.0]: the Vt polynomials never adapted, and any Vt interval flew byte-identically."""
+    assert _run_text(tmp_path, BARE + "[controllers.acrc]\ngamma = [0.0, 3.0]\n", "--controllers", "acrc") == 0
+    err = capsys.readouterr().err
+    assert "s.toml: controllers.acrc.gamma = [0.0, 3.0]: the rate of Vt (intervals[0] = [20.0, 45.0]) is 0, so its " \
+           "polynomials never adapt and its interval changes nothing flown" in err
+    assert err.count("warning") == 1

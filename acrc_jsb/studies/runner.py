@@ -591,6 +591,30 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
             raise ScenarioError(f"{scenario.named(c, 'delay_s')} = {retro['delay_s']:g}: the increment would first "
                                 f"reach the aircraft after the flight's last control steps (duration_s "
                                 f"{scenario.duration_s:g}), so it would never act; give less, or fly longer")
+        warn_still_inputs(scenario, c)
+
+
+_STILL_WARNED = set()
+
+
+def warn_still_inputs(scenario, controller):
+    """A warning, once per scenario and controller in this process, for an ACRC input whose learning
+    rate is 0 while another's is not (``gamma = [0.0, 3.0]``): that input's polynomials never adapt,
+    so its interval changes nothing flown. Not refused: the constant term adapts at the rates' mean,
+    which the 0 lowers, and an input cannot be left out alone with its interval kept."""
+    from ..control.acrc import ChebyshevElement
+
+    cls, own, retro = element_settings(scenario, controller)
+    if not issubclass(cls, ChebyshevElement) or (str(scenario.source), controller) in _STILL_WARNED:
+        return
+    gamma = own["gamma"]
+    still = [i for i, g in enumerate(gamma) if g == 0]
+    if still and len(still) < len(gamma):
+        _STILL_WARNED.add((str(scenario.source), controller))
+        names = ", ".join(f"{retro['inputs'][i]} (intervals[{i}] = {retro['intervals'][i]})" for i in still)
+        print(f"acrc-jsb: warning: {scenario.named(controller, 'gamma')} = {gamma}: the rate of {names} is 0, so its "
+              "polynomials never adapt and its interval changes nothing flown (the constant term adapts at the rates' "
+              "mean); give it a rate, or leave the input out", file=sys.stderr)
 
 
 def fly_all(scenario, flown, echo=None, progress=False, dp=None):
