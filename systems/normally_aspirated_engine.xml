@@ -3,6 +3,9 @@
   What JSBSim's <electric_engine> leaves out of the paper's piston engine: the loss of power with
   altitude and the fuel it burns. Included by the aircraft before split_surface_actuators, whose
   throttle channel multiplies the throttle the engine sees by propulsion/power-available-norm.
+  The rated power is the engine file's own <power> alone: acrc-jsb reports the power available as
+  that times power-available-norm (acrc_jsb/sim/airframe.py, rated_power_w), so an edited engine
+  has no second number here to disagree with.
 
   Power lapse of a normally aspirated piston engine, Gagg and Farrar (1934), as given by
   Gudmundsson, "General Aviation Aircraft Design" (2014), section 7.2:
@@ -20,8 +23,6 @@
 -->
 <system name="normally_aspirated_engine">
 
-  <!-- rated shaft power, the paper's Table 1: 13.97 kW = 18.734 hp (the engine file's <power>) -->
-  <property value="18.734">propulsion/rated-power-hp</property>
   <!-- brake specific fuel consumption, lb/(hp s), derived above from Table 1 -->
   <property value="4.91e-4">propulsion/bsfc-lb_hp_s</property>
 
@@ -45,14 +46,6 @@
         <product>
           <property>propulsion/power-lapse-norm</property>
           <property>fault/engine-power-factor</property>
-        </product>
-      </function>
-    </fcs_function>
-    <fcs_function name="propulsion/power-available-hp">
-      <function>
-        <product>
-          <property>propulsion/power-available-norm</property>
-          <property>propulsion/rated-power-hp</property>
         </product>
       </function>
     </fcs_function>

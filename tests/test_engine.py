@@ -11,15 +11,16 @@ from acrc_jsb.sim.jsbsim_adapter import Simulator
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def full_throttle_power_w(altitude_m):
-    """Shaft power with the throttle at its stop, propeller spun up, at this altitude."""
-    sim = Simulator()
+def full_throttle_power_w(altitude_m, sim=None):
+    """Shaft power with the throttle at its stop, propeller spun up, at this altitude; and the
+    power available the harness reports there."""
+    sim = sim or Simulator()
     sim.trim(altitude_m, 110.0)
     sim.move_trim_to_commands()
     sim.set_throttle(1.0)
     for _ in range(100):
         sim.step()
-    return sim.get(P.ENGINE_POWER), sim.get(P.POWER_AVAILABLE)
+    return sim.get(P.ENGINE_POWER), sim.power_available_w()
 
 
 def test_full_throttle_power_at_3000_m_is_that_of_a_normally_aspirated_engine():
@@ -51,12 +52,19 @@ def test_trimming_burns_no_fuel():
     assert sim.get(P.FUEL) == pytest.approx(f0, abs=2e-3)   # only the 1 s spin-up flies
 
 
-def test_the_rated_power_in_the_system_is_the_engine_files():
-    engine = (ROOT / "aircraft" / "bwb_uav" / "Engines" / "bwb_uav_engine.xml").read_text()
-    system = (ROOT / "systems" / "normally_aspirated_engine.xml").read_text()
-    watts = float(re.search(r'<power unit="WATTS">\s*([\d.]+)', engine).group(1))
-    hp = float(re.search(r'<property value="([\d.]+)">propulsion/rated-power-hp', system).group(1))
-    assert hp * 745.699872 == pytest.approx(watts, rel=1e-4)
+def test_the_power_available_reported_is_the_edited_engine_files(tmp_path):
+    """The report took its rated power from a constant in systems/normally_aspirated_engine.xml: an
+    engine file edited to 9 kW still reported 13.5 kW at 200 m."""
+    import shutil
+
+    from acrc_jsb.sim import airframe as AF
+
+    shutil.copytree(AF.REPO_AIRCRAFT, tmp_path / "ac")
+    engine = tmp_path / "ac" / "bwb_uav" / "Engines" / "bwb_uav_engine.xml"
+    engine.write_text(re.sub(r'<power unit="WATTS">\s*[\d.]+', '<power unit="WATTS"> 9000.0', engine.read_text()))
+    shaft, reported = full_throttle_power_w(200.0, Simulator("bwb_uav", tmp_path / "ac"))
+    assert shaft == pytest.approx(9000.0 * 0.97, rel=0.01)                   # the engine flies its file
+    assert reported == pytest.approx(shaft, rel=1e-3)                        # and the report says so
 
 
 @pytest.mark.parametrize("garbage", [float("nan"), float("inf"), -1e300])

@@ -25,8 +25,8 @@ Profile keys (all optional; units in the names):
 from __future__ import annotations
 
 import copy
-import re
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -368,6 +368,49 @@ def _file_references(xml):
         return [e.get("file") for e in ET.parse(str(xml)).getroot().iter() if e.get("file")]
     except (ET.ParseError, OSError, ValueError):
         return []
+
+
+ELECTRIC_POWER_UNITS_W = {"WATTS": 1.0, "HP": 745.699872}    # what JSBSim converts an <electric_engine>'s <power> from
+
+
+def rated_power_w(af):
+    """The shaft power at full throttle of the model's engines, from their own files: the sum of
+    each ``<electric_engine>``'s ``<power>`` (JSBSim's FGElectric: watts where no unit is given; its
+    shaft power is throttle x this). None where an engine is of another kind (a piston engine's
+    full-throttle power depends on its state), or a file cannot be read: nothing is reported then."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        engines = ET.parse(str(af.xml_path)).getroot().findall("propulsion/engine")
+    except (ET.ParseError, OSError, ValueError):
+        return None
+    folder = af.xml_path.parent
+    total = 0.0
+    for engine in engines:
+        ref = engine.get("file")
+        if not ref:
+            return None
+        path = next((c for base in (folder / "Engines", folder, Path(af.root) / "engine")
+                     for c in (base / f"{ref}.xml", base / ref) if c.is_file()), None)
+        try:
+            root = ET.parse(str(path)).getroot() if path is not None else None
+        except (ET.ParseError, OSError, ValueError):
+            return None
+        if root is None or root.tag != "electric_engine":
+            return None
+        power = root.find("power")
+        if power is None:
+            total += 745.7                      # FGElectric's own default
+            continue
+        scale = ELECTRIC_POWER_UNITS_W.get((power.get("unit") or "WATTS").upper())
+        try:
+            value = float(power.text)
+        except (TypeError, ValueError):
+            return None
+        if scale is None or not math.isfinite(value):
+            return None
+        total += value * scale
+    return total if engines else None
 
 
 def find(name, aircraft_dir=None):

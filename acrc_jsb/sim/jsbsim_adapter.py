@@ -412,7 +412,18 @@ class Simulator:
             rudder_norm=rudder, throttle_norm=self.get(self.throttle_cmds[0]),
             engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI),
             full_scale_deg=self.full_scale_deg,
-            power_available_w=self.get(P.POWER_AVAILABLE) if self.has(P.POWER_AVAILABLE) else None)
+            power_available_w=self.power_available_w())
+
+    def power_available_w(self):
+        """The shaft power available at full throttle here: the engines' rated power, from their own
+        files (:func:`acrc_jsb.sim.airframe.rated_power_w`), times the fraction the model leaves
+        available (the power lapse with altitude and the fault hook); None where the model computes
+        no such fraction or its engines are not electric."""
+        if not hasattr(self, "_rated_w"):
+            self._rated_w = AF.rated_power_w(self.airframe)
+        if self._rated_w is None or not self.has(P.POWER_AVAILABLE_NORM):
+            return None
+        return self._rated_w * self.get(P.POWER_AVAILABLE_NORM)
 
     def _silence_outputs(self):
         """Stock models carry <output> elements (the c172x's JSBout172B.csv): JSBSim would create

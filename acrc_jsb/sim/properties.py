@@ -48,8 +48,8 @@ PSI_DOT = _p("velocities/psidot-rad_sec", "rad/s", "rad/s", 1.0, "heading rate")
 SIM_TIME = _p("simulation/sim-time-sec", "s", "s", 1.0, "simulation time")
 ENGINE_RPM = _p("propulsion/engine/engine-rpm", "rpm", "rpm", 1.0, "engine shaft speed")
 ENGINE_POWER = _p("propulsion/engine/power-hp", "hp", "W", W_PER_HP, "engine shaft power")
-POWER_AVAILABLE = _p("propulsion/power-available-hp", "hp", "W", W_PER_HP,
-                     "shaft power available at full throttle here (systems/normally_aspirated_engine.xml)")
+POWER_AVAILABLE_NORM = _p("propulsion/power-available-norm", "1", "1", 1.0,
+                          "fraction of the engines' rated power available here (systems/normally_aspirated_engine.xml)")
 FUEL = _p("propulsion/tank[0]/contents-lbs", "lbm", "kg", 0.45359237, "fuel in the first tank")
 THRUST = _p("propulsion/engine/thrust-lbs", "lbf", "N", 4.4482216153, "propeller thrust")
 MASS = _p("inertia/mass-slugs", "slug", "kg", 14.593902937, "total mass")
