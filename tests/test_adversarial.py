@@ -4265,3 +4265,14 @@ def test_an_acrc_input_whose_rate_is_0_is_warned_about(tmp_path, capsys):
     assert "s.toml: controllers.acrc.gamma = [0.0, 3.0]: the rate of Vt (intervals[0] = [20.0, 45.0]) is 0, so its " \
            "polynomials never adapt and its interval changes nothing flown" in err
     assert err.count("warning") == 1
+
+
+@pytest.mark.parametrize("value,warned", [("0", False), ("off", False), ("maybe", True)])
+def test_an_acrc_jsb_debug_that_is_neither_on_nor_off_is_warned_about(value, warned, monkeypatch, capsys):
+    """ACRC_JSB_DEBUG=0 switched JSBSim's output on (any value did), and 'maybe' was taken without a word."""
+    from acrc_jsb.control.jit import debug_on
+
+    monkeypatch.setenv("ACRC_JSB_DEBUG", value)
+    assert not debug_on()
+    assert cli.main(["list"]) == 0
+    assert ("ACRC_JSB_DEBUG = 'maybe': allowed 1, true, yes, on" in capsys.readouterr().err) is warned

@@ -51,14 +51,29 @@ VARIABLES = ("ACRC_JSB_KERNEL", "ACRC_JSB_CACHE_DIR", "ACRC_JSB_DEBUG", "ACRC_JS
              "ACRC_JSB_HYPOTHESIS_RANDOM")
 
 
+DEBUG_ON, DEBUG_OFF = ("1", "true", "yes", "on"), ("", "0", "false", "no", "off")
+
+
+def debug_on():
+    """Whether ``ACRC_JSB_DEBUG`` asks for JSBSim's own output (hidden otherwise): 1, true, yes or
+    on; any other value leaves it hidden (a value that is neither is warned about)."""
+    return os.environ.get("ACRC_JSB_DEBUG", "").strip().lower() in DEBUG_ON
+
+
 def environment_warnings():
     """One line for each ACRC_JSB_* variable nothing reads (a misspelt ACRC_JSB_KERNAL would
-    otherwise change nothing, unseen), naming the closest one."""
+    otherwise change nothing, unseen), naming the closest one, and for an ``ACRC_JSB_DEBUG`` that
+    is neither on nor off (``ACRC_JSB_DEBUG=0`` once switched it on)."""
     from ..errors import did_you_mean
 
-    return [f"environment: {name} is not a variable acrc-jsb reads, so it changes nothing; "
-            f"{did_you_mean(name, VARIABLES)}known: {', '.join(VARIABLES[:3])}"
-            for name in sorted(os.environ) if name.startswith("ACRC_JSB_") and name not in VARIABLES]
+    out = [f"environment: {name} is not a variable acrc-jsb reads, so it changes nothing; "
+           f"{did_you_mean(name, VARIABLES)}known: {', '.join(VARIABLES[:3])}"
+           for name in sorted(os.environ) if name.startswith("ACRC_JSB_") and name not in VARIABLES]
+    debug = os.environ.get("ACRC_JSB_DEBUG", "")
+    if debug.strip().lower() not in DEBUG_ON + DEBUG_OFF:
+        out.append(f"environment: ACRC_JSB_DEBUG = {debug!r}: allowed {', '.join(DEBUG_ON)} (JSBSim's own output "
+                   f"shown) or {', '.join(repr(v) for v in DEBUG_OFF)} (hidden); taken as off")
+    return out
 
 
 def check_environment():

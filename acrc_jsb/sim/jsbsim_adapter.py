@@ -52,7 +52,9 @@ def _quiet_stdout(captured=None):
     """JSBSim prints from C++ to file descriptor 1, and (its Python module) through sys.stdout:
     hide both unless debugging. With a list ``captured``, what it printed is appended to it (the
     reason it gives for a model it cannot load)."""
-    if os.environ.get("ACRC_JSB_DEBUG"):
+    from ..control.jit import debug_on
+
+    if debug_on():
         yield
         return
     import contextlib
