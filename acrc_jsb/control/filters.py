@@ -4,12 +4,14 @@ W(s) = lambda/(s + lambda) (the paper's Eqs. 15-16) becomes y[k+1] = a y[k] + (1
 a = exp(-lambda dt): exact for an input held constant over each step, so the step response matches
 1 - exp(-lambda t) at every sample (a forward-Euler guess, a = 1 - lambda dt, would not, and goes
 unstable for lambda dt > 2). Linear models x_dot = A x + B u are discretized the same way, by
-scipy's zero-order hold (the matrix exponential of [[A, B], [0, 0]] dt).
+the zero-order hold: the matrix exponential of [[A, B], [0, 0]] dt, as scipy.signal.cont2discrete's
+"zoh" computes it (scipy.signal is not imported: it reads scipy.stats, 1.3 s of every start,
+in every Dask worker too).
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import cont2discrete
+from scipy.linalg import expm
 
 
 class FirstOrderLag:
@@ -34,6 +36,8 @@ class FirstOrderLag:
 
 def zoh(A, B, dt_s):
     """(Ad, Bd) of x[k+1] = Ad x[k] + Bd u[k] for x_dot = A x + B u, u held over dt."""
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     n, m = B.shape
-    Ad, Bd, *_ = cont2discrete((A, B, np.zeros((0, n)), np.zeros((0, m))), dt_s, method="zoh")
-    return Ad, Bd
+    em = np.vstack((np.hstack((A, B)), np.zeros((m, n + m))))
+    ms = expm(dt_s * em)[:n, :]
+    return ms[:, :n], ms[:, n:]
