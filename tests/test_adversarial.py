@@ -1404,7 +1404,7 @@ def test_a_signal_keeps_what_was_flown_and_one_ignored_at_the_start_stays_ignore
     assert p.returncode == status and "Traceback" not in p.stderr.read(), p.returncode
     doc = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())
     assert doc["complete"] is False and doc["controllers"]["baseline"]["status"] == "interrupted"
-    p = started(tmp_path / "n", signal.SIG_IGN, "600")
+    p = started(tmp_path / "n", signal.SIG_IGN, "200")
     assert p.returncode == 0 and (tmp_path / "n" / "metrics.json").is_file()
 
 

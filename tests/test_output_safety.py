@@ -295,8 +295,8 @@ MOMENTS = ((None, 0.3), (None, 0.8), ("baseline:", 0.0), ("baseline:", 0.1), ("a
 
 @pytest.mark.slow
 def test_signals_at_many_moments_of_a_run_keep_what_was_flown(tmp_path):
-    args = ["run", "--scenario", "case2", "--duration-s", "120", "--no-plots"]
-    total_rows = 120 * 100 + 1                        # 100 Hz, both ends
+    args = ["run", "--scenario", "case2", "--duration-s", "40", "--no-plots"]
+    total_rows = 40 * 100 + 1                         # 100 Hz, both ends
     seen = []
     for k, (after, delay_s) in enumerate(MOMENTS):
         sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM

@@ -16,13 +16,25 @@ ALT = [600.0, 1400.0]
 SPD = [100.0, 115.0]
 
 
+def short_case1(tmp_path, duration_s=30.0):
+    """Paper case 1 flown for ``duration_s`` instead of 80 s: the sweep machinery's tests need
+    cells that fly, not whole flights (the suite's time)."""
+    from pathlib import Path
+
+    text = Path(scenario.load("case1").source).read_text()
+    assert "duration_s = 80.0" in text
+    path = tmp_path / "case1_short.toml"
+    path.write_text(text.replace("duration_s = 80.0", f"duration_s = {duration_s}"))
+    return path
+
+
 def metrics_of(records):
     return {r["key"]: (r["status"], round(r["altitude_error_rms_m"], 9)) for r in records}
 
 
 @pytest.mark.slow
 def test_two_dask_workers_give_the_serial_metrics(tmp_path):
-    src = scenario.load("case1").source
+    src = short_case1(tmp_path)
     serial = sweep.run(src, tmp_path / "serial", ALT, SPD, ["baseline", "acrc"], workers=0, progress=False)
     dask = sweep.run(src, tmp_path / "dask", ALT, SPD, ["baseline", "acrc"], workers=2, progress=False)
     assert len(serial) == 8 and metrics_of(serial) == metrics_of(dask)
@@ -50,8 +62,8 @@ def test_untrimmable_cells_are_recorded_not_fatal():
 @pytest.mark.slow
 def test_a_killed_sweep_resumes_losing_and_repeating_no_cell(tmp_path):
     out = tmp_path / "sw"
-    args = [sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", "case1", "--altitude-m", "400:2400:4",
-            "--speed-kmh", "95:125:3", "--controllers", "baseline,acrc", "--workers", "2", "--out", str(out)]
+    args = [sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", str(short_case1(tmp_path, 20.0)),
+            "--altitude-m", "400:2400:3", "--speed-kmh", "95:125:3", "--controllers", "baseline,acrc", "--workers", "2", "--out", str(out)]
     p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     cells_file = out / "cells.jsonl"
     deadline = time.time() + 240
@@ -62,16 +74,16 @@ def test_a_killed_sweep_resumes_losing_and_repeating_no_cell(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     before = sweep.Record(cells_file).done()
-    assert 5 <= len(before) < 24, len(before)
+    assert 5 <= len(before) < 18, len(before)
     r = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     lines = [json.loads(x) for x in cells_file.read_text().splitlines() if x.strip()]
     keys = [x["key"] for x in lines]
-    assert len(set(keys)) == 24                       # every cell, once
-    assert len(keys) == 24                            # none repeated
+    assert len(set(keys)) == 18                       # every cell, once
+    assert len(keys) == 18                            # none repeated
     after = {x["key"]: x for x in lines}
     assert all(after[k] == v for k, v in before.items())     # finished cells kept as they were
-    assert len(pd.read_csv(out / "sweep.csv")) == 24
+    assert len(pd.read_csv(out / "sweep.csv")) == 18
 
 
 def test_sweep_arguments_and_folders_are_checked(tmp_path):
@@ -115,7 +127,7 @@ def test_a_worker_killed_half_way_through_a_sweep_on_a_real_scheduler(tmp_path):
         with Client(address, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
         out = tmp_path / "sw"
-        p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", "case1",
+        p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", str(short_case1(tmp_path)),
                               "--altitude-m", "400:2400:3", "--speed-kmh", "95:125:3", "--controllers",
                               "baseline,acrc", "--scheduler", address, "--out", str(out)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
