@@ -275,7 +275,7 @@ def cmd_sweep(args):
     from .studies import scenario, sweep
 
     sc = scenario.load(args.scenario, controllers=_controllers(args.controllers) if args.controllers is not None else None,
-                       aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+                       aircraft=args.aircraft, aircraft_dir=args.aircraft_dir, start_moved=True)
     from .studies.runner import check_airframe
 
     for w in sc.warnings:                 # as run gives them: the scenario's own commands, in every cell
@@ -305,10 +305,8 @@ def cmd_sweep(args):
                 print(f"acrc-jsb: warning: {sc.source}: --seeds = {args.seeds}: only the random start of "
                       f"{', '.join(seeded)} is seeded (no turbulence, no sensor noise), so {', '.join(same)} "
                       f"{'fly' if len(same) > 1 else 'flies'} the same in every seed", file=sys.stderr)
-    low = "; ".join(dict.fromkeys(w for w in (scenario.calm_turbulence(sc.conditions.turbulence, a)
-                                              for a in (min(altitudes), max(altitudes))) if w))
-    if low:
-        print(f"acrc-jsb: warning: {sc.source}: disturbances.turbulence, at the grid's edges: {low}", file=sys.stderr)
+    for w in sweep.turbulence_warnings(sc, altitudes, speeds):
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     for w in sweep.moved_command_warnings(sc, altitudes, speeds):
         print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     n = len(altitudes) * len(speeds) * len(sc.controllers) * args.seeds

@@ -4276,3 +4276,22 @@ def test_an_acrc_jsb_debug_that_is_neither_on_nor_off_is_warned_about(value, war
     assert not debug_on()
     assert cli.main(["list"]) == 0
     assert ("ACRC_JSB_DEBUG = 'maybe': allowed 1, true, yes, on" in capsys.readouterr().err) is warned
+
+
+def test_a_sweeps_turbulence_is_judged_in_its_cells_not_at_the_scenarios_start(tmp_path, capsys):
+    """Judged at the scenario's own 3000 m, severity 1 was refused as absent in a grid at 100-200 m
+    (where its 15 m/s wind speed acts), and a 200 m start warned of the severity in a grid at 400 m."""
+    scen = tmp_path / "s.toml"
+    scen.write_text('duration_s = 2.0\n[initial]\naltitude_m = 3000.0\nspeed_kmh = 120.0\n[controllers]\n'
+                    'run = ["baseline"]\n[disturbances]\nturbulence = { severity = 1, windspeed_20ft_mps = 15.0 }\n')
+    grid = ["--speed-kmh", "120:120:1", "--workers", "0"]
+    assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "400:500:2", *grid,
+                     "--out", str(tmp_path / "a")]) == 0
+    assert "turbulence" not in capsys.readouterr().err            # severity and wind speed both act at 400-500 m
+    status = cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "2900:3000:2", *grid,
+                       "--out", str(tmp_path / "b")])
+    assert "it has no intensity at 2900, 3000 m, every altitude the grid's cells are flown at" in \
+        one_line(capsys, status)
+    assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "100:200:2", *grid,
+                     "--out", str(tmp_path / "c")]) == 0
+    assert "at the grid's edges: at 100 m, below 1000 ft (305 m)" in capsys.readouterr().err

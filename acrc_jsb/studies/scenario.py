@@ -242,6 +242,34 @@ def flown_altitudes_m(initial, commands):
     return [initial.altitude_m, *(c.altitude_m for c in commands if c.altitude_m is not None)]
 
 
+def turbulence_judged(source, turb, flights, where_m, edges=None):
+    """The warnings of a turbulence that acts only in part where it is flown, after refusing one
+    that has no intensity anywhere: ``flights`` lists each flight's altitudes (:func:`flown_altitudes_m`;
+    a sweep's, one per altitude of its grid), ``where_m`` is the start (a sweep: its grid's edges
+    ``edges``) at which :func:`calm_turbulence` is judged."""
+    if not turb:
+        return []
+    out = []
+    every = [a for flight in flights for a in flight]
+    if turb.get("windspeed_20ft_mps") and all(a > TURBULENCE_HIGH_ALTITUDE_M for a in every):
+        at = (f"at {where_m:g} m, and every altitude commanded" if edges is None else
+              f"in every cell of the grid ({min(every):g} to {max(every):g} m, its commands included)")
+        out.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); {at}, "
+                   "the intensity comes from the severity alone, so it changes nothing here")
+    absent = absent_turbulence(turb, every)
+    if absent:
+        if edges is not None:
+            absent = absent.replace("every altitude the flight is flown at", "every altitude the grid's cells are "
+                                                                              "flown at")
+        raise field_error(source, "disturbances.turbulence", turb, absent)
+    lows = [calm_turbulence(turb, a) for a in ([where_m] if edges is None else edges)]
+    low = "; ".join(dict.fromkeys(w for w in lows if w))
+    if low:
+        at = "" if edges is None else ", at the grid's edges"
+        out.append(f"{source}: disturbances.turbulence{at}: {low}")
+    return out
+
+
 def absent_turbulence(turbulence, altitudes_m):
     """Why ``turbulence`` has no intensity at all at every one of ``altitudes_m`` (a flight's
     initial and commanded altitudes), or "": a turbulence that would change nothing in the flight
@@ -311,13 +339,15 @@ def _renamed(source, prefix, table, renamed):
             raise field_error(source, prefix + old, table[old], f"renamed: use {new}")
 
 
-def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None):
-    """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it."""
+def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None, start_moved=False):
+    """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it.
+    With ``start_moved`` (a sweep, which flies it from the cells of its grid), what depends on the
+    altitudes flown (the turbulence's intensity there) is left for the caller to judge over them."""
     path = resolve(name_or_path)
     source = str(path)
     doc = read_toml(path, ScenarioError)
     return from_document(doc, source, default_name=path.stem, controllers=controllers, aircraft=aircraft,
-                         aircraft_dir=aircraft_dir)
+                         aircraft_dir=aircraft_dir, start_moved=start_moved)
 
 
 def read_toml(path, cls=ScenarioError):
@@ -346,7 +376,7 @@ def _no_empty_table(source, prefix, doc):
 
 
 def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,
-                  aircraft_dir=None):
+                  aircraft_dir=None, start_moved=False):
     from ..control import element as EL
     from ..sim import airframe as AF
 
@@ -516,18 +546,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         check_on_control_steps(source, f"faults[{conditions.index(j)}].time_s", f["time_s"], control_hz)
     if conditions.gust:
         check_on_control_steps(source, "disturbances.gust.time_s", conditions.gust["time_s"], control_hz)
-    turb = conditions.turbulence
-    if turb and turb.get("windspeed_20ft_mps") and initial.altitude_m > TURBULENCE_HIGH_ALTITUDE_M and \
-            all(c.altitude_m is None or c.altitude_m > TURBULENCE_HIGH_ALTITUDE_M for c in steps):
-        warnings.append(f"{source}: disturbances.turbulence: windspeed_20ft_mps acts only below 2000 ft (610 m); "
-                        f"at {initial.altitude_m:g} m, and every altitude commanded, the intensity comes from the "
-                        "severity alone, so it changes nothing here")
-    absent = absent_turbulence(turb, flown_altitudes_m(initial, steps))
-    if absent:
-        raise field_error(source, "disturbances.turbulence", turb, absent)
-    low = calm_turbulence(turb, initial.altitude_m)
-    if low:
-        warnings.append(f"{source}: disturbances.turbulence: {low}")
+    if not start_moved:          # a sweep judges these over its grid's altitudes (sweep.turbulence_judged)
+        warnings += turbulence_judged(source, conditions.turbulence, [flown_altitudes_m(initial, steps)],
+                                      initial.altitude_m)
     noise = conditions.sensor_noise or {}
     if noise.get("alpha_rad", 0.0) > 0 and all(c == "baseline" for c in run):
         # only the retrofit measures alpha (its protection, an input): the baseline's loops do not

@@ -96,7 +96,7 @@ def _seeded(sc, seed, controller):
 def _design(source, aircraft, aircraft_dir, controllers):
     from . import runner, scenario
 
-    return runner.design_point(scenario.load(source, controllers=controllers, aircraft=aircraft,
+    return runner.design_point(scenario.load(source, controllers=controllers, aircraft=aircraft, start_moved=True,
                                              aircraft_dir=aircraft_dir))
 
 
@@ -110,6 +110,18 @@ def cell_scenario(sc, altitude_m, speed_kmh):
                                            speed_kmh=None if c.speed_kmh is None else
                                            c.speed_kmh * speed_kmh / ini.speed_kmh)
                        for c in sc.commands))
+
+
+def turbulence_warnings(sc, altitudes, speeds):
+    """The scenario's turbulence judged where the sweep flies it, in its cells (each cell's start and
+    its commands moved with it), not at the scenario's own start (loaded with ``start_moved``):
+    refused where it has no intensity in any cell, warned of where it acts only in part."""
+    from . import scenario
+
+    flights = [scenario.flown_altitudes_m(c.initial, c.commands)
+               for c in (cell_scenario(sc, a, speeds[0]) for a in altitudes)]
+    return scenario.turbulence_judged(sc.source, sc.conditions.turbulence, flights, None,
+                                      edges=(min(altitudes), max(altitudes)))
 
 
 def check_seeds(sc, controllers, seeds):
@@ -211,7 +223,8 @@ def run_cell(source, aircraft, aircraft_dir, cell, controllers=None):
     t0 = time.perf_counter()
     rec = {k: cell[k] for k in CELL_FIELDS}
     try:
-        sc = scenario.load(source, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        sc = scenario.load(source, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir,
+                           start_moved=True)
         sc = _seeded(cell_scenario(sc, cell["altitude_m"], cell["speed_kmh"]), int(cell["seed"]), cell["controller"])
         r = runner.fly(sc, cell["controller"], dp=_design(source, aircraft, aircraft_dir, controllers))
         rec["status"] = r.status
@@ -238,7 +251,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     from ..sim import airframe as AF
     from . import scenario as SC
 
-    sc = SC.load(source, controllers=tuple(controllers), aircraft=aircraft, aircraft_dir=aircraft_dir)
+    sc = SC.load(source, controllers=tuple(controllers), aircraft=aircraft, aircraft_dir=aircraft_dir,
+                 start_moved=True)
     af = AF.find(sc.aircraft, sc.aircraft_dir)
     from ..control.element import module_files
 
