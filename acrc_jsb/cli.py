@@ -921,6 +921,51 @@ class _Diagnostics:
         return getattr(self._stream if self._stream is not None else sys.__stderr__, name)
 
 
+class _Results:
+    """stdout for the console script, where what a command gives goes. One that fails on a write
+    (``>/dev/full``) is named, not taken for a file of the run's: for a command whose whole result
+    is what it prints (:func:`_prints_only`) it is a runtime fault, one line and exit 3; for a run
+    or a study, whose outputs are its folder, a warning, as a closed stdout is, and the rest it
+    would print goes nowhere. A reader that went away (a broken pipe) is :func:`main`'s, as before."""
+
+    def __init__(self, stream, prints_only):
+        self._stream, self._prints_only, self._failed = stream, prints_only, None
+
+    def _fail(self, exc):
+        from .errors import RuntimeFault
+
+        self._failed = exc
+        why = exc.strerror or exc
+        if self._prints_only:
+            raise RuntimeFault(f"stdout: cannot be written ({why}), and what this command gives is what it "
+                               "prints; give it a file on a device with room, a pipe or /dev/null") from None
+        print(f"acrc-jsb: warning: stdout: cannot be written ({why}): what this command prints is lost; its "
+              "outputs are still written", file=sys.stderr)
+
+    def _do(self, call, *a):
+        if self._failed is not None:
+            return None
+        try:
+            return call(*a)
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as exc:
+            if isinstance(exc, ValueError):      # closed under us: as a closed stdout
+                exc = OSError(0, "it is closed")
+            self._fail(exc)
+        return None
+
+    def write(self, text):
+        out = self._do(self._stream.write, text)
+        return len(text) if out is None else out
+
+    def flush(self):
+        self._do(self._stream.flush)
+
+    def __getattr__(self, name):                # fileno, isatty, encoding, ...: the stream's own
+        return getattr(self._stream, name)
+
+
 def _negative_values_attached(argv):
     """``--opt -inf`` / ``--opt -1e3`` / ``--altitude-m -100:200:3`` as ``--opt=VALUE``: argparse takes
     a value that starts with '-' for an option unless it reads as a plain negative number, and would
@@ -974,6 +1019,8 @@ def main(argv=None, _ending=False):
     args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
     if _ending:
         _parsed.append(args)
+        if "stdout" not in closed and not isinstance(sys.stdout, _Results):
+            sys.stdout = _Results(sys.stdout, _prints_only(args))
     from . import interrupts
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 
@@ -993,6 +1040,8 @@ def main(argv=None, _ending=False):
             print("acrc-jsb: warning: stdout is closed: what this command prints is lost; its outputs are still "
                   "written", file=sys.stderr)
         status = args.func(args)
+        if _ending:
+            sys.stdout.flush()           # what it printed, written now: a stdout that fails is said here
         late = interrupts.take_swallowed()      # one no point of the command could honour: said, not lost
         if late is not None and status == 0:
             print("acrc-jsb: interrupted as the work ended; everything was flown and written", file=sys.stderr)

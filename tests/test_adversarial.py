@@ -4295,3 +4295,27 @@ def test_a_sweeps_turbulence_is_judged_in_its_cells_not_at_the_scenarios_start(t
     assert cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "100:200:2", *grid,
                      "--out", str(tmp_path / "c")]) == 0
     assert "at the grid's edges: at 100 m, below 1000 ft (305 m)" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_stdout_that_cannot_be_written_is_named(tmp_path):
+    """>/dev/full: exit 3 with 'acrc-jsb: error: acrc-jsb: No space left on device' for list, trim and
+    run alike, naming no stream; a closed stdout was a warning for run."""
+    import subprocess
+    import sys
+
+    (tmp_path / "s.toml").write_text(BARE + '[controllers]\nrun = ["baseline"]\n')
+
+    def launched(*args):
+        with open("/dev/full", "w") as full:
+            return subprocess.run([sys.executable, "-m", "acrc_jsb.launch", *args], cwd=tmp_path, stdout=full,
+                                  stderr=subprocess.PIPE, text=True, timeout=120)
+    p = launched("list")
+    assert p.returncode == 3 and p.stderr.strip().splitlines() == [
+        "acrc-jsb: error: stdout: cannot be written (No space left on device), and what this command gives is what "
+        "it prints; give it a file on a device with room, a pipe or /dev/null"]
+    p = launched("run", "--scenario", "s.toml", "--no-plots", "--out", "o")
+    assert p.returncode == 0, p.stderr
+    assert "acrc-jsb: warning: stdout: cannot be written (No space left on device): what this command prints is " \
+           "lost; its outputs are still written" in p.stderr
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["complete"] is True
