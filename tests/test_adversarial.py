@@ -4319,3 +4319,23 @@ def test_a_stdout_that_cannot_be_written_is_named(tmp_path):
     assert "acrc-jsb: warning: stdout: cannot be written (No space left on device): what this command prints is " \
            "lost; its outputs are still written" in p.stderr
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["complete"] is True
+
+
+def test_an_empty_file_at_the_locks_name_is_in_the_way_and_kept(tmp_path, capsys):
+    """An empty .o.lock of the user's was taken without a word and removed at the end; the lock
+    file this tool makes holds its process id from the moment it exists."""
+    from acrc_jsb.outputs import results
+
+    lock = tmp_path / ".o.lock"
+    lock.write_text("")
+    with pytest.raises(results.OutputError, match=r"is in the way of the folder's lock"):
+        results.take_lock(lock, tmp_path / "o")
+    assert lock.is_file() and lock.read_text() == ""
+    lock.unlink()
+    results.take_lock(lock, tmp_path / "o")
+    assert lock.read_text() == f"{os.getpid()}\n" and "took over" not in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".o.lock"]      # no temporary file left beside it
+    results.release_lock(lock)
+    dead = tmp_path / f".o.{results.TMP_TAG}-4000000-lock"                # one a process died making
+    dead.write_text("4000000\n")
+    assert results.clean_dead(tmp_path / "o") == [dead] and not dead.exists()

@@ -376,7 +376,17 @@ def take_lock(lock, out, hold_for_process=False):
                              "file this tool writes); remove it or give another --out (nothing was run)")
     for _ in range(50):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW, 0o666)
+            created = _create_holding_pid(lock, out)
+        except OSError as exc:
+            if lock.is_symlink() or lock.exists():
+                created = False          # there already, as the open below finds it
+            else:
+                raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
+                                  f"{exc.strerror or exc} (nothing was run)") from None
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_NOFOLLOW)
+        except FileNotFoundError:        # removed by its holder as it let go, between the two: again
+            continue
         except OSError as exc:
             if exc.errno in (errno.ELOOP, errno.EISDIR, errno.ENXIO, errno.EACCES) and (lock.is_symlink() or
                                                                                        lock.exists()):
@@ -404,13 +414,13 @@ def take_lock(lock, out, hold_for_process=False):
             os.close(fd)
             continue
         left = os.read(fd, 65).decode(errors="replace")
-        if os.fstat(fd).st_nlink > 1 or (left and not re.fullmatch(r"\d+( [^\n]*)?\n", left)):
-            os.close(fd)             # a file of someone's (what this tool writes is its process id, one line),
-            raise in_the_way         # or a hard link to one: never truncated, written or removed
-        left = left.strip()
-        if left:                     # a lock file whose process is gone: taken over
-            print(f"acrc-jsb: took over {lock}, a lock left by a process that is gone ({left.split()[0]})",
-                  file=sys.stderr)
+        if os.fstat(fd).st_nlink > 1 or not re.fullmatch(r"\d+( [^\n]*)?\n", left):
+            os.close(fd)             # a file of someone's (what this tool writes is its process id, one line,
+            raise in_the_way         # from the moment the file exists; an empty one is not), or a hard link
+        left = left.strip()          # to one: never truncated, written or removed
+        if not created:              # a lock file no process holds any more: taken over
+            print(f"acrc-jsb: took over {lock}, a lock that no process holds any more (written by process "
+                  f"{left.split()[0]})", file=sys.stderr)
         try:
             os.ftruncate(fd, 0)
             os.lseek(fd, 0, os.SEEK_SET)
@@ -426,6 +436,46 @@ def take_lock(lock, out, hold_for_process=False):
             atexit.register(release_lock, lock)
         return
     raise OutputError(f"{out}: --out = {str(out)!r}: the folder's lock cannot be taken")
+
+
+def _create_holding_pid(lock, out):
+    """Create the lock file ``lock`` with this process's id in it, if there is none: written to a
+    temporary file beside it (``.NAME.acrc-tmp-<pid>-lock``, which :func:`clean_dead` removes if the
+    process dies meanwhile) and linked to its name, so that a lock file of this tool's is never
+    empty, and an empty one is someone's. Whether it was created here; an OSError where nothing
+    can be written there (a read-only folder, a full disk)."""
+    import errno
+
+    pid = f"{os.getpid()}\n".encode()
+    tmp = lock.with_name(f".{Path(out).name}.{TMP_TAG}-{os.getpid()}-lock")
+    try:
+        fd = os.open(tmp, os.O_CREAT | os.O_TRUNC | os.O_WRONLY | os.O_NOFOLLOW, 0o666)
+        try:
+            os.write(fd, pid)
+        finally:
+            os.close(fd)
+        try:
+            os.link(tmp, lock)
+            return True
+        except FileExistsError:
+            return False
+        except OSError as exc:           # a file system without hard links: created and written at once
+            if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EMLINK, errno.ENOSYS):
+                raise
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY | os.O_NOFOLLOW, 0o666)
+        except FileExistsError:
+            return False
+        try:
+            os.write(fd, pid)
+        finally:
+            os.close(fd)
+        return True
+    finally:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
 
 
 def release_lock(lock):
@@ -464,6 +514,10 @@ def clean_dead(out):
         pid = p.name[len(head):].split("-", 1)[0]
         if p.is_dir() and not p.is_symlink() and pid.isdigit() and not _pid_alive(int(pid)):
             shutil.rmtree(p, ignore_errors=True)
+            cleaned.append(p)
+        elif p.name.endswith("-lock") and p.is_file() and not p.is_symlink() and pid.isdigit() and \
+                not _pid_alive(int(pid)):        # a lock file being made when its process died
+            p.unlink(missing_ok=True)
             cleaned.append(p)
     return cleaned
 
