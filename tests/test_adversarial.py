@@ -4339,3 +4339,14 @@ def test_an_empty_file_at_the_locks_name_is_in_the_way_and_kept(tmp_path, capsys
     dead = tmp_path / f".o.{results.TMP_TAG}-4000000-lock"                # one a process died making
     dead.write_text("4000000\n")
     assert results.clean_dead(tmp_path / "o") == [dead] and not dead.exists()
+
+
+@pytest.mark.skipif(not jit.COMPILED, reason="numba not installed")
+def test_a_numba_variable_numba_does_not_read_is_warned_about(monkeypatch, capsys):
+    """NUMBA_DISABLE_JITT=1 compiled as usual, without a word."""
+    monkeypatch.setenv("NUMBA_DISABLE_JITT", "1")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", os.environ.get("NUMBA_CACHE_DIR", "/tmp"))    # one numba reads
+    assert cli.main(["list"]) == 0
+    err = capsys.readouterr().err
+    assert "environment: NUMBA_DISABLE_JITT is not a variable numba reads, so it changes nothing; did you mean " \
+           "'NUMBA_DISABLE_JIT'?" in err and "NUMBA_CACHE_DIR" not in err

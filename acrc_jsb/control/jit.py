@@ -69,11 +69,37 @@ def environment_warnings():
     out = [f"environment: {name} is not a variable acrc-jsb reads, so it changes nothing; "
            f"{did_you_mean(name, VARIABLES)}known: {', '.join(VARIABLES[:3])}"
            for name in sorted(os.environ) if name.startswith("ACRC_JSB_") and name not in VARIABLES]
+    unknown = [n for n in sorted(os.environ) if n.startswith("NUMBA_")]
+    known = _numba_variables() if unknown else set()
+    out += [f"environment: {name} is not a variable numba reads, so it changes nothing; "
+            f"{did_you_mean(name, sorted(known))}".rstrip("; ")
+            for name in unknown if known and name not in known]
     debug = os.environ.get("ACRC_JSB_DEBUG", "")
     if debug.strip().lower() not in DEBUG_ON + DEBUG_OFF:
         out.append(f"environment: ACRC_JSB_DEBUG = {debug!r}: allowed {', '.join(DEBUG_ON)} (JSBSim's own output "
                    f"shown) or {', '.join(repr(v) for v in DEBUG_OFF)} (hidden); taken as off")
     return out
+
+
+def _numba_variables():
+    """The NUMBA_* names numba reads (its configuration's, then any its own files name), or an empty
+    set where numba is not installed: a misspelt ``NUMBA_DISABLE_JITT`` changes nothing, unseen."""
+    import importlib.util
+    import re
+
+    spec = importlib.util.find_spec("numba")
+    if spec is None or not spec.submodule_search_locations:
+        return set()
+    root = Path(list(spec.submodule_search_locations)[0])
+    pattern = re.compile(r"NUMBA_[A-Z0-9_]+")
+    try:
+        names = set(pattern.findall((root / "core" / "config.py").read_text(errors="replace")))
+        if any(n.startswith("NUMBA_") and n not in names for n in os.environ):
+            for path in root.rglob("*.py"):
+                names |= set(pattern.findall(path.read_text(errors="replace")))
+    except OSError:
+        return set()
+    return names
 
 
 def check_environment():
