@@ -4341,7 +4341,7 @@ def test_an_empty_file_at_the_locks_name_is_in_the_way_and_kept(tmp_path, capsys
     assert results.clean_dead(tmp_path / "o") == [dead] and not dead.exists()
 
 
-@pytest.mark.skipif(not jit.COMPILED, reason="numba not installed")
+@pytest.mark.skipif(__import__("importlib").util.find_spec("numba") is None, reason="numba not installed")
 def test_a_numba_variable_numba_does_not_read_is_warned_about(monkeypatch, capsys):
     """NUMBA_DISABLE_JITT=1 compiled as usual, without a word."""
     monkeypatch.setenv("NUMBA_DISABLE_JITT", "1")
