@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import threading
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -27,7 +29,7 @@ AIRCRAFT_DIR = AF.REPO_AIRCRAFT
 SYSTEMS_DIR = AF.REPO_SYSTEMS
 
 
-UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed: never destroyed in this process
+UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed to load: never destroyed in this process
 
 
 _THREAD = threading.local()
@@ -146,6 +148,96 @@ def position_prop(name, full_scale_deg, what):
     raise AircraftError(f"profile: surfaces.{what} = {name!r}: the property name must end in -deg, -rad or -norm")
 
 
+def _set_paths(fdm, af, aircraft, dt_s):
+    """Where JSBSim reads the model's files from, and its time step, before it loads the model."""
+    fdm.set_debug_level(0)
+    if af.source != "jsbsim":
+        folder = af.aircraft_dir
+        fdm.set_aircraft_path(str(folder))
+        engines = folder / aircraft / "Engines"
+        fdm.set_engine_path(str(engines if engines.is_dir() else af.root / "engine"))
+        fdm.set_systems_path(str(SYSTEMS_DIR))
+    # dt before loading: filter and actuator coefficients are computed at load time.
+    fdm.set_dt(dt_s)
+
+
+_LOADS_SAFELY = set()           # the models (by their files' contents) a child process has loaded
+
+
+def check_loads_safely(af, aircraft, dt_s):
+    """JSBSim 1.3 crashes the process (a segmentation fault, exit 139, often with nothing said) on
+    some model files it cannot read, such as a propeller's ``<diameter unit="XX">``: the first load
+    of a model that is not one of JSBSim's own is tried in a child process, and a crash there is the
+    one-line error. A model that loaded is remembered by its files' contents (and JSBSim's version
+    and the rate), in this process and in the per-user cache, so it is tried once."""
+    if af.source == "jsbsim":
+        return
+    import hashlib
+    import subprocess
+
+    import jsbsim
+
+    h = hashlib.sha256(f"{jsbsim.__version__}|{aircraft}|{dt_s!r}".encode())
+    for path in AF.model_files(af):
+        try:
+            h.update(hashlib.sha256(Path(path).read_bytes()).digest())
+        except OSError:
+            h.update(b"(unreadable)")
+    key = h.hexdigest()[:32]
+    from ..control.jit import cache_dir
+
+    marker = cache_dir() / "models-loaded" / key
+    if key in _LOADS_SAFELY or marker.is_file():
+        _LOADS_SAFELY.add(key)
+        return
+    code = ("import sys\nfrom acrc_jsb.sim.jsbsim_adapter import _load_in_child\n"
+            "_load_in_child(sys.argv[1], sys.argv[2] or None, float(sys.argv[3]))\n")
+    try:
+        p = subprocess.run([sys.executable, "-c", code, aircraft, str(af.aircraft_dir), repr(dt_s)],
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           timeout=300, env={**os.environ, "PYTHONFAULTHANDLER": ""})
+    except (OSError, subprocess.SubprocessError):      # no child to try it in: loaded here, as before
+        return
+    if p.returncode < 0:
+        import signal
+
+        try:
+            name = signal.Signals(-p.returncode).name
+        except ValueError:
+            name = f"signal {-p.returncode}"
+        said = _jsbsim_says(p.stderr.decode(errors="replace"))
+        raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): one of its files (an engine, a "
+                            "propeller, a system) holds something JSBSim cannot read, such as a unit it does not "
+                            "know (unit=\"XX\") or a value that is no number"
+                            f"{': ' + said if said else ''}; correct it")
+    if p.returncode == 0:
+        _LOADS_SAFELY.add(key)
+        try:
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.write_text("loaded\n")
+        except OSError:                 # a cache that cannot be written: tried again next time
+            pass
+    # any other ending (JSBSim refused the model): the load here gives the reason, as before
+
+
+def _load_in_child(aircraft, aircraft_dir, dt_s):
+    """:func:`check_loads_safely`'s child: load the model and leave without destroying it (exit 0
+    loaded, 1 refused); a crash is the child's alone."""
+    import jsbsim
+
+    af = AF.find(aircraft, aircraft_dir)
+    fdm = jsbsim.FGFDMExec(str(af.root))
+    _set_paths(fdm, af, aircraft, dt_s)
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    try:
+        ok = fdm.load_model(aircraft)
+    except Exception:          # noqa: BLE001 refused: the parent's own load says why
+        ok = False
+    sys.stderr.flush()
+    os._exit(0 if ok else 1)
+
+
 REFERENCE_DT_S = 0.01        # the rate every shipped scenario flies at, where the trims are known to work
 
 
@@ -158,6 +250,7 @@ class Simulator:
         jsbsim = _jsbsim()
         af = AF.find(aircraft, aircraft_dir)
         AF.check_openable(af)           # a pipe where JSBSim reads a file would block it for ever
+        check_loads_safely(af, aircraft, dt_s)   # a file JSBSim crashes on: one line, not a segmentation fault
         folder = af.aircraft_dir
         self.airframe = af
         self.profile = af.profile
@@ -169,22 +262,16 @@ class Simulator:
         try:
             self._load(jsbsim, af, folder, aircraft)
         except BaseException:
-            # JSBSim does not survive tearing down a model with a property a function reads and
-            # nothing defines (its destructor throws, and the process aborts): such a model is kept,
-            # never destroyed, and the console script leaves without finalising it
-            if self._unevaluated:
-                UNSAFE_TO_DESTROY.append(self.fdm)
+            # JSBSim 1.3 does not survive tearing down a model whose load failed part-way (an engine
+            # or propeller file with a unit it does not know: a segmentation fault) or one with a
+            # property a function reads and nothing defines (its destructor throws, and the process
+            # aborts): such a model is kept, never destroyed, and the console script leaves without
+            # finalising it
+            UNSAFE_TO_DESTROY.append(self.fdm)
             raise
 
     def _load(self, jsbsim, af, folder, aircraft):
-        self.fdm.set_debug_level(0)
-        if af.source != "jsbsim":
-            self.fdm.set_aircraft_path(str(folder))
-            engines = folder / aircraft / "Engines"
-            self.fdm.set_engine_path(str(engines if engines.is_dir() else af.root / "engine"))
-            self.fdm.set_systems_path(str(SYSTEMS_DIR))
-        # dt before loading: filter and actuator coefficients are computed at load time.
-        self.fdm.set_dt(self.dt_s)
+        _set_paths(self.fdm, af, aircraft, self.dt_s)
         said = []
         try:
             with _quiet_stdout(said):
