@@ -458,6 +458,10 @@ def cmd_trim(args):
             print(f"  {key:18s} {'-':>10s}  [{unit}: this aircraft's files do not compute it]")
         else:
             print(f"  {key:18s} {d[key]:10.4f}  [{unit}]")
+    lo, hi = sim.profile["envelope"]["alpha_deg"]
+    if not lo < d["alpha_deg"] < hi:                 # a trim is a question; a flight from here would end at once
+        print(f"note: alpha {d['alpha_deg']:.2f} deg is outside {args.aircraft}'s envelope alpha_deg [{lo:g}, {hi:g}] "
+              "(its profile's [envelope]): a flight started here ends at t = 0, and run refuses it")
     return 0
 
 

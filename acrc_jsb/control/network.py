@@ -127,6 +127,11 @@ class NetworkElement(AdaptiveElement):
         if settings["gamma_w"] == 0:
             raise field_error(source, prefix + "gamma_w", settings["gamma_w"], "W starts at zero and would stay "
                               "there, so the network's output would be zero whatever gamma_v does; give a rate above 0")
+        if settings["gamma_v"] == 0 and settings["v_init_std"] == 0:
+            raise field_error(source, prefix + "gamma_v", settings["gamma_v"], "with v_init_std = 0 too, V starts at "
+                              "zero and stays there: the hidden layer never sees the inputs, so the inputs, their "
+                              "intervals, the input filter and the activations change nothing; give gamma_v or "
+                              "v_init_std above 0")
         if settings["activation_max"] < settings["activation_min"]:
             raise field_error(source, prefix + "activation_max", settings["activation_max"],
                               "must not be below activation_min")

@@ -374,6 +374,9 @@ def _fly(scenario, controller, dp, progress):
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     ini = scenario.initial
     tp = sim.trim(ini.altitude_m, ini.speed_kmh, ini.heading_deg)
+    # a start trimmed outside the envelope's alpha (a sweep's cell, a study's task): its record says
+    # so ("untrimmable"), rather than a flight "diverged at t = 0" (a run refuses it in preflight)
+    _trim_in_envelope(scenario, tp, f"{scenario.source}: the start at {ini.altitude_m:g} m, {ini.speed_kmh:g} km/h")
     sim.move_trim_to_commands()
     control_dt = 1.0 / scenario.control_hz
     autopilot = make_baseline(scenario, dp, control_dt)
@@ -570,6 +573,16 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
             continue
         retro = element_settings(scenario, c)[2]
         lo, hi = retro["alpha_protection_deg"]
+        given = (c, "alpha_protection_deg") in scenario.origins or "alpha_protection_deg" in scenario.settings.get(c, {})
+        if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi and not given:
+            from ..sim import airframe as AF
+
+            env = scenario.profile["envelope"]["alpha_deg"]
+            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.alpha_deg "
+                                f"= [{env[0]:g}, {env[1]:g}]: the default alpha protection of {c}, this range narrowed "
+                                f"by 5 and 8 deg ([{lo:g}, {hi:g}]), excludes the trim alpha where the flight starts "
+                                f"({alpha_deg:.2f} deg), so the element would never act; widen the envelope, or give "
+                                f"{c}'s alpha_protection_deg")
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi:
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
