@@ -4350,3 +4350,76 @@ def test_a_numba_variable_numba_does_not_read_is_warned_about(monkeypatch, capsy
     err = capsys.readouterr().err
     assert "environment: NUMBA_DISABLE_JITT is not a variable numba reads, so it changes nothing; did you mean " \
            "'NUMBA_DISABLE_JIT'?" in err and "NUMBA_CACHE_DIR" not in err
+
+
+def test_a_model_file_jsbsim_crashes_on_is_one_line_not_a_segmentation_fault(tmp_path):
+    """A propeller's <diameter unit="XX">: exit 139 with nothing said (JSBSim 1.3 crashes inside its
+    load); an engine's unit="KW": its one line, then a crash as the failed model was torn down."""
+    import subprocess
+    import sys
+
+    ac = tmp_path / "ac"
+    shutil.copytree(airframe.REPO_AIRCRAFT, ac)
+    engines = ac / "bwb_uav" / "Engines"
+    prop = engines / "bwb_uav_prop.xml"
+    prop.write_text(prop.read_text().replace('<diameter unit="IN">', '<diameter unit="XX">'))
+    trim = [sys.executable, "-m", "acrc_jsb.launch", "trim", "--altitude-m", "200", "--speed-kmh", "120",
+            "--aircraft-dir", str(ac)]
+    p = subprocess.run(trim, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and p.stderr.strip().splitlines() == [
+        f"acrc-jsb: error: {ac / 'bwb_uav' / 'bwb_uav.xml'}: JSBSim crashes loading it (SIGSEGV): one of its files "
+        "(an engine, a propeller, a system) holds something JSBSim cannot read, such as a unit it does not know "
+        '(unit="XX") or a value that is no number; correct it']
+    shutil.copy(airframe.REPO_AIRCRAFT / "bwb_uav" / "Engines" / "bwb_uav_prop.xml", prop)
+    engine = engines / "bwb_uav_engine.xml"
+    engine.write_text(engine.read_text().replace('unit="WATTS"> 13970.0', 'unit="KW"> 13.97'))
+    p = subprocess.run(trim, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and 'unit: "KW" does not exist' in p.stderr
+
+
+def test_a_network_whose_hidden_layer_never_sees_the_inputs_is_refused(tmp_path, capsys):
+    """gamma_v = 0 and v_init_std = 0: V stays 0, and inputs, intervals, activations and the input
+    filter flew byte-identically."""
+    text = BARE + '[controllers]\nrun = ["nn"]\n[controllers.nn]\ngamma_v = 0.0\nv_init_std = 0.0\n'
+    assert "controllers.nn.gamma_v = 0.0: with v_init_std = 0 too, V starts at zero and stays there" in \
+        one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_a_default_alpha_protection_that_excludes_the_trim_names_the_profiles_envelope(tmp_path, capsys):
+    """It named the scenario's controllers.acrc.alpha_protection_deg, which the scenario never wrote."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("alpha_deg = [-15.0, 20.0]", "alpha_deg = [3.1266, 20.0]"))
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--aircraft-dir", ac, "--controllers", "baseline,acrc"))
+    assert "profile.toml: envelope.alpha_deg = [3.1266, 20]: the default alpha protection of acrc" in line
+    assert "controllers.acrc" not in line
+
+
+def test_a_sweep_cell_that_trims_outside_the_envelopes_alpha_is_untrimmable_and_trim_says_so(tmp_path, capsys):
+    """Every such cell was 'diverged at t = 0.00 s', exit 0 without a word; trim printed the alpha alone."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("alpha_deg = [-15.0, 20.0]", "alpha_deg = [-15.0, 5.0]"))
+    (tmp_path / "s.toml").write_text('duration_s = 2.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n'
+                                     '[controllers]\nrun = ["baseline"]\n')
+    assert cli.main(["sweep", "--scenario", str(tmp_path / "s.toml"), "--altitude-m", "1000:1000:1", "--speed-kmh",
+                     "95:120:2", "--aircraft-dir", ac, "--workers", "0", "--out", str(tmp_path / "sw")]) == 0
+    recs = {r["speed_kmh"]: r for r in map(json.loads, (tmp_path / "sw" / "cells.jsonl").read_text().splitlines())}
+    assert recs[95.0]["status"] == "untrimmable" and "trims at alpha 7.0" in recs[95.0]["reason"]
+    assert recs[120.0]["status"] == "ok"
+    capsys.readouterr()
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "1000", "--speed-kmh", "95"]) == 0
+    assert "note: alpha 7.0" in capsys.readouterr().out
+
+
+def test_a_suite_that_shifts_a_noise_seed_past_its_range_is_refused(tmp_path, capsys):
+    (tmp_path / "n.toml").write_text(BARE.replace("duration_s = 2.0", "duration_s = 3.0") +
+                                     "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n"
+                                     "[disturbances.sensor_noise]\nseed = 2147483647\naltitude_m = 0.3\n")
+    (tmp_path / "g.toml").write_text('seeds = [5]\n[[scenarios]]\nscenario = "n.toml"\n')
+    status = cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "acrc", "--workers", "0",
+                       "--out", str(tmp_path / "ev")])
+    assert "disturbances.sensor_noise.seed = 2147483647 is shifted to 2147483652 in the turbulent variant" in \
+        one_line(capsys, status)
+
+
+def test_an_empty_table_in_a_profile_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t.replace("[engine]", "[engine]\nset = {}"))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    assert "profile.toml: engine.set = {}: sets nothing, so it changes nothing" in one_line(capsys, status)

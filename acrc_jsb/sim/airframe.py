@@ -271,14 +271,16 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
 
 
 def load_profile(name, folder, builtin=None):
-    from ..studies.scenario import read_toml
+    from ..studies.scenario import _no_empty_table, read_toml
 
     path = folder / name / "profile.toml"
     base = _merge(DEFAULTS, _checked(builtin or {}, f"built-in profile of {name}"))
     if path.exists() and not path.is_file():
         raise AircraftError(f"{path}: is not a file; a profile is a TOML file beside the XML")
     if path.is_file():
-        doc = _checked(read_toml(path, AircraftError), str(path))
+        raw = read_toml(path, AircraftError)
+        doc = _checked(raw, str(path))
+        _no_empty_table(str(path), "", raw, AircraftError)      # after: a misspelt one is an unknown key first
         doc.pop("name", None)
         prof = _check_profile(_merge(base, doc), str(path))
         _check_retrofit(prof, str(path))

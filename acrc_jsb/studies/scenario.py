@@ -364,15 +364,16 @@ def read_toml(path, cls=ScenarioError):
         raise cls(f"{path}: cannot be read: {exc.strerror or exc}") from None
 
 
-def _no_empty_table(source, prefix, doc):
-    """An empty table anywhere in a scenario (``[controllers.acrc]``, ``[rates]``, ...) sets nothing,
-    so it changes nothing: refused, as an empty ``--set`` table is (one that needs a key says which)."""
+def _no_empty_table(source, prefix, doc, cls=ScenarioError):
+    """An empty table anywhere in a scenario (``[controllers.acrc]``, ``[rates]``, ...) or a profile
+    (``engine.set = {}``) sets nothing, so it changes nothing: refused, as an empty ``--set`` table
+    is (one that needs a key says which)."""
     for key, val in doc.items():
         if isinstance(val, dict):
             if not val:
                 raise field_error(source, f"{prefix}{key}", val, "sets nothing, so it changes nothing; give a key "
-                                  "and a value, or leave it out")
-            _no_empty_table(source, f"{prefix}{key}.", val)
+                                  "and a value, or leave it out", cls)
+            _no_empty_table(source, f"{prefix}{key}.", val, cls)
 
 
 def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,

@@ -212,6 +212,22 @@ def scenario_of(task, origin=None):
     return runner.with_settings(dataclasses.replace(sc, conditions=cond), overrides, origin)
 
 
+def _check_shifted_noise_seed(suite, task):
+    """The turbulent variant shifts a scenario's sensor-noise seed by each of the suite's seeds
+    (:func:`scenario_of`): the largest shifted seed must still be one (as ``sweep --seeds`` checks)."""
+    from . import scenario
+    from ..sim import disturbances as DS
+
+    noise = scenario.load(task["source"]).conditions.sensor_noise
+    if not noise:
+        return
+    own, top = int(noise.get("seed", 0)), max(suite.seeds)
+    if own + top > DS.SEED["hi"]:
+        raise ScenarioError(f"{suite.source}: seeds = {list(suite.seeds)}: {task['source']}: "
+                            f"disturbances.sensor_noise.seed = {own} is shifted to {own + top} in the turbulent "
+                            f"variant: allowed up to {DS.SEED['hi']}; lower the seed or the suite's seeds")
+
+
 DROPPED = "not flown, being later"        # scenario.with_duration's warning
 
 
@@ -249,6 +265,7 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
         sc = scenario_of(task, "--set" if settings else None)
         if task["variant"] == "turbulent":
             turb_checked.add(task["source"])
+            _check_shifted_noise_seed(suite, task)
         runner.check_airframe(sc)
         runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]),
                                  shared_gains=shared, flown=controllers)
