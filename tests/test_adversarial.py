@@ -4423,3 +4423,49 @@ def test_an_empty_table_in_a_profile_is_refused(tmp_path, capsys):
     ac = _users_uav(tmp_path, lambda t: t.replace("[engine]", "[engine]\nset = {}"))
     status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
     assert "profile.toml: engine.set = {}: sets nothing, so it changes nothing" in one_line(capsys, status)
+
+
+# --- pass 29 -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("element,text,message", [
+    ("acrc", "sigma = 70.0", "controllers.acrc.sigma = 70.0: with the learning rate gamma = 3 and the control step "
+                             "1/control_hz = 0.01 s, the leakage's step dt*gamma*sigma is 2.1, 1 or more"),
+    ("nn", "sigma = 40.0", "controllers.nn.sigma = 40.0: with the learning rate gamma_w = 3 and the control step "
+                           "1/control_hz = 0.01 s, the leakage's step dt*gamma_w*sigma is 1.2"),
+])
+def test_a_leakage_that_the_step_would_turn_into_growth_is_refused(element, text, message, tmp_path, capsys):
+    """sigma = 70 (in its range, 0-100) with gamma 3 at 100 Hz: each explicit step multiplied the
+    parameters by 1 - 2.1, their norm reached 3e30 in 10 s, the increment chattered at its bound,
+    and the flight was "ok"; at sigma = 100 the norm was inf and numpy's overflow warning leaked."""
+    body = BARE + f'[controllers]\nrun = ["{element}"]\n[controllers.{element}]\n{text}\n'
+    assert message in one_line(capsys, _run_text(tmp_path, body))
+
+
+def test_a_leakage_below_one_step_is_flown(tmp_path, capsys):
+    text = BARE + '[controllers]\nrun = ["acrc"]\n[controllers.acrc]\nsigma = 30.0\n'
+    assert _run_text(tmp_path, text) == 0
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["acrc"]["status"] == "ok"
+
+
+def test_a_built_in_element_whose_parameters_overflow_ends_diverged_not_ok(tmp_path, monkeypatch, capsys):
+    """The increment is held at its authority bound whatever the parameters do, so a flight whose
+    adapted parameters are inf flew on "ok" (its norm null in metrics.json)."""
+    from acrc_jsb.studies import runner
+
+    made = runner.make_retrofit
+
+    def huge_start(controller, *a, **k):
+        retrofit = made(controller, *a, **k)
+        if retrofit is not None:
+            retrofit.element.record[0].theta[:] = 1e200       # the first update overflows
+        return retrofit
+
+    monkeypatch.setattr(runner, "make_retrofit", huge_start)
+    text = BARE + '[controllers]\nrun = ["acrc"]\n'
+    assert _run_text(tmp_path, text) == 0
+    out = capsys.readouterr()
+    assert "RuntimeWarning" not in out.err
+    acrc = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["acrc"]
+    assert acrc["status"] == "diverged"
+    assert acrc["reason"].startswith("the element's adapted parameters are no longer finite at t = 0.00 s")

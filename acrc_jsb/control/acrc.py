@@ -124,4 +124,5 @@ class ChebyshevElement(AdaptiveElement):
         acrc_update(arg(self.record), np.asarray(s, float), np.asarray(active, float), float(dt))
 
     def param_norm(self):
-        return float(np.sqrt(np.sum(self.theta ** 2)))
+        with np.errstate(over="ignore", invalid="ignore"):    # inf after a divergence, said by its status
+            return float(np.sqrt(np.sum(self.theta ** 2)))

@@ -489,6 +489,19 @@ def check_delay(source, prefix, retro, control_hz):
                           f"{math.floor(steps) / control_hz:g} or {math.ceil(steps) / control_hz:g}")
 
 
+def leakage_step(cls, own, control_hz):
+    """(dt gamma sigma, the largest learning rate, its name) of a built-in law's sigma-modification
+    as it is stepped (explicit Euler, Eq. 21: Theta += -dt Gamma sigma Theta, and so for the
+    network's W and V), or None where the element's law is not a built-in one or has no leakage. At
+    1 or more each step flips the parameters' sign; past 2 they grow without bound (sigma = 70
+    with gamma 3 at 100 Hz: 2.1, a parameter norm of 3e30 in 10 s)."""
+    if getattr(cls, "KIND", KIND_PYTHON) == KIND_PYTHON or not own.get("sigma"):
+        return None
+    rates = [(v, k) for k in cls.LEARNING_RATES for v in (own[k] if isinstance(own[k], list) else [own[k]])]
+    rate, name = max(rates)
+    return rate * own["sigma"] / control_hz, rate, name
+
+
 def default_interval(input_name, profile, design_speed_kmh):
     """An input's interval where a scenario gives none: the airframe profile's."""
     import math

@@ -189,4 +189,5 @@ class NetworkElement(AdaptiveElement):
         nn_update(arg(self.record), np.asarray(s, float), np.asarray(active, float), float(dt))
 
     def param_norm(self):
-        return float(np.sqrt(np.sum(self.W ** 2) + np.sum(self.V ** 2)))
+        with np.errstate(over="ignore", invalid="ignore"):    # inf after a divergence, said by its status
+            return float(np.sqrt(np.sum(self.W ** 2) + np.sum(self.V ** 2)))

@@ -14,7 +14,8 @@ from ..schema import Number
 from .jit import njit
 
 SETTINGS = {
-    "sigma": Number(0.0, lo=0.0, hi=100.0, unit="1", doc="sigma-modification, leakage - sigma Gamma Theta"),
+    "sigma": Number(0.0, lo=0.0, hi=100.0, unit="1", doc="sigma-modification, leakage - sigma Gamma Theta (the built-in "
+                    "laws refuse a leakage step dt gamma sigma of 1 or more: each step would flip the parameters' sign)"),
     "kappa": Number(0.0, lo=0.0, hi=100.0, unit="1", doc="e-modification, leakage - kappa |s| Gamma Theta"),
     "projection_max_norm": Number(0.0, lo=0.0, hi=1000.0, unit="1",
                                   doc="projection of the parameters onto the ball |Theta| <= this (0: off)"),

@@ -34,7 +34,7 @@ CTL = np.dtype([("meas", MEAS), ("meas_ctl", MEAS), ("to_si", F8, (N_MEAS,)), ("
 O_MEAS, O_MEAS_CTL, O_TO_SI = offset(CTL, "meas"), offset(CTL, "meas_ctl"), offset(CTL, "to_si")
 DEG = 180.0 / math.pi
 KMH = 3.6
-OK, LEFT_ENVELOPE = 0, 1
+OK, LEFT_ENVELOPE, PARAMS_NOT_FINITE = 0, 1, 2     # a step's status (PARAMS_NOT_FINITE: a built-in element's)
 
 
 @njit
@@ -149,6 +149,8 @@ def control_step(raw, ctl, flat, log, noise, k, t, control):
         kind = int(ctl[0].retrofit.kind)
         if kind == KIND_ACRC or kind == KIND_NN:
             builtin_element_step(ctl, kind)
+            if not math.isfinite(ctl[0].retrofit.param_norm):   # the adaptation diverged: the increment,
+                return float(PARAMS_NOT_FINITE), 0.0, 0.0, 0.0, 0.0   # held at its bound, would hide it
     return finish_step(ctl, log, k, t, control)
 
 

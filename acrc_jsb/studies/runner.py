@@ -22,7 +22,7 @@ from ..control.baseline import BaselineAutopilot, BaselineGains, DesignTrim
 from ..control.design import LinearAirframe, airframe_model
 from ..control.retrofit import Retrofit
 from ..control.signals import ADAPTIVE_COLUMNS, BASE_COLUMNS
-from ..control.step import Controller, compile_all, new_log
+from ..control.step import PARAMS_NOT_FINITE, Controller, compile_all, new_log
 from ..sim.jsbsim_adapter import Simulator, TrimPoint
 from ..units import DEG_PER_RAD, KMH_PER_MPS, MPS_PER_KMH
 
@@ -170,6 +170,21 @@ def element_settings(scenario, controller):
     own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
                              scenario.profile, scenario.design_point.speed_kmh)
     EL.check_delay(scenario.source, f"controllers.{controller}.", retro, scenario.control_hz)
+    step = EL.leakage_step(cls, own, scenario.control_hz)
+    if step is not None and step[0] >= 1.0:
+        from ..errors import ScenarioError
+
+        h, rate, name = step
+        if (controller, "sigma") in scenario.origins or "sigma" in scenario.settings.get(controller, {}):
+            where = scenario.named(controller, "sigma")
+        else:
+            from ..sim import airframe as AF
+
+            where = f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: retrofit.{controller}.sigma"
+        raise ScenarioError(f"{where} = {own['sigma']!r}: with the learning rate {name} = {rate:g} and the control "
+                            f"step 1/control_hz = {1.0 / scenario.control_hz:g} s, the leakage's step dt*{name}*sigma "
+                            f"is {h:.3g}, 1 or more: each step would flip the adapted parameters' sign, and past 2 "
+                            f"make them grow without bound; allowed below {scenario.control_hz / rate:.4g} here")
     return cls, own, retro
 
 
@@ -311,7 +326,8 @@ def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt, progress=Non
             next_event = events.next_t - 1e-9
         status, thr, de, da, dr = step(read(), ctl, flat, log, noise, k, t, control)
         if status:
-            return k, "diverged", ""
+            return k, "diverged", (f"the element's adapted parameters are no longer finite at t = {t:.2f} s (the "
+                                   "adaptation diverged)" if status == PARAMS_NOT_FINITE else "")
         if control:
             write(thr, de, da, dr)
         if k == n_steps:
@@ -400,8 +416,9 @@ def _fly(scenario, controller, dp, progress):
         bar = bar if bar.enabled else None
     loop0 = time.perf_counter()
     try:
-        rows, status, reason = _loop(sim, ctrl, sched, events, log, noise, n_steps, scenario.steps_per_control,
-                                     scenario.dt_s, bar)
+        with np.errstate(over="ignore", invalid="ignore"):   # as the compiled step: a flight that overflows
+            rows, status, reason = _loop(sim, ctrl, sched, events, log, noise, n_steps,   # ends "diverged"
+                                         scenario.steps_per_control, scenario.dt_s, bar)
     except KeyboardInterrupt as exc:        # Ctrl-C or SIGTERM: what was flown is kept, then re-raised
         interrupt = exc
         rows = int(np.sum(~np.isnan(log["time_s"])))
@@ -421,7 +438,8 @@ def _fly(scenario, controller, dp, progress):
     if status == "diverged":
         m = ctrl.ctl[0].meas
         t = rows * scenario.dt_s
-        reason = env.reason(t, m.altitude_m, m.airspeed_mps, m.alpha_rad) or f"non-finite state at t = {t:.2f} s"
+        reason = reason or env.reason(t, m.altitude_m, m.airspeed_mps, m.alpha_rad) or \
+            f"non-finite state at t = {t:.2f} s"
     df = timeseries(log, rows, retrofit is not None)
     extra = {}
     if status != "ok":
