@@ -4469,3 +4469,48 @@ def test_a_built_in_element_whose_parameters_overflow_ends_diverged_not_ok(tmp_p
     acrc = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]["acrc"]
     assert acrc["status"] == "diverged"
     assert acrc["reason"].startswith("the element's adapted parameters are no longer finite at t = 0.00 s")
+
+
+@pytest.mark.parametrize("table", ["[controllers.acrc]\norder = 4\n", "[controllers.nn]\nhidden = 4\n"])
+def test_a_built_in_elements_table_that_is_not_flown_is_warned_about(table, tmp_path, capsys):
+    """Checked as if flown (it acts with --controllers acrc), but it changed nothing, without a word."""
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n' + table) == 0
+    name = table[len("[controllers."):table.index("]")]
+    assert f"s.toml: controllers.{name}: {name} is not flown here (controllers.run = ['baseline']), so its " \
+           "settings change nothing in this run" in capsys.readouterr().err
+
+
+def test_a_profiles_chebyshev_interval_no_flown_controller_uses_is_warned_about(tmp_path, capsys):
+    """[retrofit.acrc] and [retrofit.nn] give their own intervals: an edited chebyshev.q_radps flew
+    byte-identically, without a word."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("q_radps = [-0.6, 0.6]", "q_radps = [-0.3, 0.3]"))
+    assert _run_text(tmp_path, BARE, "--aircraft-dir", ac, "--controllers", "acrc,nn") == 0
+    err = capsys.readouterr().err
+    assert "profile.toml: chebyshev.q_radps = [-0.3, 0.3]: no controller flown here uses it (acrc flies [-0.6, 0.6] " \
+           "from its own intervals; nn flies [-0.6, 0.6] from its own intervals)" in err
+    assert "chebyshev.vt_mps" not in err          # the same as the elements' own: nothing to say
+    assert _run_text(tmp_path, BARE, "--controllers", "acrc,nn", "--force") == 0
+    assert "chebyshev" not in capsys.readouterr().err     # the shipped profile: its intervals are the elements'
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t.replace("spin_up_throttle = 0.3", "spin_up_throttle = 0.0"),
+     "profile.toml: engine.spin_up_throttle = 0.0: allowed above 0 up to 1"),
+    (lambda t: t.replace("[engine]", '[engine]\nset = {"fcs/mixture-cmd-norm" = nan}'),
+     "profile.toml: engine.set.fcs/mixture-cmd-norm = nan: must be finite"),
+])
+def test_a_profiles_error_names_the_profile_not_a_command_line_that_never_named_the_aircraft(edit, message, tmp_path,
+                                                                                              capsys):
+    """It read "the command line: aircraft = 'bwb_uav': ...profile.toml: ..." with no --aircraft
+    given; and nan, a TOML number, was "must be a number"."""
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--aircraft-dir", _users_uav(tmp_path, edit)))
+    assert message in line and "the command line" not in line and "aircraft = " not in line
+
+
+def test_a_design_point_that_does_not_trim_is_named_as_the_design_point(tmp_path, capsys):
+    """A stock model flown from 200 m, 120 km/h failed on 'trim at altitude_m = 1000, airspeed_kmh =
+    180', the default profile's design point, which nothing said."""
+    line = one_line(capsys, _run_text(tmp_path, 'duration_s = 2.0\n[initial]\naltitude_m = 200.0\nspeed_kmh = 120.0\n',
+                                      "--aircraft", "737"))
+    assert ": design_point (where the baseline and the linear model are designed): " in line
+    assert "trim at altitude_m = 1000, airspeed_kmh = 180" in line

@@ -184,12 +184,14 @@ def _checked(doc, source):
     for table, what in (("engine.set", "a number"), ("baseline.gains", "a number or true/false")):
         sect, key = table.split(".")
         for name, val in out.get(sect, {}).get(key, {}).items():
+            number = isinstance(val, (int, float)) and not (isinstance(val, bool) and table == "engine.set")
             try:                       # a 400-digit integer is no float: not a number JSBSim can take
-                ok = isinstance(val, (int, float)) and math.isfinite(float(val))
+                finite = number and math.isfinite(float(val))
             except OverflowError:
-                ok = False
-            if not ok or (isinstance(val, bool) and table == "engine.set"):
-                raise field_error(source, f"{table}.{name}", val, f"must be {what}", AircraftError)
+                finite = False
+            if not finite:             # nan and inf are TOML numbers: not finite ones
+                raise field_error(source, f"{table}.{name}", val, f"must be {what}" if not number or
+                                  isinstance(val, bool) else "must be finite", AircraftError)
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
@@ -453,7 +455,11 @@ def find(name, aircraft_dir=None):
                                 "aircraft_dir must hold NAME/NAME.xml")
         if xml.is_file():
             builtin = BUILTIN.get(name) if source == "jsbsim" else None
-            profile, psrc = load_profile(name, folder, builtin)
+            try:
+                profile, psrc = load_profile(name, folder, builtin)
+            except AircraftError as exc:     # names the profile's own file and field: said as it is
+                exc.names_its_file = True
+                raise
             return Airframe(name=name, source=source, root=root, aircraft_dir=folder, xml_path=xml,
                             profile=profile, profile_source=psrc)
     known = sorted(list_aircraft(aircraft_dir))

@@ -54,9 +54,17 @@ def _trim_in_envelope(scenario, tp, where):
 
 def design_point(scenario):
     """Trim and linearize at the scenario's design point (done once per scenario)."""
+    from ..errors import TrimError
+
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     dp = scenario.design_point
-    tp = sim.trim(dp.altitude_m, dp.speed_kmh, dp.heading_deg)
+    prof = sim.airframe.profile["design_point"]
+    own = (float(prof["altitude_m"]), float(prof["speed_kmh"])) == (dp.altitude_m, dp.speed_kmh)
+    try:
+        tp = sim.trim(dp.altitude_m, dp.speed_kmh, dp.heading_deg)
+    except TrimError as exc:          # the design point, which is no condition the scenario flies: named
+        where = f"{sim.airframe.profile_source}: design_point" if own else f"{scenario.source}: design_point"
+        raise TrimError(f"{where} (where the baseline and the linear model are designed): {exc}") from None
     _trim_in_envelope(scenario, tp, f"{sim.airframe.profile_source}: design_point")
     A, B, names, inputs = sim.linearize()
     sim.check_elevator_scale()            # last: it flies the model on from the trim
@@ -623,6 +631,47 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                 f"reach the aircraft after the flight's last control steps (duration_s "
                                 f"{scenario.duration_s:g}), so it would never act; give less, or fly longer")
         warn_still_inputs(scenario, c)
+    warn_unused_chebyshev(scenario, [c for c in controllers if c != "baseline"])
+
+
+_CHEBYSHEV_WARNED = set()
+
+CHEBYSHEV_INPUTS = {"vt_mps": "Vt", "q_radps": "q"}      # a profile's [chebyshev] key: the input it bounds
+
+
+def warn_unused_chebyshev(scenario, adaptive):
+    """A warning, once per profile and key in this process, for a profile's ``[chebyshev]`` interval
+    that no adaptive controller flown here uses: each has its own interval for that input (its
+    ``[retrofit.NAME]`` or the scenario's ``intervals``) or does not take the input. It is the
+    default interval of an element whose settings give none (a plug-in's, or inputs changed
+    without intervals), so it acts elsewhere; an edit of it changed nothing flown (the shipped
+    profile's [retrofit.acrc] and [retrofit.nn] give intervals). Values equal to a flown
+    controller's interval, or left at the defaults, are not warned about."""
+    from ..sim import airframe as AF
+
+    if not adaptive:
+        return
+    cheb = scenario.profile["chebyshev"]
+    for key, name in CHEBYSHEV_INPUTS.items():
+        if cheb[key] == AF.DEFAULTS["chebyshev"][key]:
+            continue
+        value = EL.default_interval(name, scenario.profile, scenario.design_point.speed_kmh)
+        own = {}
+        for c in adaptive:
+            retro = element_settings(scenario, c)[2]
+            if name in retro["inputs"]:
+                own[c] = [float(x) for x in retro["intervals"][list(retro["inputs"]).index(name)]]
+        if any(iv == value for iv in own.values()):
+            continue
+        psrc = AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source
+        if (psrc, key) in _CHEBYSHEV_WARNED:
+            continue
+        _CHEBYSHEV_WARNED.add((psrc, key))
+        used = "; ".join(f"{c} flies {iv} from its own intervals" for c, iv in own.items()) or \
+            f"{' and '.join(adaptive)} do not take {name} as an input"
+        print(f"acrc-jsb: warning: {psrc}: chebyshev.{key} = {cheb[key]}: no controller flown here uses it ({used}), "
+              f"so it changes nothing here; it is the default {name} interval of an element whose settings give "
+              "none (a plug-in's)", file=sys.stderr)
 
 
 _STILL_WARNED = set()

@@ -413,6 +413,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
         text = ' '.join(str(exc).split())
+        if getattr(exc, "names_its_file", False):     # the profile's own fault: its file and field
+            raise ScenarioError(text) from None
         if "aircraft_dir = " in text:           # the folder's fault: named as the folder
             where = "the command line" if aircraft_dir is not None else source
             raise ScenarioError(f"{where}: " + text.replace(
@@ -517,6 +519,10 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for k, v in tables.items():
         if not isinstance(v, dict):
             raise field_error(source, f"controllers.{k}", v, "must be a table")
+    for name in EL.BUILTIN:           # checked as if flown (a run with --controllers flies it), but not flown here
+        if tables.get(name) and name not in run:
+            warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
+                            f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
     settings = {"baseline": dict(tables.get("baseline", {}))}
     for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"]:
         # the airframe's defaults first, the scenario's settings over them
