@@ -4514,3 +4514,56 @@ def test_a_design_point_that_does_not_trim_is_named_as_the_design_point(tmp_path
                                       "--aircraft", "737"))
     assert ": design_point (where the baseline and the linear model are designed): " in line
     assert "trim at altitude_m = 1000, airspeed_kmh = 180" in line
+
+
+@pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "ACRC_JSB_CACHE_DIR"])
+def test_a_cache_folder_that_cannot_be_written_names_the_variable_that_chose_it(variable, tmp_path, monkeypatch,
+                                                                                 capsys):
+    """With ACRC_JSB_CACHE_DIR writable and NUMBA_CACHE_DIR not, the advice was to set
+    ACRC_JSB_CACHE_DIR, which NUMBA_CACHE_DIR overrides: following it changed nothing."""
+    from acrc_jsb.control import jit
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    monkeypatch.setenv("ACRC_JSB_CACHE_DIR", str(tmp_path / "fine"))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv(variable, str(blocker / "x"))
+    assert jit._writable_cache() is None
+    err = capsys.readouterr().err
+    assert f"(from {variable}): the compile cache cannot be written" in err
+    assert f"(set {variable} to a folder you can write" in err
+    assert ("or unset it" in err) == (variable == "NUMBA_CACHE_DIR")
+
+
+@pytest.mark.parametrize("flag", ["--resume", "--force"])
+def test_a_studys_marker_that_is_a_link_is_named_as_a_link(flag, tmp_path, capsys):
+    """The reason given was "it cannot be read", of a marker that could be read."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    target = tmp_path / "elsewhere"
+    marker = (out / ".acrc-jsb").read_bytes()
+    target.write_bytes(marker)
+    (out / ".acrc-jsb").unlink()
+    (out / ".acrc-jsb").symlink_to(target)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and not p.is_symlink()}
+    capsys.readouterr()
+    line = one_line(capsys, _sweep(tmp_path, out, flag))
+    assert f".acrc-jsb: {flag}: is a symbolic link, not the marker file this tool writes" in line
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and not p.is_symlink()} == before
+    assert (out / ".acrc-jsb").is_symlink() and target.read_bytes() == marker
+
+
+def test_a_runs_marker_that_is_a_link_is_not_replaced_by_force(tmp_path, capsys):
+    """run --force took a folder whose marker was a link to an intact copy for its own."""
+    text = BARE + '[controllers]\nrun = ["baseline"]\n'
+    assert _run_text(tmp_path, text) == 0
+    out = tmp_path / "o"
+    target = tmp_path / "elsewhere"
+    target.write_bytes((out / ".acrc-jsb").read_bytes())
+    (out / ".acrc-jsb").unlink()
+    (out / ".acrc-jsb").symlink_to(target)
+    before = sorted(p.name for p in out.iterdir())
+    capsys.readouterr()
+    line = one_line(capsys, _run_text(tmp_path, text, "--force"))
+    assert "its .acrc-jsb is a symbolic link, not the marker file this tool writes, so the folder is not replaced" in line
+    assert sorted(p.name for p in out.iterdir()) == before and (out / ".acrc-jsb").is_symlink()

@@ -138,12 +138,18 @@ def _writable_cache():
         probe.unlink()
         return folder
     except (OSError, RuntimeError) as exc:       # RuntimeError: no home folder to be found (or one too deep)
-        where = os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("ACRC_JSB_CACHE_DIR") or "~/.cache/acrc-jsb"
+        # the variable that chose the folder is the one to change (NUMBA_CACHE_DIR overrides the others)
+        variable = next((v for v in ("NUMBA_CACHE_DIR", "ACRC_JSB_CACHE_DIR", "XDG_CACHE_HOME") if os.environ.get(v)),
+                        None)
+        where = os.environ[variable] if variable else "~/.cache/acrc-jsb"
         where = where if len(where) <= 200 else f"{where[:120]}...({len(where)} characters)"
         why = str(getattr(exc, "strerror", None) or exc)
-        print(f"acrc-jsb: warning: {where}: the compile cache cannot be written "
-              f"({why if len(why) <= 200 else why[:200] + '...'}); compiling without it (set ACRC_JSB_CACHE_DIR "
-              "to a folder you can write)", file=sys.stderr)
+        fix = f"set {variable} to a folder you can write" + (
+            ", or unset it" if variable == "NUMBA_CACHE_DIR" else "") if variable else \
+            "set ACRC_JSB_CACHE_DIR to a folder you can write"
+        print(f"acrc-jsb: warning: {where}{f' (from {variable})' if variable else ''}: the compile cache cannot be "
+              f"written ({why if len(why) <= 200 else why[:200] + '...'}); compiling without it ({fix})",
+              file=sys.stderr)
         return None
 
 

@@ -109,8 +109,16 @@ def _what_is(path):
 
 
 def written_by_us(folder):
-    """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation)."""
-    return (Path(folder) / MARKER).is_file()
+    """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation): a file, as the
+    tool writes it, never a link to one (:func:`marker_is_link`)."""
+    marker = Path(folder) / MARKER
+    return marker.is_file() and not marker.is_symlink()
+
+
+def marker_is_link(folder):
+    """Whether the marker's name in ``folder`` is a symbolic link, which this tool never writes: a
+    folder with one is no folder of the tool's, whatever the link points at."""
+    return (Path(folder) / MARKER).is_symlink()
 
 
 def _digest(path):
@@ -153,6 +161,8 @@ def marker_files(folder):
 def marker_kind(folder):
     """What wrote ``folder`` (``run``, ``sweep``, ...) by its marker; None without one, or with one
     that is not this tool's (unreadable, torn, another tool's)."""
+    if marker_is_link(folder):
+        return None
     try:
         doc = json.loads((Path(folder) / MARKER).read_text())
     except (OSError, ValueError, UnicodeDecodeError, RecursionError):
@@ -269,6 +279,9 @@ def _why_force_may_not_replace(folder):
         return stuck
     if not any(folder.iterdir()):
         return None
+    if marker_is_link(folder):
+        return (f"its {MARKER} is a symbolic link, not the marker file this tool writes, so the folder is not "
+                "replaced; give another --out")
     if not written_by_us(folder):
         return f"this folder was not written by acrc-jsb (no {MARKER} in it), so it is not replaced; give another --out"
     kind = marker_kind(folder)

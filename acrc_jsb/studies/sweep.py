@@ -326,6 +326,9 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     if out.exists() and spec_path.exists() and not spec_path.is_file():
         raise OutputError(f"{spec_path}: is not a file; give a new --out")
     kind = spec.get("kind", "study")
+    if (resume or force) and out.is_dir() and R.marker_is_link(out):
+        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: is a symbolic link, not the marker "
+                          "file this tool writes, so nothing in the folder is used or removed; give a new --out")
     if (resume or force) and out.is_dir() and R.written_by_us(out) and R.marker_kind(out) != kind:
         found = R.marker_kind(out)
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
