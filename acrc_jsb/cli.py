@@ -888,6 +888,28 @@ def _closed_streams_to_devnull():
     return closed
 
 
+def _help_printed(closed):
+    """The status of ``--help`` once argparse has printed it: 0, or the one line and status of a
+    command whose result is what it prints, where stdout was closed (2) or failed (3)."""
+    if "stdout" in closed:
+        print("acrc-jsb: error: stdout is closed (acrc-jsb --help >&-), and what --help gives is what it prints; "
+              "give it a file, a pipe or /dev/null", file=sys.stderr)
+        return 2
+    try:
+        sys.stdout.flush()
+        failed = getattr(sys.stdout, "failed", None)     # a write that failed, which argparse swallowed
+        if failed is not None:
+            raise failed
+    except BrokenPipeError:             # a reader that went away: as main's, nothing to say
+        return 0
+    except (OSError, ValueError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        print(f"acrc-jsb: error: stdout: cannot be written ({why}), and what --help gives is what it prints; give "
+              "it a file on a device with room, a pipe or /dev/null", file=sys.stderr)
+        return 3
+    return 0
+
+
 def _prints_only(args):
     """Whether what ``args``' command gives is what it prints (nothing written to a file or folder)."""
     if args.command in ("list", "trim"):
@@ -933,21 +955,23 @@ class _Results:
     would print goes nowhere. A reader that went away (a broken pipe) is :func:`main`'s, as before."""
 
     def __init__(self, stream, prints_only):
-        self._stream, self._prints_only, self._failed = stream, prints_only, None
+        self._stream, self.prints_only, self.failed = stream, prints_only, None
 
     def _fail(self, exc):
         from .errors import RuntimeFault
 
-        self._failed = exc
+        self.failed = exc
         why = exc.strerror or exc
-        if self._prints_only:
+        if self.prints_only is None:     # before the command is known (argparse's --help): recorded only
+            return
+        if self.prints_only:
             raise RuntimeFault(f"stdout: cannot be written ({why}), and what this command gives is what it "
                                "prints; give it a file on a device with room, a pipe or /dev/null") from None
         print(f"acrc-jsb: warning: stdout: cannot be written ({why}): what this command prints is lost; its "
               "outputs are still written", file=sys.stderr)
 
     def _do(self, call, *a):
-        if self._failed is not None:
+        if self.failed is not None:
             return None
         try:
             return call(*a)
@@ -1019,12 +1043,19 @@ def main(argv=None, _ending=False):
                 pass
     if _ending and not isinstance(sys.stderr, _Diagnostics):
         sys.stderr = _Diagnostics(sys.stderr)
+    if _ending and "stdout" not in closed and not isinstance(sys.stdout, _Results):
+        sys.stdout = _Results(sys.stdout, None)      # what the command is, known once parsed
     parser = build_parser()
-    args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
+    try:
+        args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
+    except SystemExit as exc:
+        if _ending and exc.code in (0, None):       # --help: what it gives is what it prints (argparse
+            return _help_printed(closed)            # itself says nothing of a stdout that fails)
+        raise
     if _ending:
         _parsed.append(args)
-        if "stdout" not in closed and not isinstance(sys.stdout, _Results):
-            sys.stdout = _Results(sys.stdout, _prints_only(args))
+        if isinstance(sys.stdout, _Results):
+            sys.stdout.prints_only = _prints_only(args)
     from . import interrupts
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 

@@ -4567,3 +4567,25 @@ def test_a_runs_marker_that_is_a_link_is_not_replaced_by_force(tmp_path, capsys)
     line = one_line(capsys, _run_text(tmp_path, text, "--force"))
     assert "its .acrc-jsb is a symbolic link, not the marker file this tool writes, so the folder is not replaced" in line
     assert sorted(p.name for p in out.iterdir()) == before and (out / ".acrc-jsb").is_symlink()
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("args", [["--help"], ["run", "--help"]])
+def test_help_to_a_stdout_that_fails_or_is_closed_is_named(args, tmp_path):
+    """--help >/dev/full and >&- exited 0 and said nothing: argparse swallows the failed write."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "acrc_jsb.launch", *args]
+    with open("/dev/full", "w") as full:
+        p = subprocess.run(cmd, cwd=tmp_path, stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert p.returncode == 3 and p.stderr.strip().splitlines() == [
+        "acrc-jsb: error: stdout: cannot be written (No space left on device), and what --help gives is what it "
+        "prints; give it a file on a device with room, a pipe or /dev/null"]
+    p = subprocess.run(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=120,
+                       pass_fds=(), preexec_fn=lambda: os.close(1))
+    assert p.returncode == 2 and p.stderr.strip().splitlines() == [
+        "acrc-jsb: error: stdout is closed (acrc-jsb --help >&-), and what --help gives is what it prints; give it a "
+        "file, a pipe or /dev/null"]
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.startswith("usage: acrc-jsb") and not p.stderr
