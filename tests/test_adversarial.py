@@ -4589,3 +4589,21 @@ def test_help_to_a_stdout_that_fails_or_is_closed_is_named(args, tmp_path):
         "file, a pipe or /dev/null"]
     p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stdout.startswith("usage: acrc-jsb") and not p.stderr
+
+
+@pytest.mark.parametrize("value", [1e308, 1e10])
+def test_a_sweeps_record_with_an_absurd_metric_is_flown_again_on_resume(value, tmp_path, capsys):
+    """1e308 m was kept: worst.md listed a 309-digit RMS and the heat maps' overflow warnings filled stderr."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    rec = out / "cells.jsonl"
+    lines = rec.read_text().splitlines()
+    first = json.loads(lines[0])
+    first["altitude_error_rms_m"] = value
+    rec.write_text("\n".join([json.dumps(first), *lines[1:]]) + "\n")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    err = capsys.readouterr().err
+    assert "1 line(s) dropped" in err and "RuntimeWarning" not in err
+    again = [json.loads(x) for x in rec.read_text().splitlines()]
+    assert len(again) == len(lines) and all(r["altitude_error_rms_m"] < 1e3 for r in again)

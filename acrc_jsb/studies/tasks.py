@@ -89,12 +89,20 @@ RECORD_FIELDS = ("status", "reason", "wall_s")     # in every task's record, bes
 REASON_MAX_CHARS = 10000        # the longest reason this tool writes is a few hundred characters
 
 
+# Beyond any metric this tool writes, in any of its units: a flight's errors are bounded by the
+# envelope it ends at and its commands (at most 20 km of altitude, hundreds of km/h, degrees), its
+# times by the longest flight (10 h) and a study's wall clock, a margin by its search's range. A
+# record beyond it (1e308, hand-edited) is not this tool's: it would overflow the heat maps.
+METRIC_MAX = 1e9
+
+
 def _metric(v):
-    """A metric this tool writes: a finite number at least 0 (an integer beyond a float is not)."""
+    """A metric this tool writes: a finite number from 0 to :data:`METRIC_MAX` (an integer beyond a
+    float is not one)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return False
     try:
-        return math.isfinite(v) and v >= 0
+        return math.isfinite(v) and 0 <= v <= METRIC_MAX
     except OverflowError:          # 10**400, valid JSON, beyond every float
         return False
 
