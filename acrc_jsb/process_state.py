@@ -16,10 +16,37 @@ def kept(who):
 
     state = ProcessState()
     try:
-        with handlers_kept(who, state.changed):
+        with handlers_kept(who, state.changed), _no_exit(who):
             yield
     finally:
         state.restore(who)
+
+
+@contextlib.contextmanager
+def _no_exit(who):
+    """Within the block, ``os._exit`` called in this thread is ``who``'s failure
+    (:class:`acrc_jsb.errors.ElementError`), not the process's end: a plug-in's ``os._exit(0)`` in
+    mid-flight ended a run with status 0, nothing written and the flights before it lost. Another
+    thread's call (a Dask worker's own) exits as ever. What else ends a process (a signal it sends
+    itself, a crash in native code, ``posix._exit``) cannot be caught here."""
+    import threading
+
+    from .errors import ElementError
+
+    real, me = os._exit, threading.get_ident()
+
+    def refused(status):
+        if threading.get_ident() != me:
+            real(status)
+        raise ElementError(f"{who} called os._exit({status!r}), which would end the process there, with a status "
+                           "that says nothing of what happened and what was flown lost; an element may not end the "
+                           "process")
+
+    os._exit = refused
+    try:
+        yield
+    finally:
+        os._exit = real
 
 
 def _cwd():

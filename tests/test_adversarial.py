@@ -4607,3 +4607,34 @@ def test_a_sweeps_record_with_an_absurd_metric_is_flown_again_on_resume(value, t
     assert "1 line(s) dropped" in err and "RuntimeWarning" not in err
     again = [json.loads(x) for x in rec.read_text().splitlines()]
     assert len(again) == len(lines) and all(r["altitude_error_rms_m"] < 1e3 for r in again)
+
+
+def test_an_element_that_calls_os_exit_fails_alone_and_the_run_keeps_the_others(tmp_path, monkeypatch):
+    """os._exit(0) in mid-flight ended the run with status 0, no folder and the baseline's flight lost."""
+    import os as os_module
+
+    real = os_module._exit
+    _plugin(tmp_path, monkeypatch, "exits", "import os\n" + PLAIN +
+            "    calls = 0\n    def evaluate(self, x):\n        self.calls += 1\n"
+            "        if self.calls == 50: os._exit(0)\n        return self.u\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,exits:E") == 0
+    assert os_module._exit is real                       # put back after the flight
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["complete"] is True and doc["controllers"]["baseline"]["status"] == "ok"
+    got = doc["controllers"]["exits:E"]
+    assert got["status"] == "failed" and "the element called os._exit(0), which would end the process" in got["reason"]
+
+
+def test_a_module_that_calls_os_exit_as_it_is_imported_is_bad_input(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "exits_at_import", "import os\nos._exit(0)\n")
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--controllers", "exits_at_import:E"))
+    assert "cannot import module 'exits_at_import'" in line and "called os._exit(0)" in line
+
+
+def test_a_task_that_kills_its_workers_is_not_called_a_lost_cluster(tmp_path):
+    """KilledWorker (one task ended every worker that ran it) was 'the Dask cluster was lost'."""
+    from distributed.scheduler import KilledWorker
+
+    err = tasks._lost(tmp_path / "tasks.jsonl", KilledWorker("fly-case2-evil", None, 3))
+    assert "one task (fly-case2-evil) ended every worker process that ran it (Dask's KilledWorker)" in str(err)
+    assert "the cluster itself was not lost" in str(err)

@@ -508,6 +508,12 @@ def _could_not_run(path, exc):
 
 
 def _lost(path, exc):
+    if type(exc).__name__ == "KilledWorker":    # the scheduler's verdict on one task, not on the cluster
+        task = getattr(exc, "task", None)
+        return _stopped(path, f"one task{f' ({task})' if task is not None else ''} ended every worker process that ran "
+                              "it (Dask's KilledWorker): its flight ends the process it runs in (an element that "
+                              "exits or kills its process, a crash in native code, memory exhausted); the cluster "
+                              "itself was not lost")
     return _stopped(path, f"the Dask cluster was lost during the study ({type(exc).__name__})")
 
 
