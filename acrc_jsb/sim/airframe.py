@@ -187,8 +187,8 @@ def _checked(doc, source):
             number = isinstance(val, (int, float)) and not (isinstance(val, bool) and table == "engine.set")
             try:                       # a 400-digit integer is no float: not a number JSBSim can take
                 finite = number and math.isfinite(float(val))
-            except OverflowError:
-                finite = False
+            except OverflowError:      # beyond every float: no number JSBSim can take
+                finite = number = False
             if not finite:             # nan and inf are TOML numbers: not finite ones
                 raise field_error(source, f"{table}.{name}", val, f"must be {what}" if not number or
                                   isinstance(val, bool) else "must be finite", AircraftError)
