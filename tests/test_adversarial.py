@@ -4638,3 +4638,88 @@ def test_a_task_that_kills_its_workers_is_not_called_a_lost_cluster(tmp_path):
     err = tasks._lost(tmp_path / "tasks.jsonl", KilledWorker("fly-case2-evil", None, 3))
     assert "one task (fly-case2-evil) ended every worker process that ran it (Dask's KilledWorker)" in str(err)
     assert "the cluster itself was not lost" in str(err)
+
+
+# --- pass 30 -------------------------------------------------------------------------------------
+
+
+def test_a_stock_model_the_automatic_design_cannot_close_is_one_line():
+    """Camel (offered by list --all) ended in a ValueError traceback, exit 1, in run, design and margins."""
+    from acrc_jsb.studies import runner, scenario
+
+    sc = scenario.from_document({"aircraft": "Camel", "duration_s": 2.0, "initial": {
+        "altitude_above_design_m": 0.0, "speed_factor_of_design": 1.0}, "controllers": {"run": ["baseline"]}}, "c.toml")
+    dp = runner.design_point(sc)
+    with pytest.raises(airframe.AircraftError, match=r"baseline.design = 'auto': no stable baseline found by the "
+                                                     r"automatic design .*, for Camel at its design point"):
+        runner.baseline_gains(sc, dp)
+
+
+def test_a_dead_zone_the_matched_error_never_leaves_is_warned_about(tmp_path, capsys):
+    """deadzone = 10 (300 deg of elevator) was flown "ok", byte-identical to the baseline, without a word."""
+    text = BARE + '[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n[controllers]\nrun = ["baseline", "acrc"]\n' \
+                  '[controllers.acrc]\ndeadzone = 10.0\n'
+    assert _run_text(tmp_path, text) == 0
+    err = capsys.readouterr().err
+    assert "s.toml: controllers.acrc.deadzone = 10: the matched error's norm stayed below it for the whole flight" in err
+    assert _run_text(tmp_path, text.replace("deadzone = 10.0", "deadzone = 1e-7"), "--force") == 0
+    assert "deadzone" not in capsys.readouterr().err
+
+
+def test_a_profiles_intervals_follow_their_inputs_when_a_scenario_reorders_them(tmp_path):
+    """inputs = ["q", "Vt"] dropped the profile's [retrofit.acrc] intervals unseen: the edited
+    profile flew byte-identically to the stock one."""
+    from acrc_jsb.studies import scenario
+
+    ac = _users_uav(tmp_path, lambda t: t.replace("intervals = [[20.0, 45.0], [-0.6, 0.6]]",
+                                                  "intervals = [[25.0, 40.0], [-0.3, 0.3]]", 1))
+    sc = scenario.from_document({"duration_s": 2.0, "initial": {"altitude_above_design_m": 0.0,
+                                                                "speed_factor_of_design": 1.0},
+                                 "controllers": {"run": ["acrc"], "acrc": {"inputs": ["q", "Vt"]}}},
+                                "s.toml", aircraft_dir=ac)
+    assert sc.settings["acrc"]["intervals"] == [[-0.3, 0.3], [25.0, 40.0]]
+    sc = scenario.from_document({"duration_s": 2.0, "initial": {"altitude_above_design_m": 0.0,
+                                                                "speed_factor_of_design": 1.0},
+                                 "controllers": {"run": ["acrc"], "acrc": {"inputs": ["q", "alpha"],
+                                                                           "gamma": [3.0, 3.0]}}},
+                                "s.toml", aircraft_dir=ac)
+    assert sc.settings["acrc"]["intervals"][0] == [-0.3, 0.3]          # q keeps the profile's; alpha its default
+    assert sc.settings["acrc"]["intervals"][1] == pytest.approx([math.radians(-15.0), math.radians(20.0)])
+
+
+def test_a_profiles_baseline_gains_error_names_the_profile_alone(tmp_path, capsys):
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--aircraft-dir", _users_uav(
+        tmp_path, lambda t: t + "\n[baseline.gains]\nk_thetaa = 3.0\n")))
+    assert "profile.toml: baseline.gains.k_thetaa = 3.0: unknown key" in line
+    assert "the command line" not in line and "aircraft = " not in line
+
+
+def test_a_profile_default_that_a_scenarios_channels_set_aside_is_not_the_scenarios_error(tmp_path, capsys):
+    """The profile's authority_throttle, with the scenario adapting the elevator alone, was refused
+    as 's.toml: controllers.acrc.authority_throttle', which the scenario never wrote."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("gamma = [3.0, 3.0]", 'gamma = [3.0, 3.0]\nchannels = ["elevator", '
+                                                  '"throttle"]\nauthority_throttle = 0.5', 1))
+    text = BARE + '[controllers]\nrun = ["acrc"]\n[controllers.acrc]\nchannels = ["elevator"]\n'
+    assert _run_text(tmp_path, text, "--aircraft-dir", ac) == 0
+    capsys.readouterr()
+    line = one_line(capsys, _run_text(tmp_path, text + "authority_throttle = 0.5\n", "--aircraft-dir", ac, "--force"))
+    assert "s.toml: controllers.acrc.authority_throttle = 0.5: sets the throttle channel" in line   # its own: refused
+
+
+def test_an_event_between_steps_near_the_end_suggests_only_allowed_times(tmp_path, capsys):
+    """9.995 s of a 10 s flight suggested '9.99 or 10', both then refused as too late."""
+    text = BARE.replace("duration_s = 2.0", "duration_s = 10.0") + \
+        '[[faults]]\ntime_s = 9.995\nkind = "engine_power"\nfactor = 0.5\n'
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert line.endswith("where the controllers see it: 9.98, the latest an event may have (two control steps before "
+                         "duration_s)")
+    line = one_line(capsys, _run_text(tmp_path, text.replace("9.995", "5.005")))
+    assert line.endswith("where the controllers see it: 5 or 5.01")
+
+
+def test_a_set_value_the_leakage_check_refuses_is_named_once(tmp_path, capsys):
+    (tmp_path / "n.toml").write_text(BARE)
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    line = one_line(capsys, cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "acrc",
+                                      "--set", "acrc.sigma=40", "--workers", "0", "--out", str(tmp_path / "ev")]))
+    assert line.count("--set (over ") == 1 and "controllers.acrc.sigma = 40.0: with the learning rate" in line

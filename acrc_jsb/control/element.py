@@ -295,14 +295,24 @@ def checked_count(n):
 MAX_PARAMS = 2 ** 53     # a count every JSON reader takes exactly (a double's integers); no memory holds more
 
 
-def layer(under, over):
+def layer(under, over, interval_of=None):
     """Settings ``over`` laid over ``under`` (a scenario's over its airframe's, ``--set`` over a
     scenario's). Intervals belong to the inputs they were given with: where ``over`` changes
-    ``inputs`` without giving ``intervals``, those of ``under`` go, and each input's default applies."""
+    ``inputs`` without giving ``intervals``, each input keeps the interval ``under`` gave it (the
+    same inputs reordered keep theirs: the profile's were dropped unseen), and an input ``under``
+    did not have takes ``interval_of(input)`` (its default); without ``interval_of``, the intervals
+    go and every input's default applies."""
     out = {**under, **over}
     default = RETROFIT_SETTINGS["inputs"].default
-    if "inputs" in over and "intervals" not in over and list(over["inputs"]) != list(under.get("inputs", default)):
+    was = list(under.get("inputs", default))
+    if "inputs" in over and "intervals" not in over and list(over["inputs"]) != was:
         out.pop("intervals", None)
+        given = under.get("intervals")
+        if isinstance(given, list) and isinstance(over["inputs"], list) and len(given) == len(was) and \
+                all(isinstance(n, str) for n in over["inputs"]):
+            carried = dict(zip(was, given))
+            if all(n in carried for n in over["inputs"]) or interval_of is not None:
+                out["intervals"] = [carried[n] if n in carried else interval_of(n) for n in over["inputs"]]
     return out
 
 
@@ -552,16 +562,23 @@ def check_reached(source, prefix, inputs, intervals, profile):
                               f"and the interval changes nothing; give it in {reach[2]}, overlapping that range")
 
 
-def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True):
+def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True, inherited=()):
     """Validate a ``[controllers.NAME]`` table for element ``cls``; return (own, retrofit) settings.
 
     Intervals left out default to the airframe profile's, one per input. ``airframe``: the element
     flies the profile's airframe, so an interval its input can never enter is refused (False for
     an element made alone, on a plant of the caller's: :func:`make` without a profile).
+    ``inherited``: {key: (source, prefix)} of the keys of ``table`` that are the airframe's
+    defaults (its profile's ``[retrofit.NAME]``), not the table's own: one that a setting of the
+    table's own leaves with nothing to do (the profile's ``authority_throttle`` where the scenario
+    adapts the elevator alone) is a default set aside, not an error of the table's; one that keeps
+    a channel the table adapts from acting is named where it was given.
     """
     from ..errors import field_error
 
     full = schema_for(cls).validate(source, prefix, table)
+    whole, inherited = table, dict(inherited)
+    table = {k: v for k, v in table.items() if k not in inherited}    # what the checks below judge
     retro = {k: full[k] for k in RETROFIT_SETTINGS if k in full}
     own = {k: full[k] for k in cls.SETTINGS}
     if "intervals" not in retro:
@@ -604,8 +621,9 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=Tru
         for key, value, why in (("channel_rates", retro["channel_rates"][j], f"its {channel} rate is 0, so the "
                                  f"{channel} never adapts"),
                                 (authority, retro[authority], f"it holds the {channel} increment at 0")):
-            if (value == 0) and key in table:
-                raise field_error(source, prefix + key, table[key], f"{why}, and the {channel} adapts here "
+            if (value == 0) and key in whole:
+                src, pre = inherited.get(key, (source, prefix))
+                raise field_error(src, pre + key, whole[key], f"{why}, and the {channel} adapts here "
                                   f"(channels = {retro['channels']}); leave {channel} out of channels instead")
     rates = [v for k in cls.LEARNING_RATES for v in (own[k] if isinstance(own[k], list) else [own[k]])]
     if rates and all(v == 0 for v in rates):

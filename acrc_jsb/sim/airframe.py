@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import schema as S
-from ..errors import AircraftError, did_you_mean, field_error
+from ..errors import AcrcError, AircraftError, did_you_mean, field_error
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 REPO_AIRCRAFT = REPO_ROOT / "aircraft"
@@ -457,7 +457,7 @@ def find(name, aircraft_dir=None):
             builtin = BUILTIN.get(name) if source == "jsbsim" else None
             try:
                 profile, psrc = load_profile(name, folder, builtin)
-            except AircraftError as exc:     # names the profile's own file and field: said as it is
+            except AcrcError as exc:         # names the profile's own file and field: said as it is
                 exc.names_its_file = True
                 raise
             return Airframe(name=name, source=source, root=root, aircraft_dir=folder, xml_path=xml,

@@ -68,7 +68,14 @@ def design_point(scenario):
     _trim_in_envelope(scenario, tp, f"{sim.airframe.profile_source}: design_point")
     A, B, names, inputs = sim.linearize()
     sim.check_elevator_scale()            # last: it flies the model on from the trim
-    return DesignPoint(trim=tp, airframe=airframe_model(A, B, names, inputs))
+    try:
+        model = airframe_model(A, B, names, inputs)
+    except ValueError as exc:             # a linearization the design cannot use (an unstable rpm mode)
+        from ..errors import AircraftError
+
+        raise AircraftError(f"{sim.xml_path}: linearized at the design point ({dp.altitude_m:g} m, {dp.speed_kmh:g} "
+                            f"km/h): {exc}; the baseline cannot be designed there") from None
+    return DesignPoint(trim=tp, airframe=model)
 
 
 @dataclass
@@ -122,8 +129,17 @@ def baseline_gains(scenario, dp: DesignPoint, source=None):
     gains = BaselineGains()
     if prof["design"] == "auto":
         from ..control.design import auto_gains
+        from ..errors import AircraftError
+        from ..sim import airframe as AF
 
-        gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
+        try:
+            gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
+        except ValueError as exc:         # an airframe the loop-by-loop design cannot close: said, not a traceback
+            d = scenario.design_point
+            raise AircraftError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: baseline.design "
+                                f"= 'auto': {exc}, for {scenario.aircraft} at its design point ({d.altitude_m:g} m, "
+                                f"{d.speed_kmh:g} km/h); give the gains by hand ([baseline] design = 'fixed' and "
+                                "[baseline.gains] in its profile.toml), or another design point") from None
     gains = gains.with_overrides(prof.get("gains", {}), f"{scenario.aircraft} profile", "baseline.gains.")
     return gains.with_overrides(scenario.settings.get("baseline", {}).get("gains", {}),
                                 source or str(scenario.source), "controllers.baseline.gains.")
@@ -175,8 +191,10 @@ def element_settings(scenario, controller):
     its ``[controllers.NAME]`` table (empty for an element the scenario does not mention), validated,
     with the defaults filled in."""
     cls = EL.element_class(controller, scenario.source, "controllers")
+    inherited = {k: origin for (c, k), origin in scenario.origins.items()    # the profile's defaults
+                 if c == controller and origin[1].startswith("retrofit.")}
     own, retro = EL.settings(cls, scenario.source, f"controllers.{controller}.", scenario.settings.get(controller, {}),
-                             scenario.profile, scenario.design_point.speed_kmh)
+                             scenario.profile, scenario.design_point.speed_kmh, inherited=inherited)
     EL.check_delay(scenario.source, f"controllers.{controller}.", retro, scenario.control_hz)
     step = EL.leakage_step(cls, own, scenario.control_hz)
     if step is not None and step[0] >= 1.0:
@@ -250,7 +268,8 @@ def with_settings(scenario, overrides, origin=None):
             settings[name] = {**under, **table, **({"gains": {**under.get("gains", {}), **table["gains"]}}
                                                    if isinstance(table.get("gains"), dict) else {})}
         else:
-            settings[name] = EL.layer(settings.get(name, {}), table)
+            settings[name] = EL.layer(settings.get(name, {}), table, lambda n: EL.default_interval(
+                n, scenario.profile, scenario.design_point.speed_kmh))
     origins = dict(scenario.origins)
     for name, table in overrides.items():          # what is laid over now is named as its own
         for key in table:
@@ -270,9 +289,10 @@ def with_settings(scenario, overrides, origin=None):
                     element_settings(scenario, name)
                 except AcrcError:
                     raise exc from None          # the file's own error, whatever was set over it
-                text, head = str(exc), f"{scenario.source}: "
-                raise ScenarioError(f"{origin} (over {scenario.source}): "
-                                    f"{text[len(head):] if text.startswith(head) else text}") from None
+                text, head, named = str(exc), f"{scenario.source}: ", f"{origin} (over {scenario.source}): "
+                if text.startswith(named):       # it names the --set already
+                    raise
+                raise ScenarioError(f"{named}{text[len(head):] if text.startswith(head) else text}") from None
             continue
         for key, value in settings["baseline"].items():
             if key != "gains":
@@ -449,6 +469,8 @@ def _fly(scenario, controller, dp, progress):
         reason = reason or env.reason(t, m.altitude_m, m.airspeed_mps, m.alpha_rad) or \
             f"non-finite state at t = {t:.2f} s"
     df = timeseries(log, rows, retrofit is not None)
+    if retrofit is not None and failure is None and interrupt is None:
+        warn_dead_zone_never_left(scenario, controller, retrofit.element, df, sim.full_scale_deg)
     extra = {}
     if status != "ok":
         extra["ended_at_s"] = round(max(len(df) - 1, 0) * scenario.dt_s, 6)
@@ -632,6 +654,28 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                 f"{scenario.duration_s:g}), so it would never act; give less, or fly longer")
         warn_still_inputs(scenario, c)
     warn_unused_chebyshev(scenario, [c for c in controllers if c != "baseline"])
+
+
+_DEAD_ZONE_WARNED = set()
+
+
+def warn_dead_zone_never_left(scenario, controller, element, df, full_scale_deg):
+    """A warning, once per scenario and controller in this process, where the element's dead-zone
+    held its adaptation off for the whole flight: the matched error's norm never reached
+    ``deadzone`` (10 control units, 300 deg of elevator, flew byte-identical to 0.1, and to the
+    baseline). Only the flight can tell: the matched error depends on it."""
+    dz = (getattr(element, "settings", None) or {}).get("deadzone", 0.0)
+    dz = float(dz) if isinstance(dz, (int, float)) else 0.0
+    if dz <= 0 or df.empty or "matched_error_throttle_norm" not in df:
+        return
+    s = np.hypot(df["matched_error_elevator_deg"].to_numpy() / full_scale_deg, df["matched_error_throttle_norm"].to_numpy())
+    peak = float(np.nanmax(s)) if np.isfinite(s).any() else 0.0
+    if peak >= dz or (str(scenario.source), controller) in _DEAD_ZONE_WARNED:
+        return
+    _DEAD_ZONE_WARNED.add((str(scenario.source), controller))
+    print(f"acrc-jsb: warning: {scenario.named(controller, 'deadzone')} = {dz:g}: the matched error's norm stayed below "
+          f"it for the whole flight (at most {peak:.3g} control units), so {controller}'s adaptation never ran (its "
+          "parameters never learned; it flew as it started); lower it", file=sys.stderr)
 
 
 _CHEBYSHEV_WARNED = set()

@@ -306,15 +306,20 @@ def check_whole_steps(source, field, duration_s, sim_hz):
                                                      f"{math.ceil(steps) / sim_hz:g}")
 
 
-def check_on_control_steps(source, field, time_s, control_hz):
+def check_on_control_steps(source, field, time_s, control_hz, latest_s=None):
     """An event (a command, a fault, a gust) happens at a control step: the controllers see a
     command, and a change to the aircraft shows, only there. One between two steps is refused,
-    not moved to the next (two within one step would cancel unseen)."""
+    not moved to the next (two within one step would cancel unseen). The steps suggested are
+    those the event may have: none after ``latest_s`` (:func:`last_event_s`)."""
     steps = time_s * control_hz
     if abs(steps - round(steps)) > 1e-6:
+        near = [n / control_hz for n in (math.floor(steps), math.ceil(steps))
+                if latest_s is None or n / control_hz <= latest_s]
+        shown = " or ".join(f"{t:g}" for t in near) if near else \
+            f"{math.floor(latest_s * control_hz) / control_hz:g}, the latest an event may have (two control steps " \
+            "before duration_s)"
         raise field_error(source, field, time_s, f"must be a whole number of control steps (1/control_hz = "
-                                                 f"{1.0 / control_hz:g} s), where the controllers see it: "
-                                                 f"{math.floor(steps) / control_hz:g} or {math.ceil(steps) / control_hz:g}")
+                                                 f"{1.0 / control_hz:g} s), where the controllers see it: {shown}")
 
 
 def list_scenarios():
@@ -451,7 +456,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         prefix = f"commands[{k}]."
         if item["time_s"] > last:
             raise field_error(source, prefix + "time_s", item["time_s"], _too_late(duration, control_hz))
-        check_on_control_steps(source, prefix + "time_s", item["time_s"], control_hz)
+        check_on_control_steps(source, prefix + "time_s", item["time_s"], control_hz, last)
         h = _either(source, prefix, item, "altitude_m", "altitude_change_m", lambda v: initial.altitude_m + v, False)
         v = _either(source, prefix, item, "speed_kmh", "speed_factor_of_initial", lambda f: initial.speed_kmh * f, False)
         psi = _either(source, prefix, item, "heading_deg", "heading_change_deg", lambda c: initial.heading_deg + c, False)
@@ -526,7 +531,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     settings = {"baseline": dict(tables.get("baseline", {}))}
     for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"]:
         # the airframe's defaults first, the scenario's settings over them
-        settings[name] = EL.layer(af.profile["retrofit"].get(name, {}), tables.get(name, {}))
+        settings[name] = EL.layer(af.profile["retrofit"].get(name, {}), tables.get(name, {}),
+                                  lambda n: EL.default_interval(n, af.profile, design.speed_kmh))
     for k in tables:
         if k not in settings:
             hint = did_you_mean(k, list(settings))
@@ -539,8 +545,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(source), "controllers.baseline.gains.")
     for c in settings:                 # every element table is checked, flown or not
         if c != "baseline":
+            inherited = {k: (af.profile_source, f"retrofit.{c}.") for k in settings[c] if k not in tables.get(c, {})}
             _, retro = EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.",
-                                   settings[c], af.profile, design.speed_kmh)
+                                   settings[c], af.profile, design.speed_kmh, inherited=inherited)
             if "delay_s" in tables.get(c, {}) or "delay_s" not in af.profile["retrofit"].get(c, {}):
                 EL.check_delay(source, f"controllers.{c}.", retro, control_hz)
             else:                              # the airframe's default: its profile is named
@@ -550,9 +557,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
 
     conditions = parse_conditions(source, doc.get("disturbances", {}), doc.get("faults", []))
     for j, f in enumerate(conditions.faults):
-        check_on_control_steps(source, f"faults[{conditions.index(j)}].time_s", f["time_s"], control_hz)
+        check_on_control_steps(source, f"faults[{conditions.index(j)}].time_s", f["time_s"], control_hz, last)
     if conditions.gust:
-        check_on_control_steps(source, "disturbances.gust.time_s", conditions.gust["time_s"], control_hz)
+        check_on_control_steps(source, "disturbances.gust.time_s", conditions.gust["time_s"], control_hz, last)
     if not start_moved:          # a sweep judges these over its grid's altitudes (sweep.turbulence_judged)
         warnings += turbulence_judged(source, conditions.turbulence, [flown_altitudes_m(initial, steps)],
                                       initial.altitude_m)
