@@ -804,7 +804,7 @@ def build_parser():
     r.set_defaults(func=cmd_run)
     rp = sub.add_parser("reproduce", **_HELP, help="fly both paper cases, the order sweep and the timing; write claims.md")
     rp.add_argument("--out", help="output folder (default runs/reproduce)")
-    rp.add_argument("--no-plots", action="store_true")
+    rp.add_argument("--no-plots", action="store_true", help="skip the PNG figures (the cases' and the suite's)")
     rp.add_argument("--force", action="store_true", help="replace existing case folders")
     rp.add_argument("--quick", action="store_true", help="orders 1, 5, 6, 10 only and shorter timing")
     rp.set_defaults(func=cmd_reproduce)
@@ -1164,6 +1164,44 @@ def _stray_threads():
             if t is not threading.main_thread() and not t.daemon and t.is_alive() and t not in pooled]
 
 
+def _matplotlib_scratch():
+    """A temporary folder for matplotlib's configuration and font cache, set as ``MPLCONFIGDIR``,
+    where its own (``$XDG_CONFIG_HOME/matplotlib``, ``$XDG_CACHE_HOME/matplotlib``) cannot be
+    written, or None. Matplotlib would make one itself, warn twice, and remove it by an exit
+    function, which the console script's ``os._exit`` skips: a /tmp/matplotlib-* was left by every
+    run. :func:`entry` removes this one as it ends."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    if os.environ.get("MPLCONFIGDIR") or not sys.platform.startswith("linux"):
+        return None
+
+    def writable(path):                  # the folder, or the nearest folder above it that exists
+        try:
+            p = Path(path).resolve()
+            while not p.exists():
+                p = p.parent
+            return p.is_dir() and os.access(p, os.W_OK)
+        except (OSError, RuntimeError):
+            return False
+
+    try:
+        home = Path.home()
+    except RuntimeError:                 # no home folder to be found
+        home = None
+    config = os.environ.get("XDG_CONFIG_HOME") or (home / ".config" if home else None)
+    cache = os.environ.get("XDG_CACHE_HOME") or (home / ".cache" if home else None)
+    if config and cache and writable(Path(config) / "matplotlib") and writable(Path(cache) / "matplotlib"):
+        return None
+    try:
+        folder = tempfile.mkdtemp(prefix="acrc-jsb-matplotlib-")
+    except OSError:
+        return None
+    os.environ["MPLCONFIGDIR"] = folder
+    return folder
+
+
 def entry():
     """The console script: :func:`main`, then, with everything written and the streams flushed, an
     immediate exit with its status (0, 2, 3, 130, 143 or 129). The interpreter's own shutdown is
@@ -1178,6 +1216,7 @@ def entry():
     from . import interrupts
 
     interrupts.install()                 # from the first moment the program is ours, not only in main
+    scratch = _matplotlib_scratch()
     try:
         status = main(_ending=True)
     except BaseException as exc:         # a signal before main's own handling began (parsing the command line)
@@ -1201,6 +1240,10 @@ def entry():
     results = sys.modules.get("acrc_jsb.outputs.results")
     if results is not None:              # the locks a study holds, released as at a normal exit
         results.release_held()
+    if scratch is not None:              # the exit functions that would remove it are skipped
+        import shutil
+
+        shutil.rmtree(scratch, ignore_errors=True)
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

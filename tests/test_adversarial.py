@@ -1876,7 +1876,7 @@ def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsy
 def test_a_resumed_margin_record_is_checked_like_the_others():
     from acrc_jsb.studies import margins
 
-    ok = {"status": "ok", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
+    ok = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
     assert margins.valid_record(ok) and margins.valid_record({"status": "failed", "reason": "x"})
     for broken in ({**ok, "margin_value": None}, {**ok, "margin_value": "2"}, {**ok, "margin_value": -1.0},
                    {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"}):
@@ -4723,3 +4723,62 @@ def test_a_set_value_the_leakage_check_refuses_is_named_once(tmp_path, capsys):
     line = one_line(capsys, cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "acrc",
                                       "--set", "acrc.sigma=40", "--workers", "0", "--out", str(tmp_path / "ev")]))
     assert line.count("--set (over ") == 1 and "controllers.acrc.sigma = 40.0: with the learning rate" in line
+
+
+def test_a_resumed_margin_record_the_search_could_never_write_is_dropped():
+    """5e5 for a gain searched up to 100, 500 for a delay searched up to 0.5 s, a gain margin of 0, and
+    a margin beside "baseline_did_not_complete" were kept and printed as results."""
+    from acrc_jsb.studies import margins
+
+    gain = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
+    delay = {**gain, "margin": "delay", "margin_value": 0.12}
+    assert margins.valid_record(gain) and margins.valid_record(delay)
+    assert margins.valid_record({**gain, "margin_value": margins.GAIN_MAX, "bounded": True})
+    for broken in ({**gain, "margin_value": 5e5}, {**gain, "margin_value": 0.0, "bounded": True},
+                   {**delay, "margin_value": 500.0}, {**gain, "margin": "speed"}, {**gain, "flights": 0},
+                   {**gain, "status": "baseline_did_not_complete", "reason": "stable up to 100"},
+                   {"status": "failed", "reason": "x", "bounded": True}):
+        assert not margins.valid_record(broken), broken
+
+
+def test_a_record_whose_null_task_value_was_edited_is_not_its_tasks():
+    """A tuning flight (check null) edited into a margin check ("gain", "unstable") was kept on
+    --resume and made its candidate infeasible."""
+    task = {"key": "k", "scenario": "s", "variant": "calm", "seed": 0, "candidate": "c", "check": None}
+    assert tasks._matches({**task, "status": "ok"}, task)
+    assert not tasks._matches({**task, "check": "gain", "status": "unstable"}, task)
+    assert not tasks._matches({**task, "check": "foo"}, task)
+
+
+def test_a_run_leaves_no_matplotlib_folder_when_its_cache_cannot_be_written(tmp_path):
+    """With XDG_CACHE_HOME a file, every run left a /tmp/matplotlib-* (its exit function, which
+    removes it, is skipped by os._exit), and matplotlib added two lines of its own to stderr."""
+    import subprocess
+    import sys
+
+    (tmp_path / "s.toml").write_text(BARE + '[controllers]\nrun = ["baseline"]\n')
+    (tmp_path / "cachefile").write_text("")
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cachefile"), "TMPDIR": str(scratch),
+           "ACRC_JSB_CACHE_DIR": str(tmp_path / "cachefile")}
+    env.pop("MPLCONFIGDIR", None)
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "run", "--scenario", "s.toml", "--out", "o"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == 0, p.stderr
+    assert list((tmp_path / "o").glob("*.png"))                     # the figures were drawn
+    assert list(scratch.iterdir()) == [] and "Matplotlib" not in p.stderr and "mkdir -p" not in p.stderr
+
+
+def test_an_evaluation_without_plots_draws_no_suite_figure_and_keeps_none_of_an_earlier(tmp_path):
+    """reproduce --no-plots drew the suite's suite.png all the same, without a word."""
+    from acrc_jsb.studies import evaluation
+
+    (tmp_path / "n.toml").write_text(BARE)
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    out = tmp_path / "ev"
+    evaluation.run(str(tmp_path / "g.toml"), out, controllers=("baseline", "acrc"), workers=0, progress=False)
+    assert (out / "suite.png").is_file()
+    evaluation.run(str(tmp_path / "g.toml"), out, controllers=("baseline", "acrc"), workers=0, progress=False,
+                   force=True, plots=False)
+    assert (out / "summary.md").is_file() and not (out / "suite.png").exists()

@@ -131,14 +131,19 @@ def markdown(df, suite, controllers):
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(out, records, suite, controllers):
-    from ..outputs import plotting
-
+def write_outputs(out, records, suite, controllers, plots=True):
+    """summary.csv, summary.md and, with ``plots``, suite.png (without, one of an earlier study in
+    the folder is removed: it would show other numbers)."""
     from ..outputs.results import replace_figure, replace_file, replace_text
 
     df = table(records)
     replace_file(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False, float_format="%.6g"))
     replace_text(out / "summary.md", markdown(df, suite, controllers))
+    if not plots:
+        (out / "suite.png").unlink(missing_ok=True)
+        return df
+    from ..outputs import plotting
+
     fig = plotting.suite_figure(df, controllers, HARM_RATIO, title=f"suite {suite.name}")
     replace_figure(out / "suite.png", fig)
     plotting.close(fig)
@@ -146,7 +151,8 @@ def write_outputs(out, records, suite, controllers):
 
 
 def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, scheduler=None,
-        scheduler_timeout=5.0, resume=False, force=False, progress=True, parts=SU.PARTS, settings=None):
+        scheduler_timeout=5.0, resume=False, force=False, progress=True, parts=SU.PARTS, settings=None,
+        plots=True):
     """Fly (or finish flying) a suite; return (DataFrame of the tasks, verdicts)."""
     from .sweep import prepare_folder
 
@@ -171,5 +177,5 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
                          fields=SU.RECORD_KEYS),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
     records = [done[t["key"]] for t in todo]
-    df = tasks.write_whole(lambda: write_outputs(out, records, s, controllers))
+    df = tasks.write_whole(lambda: write_outputs(out, records, s, controllers, plots))
     return df, verdicts(df, [c for c in controllers if c != "baseline"])

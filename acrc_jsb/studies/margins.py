@@ -156,16 +156,23 @@ SEARCH_FIELDS = ("key", "scenario", "variant", "seed", "controller", "margin")  
 RECORD_KEYS = SEARCH_FIELDS + tasks.RECORD_FIELDS + ("margin_value", "bounded", "flights")   # all its record holds
 
 
+SEARCHED = {"gain": (1.0, GAIN_MAX), "delay": (0.0, DELAY_MAX_S)}     # what a search's margin can be
+
+
 def valid_record(rec):
-    """A resumed margin record as :func:`search` writes it: a status it writes, and where "ok" a
-    margin that is a finite number of 0 or more, ``bounded`` true or false and a whole count of flights."""
+    """A resumed margin record as :func:`search` writes it: a status it writes; where "ok" a margin
+    within what its search covers (a gain factor from 1 to :data:`GAIN_MAX`, a delay from 0 to
+    :data:`DELAY_MAX_S`), ``bounded`` true or false and a whole count of flights; where not, no
+    margin at all (a search that failed, or whose baseline did not complete, found none)."""
     if not tasks.finite_or_none(rec, ("margin_value", "wall_s"), statuses=tasks.MARGIN_STATUSES,
                                 fields=RECORD_KEYS) or "status" not in rec:
         return False
     if rec["status"] != "ok":
-        return True
-    return (rec.get("margin_value") is not None and isinstance(rec.get("bounded"), bool) and
-            isinstance(rec.get("flights"), int) and not isinstance(rec.get("flights"), bool) and rec["flights"] >= 0)
+        return all(rec.get(k) is None for k in ("margin_value", "bounded", "flights"))
+    lo, hi = SEARCHED.get(rec.get("margin"), (None, None))
+    value, bounded = rec.get("margin_value"), rec.get("bounded")
+    return (lo is not None and value is not None and lo <= value <= hi and isinstance(bounded, bool) and
+            isinstance(rec.get("flights"), int) and not isinstance(rec.get("flights"), bool) and rec["flights"] >= 1)
 
 
 def check_no_delay(suite, controllers, parts=("tuning", "held_out"), what="margins"):

@@ -179,7 +179,8 @@ def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
     for name in ORDER_SCENARIOS[:2] if quick else ORDER_SCENARIOS:
         rms, status = order_sweep(name, orders)
         found.append(claims.order_claim(name, rms, status))
-    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=True)
+    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=True,
+                                  plots=plots)
     found += claims.suite_claims(verdicts, df, suite_name)
     raw = element_costs(calls=500 if quick else 2000, repeats=7 if quick else 15)
     tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone

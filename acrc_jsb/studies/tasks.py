@@ -49,11 +49,12 @@ def _parse(line):
 
 
 def _matches(rec, task):
-    """The record is its task's: every plain value they both hold is the same."""
+    """The record is its task's: every plain value they both hold is the same (a null one too: a
+    tuning's flight, whose ``check`` is null, edited into a margin check was kept)."""
     if task is None:
         return False
     return all(rec[k] == v and type(rec[k]) is type(v)     # as written: false is no seed 0, 0.0 no seed 0
-               for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool)))
+               for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool, type(None))))
 
 
 # what a task records: a flight's (a sweep's cell, an evaluation's or a tuning's flight), a margin
