@@ -1215,6 +1215,7 @@ def entry():
 
     from . import interrupts
 
+    leave = os._exit                     # the real one, whatever a signal left behind in a plug-in's window
     interrupts.install()                 # from the first moment the program is ours, not only in main
     scratch = _matplotlib_scratch()
     try:
@@ -1249,7 +1250,7 @@ def entry():
             stream.flush()
         except (OSError, ValueError):
             pass
-    os._exit(status)
+    leave(status)
 
 
 if __name__ == "__main__":

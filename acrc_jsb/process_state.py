@@ -42,8 +42,8 @@ def _no_exit(who):
                            "that says nothing of what happened and what was flown lost; an element may not end the "
                            "process")
 
-    os._exit = refused
-    try:
+    try:                                 # set inside: a signal at any moment leaves the real one in place
+        os._exit = refused
         yield
     finally:
         os._exit = real
