@@ -139,8 +139,8 @@ def handlers_kept(who="code that is not ours", changed=None):
     so Ctrl-C still keeps what was flown (main thread only). A signal that code held back with the
     mask (``signal.pthread_sigmask``) and that arrived meanwhile is taken, not raised here, where it
     would cost what the block made: it is kept (:func:`note_swallowed`) and honoured at the next
-    point that can, after the flight. A changed mask is named in ``changed`` (a list) or, without
-    one, in a warning naming ``who``."""
+    point that can, after the flight. A changed handler or mask is named in ``changed`` (a list)
+    or, without one, in a warning naming ``who``."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -149,13 +149,16 @@ def handlers_kept(who="code that is not ours", changed=None):
     try:
         yield
     finally:                       # (None: a handler set outside Python, which cannot be set back from here)
+        moved = [signal.Signals(s).name for s, h in old.items() if h is not None and signal.getsignal(s) != h]
         restore({s: h for s, h in old.items() if h is not None})
-        if _mask_back(mask):
+        what = ([f"the handler{'s' if len(moved) > 1 else ''} of {' and '.join(moved)}"] if moved else []) + \
+            (["the signal mask"] if _mask_back(mask) else [])
+        if what:
             if changed is not None:
-                changed.append("the signal mask")
+                changed.extend(what)
             else:
                 try:
-                    print(f"acrc-jsb: warning: {who} changed the signal mask; put back", file=sys.stderr)
+                    print(f"acrc-jsb: warning: {who} changed {' and '.join(what)}; put back", file=sys.stderr)
                 except (OSError, ValueError):
                     pass
 

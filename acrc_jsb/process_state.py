@@ -16,14 +16,25 @@ def kept(who):
 
     state = ProcessState()
     try:
-        with handlers_kept(who, state.changed), _no_exit(who):
+        with handlers_kept(who, state.changed), no_exit(who):
             yield
     finally:
         state.restore(who)
 
 
+def _exit_refused_class():
+    from .errors import ElementError
+
+    class ExitRefused(ElementError):
+        """An element's ``os._exit()``, taken as its failure (:func:`no_exit`)."""
+    return ExitRefused
+
+
+ExitRefused = _exit_refused_class()
+
+
 @contextlib.contextmanager
-def _no_exit(who):
+def no_exit(who):
     """Within the block, ``os._exit`` called in this thread is ``who``'s failure
     (:class:`acrc_jsb.errors.ElementError`), not the process's end: a plug-in's ``os._exit(0)`` in
     mid-flight ended a run with status 0, nothing written and the flights before it lost. Another
@@ -31,16 +42,14 @@ def _no_exit(who):
     itself, a crash in native code, ``posix._exit``) cannot be caught here."""
     import threading
 
-    from .errors import ElementError
-
     real, me = os._exit, threading.get_ident()
 
     def refused(status):
         if threading.get_ident() != me:
             real(status)
-        raise ElementError(f"{who} called os._exit({status!r}), which would end the process there, with a status "
-                           "that says nothing of what happened and what was flown lost; an element may not end the "
-                           "process")
+        raise ExitRefused(f"{who} called os._exit({status!r}), which would end the process there, with a status "
+                          "that says nothing of what happened and what was flown lost; an element may not end the "
+                          "process")
 
     try:                                 # set inside: a signal at any moment leaves the real one in place
         os._exit = refused

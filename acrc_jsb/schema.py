@@ -152,10 +152,12 @@ class Text(Field):
 
 
 # one line of printable text: none of the breaks str.splitlines() splits at (\n, \r, \v, \f, the
-# file, group and record separators, NEL, the line and paragraph separators), and no other control
-# character (C0 but the tab, DEL, C1: a NUL, an escape sequence, a bell went raw into report.html)
-ONE_LINE = "[^\x00-\x08\x0a-\x1f\x7f-\x9f\u2028\u2029]*"
-ONE_LINE_DOC = "one line of printable text: no line breaks or control characters"
+# file, group and record separators, NEL, the line and paragraph separators), no other control
+# character (C0 with the tab, DEL, C1: a NUL, an escape sequence, a bell went raw into report.html),
+# and none of the marks that reorder text as it is shown (U+200E/F, U+202A-E, U+2066-9: an
+# override made report.html show other words than the file held)
+ONE_LINE = "[^\x00-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069]*"
+ONE_LINE_DOC = "one line of printable text: no line breaks, tabs, control characters or direction marks"
 
 
 @dataclass(frozen=True)
@@ -302,3 +304,14 @@ def _toml(v):
     if isinstance(v, list):
         return "[" + ", ".join(_toml(x) for x in v) + "]"
     return format(v, "g") if isinstance(v, float) else str(v)
+
+
+def step_time(n, rate_hz):
+    """The time of step ``n`` at ``rate_hz``, written so that it is read back as that step: :g's six
+    digits are not (9.57143 s is no step at 7 Hz, and was suggested as one)."""
+    t = n / rate_hz
+    for digits in range(6, 18):
+        shown = f"{t:.{digits}g}"
+        if abs(float(shown) * rate_hz - n) <= 1e-7:
+            return shown
+    return repr(t)

@@ -4782,3 +4782,89 @@ def test_an_evaluation_without_plots_draws_no_suite_figure_and_keeps_none_of_an_
     evaluation.run(str(tmp_path / "g.toml"), out, controllers=("baseline", "acrc"), workers=0, progress=False,
                    force=True, plots=False)
     assert (out / "summary.md").is_file() and not (out / "suite.png").exists()
+
+
+# --- pass 31 -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("body", [
+    PLAIN + "    def evaluate(self, x): return self.u\n    @classmethod\n    def check_settings(cls, source, prefix, settings, retrofit):\n"
+            "        import os\n        os._exit(0)\n",
+    PLAIN.replace("class E(AdaptiveElement):\n", "class E(AdaptiveElement):\n    ACTS_ONLY_IF = {'gain': "
+                  "(lambda s: __import__('os')._exit(0), 'never')}\n") + "    def evaluate(self, x): return self.u\n",
+])
+def test_an_os_exit_in_an_elements_own_checks_is_bad_input(body, tmp_path, monkeypatch, capsys):
+    """os._exit(0) in check_settings or an ACTS_ONLY_IF function ended the program, status 0, silent."""
+    _plugin(tmp_path, monkeypatch, "checks_exit", body)
+    text = BARE + '[controllers]\nrun = ["baseline", "checks_exit:E"]\n[controllers."checks_exit:E"]\ngain = 2.0\n'
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert "called os._exit(0), which would end the process there" in line
+
+
+@pytest.mark.parametrize("field,text", [
+    ("commands[0].time_s", "[[commands]]\ntime_s = 9.6\naltitude_change_m = 5.0\n"),
+    ("duration_s", ""),
+])
+def test_the_step_times_an_error_suggests_are_taken_when_given_back(field, text, tmp_path, capsys):
+    """At 7 Hz it suggested 9.57143, itself refused with the same line."""
+    import re
+
+    doc = ("duration_s = 10.05\n" if field == "duration_s" else "duration_s = 10.0\n") + \
+        "[rates]\nsim_hz = 105\ncontrol_hz = 7\n[initial]\naltitude_above_design_m = 0.0\n" \
+        "speed_factor_of_design = 1.0\n" + text
+    line = one_line(capsys, _run_text(tmp_path, doc))
+    suggested = re.search(r": ([0-9.]+) or ([0-9.]+)$", line).groups()
+    value = "9.6" if field != "duration_s" else "10.05"
+    for s in suggested:
+        again = doc.replace(f"= {value}\n", f"= {s}\n", 1) if field != "duration_s" else \
+            doc.replace("duration_s = 10.05", f"duration_s = {s}")
+        assert _run_text(tmp_path, again, "--force") == 0, (s, capsys.readouterr().err)
+
+
+def test_a_warning_after_a_flight_names_a_set_value_as_the_sets(tmp_path, capsys):
+    (tmp_path / "n.toml").write_text(BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n")
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    assert cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,acrc", "--set",
+                     "acrc.deadzone=10", "--workers", "0", "--out", str(tmp_path / "ev")]) in (0, 1)
+    err = capsys.readouterr().err
+    assert "--set (over " in err and "controllers.acrc.deadzone = 10: the matched error's norm stayed below it" in err
+
+
+def test_a_tanks_contents_in_engine_set_is_taken_though_the_spin_up_burns_some(tmp_path, capsys):
+    """'the model recomputes it as it flies (0.997504 after the trim)': it had burnt 2.5 mg of 1 lb."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"propulsion/tank/contents-lbs" = 1.0\n')
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_an_engine_setting_the_model_already_holds_is_refused(tmp_path, capsys):
+    """The XML's own payload weight in engine.set flew byte-identically, without a word."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"inertia/pointmass-weight-lbs[0]" = 6.614\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'inertia/pointmass-weight-lbs[0]' = 6.614: bwb_uav.xml holds 6.614 there as it loads" in line
+
+
+def test_a_study_warns_of_a_scenarios_table_for_an_element_it_does_not_fly(tmp_path, capsys):
+    (tmp_path / "n.toml").write_text(BARE + "[controllers.nn]\nk_obs = 2.0\n")
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    assert cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,acrc",
+                     "--workers", "0", "--out", str(tmp_path / "ev")]) in (0, 1)
+    assert "controllers.nn (k_obs): nn is not flown in this study (controllers baseline, acrc), so its settings " \
+           "change nothing here" in capsys.readouterr().err
+
+
+def test_an_element_that_changes_the_signal_handlers_is_named(tmp_path, monkeypatch, capsys):
+    """They were put back, without the warning the umask and the working folder get."""
+    _plugin(tmp_path, monkeypatch, "sig_ign", "import signal\n" + PLAIN +
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        signal.signal(signal.SIGTERM, signal.SIG_IGN)\n    def evaluate(self, x): return self.u\n")
+    before = signal.getsignal(signal.SIGTERM)
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,sig_ign:E") == 0
+    assert "changed the handler of SIGTERM; put back" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGTERM) == before
+
+
+@pytest.mark.parametrize("description", ["a\tb", "caf\u00e9 \u202e rtl", "left\u200eright"])
+def test_a_description_with_a_tab_or_a_direction_mark_is_refused(description, tmp_path, capsys):
+    """Its rule said 'no control characters'; a tab and an override reached report.html."""
+    text = f"description = {json.dumps(description)}\n" + BARE
+    assert "description = " in one_line(capsys, _run_text(tmp_path, text))

@@ -246,9 +246,14 @@ def guarded(source, prefix, what, call):
     ``sys.exit()``, a ``KeyboardInterrupt`` of its own) is the one-line error of bad input."""
     from ..errors import AcrcError, ScenarioError, described
     from ..interrupts import is_signal
+    from ..process_state import ExitRefused, no_exit
 
     try:
-        return call()
+        with no_exit(f"the element's {what}"):     # an os._exit(0) there ended the program, status 0
+            return call()
+    except ExitRefused as exc:
+        where = f"{source}: {prefix.rstrip('.')}" if prefix else source
+        raise ScenarioError(f"{where}: {exc}") from None
     except AcrcError:
         raise
     except BaseException as exc:          # noqa: B036 (an element's sys.exit() or its own BaseException)
@@ -490,13 +495,14 @@ def check_delay(source, prefix, retro, control_hz):
     """``delay_s`` is flown as a whole number of control steps: one that is not is refused rather
     than silently rounded (0.004 s at 100 Hz would be flown as no delay at all)."""
     from ..errors import field_error
+    from ..schema import step_time
 
     d = float(retro.get("delay_s", 0.0))
     steps = d * control_hz
     if abs(steps - round(steps)) > 1e-6:
         raise field_error(source, prefix + "delay_s", retro["delay_s"],
                           f"must be a whole number of control steps (1/control_hz = {1.0 / control_hz:g} s): "
-                          f"{math.floor(steps) / control_hz:g} or {math.ceil(steps) / control_hz:g}")
+                          f"{step_time(math.floor(steps), control_hz)} or {step_time(math.ceil(steps), control_hz)}")
 
 
 def leakage_step(cls, own, control_hz):

@@ -96,6 +96,11 @@ class Airframe:
     def design_point(self):
         return self.profile["design_point"]
 
+    @property
+    def profile_path_given(self):
+        """Whether the profile is a profile.toml file (not the defaults, nor a built-in one)."""
+        return not self.profile_source.startswith(("the built-in profile", "the defaults"))
+
 
 def _jsbsim_root():
     import jsbsim

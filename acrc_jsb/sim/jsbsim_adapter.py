@@ -238,6 +238,8 @@ def _load_in_child(aircraft, aircraft_dir, dt_s):
     os._exit(0 if ok else 1)
 
 
+SETTING_DRIFT_REL = 0.01     # how far an engine.set value may move in the 1 s spin-up and still be the one set
+
 REFERENCE_DT_S = 0.01        # the rate every shipped scenario flies at, where the trims are known to work
 
 
@@ -315,6 +317,13 @@ class Simulator:
                 given = self.profile["engine"]["set"][prop.name] if where.startswith("engine.set.") else prop.name
                 raise AircraftError(f"{af.profile_source}: {where} = {given!r}: {self.xml_path.name} has no property "
                                     f"{prop.name!r} (its XML and systems define what it has); name one it has")
+        if af.profile_path_given:          # a profile file's own engine.set: one the model holds already is nothing
+            for name, value in self.profile["engine"]["set"].items():
+                held = self.get(P.Prop(name, "-", "-", 1.0, "engine setting"))
+                if abs(held - float(value)) <= 1e-12 * max(1.0, abs(float(value))):
+                    raise AircraftError(f"{af.profile_source}: engine.set.{name!r} = {value!r}: {self.xml_path.name} "
+                                        f"holds {held:g} there as it loads, so the setting changes nothing; leave "
+                                        "it out, or give another value")
         for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
             mass = P.pointmass_weight(i)
             if not self.has(mass):
@@ -481,7 +490,9 @@ class Simulator:
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             "(outside the flight envelope: too slow to stay below stall, or beyond "
                             "the engine's power)") from None
-        lost = self._engine_setting_lost(1e-9)       # flown 1 s and trimmed since it was set
+        # flown 1 s and trimmed since it was set: a value the model recomputes is gone; one it
+        # integrates (a tank's contents, burnt in the 1 s spin-up) has moved by a little only
+        lost = self._engine_setting_lost(SETTING_DRIFT_REL)
         if lost:
             name, value, held = lost
             raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: the model "

@@ -302,8 +302,8 @@ def check_whole_steps(source, field, duration_s, sim_hz):
     steps = duration_s * sim_hz
     if abs(steps - round(steps)) > 1e-6:
         raise field_error(source, field, duration_s, f"must be a whole number of simulation steps (1/sim_hz = "
-                                                     f"{1.0 / sim_hz:g} s): {math.floor(steps) / sim_hz:g} or "
-                                                     f"{math.ceil(steps) / sim_hz:g}")
+                                                     f"{1.0 / sim_hz:g} s): {S.step_time(math.floor(steps), sim_hz)} or "
+                                                     f"{S.step_time(math.ceil(steps), sim_hz)}")
 
 
 def check_on_control_steps(source, field, time_s, control_hz, latest_s=None):
@@ -313,10 +313,9 @@ def check_on_control_steps(source, field, time_s, control_hz, latest_s=None):
     those the event may have: none after ``latest_s`` (:func:`last_event_s`)."""
     steps = time_s * control_hz
     if abs(steps - round(steps)) > 1e-6:
-        near = [n / control_hz for n in (math.floor(steps), math.ceil(steps))
-                if latest_s is None or n / control_hz <= latest_s]
-        shown = " or ".join(f"{t:g}" for t in near) if near else \
-            f"{math.floor(latest_s * control_hz) / control_hz:g}, the latest an event may have (two control steps " \
+        near = [n for n in (math.floor(steps), math.ceil(steps)) if latest_s is None or n / control_hz <= latest_s]
+        shown = " or ".join(S.step_time(n, control_hz) for n in near) if near else \
+            f"{S.step_time(math.floor(latest_s * control_hz), control_hz)}, the latest an event may have (two control steps " \
             "before duration_s)"
         raise field_error(source, field, time_s, f"must be a whole number of control steps (1/control_hz = "
                                                  f"{1.0 / control_hz:g} s), where the controllers see it: {shown}")

@@ -239,6 +239,21 @@ def check_airframes(suite):
         runner.check_airframe(scenario.load(e["source"]))
 
 
+def unflown_tables(sc, controllers):
+    """The warnings for a scenario's own ``[controllers.NAME]`` table of a built-in element that the
+    study does not fly (its ``controllers``, not the scenario's own ``run``): checked as if flown,
+    it changes nothing here, as ``run`` warns for the scenario's own list."""
+    from ..control import element as EL
+
+    out = []
+    for name in EL.BUILTIN:
+        own = [k for k in sc.settings.get(name, {}) if (name, k) not in sc.origins]   # not the profile's
+        if own and name not in controllers:
+            out.append(f"controllers.{name} ({', '.join(own)}): {name} is not flown in this study (controllers "
+                       f"{', '.join(controllers)}), so its settings change nothing here")
+    return out
+
+
 def check(suite, controllers, settings=None, variants=VARIANTS):
     """Before anything flies: every controller known and every setting valid, in every scenario of
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
@@ -277,6 +292,8 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: its own turbulence is not flown: the "
                       "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
             for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
+                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
+            for w in unflown_tables(scenario.load(task["source"]), controllers):
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
         absent = scenario.absent_turbulence(turb, scenario.flown_altitudes_m(sc.initial, sc.commands)) \
             if task["variant"] == "turbulent" else ""
@@ -325,8 +342,10 @@ def fly_task(task):
 
     t0 = time.perf_counter()
     rec = {k: task[k] for k in TASK_FIELDS}
-    try:
-        sc = scenario_of(task)
+    try:                          # what is laid over the file is named as itself (a warning after the flight)
+        origin = None if not task.get("settings") else \
+            f"the tuning's candidate {task['candidate']}" if "candidate" in task else "--set"
+        sc = scenario_of(task, origin)
         r = runner.fly(sc, task["controller"], dp=_design(task["source"]))
         rec["status"], rec["reason"] = r.status, r.reason
         if len(r.timeseries) > 1:
