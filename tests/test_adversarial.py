@@ -2840,7 +2840,7 @@ def test_a_sweep_warns_of_cells_whose_moved_command_leaves_the_envelope(tmp_path
 
 
 def test_a_description_of_more_than_one_line_is_refused(tmp_path, capsys):
-    assert "description = 'a\\nb': one line of printable text: no line breaks or control characters" in one_line(
+    assert "description = 'a\\nb': one line of printable text: no line breaks, tabs, control characters or direction marks" in one_line(
         capsys, _run_text(tmp_path, 'description = "a\\nb"\n' + BARE))
 
 
@@ -2927,7 +2927,7 @@ def test_a_huge_parameter_count_and_a_description_with_a_line_separator_are_refu
                       "    def param_norm(self): return 0.0\n")
     assert m["status"] == "failed" and "it must be a whole number from 0 to 9007199254740992" in m["reason"]
     capsys.readouterr()
-    assert "one line of printable text: no line breaks or control characters" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
+    assert "one line of printable text: no line breaks, tabs, control characters or direction marks" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
 
 
 @pytest.mark.parametrize("name", [".x.lock", ".x.acrc-tmp-123-abcdefgh", ".x.acrc-old-77"])
@@ -3025,7 +3025,8 @@ def test_a_plugin_module_that_changes_process_state_when_imported_has_it_put_bac
                      "--no-plots"]) == 0
     assert (tmp_path / "rel" / "metrics.json").is_file() and not list(away.iterdir())
     assert signal.getsignal(signal.SIGTERM) is before
-    assert "imp_state:E: its module, imported, changed the working folder" in capsys.readouterr().err
+    assert "imp_state:E: its module, imported, changed the handler of SIGTERM, the working folder" in \
+        capsys.readouterr().err
 
 
 def test_an_element_that_changes_the_umask_has_it_put_back(tmp_path, monkeypatch, capsys):
