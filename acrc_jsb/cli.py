@@ -1056,6 +1056,8 @@ def main(argv=None, _ending=False):
         _parsed.append(args)
         if isinstance(sys.stdout, _Results):
             sys.stdout.prints_only = _prints_only(args)
+        if args.command not in ("list", "trim", "design"):     # the others may draw figures
+            _scratch.extend(f for f in [_matplotlib_scratch()] if f is not None)
     from . import interrupts
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 
@@ -1164,6 +1166,9 @@ def _stray_threads():
             if t is not threading.main_thread() and not t.daemon and t.is_alive() and t not in pooled]
 
 
+_scratch = []        # the temporary folders of this process's matplotlib, removed by entry() as it ends
+
+
 def _matplotlib_scratch():
     """A temporary folder for matplotlib's configuration and font cache, set as ``MPLCONFIGDIR``,
     where its own (``$XDG_CONFIG_HOME/matplotlib``, ``$XDG_CACHE_HOME/matplotlib``) cannot be
@@ -1174,7 +1179,7 @@ def _matplotlib_scratch():
     import tempfile
     from pathlib import Path
 
-    if os.environ.get("MPLCONFIGDIR") or not sys.platform.startswith("linux"):
+    if not sys.platform.startswith("linux"):
         return None
 
     def writable(path):                  # the folder, or the nearest folder above it that exists
@@ -1186,13 +1191,23 @@ def _matplotlib_scratch():
         except (OSError, RuntimeError):
             return False
 
+    given = os.environ.get("MPLCONFIGDIR")
+    if given:                            # the user's: used where it can be, else said once and replaced
+        if writable(given):
+            return None
+        shown = given if len(given) <= 200 else f"{given[:120]}...({len(given)} characters)"
+        print(f"acrc-jsb: warning: {shown} (from MPLCONFIGDIR): matplotlib's cache cannot be written there; a "
+              "temporary folder is used instead, removed as the run ends (set MPLCONFIGDIR to a folder you can "
+              "write, or unset it)", file=sys.stderr)
+
     try:
         home = Path.home()
     except RuntimeError:                 # no home folder to be found
         home = None
     config = os.environ.get("XDG_CONFIG_HOME") or (home / ".config" if home else None)
     cache = os.environ.get("XDG_CACHE_HOME") or (home / ".cache" if home else None)
-    if config and cache and writable(Path(config) / "matplotlib") and writable(Path(cache) / "matplotlib"):
+    if not given and config and cache and writable(Path(config) / "matplotlib") and \
+            writable(Path(cache) / "matplotlib"):
         return None
     try:
         folder = tempfile.mkdtemp(prefix="acrc-jsb-matplotlib-")
@@ -1217,7 +1232,6 @@ def entry():
 
     leave = os._exit                     # the real one, whatever a signal left behind in a plug-in's window
     interrupts.install()                 # from the first moment the program is ours, not only in main
-    scratch = _matplotlib_scratch()
     try:
         status = main(_ending=True)
     except BaseException as exc:         # a signal before main's own handling began (parsing the command line)
@@ -1241,7 +1255,7 @@ def entry():
     results = sys.modules.get("acrc_jsb.outputs.results")
     if results is not None:              # the locks a study holds, released as at a normal exit
         results.release_held()
-    if scratch is not None:              # the exit functions that would remove it are skipped
+    for scratch in _scratch:             # the exit functions that would remove it are skipped
         import shutil
 
         shutil.rmtree(scratch, ignore_errors=True)

@@ -4869,3 +4869,71 @@ def test_a_description_with_a_tab_or_a_direction_mark_is_refused(description, tm
     """Its rule said 'no control characters'; a tab and an override reached report.html."""
     text = f"description = {json.dumps(description)}\n" + BARE
     assert "description = " in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_a_flight_record_that_contradicts_its_own_metrics_is_dropped():
+    """An RMS above the largest error of the same signal was kept and changed the summaries."""
+    rec = {"status": "ok", "altitude_error_rms_m": 1.0, "altitude_error_max_abs_m": 2.0,
+           "altitude_error_final_abs_m": 0.1, "airspeed_error_rms_kmh": 0.5, "airspeed_max_dev_kmh": 1.0}
+    keys = tuple(k for k in rec if k != "status")
+    assert tasks.finite_or_none(rec, keys)
+    assert tasks.finite_or_none({**rec, "altitude_error_rms_m": 2.0}, keys)          # a constant error: equal
+    for broken in ({**rec, "altitude_error_rms_m": 7.0}, {**rec, "altitude_error_final_abs_m": 2.5},
+                   {**rec, "airspeed_error_rms_kmh": 3.0}):
+        assert not tasks.finite_or_none(broken, keys), broken
+
+
+def test_a_margin_record_whose_value_its_reason_or_flight_count_contradicts_is_dropped():
+    from acrc_jsb.studies import margins
+
+    top = {"status": "ok", "margin": "gain", "margin_value": 100.0, "bounded": True, "flights": 2,
+           "reason": "stable up to 100", "wall_s": 0.2}
+    nominal = {**top, "margin_value": 1.0, "bounded": False, "flights": 1, "reason": "unstable at the nominal "
+               "setting: q grew"}
+    found = {**top, "margin_value": 7.5, "bounded": False, "flights": 8, "reason": "q RMS 3x the baseline's"}
+    assert all(margins.valid_record(r) for r in (top, nominal, found))
+    for broken in ({**top, "margin_value": 50.0}, {**top, "reason": "stable up to 7"}, {**top, "flights": 3},
+                   {**found, "flights": 100000000}, {**nominal, "flights": 4}, {**found, "reason": "stable up to 7.5"}):
+        assert not margins.valid_record(broken), broken
+
+
+def test_the_study_csvs_keep_one_column_order_whatever_the_records_order(tmp_path):
+    """A re-flown record appended first-seen keys in another order: margins.csv's header came alphabetical."""
+    a = {"key": "k1", "scenario": "s", "status": "ok", "wall_s": 1.0}
+    b = dict(sorted({"key": "k2", "scenario": "s", "status": "ok", "wall_s": 2.0}.items()))
+    order = ("key", "scenario", "status", "wall_s")
+    assert list(tasks.frame([b, a], ("key", "scenario", "status", "wall_s")).columns) == list(order)
+    assert list(tasks.frame([a, {**b, "extra": 1}], order).columns) == [*order, "extra"]
+
+
+def test_a_tuning_check_record_holding_a_flights_metric_is_not_kept(tmp_path, capsys):
+    """A margin check record given "altitude_error_rms_m" (a check writes none) was kept silently."""
+    (tmp_path / "s.toml").write_text(BARE)
+    (tmp_path / "t.toml").write_text('[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\npart = "tuning"\n')
+    out = tmp_path / "tu"
+    argv = ["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc", "--workers", "0", "--out", str(out)]
+    assert cli.main(argv) == 0
+    lines = (out / "tasks.jsonl").read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if json.loads(ln).get("check"))
+    edited = {**json.loads(lines[k]), "altitude_error_rms_m": 1.0}
+    (out / "tasks.jsonl").write_text("\n".join([*lines[:k], json.dumps(edited), *lines[k + 1:]]) + "\n")
+    capsys.readouterr()
+    assert cli.main([*argv, "--resume"]) == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+
+
+def test_an_unwritable_mplconfigdir_is_said_and_leaves_no_folder(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "s.toml").write_text(BARE + '[controllers]\nrun = ["baseline"]\n')
+    (tmp_path / "afile").write_text("")
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = {**os.environ, "MPLCONFIGDIR": str(tmp_path / "afile"), "TMPDIR": str(scratch)}
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "run", "--scenario", "s.toml", "--out", "o"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == 0, p.stderr
+    assert "(from MPLCONFIGDIR): matplotlib's cache cannot be written there" in p.stderr
+    assert "Matplotlib created" not in p.stderr and list(scratch.iterdir()) == []
+    assert list((tmp_path / "o").glob("*.png"))

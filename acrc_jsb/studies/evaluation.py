@@ -28,9 +28,7 @@ OUTPUTS = ("tasks.jsonl", "suite.json", "summary.csv", "summary.md", "suite.png"
 
 def table(records):
     """The records as one DataFrame, with each flight's RMS over the baseline's same flight."""
-    import pandas as pd
-
-    df = pd.DataFrame(records)
+    df = tasks.frame(records, SU.RECORD_KEYS)
     for c in COLUMNS:
         if c not in df:
             df[c] = np.nan

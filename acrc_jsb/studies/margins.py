@@ -157,6 +157,9 @@ RECORD_KEYS = SEARCH_FIELDS + tasks.RECORD_FIELDS + ("margin_value", "bounded", 
 
 
 SEARCHED = {"gain": (1.0, GAIN_MAX), "delay": (0.0, DELAY_MAX_S)}     # what a search's margin can be
+# a bisection's flights: its two ends and about log2(range / tolerance) between them (7 for either
+# search), far below this
+MAX_SEARCH_FLIGHTS = 64
 
 
 def valid_record(rec):
@@ -170,9 +173,15 @@ def valid_record(rec):
     if rec["status"] != "ok":
         return all(rec.get(k) is None for k in ("margin_value", "bounded", "flights"))
     lo, hi = SEARCHED.get(rec.get("margin"), (None, None))
-    value, bounded = rec.get("margin_value"), rec.get("bounded")
-    return (lo is not None and value is not None and lo <= value <= hi and isinstance(bounded, bool) and
-            isinstance(rec.get("flights"), int) and not isinstance(rec.get("flights"), bool) and rec["flights"] >= 1)
+    value, bounded, flights, reason = rec.get("margin_value"), rec.get("bounded"), rec.get("flights"), rec.get("reason")
+    if not (lo is not None and value is not None and lo <= value <= hi and isinstance(bounded, bool) and
+            isinstance(flights, int) and not isinstance(flights, bool) and isinstance(reason, str)):
+        return False
+    if bounded:                          # stable at the search's end: two flights, and the reason says where
+        return flights == 2 and reason.startswith(f"stable up to {value:g}")
+    if value == lo:                      # unstable at the nominal setting: one flight
+        return flights == 1 and reason.startswith("unstable at the nominal setting")
+    return 2 <= flights <= MAX_SEARCH_FLIGHTS and not reason.startswith(("stable up to", "unstable at the nominal"))
 
 
 def check_no_delay(suite, controllers, parts=("tuning", "held_out"), what="margins"):
@@ -317,11 +326,10 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
 
 
 def write_outputs(out, records, suite, per, verdict):
-    import pandas as pd
-
     from ..outputs.results import replace_file, replace_text, write_json
 
     write_json(out / "margins.json", {"suite": suite.name, "margins": per, "verdict": verdict,
                                       "aims": {"gain": TARGET_GAIN, "delay_s": TARGET_DELAY_S}})
-    replace_file(out / "margins.csv", lambda tmp: pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.6g"))
+    replace_file(out / "margins.csv", lambda tmp: tasks.frame(records, RECORD_KEYS).to_csv(
+        tmp, index=False, float_format="%.6g"))
     replace_text(out / "margins.md", markdown(records, per, verdict))

@@ -81,10 +81,38 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
         and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
         and not (flight and status == "ok" and reason) \
         and not (flight and status == "untrimmable" and any(rec.get(k) is not None for k in keys if k != "wall_s")) \
-        and (fields is None or set(rec) <= set(fields))
+        and (fields is None or set(rec) <= set(fields)) \
+        and all(_at_most(rec.get(a), rec.get(b)) for a, b in BOUNDED_BY)
+
+
+# (a, b): a metric that is never above another of the same signal (an RMS above its largest
+# value, a mean of the last 10 s above it, is no flight's: a record that says so was edited)
+BOUNDED_BY = (("altitude_error_rms_m", "altitude_error_max_abs_m"),
+              ("altitude_error_final_abs_m", "altitude_error_max_abs_m"),
+              ("airspeed_error_rms_kmh", "airspeed_max_dev_kmh"))
+
+
+def _at_most(a, b):
+    """Whether ``a`` is at most ``b`` where both are numbers (within the rounding of a record)."""
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b)):
+        return True
+    try:
+        return a <= b * (1 + 1e-6) + 1e-12
+    except OverflowError:
+        return False
 
 
 RECORD_FIELDS = ("status", "reason", "wall_s")     # in every task's record, beside its task's own and its results
+
+
+def frame(records, order):
+    """The records as one DataFrame whose columns come in ``order`` (any other after them, sorted),
+    whatever the order of each record's keys: one read back from the file and one flown again hold
+    theirs differently, and a CSV's columns followed the first record's."""
+    import pandas as pd
+
+    df = pd.DataFrame(records)
+    return df[[c for c in order if c in df] + sorted(c for c in df if c not in order)]
 
 
 REASON_MAX_CHARS = 10000        # the longest reason this tool writes is a few hundred characters

@@ -240,7 +240,8 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
                          needed=SU.METRICS if r.get("check") is None else (),
                          statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES,
-                         fields=SU.RECORD_KEYS + ("candidate", "check")),
+                         fields=SU.RECORD_KEYS + ("candidate", "check")) and (
+                         r.get("check") is None or not any(k in r for k in (*SU.METRICS, "second_pass_over_first_pass"))),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
