@@ -1876,7 +1876,8 @@ def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsy
 def test_a_resumed_margin_record_is_checked_like_the_others():
     from acrc_jsb.studies import margins
 
-    ok = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
+    ok = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
+          "reason": "q RMS 3x the baseline's"}
     assert margins.valid_record(ok) and margins.valid_record({"status": "failed", "reason": "x"})
     for broken in ({**ok, "margin_value": None}, {**ok, "margin_value": "2"}, {**ok, "margin_value": -1.0},
                    {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"}):
@@ -4731,10 +4732,12 @@ def test_a_resumed_margin_record_the_search_could_never_write_is_dropped():
     a margin beside "baseline_did_not_complete" were kept and printed as results."""
     from acrc_jsb.studies import margins
 
-    gain = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0}
+    gain = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
+            "reason": "q RMS 3x the baseline's"}
     delay = {**gain, "margin": "delay", "margin_value": 0.12}
     assert margins.valid_record(gain) and margins.valid_record(delay)
-    assert margins.valid_record({**gain, "margin_value": margins.GAIN_MAX, "bounded": True})
+    assert margins.valid_record({**gain, "margin_value": margins.GAIN_MAX, "bounded": True, "flights": 2,
+                                 "reason": "stable up to 100"})
     for broken in ({**gain, "margin_value": 5e5}, {**gain, "margin_value": 0.0, "bounded": True},
                    {**delay, "margin_value": 500.0}, {**gain, "margin": "speed"}, {**gain, "flights": 0},
                    {**gain, "status": "baseline_did_not_complete", "reason": "stable up to 100"},
