@@ -1167,6 +1167,7 @@ def _stray_threads():
 
 
 _scratch = []        # the temporary folders of this process's matplotlib, removed by entry() as it ends
+_mpl_before = []     # MPLCONFIGDIR as the console script started
 
 
 def _matplotlib_scratch():
@@ -1182,12 +1183,14 @@ def _matplotlib_scratch():
     if not sys.platform.startswith("linux"):
         return None
 
-    def writable(path):                  # the folder, or the nearest folder above it that exists
-        try:
+    def writable(path):                  # as matplotlib makes it (mkdir -p), and a file written there:
+        try:                             # os.access says yes to root anywhere, /proc included
             p = Path(path).resolve()
-            while not p.exists():
-                p = p.parent
-            return p.is_dir() and os.access(p, os.W_OK)
+            p.mkdir(parents=True, exist_ok=True)
+            probe = p / f".acrc-jsb-probe-{os.getpid()}"
+            probe.write_bytes(b"")
+            probe.unlink()
+            return True
         except (OSError, RuntimeError):
             return False
 
@@ -1231,6 +1234,7 @@ def entry():
     from . import interrupts
 
     leave = os._exit                     # the real one, whatever a signal left behind in a plug-in's window
+    _mpl_before.append(os.environ.get("MPLCONFIGDIR"))
     interrupts.install()                 # from the first moment the program is ours, not only in main
     try:
         status = main(_ending=True)
@@ -1255,6 +1259,12 @@ def entry():
     results = sys.modules.get("acrc_jsb.outputs.results")
     if results is not None:              # the locks a study holds, released as at a normal exit
         results.release_held()
+    made = os.environ.get("MPLCONFIGDIR")     # one matplotlib made itself all the same (its exit function,
+    if made and made not in _scratch and _mpl_before and made != _mpl_before[0]:   # which removes it, is skipped)
+        import tempfile
+
+        if Path(made).name.startswith("matplotlib-") and Path(made).parent == Path(tempfile.gettempdir()):
+            _scratch.append(made)
     for scratch in _scratch:             # the exit functions that would remove it are skipped
         import shutil
 

@@ -144,15 +144,19 @@ def handlers_kept(who="code that is not ours", changed=None):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = {s: signal.getsignal(s) for s in SIGNALS}
+    old = {s: signal.getsignal(s) for s in KEPT_SIGNALS}
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    timer = signal.getitimer(signal.ITIMER_REAL)
     try:
         yield
     finally:                       # (None: a handler set outside Python, which cannot be set back from here)
         moved = [signal.Signals(s).name for s, h in old.items() if h is not None and signal.getsignal(s) != h]
         restore({s: h for s, h in old.items() if h is not None})
-        what = ([f"the handler{'s' if len(moved) > 1 else ''} of {' and '.join(moved)}"] if moved else []) + \
-            (["the signal mask"] if _mask_back(mask) else [])
+        ticking = signal.getitimer(signal.ITIMER_REAL) != timer and timer == (0.0, 0.0)
+        if ticking:                # an interval timer of its own: its SIGALRMs would go on after it
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+        what = ([f"the handler{'s' if len(moved) > 1 else ''} of {', '.join(moved)}"] if moved else []) + \
+            (["the signal mask"] if _mask_back(mask) else []) + (["the interval timer (stopped)"] if ticking else [])
         if what:
             if changed is not None:
                 changed.extend(what)
@@ -161,6 +165,24 @@ def handlers_kept(who="code that is not ours", changed=None):
                     print(f"acrc-jsb: warning: {who} changed {' and '.join(what)}; put back", file=sys.stderr)
                 except (OSError, ValueError):
                     pass
+
+
+def _kept_signals():
+    """Every signal whose handler Python can set (SIGPIPE's default, set by a plug-in, killed a run
+    whose reader went away, with nothing kept), save those Python does not own at start (None)."""
+    out = []
+    for s in sorted(signal.valid_signals()):
+        if s in (signal.SIGKILL, signal.SIGSTOP):
+            continue
+        try:
+            signal.getsignal(s)
+            out.append(signal.Signals(s))
+        except (ValueError, OSError):      # a real-time signal with no name
+            continue
+    return tuple(out)
+
+
+KEPT_SIGNALS = _kept_signals()
 
 
 def _mask_back(mask):

@@ -42,11 +42,11 @@ def no_exit(who):
     itself, a crash in native code, ``posix._exit``) cannot be caught here."""
     import threading
 
-    real, me = os._exit, threading.get_ident()
+    real, me, pid = os._exit, threading.get_ident(), os.getpid()
 
     def refused(status):
-        if threading.get_ident() != me:
-            real(status)
+        if threading.get_ident() != me or os.getpid() != pid:    # another thread's, or a forked child's own
+            real(status)                                         # (multiprocessing ends every child so)
         raise ExitRefused(f"{who} called os._exit({status!r}), which would end the process there, with a status "
                           "that says nothing of what happened and what was flown lost; an element may not end the "
                           "process")

@@ -154,9 +154,9 @@ class Text(Field):
 # one line of printable text: none of the breaks str.splitlines() splits at (\n, \r, \v, \f, the
 # file, group and record separators, NEL, the line and paragraph separators), no other control
 # character (C0 with the tab, DEL, C1: a NUL, an escape sequence, a bell went raw into report.html),
-# and none of the marks that reorder text as it is shown (U+200E/F, U+202A-E, U+2066-9: an
-# override made report.html show other words than the file held)
-ONE_LINE = "[^\x00-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069]*"
+# and none of the marks that reorder text as it is shown (Unicode's Bidi_Control: U+061C,
+# U+200E/F, U+202A-E, U+2066-9: an override made report.html show other words than the file held)
+ONE_LINE = "[^\x00-\x1f\x7f-\x9f\u2028\u2029\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]*"
 ONE_LINE_DOC = "one line of printable text: no line breaks, tabs, control characters or direction marks"
 
 

@@ -4940,3 +4940,105 @@ def test_an_unwritable_mplconfigdir_is_said_and_leaves_no_folder(tmp_path):
     assert "(from MPLCONFIGDIR): matplotlib's cache cannot be written there" in p.stderr
     assert "Matplotlib created" not in p.stderr and list(scratch.iterdir()) == []
     assert list((tmp_path / "o").glob("*.png"))
+
+
+# --- pass 32 -------------------------------------------------------------------------------------
+
+
+def test_an_element_that_forks_a_child_keeps_its_flight(tmp_path, monkeypatch, capsys):
+    """multiprocessing's child ends with os._exit(0); the guard took it for the element's own, the
+    child went on as a second run, and the parent's flight was lost (exit 3)."""
+    _plugin(tmp_path, monkeypatch, "forks", PLAIN + "    def evaluate(self, x): return self.u\n"
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        import multiprocessing as mp\n"
+            "        p = mp.get_context('fork').Process(target=len, args=([],))\n        p.start()\n        p.join()\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,forks:E") == 0
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["complete"] is True and doc["controllers"]["forks:E"]["status"] == "ok"
+
+
+def test_an_element_that_changes_any_handler_or_starts_a_timer_has_them_put_back(tmp_path, monkeypatch, capsys):
+    """SIGPIPE reset to its default (a run then killed by a reader that went away, nothing kept),
+    SIGUSR1 and an interval timer were left as the plug-in set them, unsaid."""
+    _plugin(tmp_path, monkeypatch, "handlers", "import signal\n" + PLAIN + "    def evaluate(self, x): return self.u\n"
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        signal.signal(signal.SIGPIPE, signal.SIG_DFL)\n        signal.signal(signal.SIGUSR1, signal.SIG_IGN)\n"
+            "        signal.signal(signal.SIGALRM, lambda *a: None)\n        signal.setitimer(signal.ITIMER_REAL, 5.0, 5.0)\n")
+    before = {s: signal.getsignal(s) for s in (signal.SIGPIPE, signal.SIGUSR1, signal.SIGALRM)}
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,handlers:E") == 0
+    assert "changed the handlers of SIGUSR1, SIGPIPE, SIGALRM and the interval timer (stopped); put back" in \
+        capsys.readouterr().err
+    assert {s: signal.getsignal(s) for s in before} == before and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
+def test_the_arabic_letter_mark_is_refused_in_a_description(tmp_path, capsys):
+    assert "description = " in one_line(capsys, _run_text(tmp_path, 'description = "x\\u061cy"\n' + BARE))
+
+
+def test_a_negative_quantity_of_matter_in_engine_set_is_refused(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"propulsion/tank/contents-lbs" = -5.0\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'propulsion/tank/contents-lbs' = -5.0: is a quantity of matter" in line
+
+
+def test_a_duration_that_is_the_scenarios_own_is_warned_about(tmp_path, capsys):
+    assert _run_text(tmp_path, BARE, "--duration-s", "2") == 0
+    assert "duration 2 s: is the scenario's own (its duration_s), so giving it changes nothing" in \
+        capsys.readouterr().err
+
+
+def test_an_empty_numba_cache_dir_is_taken_as_unset(tmp_path):
+    """Numba read it as unset and cached beside the package's sources; the tool wrote its .ready in '.'."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": "", "ACRC_JSB_CACHE_DIR": str(tmp_path / "cache")}
+    p = subprocess.run([sys.executable, "-c", "from acrc_jsb.control import jit; import os; "
+                        "print(jit.CACHE, os.environ.get('NUMBA_CACHE_DIR'))"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120, env=env)
+    assert p.returncode == 0, p.stderr
+    if p.stdout.split()[0] == "True":
+        assert p.stdout.split()[1].startswith(str(tmp_path / "cache"))
+    assert not list(tmp_path.glob("*.ready"))
+
+
+def test_an_evaluation_record_with_a_second_pass_its_task_has_none_of_is_dropped():
+    task = {"key": "k", "scenario": "s", "part": "held_out", "variant": "calm", "seed": 0, "controller": "acrc"}
+    assert tasks._matches({**task, "status": "ok"}, task)
+    assert not tasks._matches({**task, "status": "ok", "second_pass_over_first_pass": 1.0}, task)
+    assert tasks._matches({**task, "second_pass_over_first_pass": 0.8}, {**task, "passes": [[0, 10], [20, 30]]})
+
+
+def test_a_tuning_check_record_that_contradicts_itself_is_dropped():
+    from acrc_jsb.studies import tuning
+
+    ok = {"status": "ok", "reason": "", "check": "delay"}
+    assert tuning.valid_check(ok) and tuning.valid_check({**ok, "status": "unstable", "reason": "limit cycle"})
+    for broken in ({**ok, "reason": "x"}, {**ok, "wall_s": 0.1}, {**ok, "status": "unstable"}):
+        assert not tuning.valid_check(broken), broken
+
+
+def test_force_refuses_a_file_an_edited_marker_lists_under_a_name_no_run_writes(tmp_path, capsys):
+    """A marker edited to list notes.txt: run --force removed the user's file."""
+    text = BARE + '[controllers]\nrun = ["baseline"]\n'
+    assert _run_text(tmp_path, text) == 0
+    out = tmp_path / "o"
+    marker = json.loads((out / ".acrc-jsb").read_text())
+    marker["files"].append("notes.txt")
+    (out / ".acrc-jsb").write_text(json.dumps(marker))
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    line = one_line(capsys, _run_text(tmp_path, text, "--force"))
+    assert "the folder also holds 'notes.txt', which a run does not write" in line
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_a_study_warns_of_a_plugins_table_it_does_not_fly_naming_the_scenario(tmp_path, monkeypatch, capsys):
+    _plugin(tmp_path, monkeypatch, "unflown", PLAIN + "    def evaluate(self, x): return self.u\n")
+    (tmp_path / "n.toml").write_text(BARE + '[controllers]\nrun = ["baseline", "unflown:E"]\n'
+                                            '[controllers."unflown:E"]\ngain = 2.0\n')
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    assert cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,acrc",
+                     "--workers", "0", "--out", str(tmp_path / "ev")]) in (0, 1)
+    assert f'{tmp_path / "n.toml"}: controllers."unflown:E" (gain): unflown:E is not flown in this study' in \
+        capsys.readouterr().err

@@ -195,6 +195,8 @@ def _numba():
 
         if importlib.util.find_spec("numba") is None:
             return None
+        if not os.environ.get("NUMBA_CACHE_DIR", "x").strip():    # empty: numba takes it as unset and caches
+            del os.environ["NUMBA_CACHE_DIR"]                       # beside the package's sources; ours applies
         folder = _writable_cache()
         CACHE = folder is not None
         if "NUMBA_CACHE_DIR" not in os.environ and folder is not None:

@@ -186,13 +186,18 @@ def check_not_reproduce_part(out, force):
 # what a run writes, all of which its --force replaces (anything else in the folder is the user's)
 
 
+RUN_WRITES = re.compile(r"metrics\.json|report\.html|timeseries_.+\.csv|[^/]+\.png")   # the names a run writes
+
+
 def _not_run_outputs(folder):
     """What is in a run's folder that the run did not write: anything its marker does not list (all
-    of it, where the marker lists nothing: edited, or from a version before it listed), and any
-    folder, even at a listed name (a run writes files only)."""
+    of it, where the marker lists nothing: edited, or from a version before it listed), anything
+    at a name no run writes even where the marker lists it (an edited marker listing notes.txt
+    took the user's file for the run's), and any folder, even at a listed name (a run writes files
+    only)."""
     listed = marker_files(folder) or set()
     return sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER and (
-        p.name not in listed or (p.is_dir() and not p.is_symlink())))
+        p.name not in listed or not RUN_WRITES.fullmatch(p.name) or (p.is_dir() and not p.is_symlink())))
 
 
 NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs on (ext4, xfs, tmpfs, APFS)
@@ -293,8 +298,10 @@ def _why_force_may_not_replace(folder):
                 "holds cannot be told from what the user put there; it is not replaced; give another --out")
     foreign = _not_run_outputs(folder)
     if foreign:
-        return (f"the folder also holds {foreign[0]!r}, which a run does not write, so it is not replaced; move it "
-                "away or give another --out")
+        what = "a folder, and a run writes files only" if (folder / foreign[0]).is_dir() and not \
+            (folder / foreign[0]).is_symlink() else "which a run does not write"
+        return (f"the folder also holds {foreign[0]!r}, {what}, so it is not replaced; move it away or give another "
+                "--out")
     return None
 
 

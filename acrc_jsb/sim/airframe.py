@@ -197,6 +197,9 @@ def _checked(doc, source):
             if not finite:             # nan and inf are TOML numbers: not finite ones
                 raise field_error(source, f"{table}.{name}", val, f"must be {what}" if not number or
                                   isinstance(val, bool) else "must be finite", AircraftError)
+            if table == "engine.set" and re.search(r"(contents|weight|mass)[^/]*$", name) and float(val) < 0:
+                raise field_error(source, f"{table}.{name!r}", val, "is a quantity of matter (a tank's contents, a "
+                                  "weight), which cannot be negative; give 0 or more", AircraftError)
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)

@@ -189,6 +189,9 @@ def _too_late(duration_s, control_hz):
             f"before duration_s ({duration_s:g}): later, it would act on nothing the flight logs")
 
 
+SAME_DURATION = "is the scenario's own"      # with_duration's warning for a duration that changes nothing
+
+
 def with_duration(sc, duration_s, field="--duration-s", source=None):
     """The scenario flown for ``duration_s`` (the command line's --duration-s), events beyond it dropped."""
     import dataclasses
@@ -208,6 +211,9 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
     warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later: "
                                + ", ".join(dropped),) if dropped else ())
+    if abs(float(duration_s) - sc.duration_s) <= 1e-9:     # given, and the scenario's own: it changes nothing
+        warnings += (f"{sc.source}: duration {duration_s:g} s: {SAME_DURATION} (its duration_s), so giving it changes "
+                     "nothing",)
     return dataclasses.replace(sc, duration_s=float(duration_s),
                                commands=tuple(c for c in sc.commands if c.time_s <= last),
                                conditions=dataclasses.replace(sc.conditions, faults=faults, gust=gust, written_at=tuple(

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -246,11 +247,12 @@ def unflown_tables(sc, controllers):
     from ..control import element as EL
 
     out = []
-    for name in EL.BUILTIN:
+    for name in [*EL.BUILTIN, *(n for n in sc.settings if n not in EL.BUILTIN and n != "baseline")]:
         own = [k for k in sc.settings.get(name, {}) if (name, k) not in sc.origins]   # not the profile's
         if own and name not in controllers:
-            out.append(f"controllers.{name} ({', '.join(own)}): {name} is not flown in this study (controllers "
-                       f"{', '.join(controllers)}), so its settings change nothing here")
+            shown = name if re.fullmatch(r"[A-Za-z0-9_]+", name) else f'"{name}"'
+            out.append(f"{sc.source}: controllers.{shown} ({', '.join(own)}): {name} is not flown in this study "
+                       f"(controllers {', '.join(controllers)}), so its settings change nothing here")
     return out
 
 
@@ -291,10 +293,10 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             if scenario.load(task["source"]).conditions.turbulence:
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: its own turbulence is not flown: the "
                       "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
-            for w in (w for w in sc.warnings if DROPPED in w):   # what the suite's duration_s leaves out
+            for w in (w for w in sc.warnings if DROPPED in w or scenario.SAME_DURATION in w):   # the suite's duration_s
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
-            for w in unflown_tables(scenario.load(task["source"]), controllers):
-                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
+            for w in unflown_tables(scenario.load(task["source"]), controllers):    # the scenario's file, named
+                print(f"acrc-jsb: warning: {w}", file=sys.stderr)
         absent = scenario.absent_turbulence(turb, scenario.flown_altitudes_m(sc.initial, sc.commands)) \
             if task["variant"] == "turbulent" else ""
         if absent:

@@ -53,8 +53,15 @@ def _matches(rec, task):
     tuning's flight, whose ``check`` is null, edited into a margin check was kept)."""
     if task is None:
         return False
+    if any(rec.get(result) is not None and not task.get(key) for result, key in RESULT_NEEDS.items()):
+        return False
     return all(rec[k] == v and type(rec[k]) is type(v)     # as written: false is no seed 0, 0.0 no seed 0
                for k, v in task.items() if k in rec and isinstance(v, (str, int, float, bool, type(None))))
+
+
+# a result a record holds only where its task has the key (an evaluation's second pass: only a
+# scenario flown twice over has one; a value given to another was reported as found)
+RESULT_NEEDS = {"second_pass_over_first_pass": "passes"}
 
 
 # what a task records: a flight's (a sweep's cell, an evaluation's or a tuning's flight), a margin

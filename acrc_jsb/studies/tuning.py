@@ -137,6 +137,14 @@ def fly(task):
     return rec
 
 
+def valid_check(rec):
+    """A margin check's record as :func:`fly` writes it: no flight's metric and no wall_s (it writes
+    neither), and a reason where it went unstable, none where it stayed stable."""
+    if any(k in rec for k in (*SU.METRICS, "second_pass_over_first_pass", "wall_s")):
+        return False
+    return bool(rec.get("reason")) == (rec.get("status") != "ok")
+
+
 def tasks_of(s, element):
     out = []
     base = SU.tasks_of(s, ["baseline"], parts=("tuning",))
@@ -241,7 +249,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                          needed=SU.METRICS if r.get("check") is None else (),
                          statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES,
                          fields=SU.RECORD_KEYS + ("candidate", "check")) and (
-                         r.get("check") is None or not any(k in r for k in (*SU.METRICS, "second_pass_over_first_pass"))),
+                         r.get("check") is None or valid_check(r)),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
