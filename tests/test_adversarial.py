@@ -1816,7 +1816,7 @@ def test_run_force_keeps_a_users_folder_at_a_name_the_marker_lists(tmp_path, cap
     (out / "timeseries_baseline.csv").mkdir()
     (out / "timeseries_baseline.csv" / "keep").write_text("mine")
     status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
-    assert "holds 'timeseries_baseline.csv', which a run does not write" in one_line(capsys, status)
+    assert "holds 'timeseries_baseline.csv', a folder, and a run writes files only" in one_line(capsys, status)
     assert (out / "timeseries_baseline.csv" / "keep").read_text() == "mine"
 
 
