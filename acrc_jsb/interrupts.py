@@ -146,17 +146,19 @@ def handlers_kept(who="code that is not ours", changed=None):
         return
     old = {s: signal.getsignal(s) for s in KEPT_SIGNALS}
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, [])
-    timer = signal.getitimer(signal.ITIMER_REAL)
+    timers = {t: signal.getitimer(t) for t in TIMERS}
     try:
         yield
     finally:                       # (None: a handler set outside Python, which cannot be set back from here)
         moved = [signal.Signals(s).name for s, h in old.items() if h is not None and signal.getsignal(s) != h]
+        ticking = [t for t, was in timers.items() if was == (0.0, 0.0) and signal.getitimer(t) != was]
+        for t in ticking:          # a timer of its own: stopped before its signal's default is back (SIGVTALRM's
+            signal.setitimer(t, 0.0)   # and SIGPROF's end the process: everything flown was lost)
         restore({s: h for s, h in old.items() if h is not None})
-        ticking = signal.getitimer(signal.ITIMER_REAL) != timer and timer == (0.0, 0.0)
-        if ticking:                # an interval timer of its own: its SIGALRMs would go on after it
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
         what = ([f"the handler{'s' if len(moved) > 1 else ''} of {', '.join(moved)}"] if moved else []) + \
-            (["the signal mask"] if _mask_back(mask) else []) + (["the interval timer (stopped)"] if ticking else [])
+            (["the signal mask"] if _mask_back(mask) else []) + \
+            ([f"the interval timer{'s' if len(ticking) > 1 else ''} {', '.join(TIMERS[t] for t in ticking)} (stopped)"]
+             if ticking else [])
         if what:
             if changed is not None:
                 changed.extend(what)
@@ -183,6 +185,7 @@ def _kept_signals():
 
 
 KEPT_SIGNALS = _kept_signals()
+TIMERS = {signal.ITIMER_REAL: "ITIMER_REAL", signal.ITIMER_VIRTUAL: "ITIMER_VIRTUAL", signal.ITIMER_PROF: "ITIMER_PROF"}
 
 
 def _mask_back(mask):

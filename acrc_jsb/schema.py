@@ -143,6 +143,8 @@ class Text(Field):
             raise Invalid(f"at most {self.max_len} characters")
         if self.pattern and not re.fullmatch(self.pattern, value):
             raise Invalid(self.pattern_doc or f"must match {self.pattern}")
+        if self.pattern == ONE_LINE and not value.isprintable():   # invisible ones too: a zero-width space,
+            raise Invalid(self.pattern_doc)                        # a tag character, a noncharacter
         return value
 
     def describe(self):
@@ -157,7 +159,8 @@ class Text(Field):
 # and none of the marks that reorder text as it is shown (Unicode's Bidi_Control: U+061C,
 # U+200E/F, U+202A-E, U+2066-9: an override made report.html show other words than the file held)
 ONE_LINE = "[^\x00-\x1f\x7f-\x9f\u2028\u2029\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]*"
-ONE_LINE_DOC = "one line of printable text: no line breaks, tabs, control characters or direction marks"
+ONE_LINE_DOC = ("one line of printable text: no line breaks, tabs, control characters, direction marks or invisible "
+                "characters (Python's str.isprintable)")
 
 
 @dataclass(frozen=True)

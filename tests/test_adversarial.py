@@ -5042,3 +5042,51 @@ def test_a_study_warns_of_a_plugins_table_it_does_not_fly_naming_the_scenario(tm
                      "--workers", "0", "--out", str(tmp_path / "ev")]) in (0, 1)
     assert f'{tmp_path / "n.toml"}: controllers."unflown:E" (gain): unflown:E is not flown in this study' in \
         capsys.readouterr().err
+
+
+# --- pass 33 -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("edit,where", [
+    (lambda t: t.replace("[engine]", '[engine]\nset = { "propulsion/tank[-1]/contents-lbs" = 1.0 }'),
+     "engine.set.'propulsion/tank[-1]/contents-lbs' = 1.0: JSBSim cannot read"),
+    (lambda t: t + '\n[commands]\nelevator = "fcs/elev["\n',
+     "commands.elevator = 'fcs/elev[': JSBSim cannot read"),
+])
+def test_a_property_name_jsbsim_cannot_parse_is_one_line(edit, where, tmp_path, capsys):
+    """A RuntimeError traceback from JSBSim's hasNode, exit 1, in run, trim and design."""
+    ac = _users_uav(tmp_path, edit)
+    assert edit(airframe.REPO_AIRCRAFT.joinpath("bwb_uav", "profile.toml").read_text()) != \
+        airframe.REPO_AIRCRAFT.joinpath("bwb_uav", "profile.toml").read_text()
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert where in line
+
+
+def test_an_element_that_starts_a_cpu_timer_has_it_stopped(tmp_path, monkeypatch, capsys):
+    """ITIMER_VIRTUAL and ITIMER_PROF went on after the flight; their signals' defaults then killed
+    the run (exit 154, 155) with nothing kept."""
+    _plugin(tmp_path, monkeypatch, "cpu_timer", "import signal\n" + PLAIN + "    def evaluate(self, x): return self.u\n"
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        signal.setitimer(signal.ITIMER_VIRTUAL, 30.0)\n        signal.setitimer(signal.ITIMER_PROF, 30.0)\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,cpu_timer:E") == 0
+    assert "the interval timers ITIMER_VIRTUAL, ITIMER_PROF (stopped)" in capsys.readouterr().err
+    assert signal.getitimer(signal.ITIMER_VIRTUAL) == (0.0, 0.0) and signal.getitimer(signal.ITIMER_PROF) == (0.0, 0.0)
+
+
+def test_a_tank_filled_beyond_its_capacity_is_not_called_read_only(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t.replace("[engine]", '[engine]\nset = { "propulsion/tank[0]/contents-lbs" = 5.0 }'))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "JSBSim keeps 'propulsion/tank[0]/contents-lbs' at 4.409" in line and "a tank's capacity" in line
+
+
+def test_a_default_airspeed_protection_above_every_speed_names_the_profiles_envelope(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t.replace("speed_kmh = [75.0, 160.0]", "speed_kmh = [119.9, 120.1]"))
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--aircraft-dir", ac, "--controllers", "baseline,acrc"))
+    assert "profile.toml: envelope.speed_kmh = [119.9, 120.1]: the default airspeed protection of acrc" in line
+    assert "s.toml" not in line
+
+
+@pytest.mark.parametrize("ch", ["\\U000E0001", "\\uFFFF", "\\u200B", "\\uFEFF"])
+def test_a_description_with_an_invisible_character_is_refused(ch, tmp_path, capsys):
+    text = f'description = "a{ch}b"\n' + BARE
+    assert "description = " in one_line(capsys, _run_text(tmp_path, text))

@@ -31,7 +31,8 @@ def valid(f):
         if f.choices:
             return st.sampled_from(f.choices)
         if f.pattern:
-            return st.from_regex(f.pattern, fullmatch=True).filter(lambda t: len(t) <= f.max_len)
+            return st.from_regex(f.pattern, fullmatch=True).filter(
+                lambda t: len(t) <= f.max_len and (f.pattern != S.ONE_LINE or t.isprintable()))
         return st.text(max_size=min(f.max_len, 20))
     if isinstance(f, S.ListOf):
         items = st.lists(valid(f.item), min_size=f.min_len, max_size=min(f.max_len, f.min_len + 3))

@@ -313,8 +313,13 @@ class Simulator:
                  [(f"commands.{k}", p) for k, p in self.commands.items()] +
                  [(f"engine.set.{k!r}", P.Prop(k, "-", "-", 1.0, "engine setting")) for k in self.profile["engine"]["set"]])
         for where, prop in named:          # every profile property must exist: fail now, naming the profile
-            if not self.has(prop):
-                given = self.profile["engine"]["set"][prop.name] if where.startswith("engine.set.") else prop.name
+            given = self.profile["engine"]["set"][prop.name] if where.startswith("engine.set.") else prop.name
+            try:
+                found = self.has(prop)
+            except RuntimeError as exc:    # a name JSBSim cannot parse ("tank[-1]", "elev["): its own words
+                raise AircraftError(f"{af.profile_source}: {where} = {given!r}: JSBSim cannot read {prop.name!r} as "
+                                    f"a property name ({' '.join(str(exc).split())}); name one it has") from None
+            if not found:
                 raise AircraftError(f"{af.profile_source}: {where} = {given!r}: {self.xml_path.name} has no property "
                                     f"{prop.name!r} (its XML and systems define what it has); name one it has")
         if af.profile_path_given:          # a profile file's own engine.set: one the model holds already is nothing
@@ -468,8 +473,9 @@ class Simulator:
         if lost:
             name, value, held = lost
             raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: JSBSim keeps "
-                                f"{name!r} at {held:g} (a property the model does not let be set: read-only, "
-                                "or computed by it); name one it takes, or leave it out")
+                                f"{name!r} at {held:g}: the model does not let it be set to this value (a property "
+                                "read-only or computed by it, or one it holds within a limit, such as a tank's "
+                                "capacity); name one it takes, give a value within its limit, or leave it out")
         self.start_engines()
         self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
         for _ in range(int(round(1.0 / self.dt_s))):

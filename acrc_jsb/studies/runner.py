@@ -643,6 +643,17 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                 f"holds the whole envelope's alpha range [{env_lo:g}, {env_hi:g}], so it never engages "
                                 "and its band changes nothing; leave it out, or narrow the protection")
         start = retro["airspeed_protection_kmh"][0]
+        given = (c, "airspeed_protection_kmh") in scenario.origins or \
+            "airspeed_protection_kmh" in scenario.settings.get(c, {})
+        if "elevator" in retro["channels"] and start >= max(speeds_kmh) and not given:
+            from ..sim import airframe as AF
+
+            env = scenario.profile["envelope"]["speed_kmh"]
+            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.speed_kmh "
+                                f"= [{env[0]:g}, {env[1]:g}]: the default airspeed protection of {c}, 1.15 and 1.05 "
+                                f"times its lower end ([{1.15 * env[0]:g}, {1.05 * env[0]:g}] km/h), starts at or "
+                                f"above every airspeed the flight is flown at (at most {max(speeds_kmh):g} km/h), so "
+                                f"the element would never act; widen the envelope, or give {c}'s airspeed_protection_kmh")
         if "elevator" in retro["channels"] and start >= max(speeds_kmh):
             raise ScenarioError(f"{scenario.named(c, 'airspeed_protection_kmh')} = {retro['airspeed_protection_kmh']}: "
                                 f"starts at or above every airspeed the flight is flown at (at most "
