@@ -2841,7 +2841,7 @@ def test_a_sweep_warns_of_cells_whose_moved_command_leaves_the_envelope(tmp_path
 
 
 def test_a_description_of_more_than_one_line_is_refused(tmp_path, capsys):
-    assert "description = 'a\\nb': one line of printable text: no line breaks, tabs, control characters or direction marks" in one_line(
+    assert "description = 'a\\nb': one line of printable text: no line breaks, tabs, control characters, direction marks or invisible" in one_line(
         capsys, _run_text(tmp_path, 'description = "a\\nb"\n' + BARE))
 
 
@@ -2928,7 +2928,7 @@ def test_a_huge_parameter_count_and_a_description_with_a_line_separator_are_refu
                       "    def param_norm(self): return 0.0\n")
     assert m["status"] == "failed" and "it must be a whole number from 0 to 9007199254740992" in m["reason"]
     capsys.readouterr()
-    assert "one line of printable text: no line breaks, tabs, control characters or direction marks" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
+    assert "one line of printable text: no line breaks, tabs, control characters, direction marks or invisible" in one_line(capsys, _run_text(tmp_path, 'description = "a\\u2028b"\n' + BARE))
 
 
 @pytest.mark.parametrize("name", [".x.lock", ".x.acrc-tmp-123-abcdefgh", ".x.acrc-old-77"])
@@ -4966,7 +4966,7 @@ def test_an_element_that_changes_any_handler_or_starts_a_timer_has_them_put_back
             "        signal.signal(signal.SIGALRM, lambda *a: None)\n        signal.setitimer(signal.ITIMER_REAL, 5.0, 5.0)\n")
     before = {s: signal.getsignal(s) for s in (signal.SIGPIPE, signal.SIGUSR1, signal.SIGALRM)}
     assert _run_text(tmp_path, BARE, "--controllers", "baseline,handlers:E") == 0
-    assert "changed the handlers of SIGUSR1, SIGPIPE, SIGALRM and the interval timer (stopped); put back" in \
+    assert "changed the handlers of SIGUSR1, SIGPIPE, SIGALRM and the interval timer ITIMER_REAL (stopped); put back" in \
         capsys.readouterr().err
     assert {s: signal.getsignal(s) for s in before} == before and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
