@@ -5090,3 +5090,26 @@ def test_a_default_airspeed_protection_above_every_speed_names_the_profiles_enve
 def test_a_description_with_an_invisible_character_is_refused(ch, tmp_path, capsys):
     text = f'description = "a{ch}b"\n' + BARE
     assert "description = " in one_line(capsys, _run_text(tmp_path, text))
+
+
+def test_sweep_force_removes_its_own_heat_maps_and_no_user_file(tmp_path, capsys):
+    """heatmap_*.png removed a user's heatmap_holiday.png (and heat maps no sweep there wrote)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    assert (out / "heatmap_rms_baseline.png").is_file()
+    (out / "heatmap_holiday.png").write_text("mine")
+    (out / "heatmap_rms_mine.png").write_text("mine too")
+    assert _sweep(tmp_path, out, "--force") == 0
+    assert (out / "heatmap_holiday.png").read_text() == "mine"
+    assert (out / "heatmap_rms_mine.png").read_text() == "mine too"
+    assert (out / "heatmap_rms_baseline.png").is_file()
+
+
+def test_a_set_value_already_in_force_in_every_flight_is_warned_about(tmp_path, capsys):
+    (tmp_path / "n.toml").write_text(BARE)
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    base = ["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,nn", "--workers", "0"]
+    assert cli.main([*base, "--set", "nn.seed=1", "--out", str(tmp_path / "a")]) in (0, 1)
+    assert "--set nn.seed = 1: is the value in force in every flight of" in capsys.readouterr().err
+    assert cli.main([*base, "--set", "nn.seed=7", "--out", str(tmp_path / "b")]) in (0, 1)
+    assert "in force" not in capsys.readouterr().err

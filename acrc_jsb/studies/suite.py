@@ -256,6 +256,26 @@ def unflown_tables(sc, controllers):
     return out
 
 
+def _set_in_force(suite, controllers, settings, variants):
+    """{(controller, key): value} of the ``--set`` values that equal what every flight of the
+    suite flies without them (the scenario's, its profile's, the default): ``--set nn.seed=1``
+    flew byte-identically. The baseline's gains are judged elsewhere (:data:`runner.COMMAND_SHAPERS`)."""
+    from . import runner, scenario
+
+    same = {(n, k): v for n, t in settings.items() if n != "baseline" for k, v in t.items()}
+    for source in dict.fromkeys(t["source"] for t in tasks_of(suite, controllers) if t["variant"] in variants):
+        sc = scenario.load(source)
+        for (n, k) in list(same):
+            if n not in sc.settings and n not in controllers:
+                continue
+            _, own, retro = runner.element_settings(sc, n)
+            if {**retro, **own}.get(k, object()) != same[(n, k)]:
+                del same[(n, k)]
+        if not same:
+            break
+    return same
+
+
 def check(suite, controllers, settings=None, variants=VARIANTS):
     """Before anything flies: every controller known and every setting valid, in every scenario of
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
@@ -311,6 +331,9 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             else:
                 print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly "
                       f"calm for {task['scenario']}: {low}", file=sys.stderr)
+    for (name, key), value in _set_in_force(suite, controllers, settings, variants).items():
+        print(f"acrc-jsb: warning: --set {name}.{key} = {value!r}: is the value in force in every flight of "
+              f"{suite.source} already, so it changes nothing", file=sys.stderr)
     for gain in (g for g, a in acts.items() if not a):
         command, field = runner.COMMAND_SHAPERS[gain]
         raise ScenarioError(f"--set baseline.gains.{gain} = {shared[gain]!r}: shapes the {command} command, which no "

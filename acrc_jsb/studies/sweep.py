@@ -21,6 +21,7 @@ import os
 import shutil
 import sys
 import time
+from pathlib import Path
 from functools import lru_cache
 
 import numpy as np
@@ -267,7 +268,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)),
                         seeds)
     tasks.reach(scheduler, scheduler_timeout)
-    prepare_folder(out, spec, "sweep.json", resume, force, OUTPUTS)
+    prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
@@ -280,8 +281,32 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     return records
 
 
-# what a sweep writes, besides the heat maps: removed by --force
-OUTPUTS = ("cells.jsonl", "sweep.json", "sweep.csv", "worst.md", "heatmap_*.png")
+# what a sweep writes, besides the heat maps (:func:`heatmap_stems`): removed by --force
+OUTPUTS = ("cells.jsonl", "sweep.json", "sweep.csv", "worst.md")
+
+
+def heatmap_stems(controllers):
+    """The names (without .png) of the heat maps a sweep of ``controllers`` draws."""
+    stems = [f"heatmap_rms_{c}" for c in controllers]
+    if "acrc" in controllers:
+        stems += [f"heatmap_acrc_vs_{other}" for other in ("baseline", "nn") if other in controllers]
+    return stems
+
+
+def old_outputs(out):
+    """What ``--force`` removes from the sweep in ``out``: its files and the heat maps of the
+    controllers its sweep.json names, exactly (a user's heatmap_holiday.png beside them was
+    removed by a heatmap_*.png); where sweep.json cannot be read, any heat map a sweep's names
+    could be."""
+    import glob
+
+    try:
+        old = json.loads((Path(out) / "sweep.json").read_text(encoding="utf-8")).get("controllers")
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError, AttributeError):
+        old = None
+    if isinstance(old, list) and all(isinstance(c, str) for c in old):
+        return OUTPUTS + tuple(glob.escape(f"{s}.png") for s in heatmap_stems(old))
+    return OUTPUTS + ("heatmap_rms_*.png", "heatmap_acrc_vs_baseline.png", "heatmap_acrc_vs_nn.png")
 
 
 def _cell_task(source, aircraft, aircraft_dir, controllers, cell):
@@ -442,13 +467,15 @@ def heatmaps(out, df, altitudes, speeds, controllers):
     from ..outputs.results import replace_figure
 
     grids = {c: _grid(df, altitudes, speeds, c) for c in controllers}
-    maps = [(f"heatmap_rms_{c}", grids[c], f"{c}: altitude-error RMS [m]", "viridis") for c in controllers]
-    if "acrc" in grids:
-        for other in ("baseline", "nn"):
-            if other in grids:
-                imp = 100.0 * (grids[other] - grids["acrc"]) / grids[other]
-                maps.append((f"heatmap_acrc_vs_{other}", imp, f"ACRC improvement over {other} [% of its RMS]",
-                             "RdBu"))
+    maps = []
+    for stem in heatmap_stems(controllers):
+        if stem.startswith("heatmap_rms_"):
+            c = stem[len("heatmap_rms_"):]
+            maps.append((stem, grids[c], f"{c}: altitude-error RMS [m]", "viridis"))
+        else:
+            other = stem[len("heatmap_acrc_vs_"):]
+            imp = 100.0 * (grids[other] - grids["acrc"]) / grids[other]
+            maps.append((stem, imp, f"ACRC improvement over {other} [% of its RMS]", "RdBu"))
     for stem, g, title, cmap in maps:
         fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=110)
         kw = {}
