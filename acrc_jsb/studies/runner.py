@@ -623,14 +623,9 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         lo, hi = retro["alpha_protection_deg"]
         given = (c, "alpha_protection_deg") in scenario.origins or "alpha_protection_deg" in scenario.settings.get(c, {})
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi and not given:
-            from ..sim import airframe as AF
-
-            env = scenario.profile["envelope"]["alpha_deg"]
-            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.alpha_deg "
-                                f"= [{env[0]:g}, {env[1]:g}]: the default alpha protection of {c}, this range narrowed "
-                                f"by 5 and 8 deg ([{lo:g}, {hi:g}]), excludes the trim alpha where the flight starts "
-                                f"({alpha_deg:.2f} deg), so the element would never act; widen the envelope, or give "
-                                f"{c}'s alpha_protection_deg")
+            raise _default_refused(scenario, c, "alpha_deg", "alpha_protection_deg",
+                                   f"alpha protection of {c}, this range narrowed by 5 and 8 deg ([{lo:g}, {hi:g}]), "
+                                   f"excludes the trim alpha where the flight starts ({alpha_deg:.2f} deg)")
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi:
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
@@ -646,14 +641,11 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         given = (c, "airspeed_protection_kmh") in scenario.origins or \
             "airspeed_protection_kmh" in scenario.settings.get(c, {})
         if "elevator" in retro["channels"] and start >= max(speeds_kmh) and not given:
-            from ..sim import airframe as AF
-
-            env = scenario.profile["envelope"]["speed_kmh"]
-            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.speed_kmh "
-                                f"= [{env[0]:g}, {env[1]:g}]: the default airspeed protection of {c}, 1.15 and 1.05 "
-                                f"times its lower end ([{1.15 * env[0]:g}, {1.05 * env[0]:g}] km/h), starts at or "
-                                f"above every airspeed the flight is flown at (at most {max(speeds_kmh):g} km/h), so "
-                                f"the element would never act; widen the envelope, or give {c}'s airspeed_protection_kmh")
+            v_lo = scenario.profile["envelope"]["speed_kmh"][0]
+            raise _default_refused(scenario, c, "speed_kmh", "airspeed_protection_kmh",
+                                   f"airspeed protection of {c}, 1.15 and 1.05 times its lower end ([{1.15 * v_lo:g}, "
+                                   f"{1.05 * v_lo:g}] km/h), starts at or above every airspeed the flight is flown at "
+                                   f"(at most {max(speeds_kmh):g} km/h)")
         if "elevator" in retro["channels"] and start >= max(speeds_kmh):
             raise ScenarioError(f"{scenario.named(c, 'airspeed_protection_kmh')} = {retro['airspeed_protection_kmh']}: "
                                 f"starts at or above every airspeed the flight is flown at (at most "
@@ -727,6 +719,19 @@ def warn_unused_chebyshev(scenario, adaptive):
         print(f"acrc-jsb: warning: {psrc}: chebyshev.{key} = {cheb[key]}: no controller flown here uses it ({used}), "
               f"so it changes nothing here; it is the default {name} interval of an element whose settings give "
               "none (a plug-in's)", file=sys.stderr)
+
+
+def _default_refused(scenario, controller, envelope_key, field, why):
+    """The error for a protection left at its default, which the profile's envelope sets, that
+    would keep the element from ever acting: it names the envelope, which the user wrote, not the
+    scenario's field, which nobody wrote."""
+    from ..errors import ScenarioError
+    from ..sim import airframe as AF
+
+    env = scenario.profile["envelope"][envelope_key]
+    return ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.{envelope_key} "
+                         f"= [{env[0]:g}, {env[1]:g}]: the default {why}, so the element would never act; widen the "
+                         f"envelope, or give {controller}'s {field}")
 
 
 _STILL_WARNED = set()
