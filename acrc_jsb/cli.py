@@ -278,7 +278,8 @@ def cmd_sweep(args):
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir, start_moved=True)
     from .studies.runner import check_airframe
 
-    for w in sc.warnings:                 # as run gives them: the scenario's own commands, in every cell
+    for w in (w for w in sc.warnings if scenario.SAME_CONTROLLERS not in w):   # as run gives them (a sweep's
+        # --controllers names the grid's, so the scenario's own list given again is no warning)
         print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     check_airframe(sc)
     altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")

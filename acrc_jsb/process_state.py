@@ -76,6 +76,7 @@ class ProcessState:
     def __init__(self):
         self.changed = []             # what changed that is put back elsewhere (the signal mask)
         self.cwd, self.streams = _cwd(), (sys.stdout, sys.stderr)
+        self.recursion_limit = sys.getrecursionlimit()   # 30 from a plug-in failed every controller after it
         self.was_closed = [getattr(s, "closed", False) for s in self.streams]
         self.umask = os.umask(0)
         os.umask(self.umask)
@@ -88,6 +89,9 @@ class ProcessState:
 
     def restore(self, who):
         changed = self.changed
+        if sys.getrecursionlimit() != self.recursion_limit:
+            sys.setrecursionlimit(self.recursion_limit)
+            changed.append("the recursion limit")
         for fd, (copy_fd, st) in self.fds.items():
             try:
                 now = os.fstat(fd)

@@ -560,7 +560,8 @@ def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
 
     with pytest.raises(AcrcError, match="scenario = None"):
         api.Flight(None)
-    with pytest.warns(UserWarning, match="not flown, being later: commands at 10 s"):    # named, not dropped silently
+    with pytest.warns(UserWarning, match=r"not flown, being later than two control steps before its end "
+                      r"\(0\.98 s\): commands at 10 s"):    # named, not dropped silently
         f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline", "acrc"],
                        duration_s=np.float64(1.0))
     result = f.fly()
@@ -618,7 +619,8 @@ def test_a_duration_that_is_not_whole_steps_is_refused_and_one_that_drops_events
     status = cli.main(["run", "--scenario", "fault_cg_shift", "--duration-s", "2", "--out", str(tmp_path / "o"),
                        "--no-plots", "--controllers", "baseline"])
     err = capsys.readouterr().err
-    assert status == 0 and "duration 2 s: not flown, being later: " in err and "faults[0] (cg_shift) at 10 s" in err
+    assert status == 0 and "duration 2 s: not flown, being later than two control steps before its end (1.98 s): " \
+        in err and "faults[0] (cg_shift) at 10 s" in err
 
 
 def test_sweep_seeds_where_nothing_is_random_are_refused(tmp_path, capsys):
@@ -1177,12 +1179,12 @@ def test_sixth_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
 def test_a_lock_that_is_a_folder_or_names_a_reused_pid_is_told_apart(tmp_path, capsys):
     (tmp_path / ".o.lock").mkdir()
     (tmp_path / "s.toml").write_text(BARE)
-    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--controllers", "baseline",
+    status = cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots",
                        "--out", str(tmp_path / "o")])
     assert "is in the way of the folder's lock" in one_line(capsys, status)
     (tmp_path / ".o.lock").rmdir()
     (tmp_path / ".o.lock").write_text("1 5\n")        # pid 1, alive, but holding no lock: a file left behind
-    assert cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots", "--controllers", "baseline",
+    assert cli.main(["run", "--scenario", str(tmp_path / "s.toml"), "--no-plots",
                      "--out", str(tmp_path / "o")]) == 0
 
 
@@ -5113,3 +5115,64 @@ def test_a_set_value_already_in_force_in_every_flight_is_warned_about(tmp_path, 
     assert "--set nn.seed = 1: is the value in force in every flight of" in capsys.readouterr().err
     assert cli.main([*base, "--set", "nn.seed=7", "--out", str(tmp_path / "b")]) in (0, 1)
     assert "in force" not in capsys.readouterr().err
+
+
+# --- pass 34 -------------------------------------------------------------------------------------
+
+
+def test_sweep_force_refuses_a_user_file_where_the_new_sweep_draws_a_heat_map_the_old_did_not(tmp_path, capsys):
+    """heatmap_rms_nn.png of the user's was replaced by the new sweep's (the old one flew baseline only)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    (out / "heatmap_rms_acrc.png").write_text("USER")
+    capsys.readouterr()
+    scen = _short(tmp_path)
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline,acrc", "--workers", "0",
+                       "--out", str(out), "--force"])
+    assert "heatmap_rms_acrc.png: --force: the sweep in this folder did not draw it" in one_line(capsys, status)
+    assert (out / "heatmap_rms_acrc.png").read_text() == "USER"
+
+
+def test_controllers_given_as_the_scenarios_own_list_are_warned_about(tmp_path, capsys):
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n', "--controllers", "baseline") == 0
+    assert "--controllers baseline: is the scenario's own controllers.run, so giving it changes nothing" in \
+        capsys.readouterr().err
+
+
+def test_a_study_into_a_folder_of_another_kind_does_not_advise_resume_or_force(tmp_path, capsys):
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n') == 0
+    capsys.readouterr()
+    line = one_line(capsys, _sweep(tmp_path, tmp_path / "o"))
+    assert "already exists and holds an acrc-jsb run, which this command neither finishes nor replaces" in line
+    assert "--resume" not in line
+
+
+def test_force_names_a_figure_the_earlier_run_did_not_draw_truly(tmp_path, capsys):
+    """'altitude.png, which a run does not write': a run does, where it draws figures."""
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n') == 0
+    (tmp_path / "o" / "altitude.png").write_text("USERPNG")
+    capsys.readouterr()
+    line = one_line(capsys, _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n', "--force"))
+    assert "'altitude.png', which the run that wrote this folder did not write (its .acrc-jsb does not list it)" in line
+
+
+def test_an_element_that_lowers_the_recursion_limit_has_it_put_back(tmp_path, monkeypatch, capsys):
+    """sys.setrecursionlimit(30) in a plug-in failed the built-in acrc flown after it, and report.html."""
+    import sys
+
+    _plugin(tmp_path, monkeypatch, "rec_limit", "import sys\n" + PLAIN + "    def evaluate(self, x): return self.u\n"
+            "    def __init__(self, settings, retrofit):\n        super().__init__(settings, retrofit)\n"
+            "        sys.setrecursionlimit(200)\n")
+    before = sys.getrecursionlimit()
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,rec_limit:E,acrc") == 0
+    assert "changed the recursion limit; put back" in capsys.readouterr().err and sys.getrecursionlimit() == before
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["controllers"]["acrc"]["status"] == "ok"
+
+
+def test_a_step_dropped_by_a_duration_is_said_to_fall_too_near_the_end(tmp_path, capsys):
+    """'not flown, being later: commands at 5 s' for --duration-s 5.01: 5 is not later than 5.01."""
+    text = BARE.replace("duration_s = 2.0", "duration_s = 8.0") + "[[commands]]\ntime_s = 5.0\naltitude_change_m = 5.0\n"
+    assert _run_text(tmp_path, text, "--duration-s", "5.01") == 0
+    assert "not flown, being later than two control steps before its end (4.99 s): commands at 5 s" in \
+        capsys.readouterr().err

@@ -299,7 +299,9 @@ def _why_force_may_not_replace(folder):
     foreign = _not_run_outputs(folder)
     if foreign:
         what = "a folder, and a run writes files only" if (folder / foreign[0]).is_dir() and not \
-            (folder / foreign[0]).is_symlink() else "which a run does not write"
+            (folder / foreign[0]).is_symlink() else \
+            f"which the run that wrote this folder did not write (its {MARKER} does not list it)" \
+            if RUN_WRITES.fullmatch(foreign[0]) else "which a run does not write"
         return (f"the folder also holds {foreign[0]!r}, {what}, so it is not replaced; move it away or give another "
                 "--out")
     return None

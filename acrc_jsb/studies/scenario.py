@@ -190,6 +190,7 @@ def _too_late(duration_s, control_hz):
 
 
 SAME_DURATION = "is the scenario's own"      # with_duration's warning for a duration that changes nothing
+SAME_CONTROLLERS = "is the scenario's own controllers.run"     # from_document's, for --controllers
 
 
 def with_duration(sc, duration_s, field="--duration-s", source=None):
@@ -209,8 +210,8 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
                 for k, f in enumerate(sc.conditions.faults) if f["time_s"] > last]
     if sc.conditions.gust and gust is None:
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
-    warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later: "
-                               + ", ".join(dropped),) if dropped else ())
+    warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later than two control "
+                               f"steps before its end ({last - 1e-9:g} s): " + ", ".join(dropped),) if dropped else ())
     if abs(float(duration_s) - sc.duration_s) <= 1e-9:     # given, and the scenario's own: it changes nothing
         warnings += (f"{sc.source}: duration {duration_s:g} s: {SAME_DURATION} (its duration_s), so giving it changes "
                      "nothing",)
@@ -529,6 +530,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for k, v in tables.items():
         if not isinstance(v, dict):
             raise field_error(source, f"controllers.{k}", v, "must be a table")
+    if controllers is not None and list(controllers) == list(ctl["run"]):   # its own list, or the default
+        warnings.append(f"{source}: --controllers {','.join(run)}: {SAME_CONTROLLERS}, so giving it changes nothing")
     for name in EL.BUILTIN:           # checked as if flown (a run with --controllers flies it), but not flown here
         if tables.get(name) and name not in run:
             warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import glob
 import json
 import math
 import os
@@ -268,6 +269,13 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)),
                         seeds)
     tasks.reach(scheduler, scheduler_timeout)
+    if force and out.is_dir():           # a heat map the new sweep draws that the old one did not: the user's
+        old = set(old_outputs(out))
+        for stem in heatmap_stems(controllers):
+            name = f"{stem}.png"
+            if (out / name).exists() and glob.escape(name) not in old:
+                raise OutputError(f"{out / name}: --force: the sweep in this folder did not draw it, and this one "
+                                  "would replace it; move it away or give another --out (nothing was run)")
     prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS)
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
@@ -298,8 +306,6 @@ def old_outputs(out):
     controllers its sweep.json names, exactly (a user's heatmap_holiday.png beside them was
     removed by a heatmap_*.png); where sweep.json cannot be read, any heat map a sweep's names
     could be."""
-    import glob
-
     try:
         old = json.loads((Path(out) / "sweep.json").read_text(encoding="utf-8")).get("controllers")
     except (OSError, ValueError, UnicodeDecodeError, RecursionError, AttributeError):
@@ -346,6 +352,15 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
     if out.is_dir():                         # its records, marker and tables are renamed into place there
         R.check_parent(out, out)
     if out.exists() and not (resume or force):
+        kind_there = R.marker_kind(out) if R.written_by_us(out) else None
+        if kind_there is not None and kind_there != spec.get("kind", "study"):
+            raise OutputError(f"{out}: --out = {str(out)!r}: already exists and holds an acrc-jsb "
+                              f"{str(kind_there).replace('acrc-jsb ', '')}, which this command neither finishes nor "
+                              "replaces; give another --out (nothing was run)")
+        if not R.written_by_us(out) and any(out.iterdir()):
+            raise OutputError(f"{out}: --out = {str(out)!r}: already exists and was not written by acrc-jsb (no "
+                              f"{R.MARKER} in it), so it is neither finished nor replaced; give another --out "
+                              "(nothing was run)")
         raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
                           "--force to start again (nothing was run)")
     if out.exists() and spec_path.exists() and not spec_path.is_file():

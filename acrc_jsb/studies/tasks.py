@@ -674,7 +674,8 @@ def _on_cluster(todo, task_fn, record, done, bar, workers, scheduler, scheduler_
     # Dask's own log lines (a lost scheduler's "Failed to reconnect"; "Task exception was never
     # retrieved" of a gather left waiting when the study stops): the study says it in one
     quiet = {name: logging.getLogger(name).level for name in ("distributed.client", "distributed.core",
-                                                              "distributed.comm", "distributed.batched", "asyncio")}
+                                                              "distributed.comm", "distributed.batched", "asyncio",
+                                                              "tornado.application")}   # a lost scheduler's callbacks
     for name in quiet:
         logging.getLogger(name).setLevel(logging.CRITICAL)
     try:
