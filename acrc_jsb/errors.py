@@ -40,6 +40,10 @@ class ElementError(AcrcError):
     itself with no signal): its controller fails, the others still fly."""
 
 
+class ExitRefused(ElementError):
+    """An element's ``os._exit()``, taken as its failure (:func:`acrc_jsb.process_state.no_exit`)."""
+
+
 class SimulationError(AcrcError):
     """JSBSim refused a step or an initial condition."""
 

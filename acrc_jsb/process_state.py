@@ -22,17 +22,6 @@ def kept(who):
         state.restore(who)
 
 
-def _exit_refused_class():
-    from .errors import ElementError
-
-    class ExitRefused(ElementError):
-        """An element's ``os._exit()``, taken as its failure (:func:`no_exit`)."""
-    return ExitRefused
-
-
-ExitRefused = _exit_refused_class()
-
-
 @contextlib.contextmanager
 def no_exit(who):
     """Within the block, ``os._exit`` called in this thread is ``who``'s failure
@@ -47,6 +36,8 @@ def no_exit(who):
     def refused(status):
         if threading.get_ident() != me or os.getpid() != pid:    # another thread's, or a forked child's own
             real(status)                                         # (multiprocessing ends every child so)
+        from .errors import ExitRefused
+
         raise ExitRefused(f"{who} called os._exit({status!r}), which would end the process there, with a status "
                           "that says nothing of what happened and what was flown lost; an element may not end the "
                           "process")

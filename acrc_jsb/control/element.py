@@ -244,9 +244,9 @@ def guarded(source, prefix, what, call):
     """Run an element's own declaration or check (``what``) while its settings are validated:
     the project's own errors and a signal pass as they are; anything else it raises (an error, a
     ``sys.exit()``, a ``KeyboardInterrupt`` of its own) is the one-line error of bad input."""
-    from ..errors import AcrcError, ScenarioError, described
+    from ..errors import AcrcError, ExitRefused, ScenarioError, described
     from ..interrupts import is_signal
-    from ..process_state import ExitRefused, no_exit
+    from ..process_state import no_exit
 
     try:
         with no_exit(f"the element's {what}"):     # an os._exit(0) there ended the program, status 0

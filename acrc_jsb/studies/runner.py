@@ -616,10 +616,11 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
     alpha_deg = None if alpha_rad is None else math.degrees(alpha_rad)
     speeds_kmh = [ini.speed_kmh] + [c.speed_kmh for c in scenario.commands if c.speed_kmh is not None]
     last_s = SC.last_event_s(scenario.duration_s, scenario.control_hz)
+    retros = {}
     for c in controllers:              # protections and delays that would keep the element from ever acting
         if c == "baseline":
             continue
-        retro = element_settings(scenario, c)[2]
+        retro = retros[c] = element_settings(scenario, c)[2]
         lo, hi = retro["alpha_protection_deg"]
         given = (c, "alpha_protection_deg") in scenario.origins or "alpha_protection_deg" in scenario.settings.get(c, {})
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi and not given:
@@ -656,7 +657,7 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                 f"reach the aircraft after the flight's last control steps (duration_s "
                                 f"{scenario.duration_s:g}), so it would never act; give less, or fly longer")
         warn_still_inputs(scenario, c)
-    warn_unused_chebyshev(scenario, [c for c in controllers if c != "baseline"])
+    warn_unused_chebyshev(scenario, retros)
 
 
 _DEAD_ZONE_WARNED = set()
@@ -686,16 +687,18 @@ _CHEBYSHEV_WARNED = set()
 CHEBYSHEV_INPUTS = {"vt_mps": "Vt", "q_radps": "q"}      # a profile's [chebyshev] key: the input it bounds
 
 
-def warn_unused_chebyshev(scenario, adaptive):
+def warn_unused_chebyshev(scenario, retros):
     """A warning, once per profile and key in this process, for a profile's ``[chebyshev]`` interval
     that no adaptive controller flown here uses: each has its own interval for that input (its
     ``[retrofit.NAME]`` or the scenario's ``intervals``) or does not take the input. It is the
     default interval of an element whose settings give none (a plug-in's, or inputs changed
     without intervals), so it acts elsewhere; an edit of it changed nothing flown (the shipped
     profile's [retrofit.acrc] and [retrofit.nn] give intervals). Values equal to a flown
-    controller's interval, or left at the defaults, are not warned about."""
+    controller's interval, or left at the defaults, are not warned about. ``retros``: {controller:
+    its retrofit settings} of the adaptive controllers flown (:func:`element_settings`)."""
     from ..sim import airframe as AF
 
+    adaptive = list(retros)
     if not adaptive:
         return
     cheb = scenario.profile["chebyshev"]
@@ -704,8 +707,7 @@ def warn_unused_chebyshev(scenario, adaptive):
             continue
         value = EL.default_interval(name, scenario.profile, scenario.design_point.speed_kmh)
         own = {}
-        for c in adaptive:
-            retro = element_settings(scenario, c)[2]
+        for c, retro in retros.items():     # each flown element's retrofit settings, as check_controllers made them
             if name in retro["inputs"]:
                 own[c] = [float(x) for x in retro["intervals"][list(retro["inputs"]).index(name)]]
         if any(iv == value for iv in own.values()):
