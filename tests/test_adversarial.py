@@ -2330,9 +2330,9 @@ def test_an_engine_setting_jsbsim_does_not_take_is_refused(tmp_path, capsys):
     ac = tmp_path / "ac"
     shutil.copytree(airframe.REPO_AIRCRAFT, ac)
     prof = ac / "bwb_uav" / "profile.toml"
-    prof.write_text(prof.read_text().replace("[engine]\n", '[engine]\nset = { "simulation/dt" = 1.0 }\n', 1))
+    prof.write_text(prof.read_text().replace("[engine]\n", '[engine]\nset = { "inertia/mass-slugs" = 1.0 }\n', 1))
     status = cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"])
-    assert "engine.set.'simulation/dt' = 1.0: JSBSim keeps 'simulation/dt' at 0.01" in one_line(capsys, status)
+    assert "engine.set.'inertia/mass-slugs' = 1.0: JSBSim keeps 'inertia/mass-slugs' at 3.76" in one_line(capsys, status)
 
 
 # --- the fourteenth pass ------------------------------------------------------------------------
@@ -5176,3 +5176,52 @@ def test_a_step_dropped_by_a_duration_is_said_to_fall_too_near_the_end(tmp_path,
     assert _run_text(tmp_path, text, "--duration-s", "5.01") == 0
     assert "not flown, being later than two control steps before its end (4.99 s): commands at 5 s" in \
         capsys.readouterr().err
+
+
+# --- the thirty-fifth pass -----------------------------------------------------------------------
+@pytest.mark.parametrize("prop,value", [("fcs/flap-cmd-norm", 1.0), ("gear/gear-cmd-norm", 0.0)])
+def test_an_engine_setting_nothing_in_the_model_reads_is_refused(prop, value, tmp_path, capsys):
+    """Pass 34 (a1): JSBSim ties the flap and gear commands for every model; the UAV has neither,
+    and a run with them set flew byte-identically, without a word."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = {value}\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"engine.set.'{prop}' = {value}: nothing in bwb_uav.xml or its files reads '{prop}' (no XML names it" in line
+
+
+@pytest.mark.parametrize("prop,value", [("inertia/pointmass-weight-lbs[0]", 8.0),
+                                        ("propulsion/tank/contents-lbs", 1.0)])
+def test_an_engine_setting_the_cpp_model_reads_is_taken(prop, value, tmp_path, capsys):
+    """Read by JSBSim's own code (the masses), named in no XML: the trim with it differs, so it is taken."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = {value}\n')
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_an_engine_setting_an_xml_names_is_not_judged_by_the_trim(tmp_path, monkeypatch):
+    """A property a model's XML names may act only in a manoeuvre: no second trim is flown for it."""
+    from acrc_jsb.sim import jsbsim_adapter as JA
+
+    ac2 = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/flap-cmd-norm" = 1.0\n')
+    xml2 = Path(ac2) / "bwb_uav" / "bwb_uav.xml"
+    xml2.write_text(xml2.read_text().replace("</aerodynamics>", "<!-- reads fcs/flap-cmd-norm -->\n</aerodynamics>"))
+    flown = []
+    original = JA.Simulator.trim
+    monkeypatch.setattr(JA.Simulator, "trim", lambda self, *a, **kw: flown.append(self) or original(self, *a, **kw))
+    assert cli.main(["trim", "--aircraft-dir", ac2, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    assert len(flown) == 1                        # the trim asked for, no comparison
+
+
+@pytest.mark.parametrize("prop", ["forces/hold-down", "simulation/pause", "simulation/terminate",
+                                  "simulation/models/FGPropagate/enabled", "simulation/do_simple_trim",
+                                  "simulation/write-state-file", "simulation/dt"])
+def test_jsbsims_own_controls_of_the_run_are_refused_in_engine_set(prop, tmp_path, capsys):
+    """Pass 34 (a2): forces/hold-down = 1 froze the aircraft, and both controllers were "ok"."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = 1.0\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"engine.set.'{prop}' = 1.0: is one of JSBSim's controls of the run" in line
+
+
+def test_jsbsims_integrators_may_be_chosen_in_engine_set(tmp_path):
+    """Physics under simulation/: not refused as a control, and not judged by the trim (they act on
+    the dynamics only)."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"simulation/integrator/rate/rotational" = 2\n')
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0

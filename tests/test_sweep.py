@@ -159,3 +159,52 @@ def test_an_unreachable_scheduler_fails_in_seconds_and_leaves_nothing(tmp_path):
                         "--scheduler-timeout", "2", "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 3 and "no Dask scheduler answered within 2 s" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_scheduler_killed_half_way_through_a_sweep_is_one_line_and_keeps_the_records(tmp_path):
+    """Pass 34 (b2): the scheduler gone mid-study, tornado's "Exception in callback" lines (a lost
+    scheduler's callbacks, several tracebacks long) reached stderr before the tool's one line."""
+    from pathlib import Path
+
+    dask = str(Path(sys.executable).with_name("dask"))
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
+                                  "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 start_new_session=True)
+    worker = None
+    try:
+        time.sleep(1.0)
+        worker = subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        from dask.distributed import Client
+
+        with Client(address, timeout=30) as c:
+            c.wait_for_workers(1, timeout=60)
+        out = tmp_path / "sw"
+        p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario",
+                              str(short_case1(tmp_path, 10.0)), "--altitude-m", "400:2400:3", "--speed-kmh",
+                              "95:125:3", "--controllers", "baseline", "--scheduler", address,
+                              "--scheduler-timeout", "3", "--out", str(out)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        cells_file = out / "cells.jsonl"
+        deadline = time.time() + 240
+        while time.time() < deadline and p.poll() is None:
+            if cells_file.exists() and len(cells_file.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.05)
+        os.killpg(scheduler.pid, signal.SIGKILL)          # two of nine cells recorded
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 3, err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert "what was finished is recorded there" in err, err
+        keys = [json.loads(x)["key"] for x in cells_file.read_text().splitlines() if x.strip()]
+        assert 2 <= len(keys) < 9 and len(set(keys)) == len(keys)
+    finally:
+        for q in (scheduler, worker):
+            if q is not None:
+                try:
+                    os.killpg(q.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                q.wait()

@@ -120,6 +120,11 @@ def search_roots():
 # turbulence: acrc_jsb.sim.disturbances; they are the scenario's, and the trim resets the wind)
 HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])?|fcs/(pitch|roll|yaw)-trim-cmd-norm"
                 r"|propulsion/(engine(\[\d+\])?/)?set-running|fault/.*|atmosphere/.*")
+# JSBSim's own controls of the run, which the harness drives (its time and rate, the trim, a reset,
+# a pause or an end, its output, each model's switch) and the hold-down, which holds the aircraft
+# where it is: set by a profile they stop, freeze or bypass what is flown. JSBSim's integrators and
+# gravity model, also under simulation/, are physics a profile may choose.
+SIMULATION_CONTROLS = (r"forces/hold-down|simulation/(?!(integrator/.*|gravity-model|gravitational-torque)$).*")
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -203,6 +208,11 @@ def _checked(doc, source):
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
+            if table == "engine.set" and re.fullmatch(SIMULATION_CONTROLS, name):
+                raise field_error(source, f"{table}.{name!r}", val, "is one of JSBSim's controls of the run "
+                                  "(its time, trim, reset, pause, end, output, a model switched off, or the "
+                                  "hold-down that holds the aircraft still), which acrc-jsb drives; a value here "
+                                  "would stop, freeze or bypass the flight; leave it out", AircraftError)
             if table == "engine.set" and re.fullmatch(HARNESS_SETS, name):
                 raise field_error(source, f"{table}.{name!r}", val, "acrc-jsb sets this property itself (the "
                                   "initial condition, the engines' start, the trim or the commands), so a value here "

@@ -238,6 +238,8 @@ def _load_in_child(aircraft, aircraft_dir, dt_s):
     os._exit(0 if ok else 1)
 
 
+_SETTINGS_JUDGED = set()     # (xml, dt, name, value) of engine.set properties found to act, in this process
+
 SETTING_DRIFT_REL = 0.01     # how far an engine.set value may move in the 1 s spin-up and still be the one set
 
 REFERENCE_DT_S = 0.01        # the rate every shipped scenario flies at, where the trims are known to work
@@ -261,6 +263,7 @@ class Simulator:
         self._jsbsim = jsbsim
         self.fdm = jsbsim.FGFDMExec(str(af.root))
         self._unevaluated = False      # loaded, but JSBSim could not evaluate it
+        self._judge_settings = True    # whether a trim judges the profile's engine.set (not on its own comparison)
         try:
             self._load(jsbsim, af, folder, aircraft)
         except BaseException:
@@ -512,13 +515,59 @@ class Simulator:
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: the solution (alpha {np.degrees(alpha):.1f} deg, elevator "
                             f"{elevator * self.full_scale_deg:.1f} deg) is not a flyable steady state")
-        return TrimPoint(
+        point = TrimPoint(
             altitude_m=self.get(P.ALTITUDE), airspeed_mps=self.get(P.AIRSPEED), alpha_rad=alpha,
             theta_rad=self.get(P.THETA), elevator_norm=elevator, aileron_norm=aileron,
             rudder_norm=rudder, throttle_norm=self.get(self.throttle_cmds[0]),
             engine_rpm=self.get(P.ENGINE_RPM), power_w=self.get(P.ENGINE_POWER), phi_rad=self.get(P.PHI),
             full_scale_deg=self.full_scale_deg,
             power_available_w=self.power_available_w())
+        if self._judge_settings and self.airframe.profile_path_given:
+            self._refuse_settings_without_effect(point, altitude_m, airspeed_kmh, heading_deg)
+        return point
+
+    def _refuse_settings_without_effect(self, point, altitude_m, airspeed_kmh, heading_deg):
+        """A profile file's ``engine.set`` property that none of the model's XML names, and whose
+        value leaves this trim bit for bit as it is without it, is one nothing reads (JSBSim ties
+        ``fcs/flap-cmd-norm`` and ``gear/gear-cmd-norm`` for every model; a model without flaps or
+        gear reads neither): refused, as it would fly the model unchanged. A property an XML names
+        may act only in a manoeuvre (a damper's gain), and ``simulation/`` settings (the
+        integrators, the gravity model) act on the dynamics only: neither is judged. The trim is
+        flown again without each judged property, on a model of its own, once per process."""
+        settings = self.profile["engine"]["set"]
+        if not settings:
+            return
+        texts = None
+        for name, value in settings.items():
+            key = (str(self.xml_path), self.dt_s, name, float(value))
+            if key in _SETTINGS_JUDGED or name.startswith("simulation/"):
+                continue
+            if texts is None:
+                texts = []
+                for path in AF.model_files(self.airframe):
+                    if Path(path).suffix.lower() == ".xml":
+                        try:
+                            texts.append(Path(path).read_text(errors="replace"))
+                        except OSError:
+                            pass
+            if any(name in text for text in texts):
+                _SETTINGS_JUDGED.add(key)
+                continue
+            other = Simulator(self.aircraft, self.airframe.aircraft_dir, self.dt_s)
+            other._judge_settings = False
+            other.profile = {**self.profile, "engine": {**self.profile["engine"],
+                                                        "set": {k: v for k, v in settings.items() if k != name}}}
+            try:
+                same = other.trim(altitude_m, airspeed_kmh, heading_deg).as_dict() == point.as_dict()
+            except TrimError:      # it trims with the setting only: the setting acts
+                same = False
+            if same:
+                raise AircraftError(f"{self.airframe.profile_source}: engine.set.{name!r} = {value!r}: nothing in "
+                                    f"{self.xml_path.name} or its files reads {name!r} (no XML names it, and the "
+                                    f"trim at altitude_m = {altitude_m:g}, airspeed_kmh = {airspeed_kmh:g} is the "
+                                    "same to the last bit without it), so the setting changes nothing; name a "
+                                    "property the model reads, or leave it out")
+            _SETTINGS_JUDGED.add(key)
 
     def power_available_w(self):
         """The shaft power available at full throttle here: the engines' rated power, from their own
