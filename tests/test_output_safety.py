@@ -264,6 +264,7 @@ def _signal_when(args, out, after, delay_s, sig):
     ``delay_s`` more, send ``sig``; return the finished process with its stderr."""
     import threading
 
+    start = time.monotonic()
     p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", *args, "--out", str(out)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     seen, lines = threading.Event(), []
@@ -279,11 +280,16 @@ def _signal_when(args, out, after, delay_s, sig):
         assert seen.wait(300), "".join(lines)
     else:                                 # from the moment the program handles signals (the interpreter's own
         _wait_for_handler(p)              # start-up, before any of its code runs, is not the program's)
+    waited = time.monotonic() - start
     time.sleep(delay_s)
+    sent = time.monotonic() - start
     p.send_signal(sig)
     p.wait(timeout=300)
     reader.join(timeout=60)
     p.stderr = "".join(lines)
+    # when each thing happened, for a moment that gave what it should not
+    p.timeline = f"waited {waited:.3f} s, signalled at {sent:.3f} s, ended at {time.monotonic() - start:.3f} s " \
+                 f"with {p.returncode}: {p.stderr!r}"
     return p
 
 
@@ -297,16 +303,19 @@ MOMENTS = ((None, 0.3), (None, 0.8), ("baseline:", 0.0), ("baseline:", 0.1), ("a
 def test_signals_at_many_moments_of_a_run_keep_what_was_flown(tmp_path):
     args = ["run", "--scenario", "case2", "--duration-s", "40", "--no-plots"]
     total_rows = 40 * 100 + 1                         # 100 Hz, both ends
-    seen = []
+    seen, timelines = [], []
     for k, (after, delay_s) in enumerate(MOMENTS):
         sig = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
         out = tmp_path / f"r{k}"
-        seen.append(_check_after_signal(out, _signal_when(args, out, after, delay_s, sig), sig, total_rows))
+        p = _signal_when(args, out, after, delay_s, sig)
+        timelines.append(p.timeline)
+        seen.append(_check_after_signal(out, p, sig, total_rows))
     print(list(zip(MOMENTS, seen)))
     # every outcome above kept what was flown; which outcome a moment gives depends on the machine's
     # speed, except these: before the trims nothing has flown, and right after the baseline's
     # flight the next one is flying
-    assert seen[0] == "before flying" and seen[MOMENTS.index(("baseline:", 0.0))] == "partial", seen
+    assert seen[0] == "before flying" and seen[MOMENTS.index(("baseline:", 0.0))] == "partial", \
+        (seen, timelines)
     # with figures: the writing is most of the run's life
     out = tmp_path / "plotted"
     p = _signal_when(["run", "--scenario", "case2", "--duration-s", "20"], out, "nn:", 0.5, signal.SIGTERM)
