@@ -69,6 +69,18 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
             bad(name, value, "must not be empty (None: the scenario's own)")
 
 
+def _api_words(text, controllers):
+    """A loader's warning in this API's words: the ``controllers`` argument where the command line's
+    ``--controllers`` option is named."""
+    import re
+
+    if controllers is not None:
+        text = text.replace(f": --controllers {','.join(controllers)}: ", f": controllers = {list(controllers)!r}: ")
+        text = text.replace("(--controllers = ", "(controllers = ")
+        text = re.sub(r"\(--controllers \.\.\.,([^)]*)\)", lambda m: f"(controllers = [..., {m.group(1)!r}])", text)
+    return text
+
+
 class Flight:
     """A scenario ready to fly.
 
@@ -108,7 +120,7 @@ class Flight:
         import warnings
 
         for w in sc.warnings:       # what acrc-jsb run prints on stderr: a step left out, low turbulence, ...
-            warnings.warn(w, stacklevel=2)
+            warnings.warn(_api_words(w, controllers), stacklevel=2)
 
     @property
     def controllers(self):

@@ -10,7 +10,8 @@ import sys
 @contextlib.contextmanager
 def kept(who):
     """Within the block, code that is not ours may change the working folder, ``sys.stdout`` and
-    ``sys.stderr``, the descriptors 1 and 2, the umask, the signal handlers and the signal mask; afterwards they are
+    ``sys.stderr``, the descriptors 0 to 2 and those of the harness's locks, the builtins, the resource
+    limits, the umask, the signal handlers and the signal mask; afterwards they are
     what they were, and one line on stderr says what ``who`` changed."""
     from .interrupts import handlers_kept
 
@@ -49,6 +50,49 @@ def no_exit(who):
         os._exit = real
 
 
+_GONE = object()
+
+
+def _high_copy(fd):
+    """A copy of ``fd`` numbered high, out of reach of a loop that closes the first few hundred."""
+    try:
+        import fcntl
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        low = 1000 if soft == resource.RLIM_INFINITY or soft > 1100 else max(3, soft - 100)
+        return fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, low)
+    except (ImportError, OSError, ValueError):
+        return os.dup(fd)
+
+
+def _harness_fds():
+    """The descriptors the harness relies on after a flight: 0 to 2, and those of the locks it holds
+    on its output folders (a plug-in's ``os.close`` of every descriptor from 3 closed the run's lock:
+    the folder was written, and the run then failed on releasing it, exit 3, "nothing was left
+    half-written"). Others (a Dask worker's sockets, opened and closed by its own threads meanwhile)
+    are not the harness's to put back."""
+    from .outputs.results import held_lock_fds
+
+    return sorted({0, 1, 2, *held_lock_fds()})
+
+
+def _limits():
+    """{name: (resource, (soft, hard))} of every resource limit this system has (none without ``resource``)."""
+    try:
+        import resource
+    except ImportError:
+        return {}
+    out = {}
+    for name in dir(resource):
+        if name.startswith("RLIMIT_"):
+            try:
+                out[name] = (getattr(resource, name), resource.getrlimit(getattr(resource, name)))
+            except (OSError, ValueError):
+                pass
+    return out
+
+
 def _cwd():
     try:
         return os.getcwd()
@@ -60,9 +104,12 @@ class ProcessState:
     """What an element (code that is not ours) could change in the process that the harness relies
     on after the flight: the working folder (an ``os.chdir`` would send every relative path written
     later, the run's folder, a study's records, elsewhere), ``sys.stdout`` and ``sys.stderr`` (closed
-    or replaced: the results could not be printed) and the descriptors 1 and 2 beneath them (an
-    ``os.close(1)``), the umask (the outputs' modes). Each is put back afterwards, with a warning
-    that names it. The signal handlers are :func:`acrc_jsb.interrupts.handlers_kept`'s."""
+    or replaced: the results could not be printed) and the descriptors 0 to 2 beneath them (an
+    ``os.close(1)``), those of the locks the harness holds on its folders, the builtins (an
+    ``open`` replaced), the resource limits (a file size limit: nothing could be written), the
+    umask (the outputs' modes). Each is put back afterwards, with a warning that names it. Other
+    modules' functions a plug-in rewrites (``json.dumps``, ``os.replace``) are not: it is code run in
+    the harness's process, as trusted as the harness's own. The signal handlers are :func:`acrc_jsb.interrupts.handlers_kept`'s."""
 
     def __init__(self):
         self.changed = []             # what changed that is put back elsewhere (the signal mask)
@@ -72,27 +119,57 @@ class ProcessState:
         self.umask = os.umask(0)
         os.umask(self.umask)
         self.fds = {}
-        for fd in (1, 2):
+        for fd in _harness_fds():     # 0 to 2 beneath the streams, and the locks the harness holds
             try:
-                self.fds[fd] = (os.dup(fd), os.fstat(fd))
+                self.fds[fd] = (_high_copy(fd), os.fstat(fd), os.get_inheritable(fd))
             except OSError:           # not open when the flight began (a run started with >&-): left so
                 pass
+        import builtins
+
+        self.builtins = dict(vars(builtins))   # builtins.open = None cost the folder every flight was written to
+        self.limits = _limits()                # a plug-in's RLIMIT_FSIZE of 1000 bytes cost the same
 
     def restore(self, who):
-        changed = self.changed
+        changed, lost = self.changed, []
+        import builtins
+
+        names = vars(builtins)
+        moved = sorted(k for k in set(names) | set(self.builtins) if names.get(k, _GONE) is not self.builtins.get(k, _GONE))
+        for k in moved:
+            if k in self.builtins:
+                setattr(builtins, k, self.builtins[k])
+            else:
+                delattr(builtins, k)
+        if moved:
+            changed.append(f"builtins.{', builtins.'.join(moved)}" if len(moved) <= 3 else f"{len(moved)} builtins")
+        for name, (res, was) in self.limits.items():
+            import resource
+
+            if resource.getrlimit(res) != was:
+                try:
+                    resource.setrlimit(res, was)
+                    changed.append(f"the resource limit {name}")
+                except (OSError, ValueError):      # a hard limit lowered: no process may raise it again
+                    changed.append(f"the resource limit {name}, which cannot be put back")
         if sys.getrecursionlimit() != self.recursion_limit:
             sys.setrecursionlimit(self.recursion_limit)
             changed.append("the recursion limit")
-        for fd, (copy_fd, st) in self.fds.items():
+        for fd, (copy_fd, st, inheritable) in self.fds.items():
             try:
                 now = os.fstat(fd)
                 same = (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino)
             except OSError:
                 same = False
-            if not same:
-                os.dup2(copy_fd, fd)
-                changed.append(f"file descriptor {fd}")
-            os.close(copy_fd)
+            try:
+                if not same:
+                    os.dup2(copy_fd, fd, inheritable=inheritable)
+                    changed.append(f"file descriptor {fd}")
+            except OSError:           # its copy closed too (a loop over every descriptor): gone
+                lost.append(str(fd))
+            try:
+                os.close(copy_fd)
+            except OSError:
+                pass
         for (name, fd), s, was_closed in zip((("stdout", 1), ("stderr", 2)), self.streams, self.was_closed):
             if getattr(sys, name) is not s:                              # replaced: the one it was
                 setattr(sys, name, s)
@@ -118,4 +195,11 @@ class ProcessState:
             try:
                 print(f"acrc-jsb: warning: {who} changed {', '.join(changed)}; put back", file=sys.stderr)
             except (OSError, ValueError):     # a stderr that was broken before the flight too
+                pass
+        if lost:
+            try:
+                print(f"acrc-jsb: warning: {who} closed file descriptor{'s' if len(lost) > 1 else ''} "
+                      f"{', '.join(lost)} and the cop{'ies' if len(lost) > 1 else 'y'} kept of "
+                      f"{'them' if len(lost) > 1 else 'it'}, which cannot be put back", file=sys.stderr)
+            except (OSError, ValueError):
                 pass

@@ -5201,8 +5201,11 @@ def test_an_engine_setting_an_xml_names_is_not_judged_by_the_trim(tmp_path, monk
     from acrc_jsb.sim import jsbsim_adapter as JA
 
     ac2 = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/flap-cmd-norm" = 1.0\n')
-    xml2 = Path(ac2) / "bwb_uav" / "bwb_uav.xml"
-    xml2.write_text(xml2.read_text().replace("</aerodynamics>", "<!-- reads fcs/flap-cmd-norm -->\n</aerodynamics>"))
+    xml2 = Path(ac2) / "bwb_uav" / "bwb_uav.xml"          # a system of the model's own reads it (a flap channel)
+    xml2.write_text(xml2.read_text().replace(
+        '<system file="split_surface_actuators"/>', '<system file="split_surface_actuators"/>\n<system name="flaps">'
+        '<channel name="Flaps"><pure_gain name="fcs/flap-user-norm"><input>fcs/flap-cmd-norm</input><gain>1.0</gain>'
+        '</pure_gain></channel></system>', 1))
     flown = []
     original = JA.Simulator.trim
     monkeypatch.setattr(JA.Simulator, "trim", lambda self, *a, **kw: flown.append(self) or original(self, *a, **kw))
@@ -5217,11 +5220,167 @@ def test_jsbsims_own_controls_of_the_run_are_refused_in_engine_set(prop, tmp_pat
     """Pass 34 (a2): forces/hold-down = 1 froze the aircraft, and both controllers were "ok"."""
     ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = 1.0\n')
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert f"engine.set.'{prop}' = 1.0: is one of JSBSim's controls of the run" in line
+    assert f"engine.set.'{prop}' = 1.0: is one of JSBSim's settings of the run" in line
 
 
-def test_jsbsims_integrators_may_be_chosen_in_engine_set(tmp_path):
-    """Physics under simulation/: not refused as a control, and not judged by the trim (they act on
-    the dynamics only)."""
-    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"simulation/integrator/rate/rotational" = 2\n')
+@pytest.mark.parametrize("prop,value", [("simulation/integrator/position/translational", -1),
+                                        ("simulation/integrator/rate/rotational", 0),
+                                        ("simulation/gravity-model", 7)])
+def test_jsbsims_integrators_and_gravity_model_are_refused_in_engine_set(prop, value, tmp_path, capsys):
+    """Pass 35 (a1): an integrator of -1 or 0 froze the aircraft (altitude 200 m in every row, a
+    5 m step commanded), 99 flew as 0, a gravity model 7 is none of JSBSim's: all "ok"."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = {value}\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"engine.set.'{prop}' = {value}: is one of JSBSim's settings of the run" in line
+
+
+def _with_doctype(ac):
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    first, rest = xml.read_text().split("\n", 1)
+    xml.write_text(first + '\n<!DOCTYPE fdm_config [<!ENTITY xx SYSTEM "file:///etc/hostname">]>\n' +
+                   rest.replace("<author>acrc-jsb</author>", "<author>&xx;</author>", 1))
+
+
+def test_a_doctype_in_the_aircraft_xml_keeps_the_named_pipe_check(tmp_path, capsys):
+    """Pass 35 (a2): ElementTree refuses an entity JSBSim leaves unexpanded: the files the XML
+    refers to were read as none, and a propeller file that is a named pipe hung the trim."""
+    ac = _users_uav(tmp_path)
+    _with_doctype(ac)
+    prop = Path(ac) / "bwb_uav" / "Engines" / "bwb_uav_prop.xml"
+    assert prop.is_file()
+    prop.unlink()
+    os.mkfifo(prop)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"{prop}: is a named pipe, which bwb_uav.xml refers to" in line
+
+
+def test_a_doctype_in_the_aircraft_xml_keeps_what_is_read_from_it(tmp_path, capsys):
+    """Its engine's power at full throttle was said not to be computed; its files fell out of a
+    study's fingerprint."""
+    ac = _users_uav(tmp_path)
+    plain = airframe.model_files(airframe.find("bwb_uav", ac))
     assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    before = [ln for ln in capsys.readouterr().out.splitlines() if "power_available_kw" in ln]
+    _with_doctype(ac)
+    assert airframe.model_files(airframe.find("bwb_uav", ac)) == plain
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    after = [ln for ln in capsys.readouterr().out.splitlines() if "power_available_kw" in ln]
+    assert after == before and "do not compute it" not in after[0]
+
+
+@pytest.mark.parametrize("mention", ["<!-- <property>fcs/flap-cmd-norm</property> -->",
+                                     "<!-- fcs/flap-cmd-norm -->"])
+def test_a_comment_naming_an_engine_setting_is_no_reading_of_it(mention, tmp_path, capsys):
+    """Pass 35 (a3): any mention of the name in the model's text (a comment, the author) was taken
+    for a reading, and the setting flew byte-identically."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/flap-cmd-norm" = 0.5\n')
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("</fileheader>", "</fileheader>\n" + mention, 1)
+                   .replace("<author>acrc-jsb</author>", "<author>acrc-jsb fcs/flap-cmd-norm</author>", 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/flap-cmd-norm' = 0.5: nothing in bwb_uav.xml or its files reads" in line
+
+
+CLOSES = PLAIN + ("    def evaluate(self, x):\n        if not getattr(self, 'done', False):\n            self.done = True\n"
+                  "            for fd in range(3, 200):\n                try:\n                    os.close(fd)\n"
+                  "                except OSError:\n                    pass\n        return self.u\n")
+
+
+def test_an_element_that_closes_the_harness_descriptors_costs_nothing(tmp_path, monkeypatch, capsys):
+    """Pass 35 (a4): closing every descriptor from 3 closed the run's lock: the folder was written,
+    then exit 3, "nothing was left half-written"."""
+    import subprocess
+    import sys
+
+    (tmp_path / "closes_fds.py").write_text("import os\n" + CLOSES)     # in a process of its own: it closes the
+    (tmp_path / "s.toml").write_text(BARE)                               # test runner's descriptors too
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", str(tmp_path / "s.toml"),
+                        "--controllers", "baseline,closes_fds:E", "--no-plots", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tmp_path)}, timeout=300)
+    assert p.returncode == 0, p.stderr
+    err = p.stderr
+    assert "closes_fds:E: the element changed file descriptor" in err and "put back" in err
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["complete"] is True and doc["controllers"]["closes_fds:E"]["status"] == "ok"
+    assert not list(tmp_path.glob(".o.lock*"))
+
+
+@pytest.mark.parametrize("name,change,said", [
+    ("no_open", "import builtins\n_SET = lambda: setattr(builtins, 'open', None)\n", "builtins.open"),
+    ("fsize", "import resource\n_SET = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, "
+              "(1000, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))\n", "the resource limit RLIMIT_FSIZE"),
+])
+def test_an_element_that_changes_builtins_or_limits_has_them_put_back(name, change, said, tmp_path, monkeypatch,
+                                                                      capsys):
+    """Pass 35 (a5, a7): builtins.open = None ended the run in a traceback (exit 1); a file size
+    limit of 1000 bytes let nothing be written (exit 3): both lost every flight."""
+    import builtins
+    import resource
+
+    before = (builtins.open, resource.getrlimit(resource.RLIMIT_FSIZE))
+    _plugin(tmp_path, monkeypatch, name, change + PLAIN +
+            "    def evaluate(self, x):\n        _SET()\n        return self.u\n")
+    assert _run_text(tmp_path, BARE, "--controllers", f"baseline,{name}:E") == 0
+    assert f"{name}:E: the element changed {said}" in capsys.readouterr().err
+    assert (builtins.open, resource.getrlimit(resource.RLIMIT_FSIZE)) == before
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["complete"] is True and doc["controllers"][f"{name}:E"]["status"] == "ok"
+
+
+def test_a_set_baseline_gain_already_in_force_is_warned_about(tmp_path, capsys):
+    """Pass 35 (a8a): --set baseline.gains={k_theta=2.5}, the hand design's own, changed nothing but
+    wall_s, without a word; element settings were warned about."""
+    (tmp_path / "n.toml").write_text(BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n")
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    assert cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline", "--set",
+                     "baseline.gains={k_theta=2.5}", "--workers", "0", "--out", str(tmp_path / "ev")]) in (0, 1)
+    assert "--set baseline.gains.k_theta = 2.5: is the value in force in every flight of" in capsys.readouterr().err
+    assert cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline", "--set",
+                     "baseline.gains={k_theta=2.6}", "--workers", "0", "--out", str(tmp_path / "ev2")]) in (0, 1)
+    assert "k_theta" not in capsys.readouterr().err
+
+
+def test_the_apis_warnings_name_its_own_controllers_argument(tmp_path):
+    """Pass 35 (a8b): api.Flight(..., controllers=[...]) was warned about "--controllers"."""
+    from acrc_jsb import api
+
+    scen = tmp_path / "w.toml"
+    scen.write_text(BARE + '[controllers]\nrun = ["baseline", "acrc"]\n[controllers.nn]\nk_obs = 2.0\n')
+    with pytest.warns(UserWarning) as got:
+        api.Flight(str(scen), controllers=["baseline", "acrc"])
+    texts = [str(w.message) for w in got]
+    assert any(": controllers = ['baseline', 'acrc']: is the scenario's own controllers.run" in t for t in texts)
+    assert any("nn is not flown here (controllers = ['baseline', 'acrc'])" in t and
+               "(controllers = [..., 'nn'])" in t for t in texts)
+    assert not any("--controllers" in t for t in texts)
+
+
+@pytest.mark.parametrize("torn", ["{\n", ""])
+def test_sweep_force_over_a_torn_sweep_json_starts_again(torn, tmp_path, capsys):
+    """Pass 35 (b1): --resume advised --force, and --force refused the old sweep's own heat map as
+    one "the sweep in this folder did not draw" (it could not read which it drew)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    (out / "sweep.json").write_text(torn)
+    capsys.readouterr()
+    assert "or --force to start again" in one_line(capsys, _sweep(tmp_path, out, "--resume"))
+    assert _sweep(tmp_path, out, "--force") == 0
+    assert json.loads((out / "sweep.json").read_text())["kind"] == "acrc-jsb sweep"
+
+
+def test_a_study_resumed_removes_a_file_half_written_by_a_study_that_died(tmp_path, capsys):
+    """Pass 35 (b2): a sweep killed while it drew a heat map left .heatmap_rms_baseline.png.XXXXXXXX.acrc-part;
+    --resume left it, and the marker then listed it among the study's files."""
+    from acrc_jsb.outputs import results
+
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    part = out / ".heatmap_rms_baseline.png.s7rswvab.acrc-part"
+    part.write_bytes(b"")
+    mine = out / ".notes.acrc-part"             # not a name the tool's writer makes: the user's
+    mine.write_text("mine")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert f"removed {part}, left half-written by a study that died" in capsys.readouterr().err
+    assert not part.exists() and mine.read_text() == "mine"
+    assert part.name not in results.marker_files(out)

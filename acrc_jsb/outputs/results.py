@@ -39,6 +39,28 @@ def dumps(doc):
     return json.dumps(strict(doc), indent=2, allow_nan=False) + "\n"
 
 
+PART_SUFFIX = ".acrc-part"       # replace_file's temporary file: ".NAME." + mkstemp's 8 characters + this
+
+
+def is_part_file(p):
+    """Whether ``p`` is named as :func:`replace_file`'s temporary file is."""
+    import re
+
+    return re.fullmatch(r"\..+\.[A-Za-z0-9_]{8}" + re.escape(PART_SUFFIX), Path(p).name) is not None
+
+
+def clean_parts(folder):
+    """Remove :func:`replace_file`'s temporary files in ``folder`` (a study's, whose lock this process
+    holds: no writer of this tool is writing there) that a process killed as it wrote left behind;
+    return them. Regular files only; nothing else is touched."""
+    cleaned = []
+    for p in sorted(Path(folder).iterdir()):
+        if is_part_file(p) and p.is_file() and not p.is_symlink():
+            p.unlink(missing_ok=True)
+            cleaned.append(p)
+    return cleaned
+
+
 def replace_file(path, write):
     """Write the file ``path`` as ``write(tmp)`` writes a new temporary file beside it (created
     exclusively, under a name of its own), then rename that over ``path``: never half-written, and
@@ -47,7 +69,7 @@ def replace_file(path, write):
     path = Path(path)
     tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".acrc-part", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=PART_SUFFIX, dir=path.parent)
         os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())
         write(Path(tmp))
@@ -133,7 +155,7 @@ def mark(folder, kind, digests=()):
     and the SHA-256 of the files named in ``digests``, so that one replaced since is known too."""
     from .. import __version__
 
-    files = sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER)
+    files = sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER and not is_part_file(p))
     doc = {"tool": "acrc-jsb", "version": __version__, "kind": kind, "files": files}
     if digests:
         doc["sha256"] = {name: _digest(Path(folder) / name) for name in digests}
@@ -500,6 +522,11 @@ def _create_holding_pid(lock, out):
             pass
 
 
+def held_lock_fds():
+    """The descriptors of the locks this process holds (:func:`take_lock`)."""
+    return list(_FDS.values())
+
+
 def release_lock(lock):
     """Remove the lock file, then let the lock go (in that order: one who opened the old file meanwhile
     finds it is no longer the file at that name, and tries again)."""
@@ -511,7 +538,10 @@ def release_lock(lock):
         lock.unlink(missing_ok=True)
     except OSError:
         pass
-    os.close(fd)
+    try:
+        os.close(fd)
+    except OSError:        # closed already (by code that is not ours): the lock went with it
+        pass
 
 
 def release_held():

@@ -120,11 +120,12 @@ def search_roots():
 # turbulence: acrc_jsb.sim.disturbances; they are the scenario's, and the trim resets the wind)
 HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])?|fcs/(pitch|roll|yaw)-trim-cmd-norm"
                 r"|propulsion/(engine(\[\d+\])?/)?set-running|fault/.*|atmosphere/.*")
-# JSBSim's own controls of the run, which the harness drives (its time and rate, the trim, a reset,
-# a pause or an end, its output, each model's switch) and the hold-down, which holds the aircraft
-# where it is: set by a profile they stop, freeze or bypass what is flown. JSBSim's integrators and
-# gravity model, also under simulation/, are physics a profile may choose.
-SIMULATION_CONTROLS = (r"forces/hold-down|simulation/(?!(integrator/.*|gravity-model|gravitational-torque)$).*")
+# JSBSim's own settings of the run, which the harness drives or relies on: its time and rate, the
+# trim, a reset, a pause or an end, its output, each model's switch, and its integrators and gravity
+# model (an integrator 0, "none", froze the aircraft, 99 is none of JSBSim's and flew as 0; the trims,
+# the linear models and the reference results are JSBSim's defaults), and the hold-down, which holds
+# the aircraft where it is: set by a profile they stop, freeze or bypass what is flown
+SIMULATION_CONTROLS = r"forces/hold-down|simulation/.*"
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -209,10 +210,12 @@ def _checked(doc, source):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
             if table == "engine.set" and re.fullmatch(SIMULATION_CONTROLS, name):
-                raise field_error(source, f"{table}.{name!r}", val, "is one of JSBSim's controls of the run "
-                                  "(its time, trim, reset, pause, end, output, a model switched off, or the "
-                                  "hold-down that holds the aircraft still), which acrc-jsb drives; a value here "
-                                  "would stop, freeze or bypass the flight; leave it out", AircraftError)
+                raise field_error(source, f"{table}.{name!r}", val, "is one of JSBSim's settings of the run "
+                                  "(its time, trim, reset, pause, end, output, a model switched off, its integrators "
+                                  "and gravity model, or the hold-down that holds the aircraft still), which "
+                                  "acrc-jsb drives or flies at JSBSim's defaults; a value here would stop, freeze or "
+                                  "bypass the flight, or fly other physics than its trims and results rest on; "
+                                  "leave it out", AircraftError)
             if table == "engine.set" and re.fullmatch(HARNESS_SETS, name):
                 raise field_error(source, f"{table}.{name!r}", val, "acrc-jsb sets this property itself (the "
                                   "initial condition, the engines' start, the trim or the commands), so a value here "
@@ -381,15 +384,65 @@ def _walk(af):
     return files, specials
 
 
-def _file_references(xml):
-    """The ``file`` attributes of an XML file's elements (engines, thrusters, systems), or none
-    where it cannot be read (JSBSim then says so itself when it loads the model)."""
+def xml_root(path):
+    """The root element of a model's XML file as JSBSim reads it, or None where it cannot be read
+    (JSBSim then says so itself when it loads the model). JSBSim's reader leaves an entity it
+    does not know unexpanded (a DOCTYPE's ``SYSTEM`` entity: ``&xx;`` read as nothing), where
+    ElementTree refuses the file; every reading of the model (the files it refers to, whose pipes
+    would block JSBSim, the engine's power, the properties it reads) then saw none: such a file is
+    read again without its DOCTYPE and those references."""
     import xml.etree.ElementTree as ET
 
     try:
-        return [e.get("file") for e in ET.parse(str(xml)).getroot().iter() if e.get("file")]
-    except (ET.ParseError, OSError, ValueError):
+        return ET.parse(str(path)).getroot()
+    except (ET.ParseError, OSError, ValueError, RecursionError):
+        pass
+    try:
+        raw = Path(path).read_bytes()
+    except OSError:
+        return None
+    text = re.sub(rb"<!DOCTYPE[^\[>]*(\[.*?\])?\s*>", b"", raw, count=1, flags=re.S)
+    if text == raw:
+        return None
+    text = re.sub(rb"&(?!(amp|lt|gt|quot|apos|#[0-9]+|#x[0-9A-Fa-f]+);)[A-Za-z_][A-Za-z0-9_.\-]*;", b"", text)
+    try:
+        return ET.fromstring(text)
+    except (ET.ParseError, ValueError, RecursionError):
+        return None
+
+
+def _file_references(xml):
+    """The ``file`` attributes of an XML file's elements (engines, thrusters, systems), or none
+    where it cannot be read."""
+    root = xml_root(xml)
+    return [] if root is None else [e.get("file") for e in root.iter() if e.get("file")]
+
+
+# a model file's parts that describe it and are never read as its properties
+DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation")
+
+
+def names_in_model(path):
+    """Every text and attribute value of an XML file's elements, outside its descriptive parts
+    (the file header: author, notes, references) and its comments: what JSBSim may read a property
+    name from (an ``<input>``, a ``<property>``, a switch's test); an empty list where it cannot be read."""
+    root = xml_root(path)
+    if root is None:
         return []
+    out = []
+
+    def walk(e):
+        if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
+            return
+        out.extend(v for v in e.attrib.values())
+        if e.text and e.text.strip():
+            out.append(e.text)
+        for c in e:
+            walk(c)
+            if c.tail and c.tail.strip():
+                out.append(c.tail)
+    walk(root)
+    return out
 
 
 ELECTRIC_POWER_UNITS_W = {"WATTS": 1.0, "HP": 745.699872}    # what JSBSim converts an <electric_engine>'s <power> from
@@ -400,12 +453,10 @@ def rated_power_w(af):
     each ``<electric_engine>``'s ``<power>`` (JSBSim's FGElectric: watts where no unit is given; its
     shaft power is throttle x this). None where an engine is of another kind (a piston engine's
     full-throttle power depends on its state), or a file cannot be read: nothing is reported then."""
-    import xml.etree.ElementTree as ET
-
-    try:
-        engines = ET.parse(str(af.xml_path)).getroot().findall("propulsion/engine")
-    except (ET.ParseError, OSError, ValueError):
+    root = xml_root(af.xml_path)
+    if root is None:
         return None
+    engines = root.findall("propulsion/engine")
     folder = af.xml_path.parent
     total = 0.0
     for engine in engines:
@@ -414,10 +465,7 @@ def rated_power_w(af):
             return None
         path = next((c for base in (folder / "Engines", folder, Path(af.root) / "engine")
                      for c in (base / f"{ref}.xml", base / ref) if c.is_file()), None)
-        try:
-            root = ET.parse(str(path)).getroot() if path is not None else None
-        except (ET.ParseError, OSError, ValueError):
-            return None
+        root = xml_root(path) if path is not None else None
         if root is None or root.tag != "electric_engine":
             return None
         power = root.find("power")
@@ -504,17 +552,14 @@ def why_not_flyable(name, aircraft_dir=None):
     """"" where the model has what the harness needs to trim and fly it (an engine for the trim's
     throttle and the speed loop, lift and the three moments for the autopilot), else why not.
     Read from the XML alone: a model that passes may still fail to trim at its design point."""
-    import xml.etree.ElementTree as ET
-
     for folder in ([Path(aircraft_dir)] if aircraft_dir else []) + [REPO_AIRCRAFT, _jsbsim_root() / "aircraft"]:
         xml = folder / name / f"{name}.xml"
         if xml.is_file():
             break
     else:
         return "not found"
-    try:
-        root = ET.parse(xml).getroot()
-    except ET.ParseError:
+    root = xml_root(xml)
+    if root is None:
         return "its XML does not parse"
     if root.tag != "fdm_config":
         return "not a JSBSim aircraft (no <fdm_config>)"
@@ -523,10 +568,10 @@ def why_not_flyable(name, aircraft_dir=None):
     aero = root.find("aerodynamics")
     if aero is not None and aero.get("file"):           # the aerodynamics in a file of their own
         f = xml.parent / aero.get("file")
-        try:
-            aero = ET.parse(f if f.suffix == ".xml" else f.with_name(f.name + ".xml")).getroot()
-        except (OSError, ET.ParseError):
-            return f"its aerodynamics file {aero.get('file')} cannot be read"
+        named = aero.get("file")
+        aero = xml_root(f if f.suffix == ".xml" else f.with_name(f.name + ".xml"))
+        if aero is None:
+            return f"its aerodynamics file {named} cannot be read"
     axes = {a.get("name", "").upper() for a in (aero.findall("axis") if aero is not None else [])}
     missing = [a for a in NEEDED_AXES if a not in axes]
     return f"no {', '.join(missing)} axis" if missing else ""

@@ -279,12 +279,12 @@ def payload_of(xml_path):
     """(index, ", 'NAME'") of the point mass the mass and CG faults act on: the one named "payload"
     (any case) in the aircraft's mass balance, else the first (index 0, as JSBSim numbers them in
     the XML's order: the c172x's PILOT)."""
-    import xml.etree.ElementTree as ET
+    from .airframe import xml_root
 
-    try:
-        masses = ET.parse(str(xml_path)).getroot().findall("./mass_balance/pointmass")
-    except (ET.ParseError, OSError):
+    root = xml_root(xml_path)
+    if root is None:
         return 0, ""
+    masses = root.findall("./mass_balance/pointmass")
     names = [m.get("name", "") for m in masses]
     i = next((k for k, n in enumerate(names) if n.strip().lower() == "payload"), 0)
     return i, (f", {names[i]!r}" if i < len(names) and names[i] else "")

@@ -531,25 +531,20 @@ class Simulator:
         value leaves this trim bit for bit as it is without it, is one nothing reads (JSBSim ties
         ``fcs/flap-cmd-norm`` and ``gear/gear-cmd-norm`` for every model; a model without flaps or
         gear reads neither): refused, as it would fly the model unchanged. A property an XML names
-        may act only in a manoeuvre (a damper's gain), and ``simulation/`` settings (the
-        integrators, the gravity model) act on the dynamics only: neither is judged. The trim is
-        flown again without each judged property, on a model of its own, once per process."""
+        may act only in a manoeuvre (a damper's gain): it is not judged (a comment or the file's
+        header naming it is no reading). The trim is flown again without each judged property, on a
+        model of its own, once per process."""
         settings = self.profile["engine"]["set"]
         if not settings:
             return
         texts = None
         for name, value in settings.items():
             key = (str(self.xml_path), self.dt_s, name, float(value))
-            if key in _SETTINGS_JUDGED or name.startswith("simulation/"):
+            if key in _SETTINGS_JUDGED:
                 continue
-            if texts is None:
-                texts = []
-                for path in AF.model_files(self.airframe):
-                    if Path(path).suffix.lower() == ".xml":
-                        try:
-                            texts.append(Path(path).read_text(errors="replace"))
-                        except OSError:
-                            pass
+            if texts is None:      # what the model's files may read a name from (not a comment, not its header)
+                texts = [t for path in AF.model_files(self.airframe) if Path(path).suffix.lower() == ".xml"
+                         for t in AF.names_in_model(path)]
             if any(name in text for text in texts):
                 _SETTINGS_JUDGED.add(key)
                 continue

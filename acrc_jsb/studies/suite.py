@@ -259,13 +259,25 @@ def unflown_tables(sc, controllers):
 def _set_in_force(suite, controllers, settings, variants):
     """{(controller, key): value} of the ``--set`` values that equal what every flight of the
     suite flies without them (the scenario's, its profile's, the default): ``--set nn.seed=1``
-    flew byte-identically. The baseline's gains are judged elsewhere (:data:`runner.COMMAND_SHAPERS`)."""
+    flew byte-identically; the baseline's gains (``baseline.gains.KEY``) where the profile gives
+    them by hand (``design = 'fixed'``: an automatic design's are not known before the design is
+    flown, and are not judged). A gain that shapes a command no step changes is refused elsewhere
+    (:data:`runner.COMMAND_SHAPERS`)."""
+    from ..control.baseline import BaselineGains
     from . import runner, scenario
 
     same = {(n, k): v for n, t in settings.items() if n != "baseline" for k, v in t.items()}
+    same.update({("baseline", f"gains.{k}"): v for k, v in settings.get("baseline", {}).get("gains", {}).items()})
     for source in dict.fromkeys(t["source"] for t in tasks_of(suite, controllers) if t["variant"] in variants):
         sc = scenario.load(source)
+        prof = sc.profile.get("baseline", {"design": "fixed", "gains": {}})
         for (n, k) in list(same):
+            if n == "baseline":
+                gains = BaselineGains().with_overrides(prof.get("gains", {})).with_overrides(
+                    sc.settings.get("baseline", {}).get("gains", {}))
+                if prof["design"] != "fixed" or getattr(gains, k.split(".", 1)[1]) != same[(n, k)]:
+                    del same[(n, k)]
+                continue
             if n not in sc.settings and n not in controllers:
                 continue
             _, own, retro = runner.element_settings(sc, n)

@@ -14,6 +14,7 @@ and ``DIR/worst.md``.
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import functools
 import glob
 import json
@@ -273,7 +274,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
         old = set(old_outputs(out))
         for stem in heatmap_stems(controllers):
             name = f"{stem}.png"
-            if (out / name).exists() and glob.escape(name) not in old:
+            if (out / name).exists() and not any(fnmatch.fnmatchcase(name, pattern) for pattern in old):
                 raise OutputError(f"{out / name}: --force: the sweep in this folder did not draw it, and this one "
                                   "would replace it; move it away or give another --out (nothing was run)")
     prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS)
@@ -428,6 +429,9 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
         R.take_lock(lock, out, hold_for_process=True)
         for p in R.clean_dead(out):          # a run that died into this name: its temporary folder
             print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
+        if (resume or force) and out.is_dir() and R.written_by_us(out):    # ours, and locked by us now
+            for p in R.clean_parts(out):     # a file half-written by a study killed as it wrote it
+                print(f"acrc-jsb: removed {p}, left half-written by a study that died", file=sys.stderr)
         if force and out.exists() and not resume:
             for pattern in outputs:
                 for p in out.glob(pattern):
