@@ -69,11 +69,17 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
             bad(name, value, "must not be empty (None: the scenario's own)")
 
 
-def _api_words(text, controllers):
-    """A loader's warning in this API's words: the ``controllers`` argument where the command line's
-    ``--controllers`` option is named."""
+def _api_words(text, controllers, aircraft=None, aircraft_dir=None):
+    """A loader's warning in this API's words: its ``controllers``, ``aircraft`` and ``aircraft_dir``
+    arguments where the command line's options are named."""
     import re
 
+    given = " ".join(f"{o} {v}" for o, v in (("--aircraft", aircraft), ("--aircraft-dir", aircraft_dir))
+                     if v is not None)
+    if given:
+        ours = ", ".join(f"{o} = {v!r}" for o, v in (("aircraft", aircraft), ("aircraft_dir", aircraft_dir))
+                         if v is not None)
+        text = text.replace(f": {given}: ", f": {ours}: ")
     if controllers is not None:
         text = text.replace(f": --controllers {','.join(controllers)}: ", f": controllers = {list(controllers)!r}: ")
         text = text.replace("(--controllers = ", "(controllers = ")
@@ -120,7 +126,7 @@ class Flight:
         import warnings
 
         for w in sc.warnings:       # what acrc-jsb run prints on stderr: a step left out, low turbulence, ...
-            warnings.warn(_api_words(w, controllers), stacklevel=2)
+            warnings.warn(_api_words(w, controllers, aircraft, aircraft_dir), stacklevel=2)
 
     @property
     def controllers(self):

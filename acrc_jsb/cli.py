@@ -744,16 +744,27 @@ def _write_json_output(path, doc, args):
 
 def _parses_as_address(address):
     """Whether Dask reads ``address`` as a host and a port it could connect to (``tcp://[::1``, a
-    port beyond 65535: bad input, not a scheduler that did not answer)."""
+    port beyond 65535, no host, a host that is neither an IP address nor a host name: bad input, not a
+    scheduler that did not answer)."""
     from distributed.comm import parse_address
     from distributed.comm.addressing import parse_host_port
 
+    import ipaddress
+    import re
+
     try:
         _, loc = parse_address(address)          # tcp: the only scheme SCHEDULER_ADDRESS lets through
-        _, port = parse_host_port(loc)           # a port given: Dask connects to none it would fill in
-        return 0 < int(port) < 65536
+        host, port = parse_host_port(loc)        # a port given: Dask connects to none it would fill in
+        if not 0 < int(port) < 65536:
+            return False
     except (ValueError, TypeError):
         return False
+    try:                                         # an IP address, or a host name (tcp://:8786 and tcp://[::zz]:99
+        ipaddress.ip_address(host)               # were waited on as schedulers that did not answer)
+        return True
+    except ValueError:
+        label = r"[A-Za-z0-9_]([A-Za-z0-9_-]{0,61}[A-Za-z0-9_])?"
+        return len(host) <= 253 and re.fullmatch(rf"{label}(\.{label})*\.?", host) is not None
 
 
 def _not_reproduce_part(out, force):

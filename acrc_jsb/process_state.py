@@ -83,14 +83,25 @@ def _limits():
         import resource
     except ImportError:
         return {}
-    out = {}
-    for name in dir(resource):
-        if name.startswith("RLIMIT_"):
+    out, seen = {}, set()
+    for name in dir(resource):               # one name for each (RLIMIT_OFILE is RLIMIT_NOFILE, sorted after it)
+        res = getattr(resource, name)
+        if name.startswith("RLIMIT_") and res not in seen:
+            seen.add(res)
             try:
-                out[name] = (getattr(resource, name), resource.getrlimit(getattr(resource, name)))
+                out[name] = (res, resource.getrlimit(res))
             except (OSError, ValueError):
                 pass
     return out
+
+
+def _closed(stream):
+    """Whether ``stream`` can no longer be written: closed, or detached from its buffer (reading
+    ``closed`` then raises)."""
+    try:
+        return bool(getattr(stream, "closed", False))
+    except ValueError:
+        return True
 
 
 def _cwd():
@@ -115,7 +126,7 @@ class ProcessState:
         self.changed = []             # what changed that is put back elsewhere (the signal mask)
         self.cwd, self.streams = _cwd(), (sys.stdout, sys.stderr)
         self.recursion_limit = sys.getrecursionlimit()   # 30 from a plug-in failed every controller after it
-        self.was_closed = [getattr(s, "closed", False) for s in self.streams]
+        self.was_closed = [_closed(s) for s in self.streams]
         self.umask = os.umask(0)
         os.umask(self.umask)
         self.fds = {}
@@ -130,7 +141,7 @@ class ProcessState:
         self.limits = _limits()                # a plug-in's RLIMIT_FSIZE of 1000 bytes cost the same
 
     def restore(self, who):
-        changed, lost = self.changed, []
+        changed, lost, kept_low = self.changed, [], []
         import builtins
 
         names = vars(builtins)
@@ -149,8 +160,8 @@ class ProcessState:
                 try:
                     resource.setrlimit(res, was)
                     changed.append(f"the resource limit {name}")
-                except (OSError, ValueError):      # a hard limit lowered: no process may raise it again
-                    changed.append(f"the resource limit {name}, which cannot be put back")
+                except (OSError, ValueError):      # a hard limit lowered: only a privileged process may raise it
+                    kept_low.append(name)
         if sys.getrecursionlimit() != self.recursion_limit:
             sys.setrecursionlimit(self.recursion_limit)
             changed.append("the recursion limit")
@@ -174,7 +185,7 @@ class ProcessState:
             if getattr(sys, name) is not s:                              # replaced: the one it was
                 setattr(sys, name, s)
                 changed.append(f"sys.{name}")
-            if getattr(s, "closed", False) and not was_closed:           # closed: a new one on its descriptor
+            if _closed(s) and not was_closed:           # closed or detached: a new one on its descriptor
                 try:
                     setattr(sys, name, os.fdopen(os.dup(fd), "w", buffering=1, encoding=getattr(s, "encoding", None),
                                                  errors=getattr(s, "errors", None)))
@@ -195,6 +206,13 @@ class ProcessState:
             try:
                 print(f"acrc-jsb: warning: {who} changed {', '.join(changed)}; put back", file=sys.stderr)
             except (OSError, ValueError):     # a stderr that was broken before the flight too
+                pass
+        if kept_low:
+            try:
+                print(f"acrc-jsb: warning: {who} lowered the hard resource limit{'s' if len(kept_low) > 1 else ''} "
+                      f"{', '.join(kept_low)}, which this process may not raise again: what follows runs under "
+                      f"{'them' if len(kept_low) > 1 else 'it'}", file=sys.stderr)
+            except (OSError, ValueError):
                 pass
         if lost:
             try:

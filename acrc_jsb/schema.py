@@ -309,6 +309,22 @@ def _toml(v):
     return format(v, "g") if isinstance(v, float) else str(v)
 
 
+def toml_text(v):
+    """``v`` written as TOML reads it back exactly (``true``, not Python's ``True``; a float's every
+    digit): for a message that tells the user what to write."""
+    import json
+
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_text(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {toml_text(x)}" for k, x in v.items()) + "}"
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
 def step_time(n, rate_hz):
     """The time of step ``n`` at ``rate_hz``, written so that it is read back as that step: :g's six
     digits are not (9.57143 s is no step at 7 Hz, and was suggested as one)."""

@@ -2181,7 +2181,8 @@ def test_an_out_under_a_folder_called_tilde_is_that_folder_not_home(tmp_path, mo
     assert not (home / "x").exists() and not list(home.glob(".x*"))      # (matplotlib keeps its cache there)
 
 
-@pytest.mark.parametrize("address", ["tcp://[::1", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:0"])
+@pytest.mark.parametrize("address", ["tcp://[::1", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:0",
+                                     "tcp://:8786", "tcp://[::zz]:99", "tcp://a..b:8786"])
 def test_a_scheduler_address_that_cannot_be_read_is_bad_input(address, capsys):
     status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", address])
     assert f"--scheduler = {address!r}: give a Dask scheduler's address" in one_line(capsys, status)
@@ -5384,3 +5385,133 @@ def test_a_study_resumed_removes_a_file_half_written_by_a_study_that_died(tmp_pa
     assert f"removed {part}, left half-written by a study that died" in capsys.readouterr().err
     assert not part.exists() and mine.read_text() == "mine"
     assert part.name not in results.marker_files(out)
+
+
+# --- the thirty-sixth pass -----------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["stdout", "stderr"])
+def test_an_element_that_detaches_a_stream_costs_no_flight(which, tmp_path):
+    """Pass 36 (a1): sys.stdout.detach() in mid-flight failed the element and the baseline after it
+    ("underlying buffer has been detached", header-only timeseries); stderr's lost every later line."""
+    import subprocess
+    import sys
+
+    (tmp_path / f"detaches_{which}.py").write_text(      # in a process of its own: it detaches the test runner's
+        "import sys\n" + PLAIN + "    k = 0\n    def evaluate(self, x):\n        self.k += 1\n"   # streams too
+        f"        if self.k == 100:\n            sys.{which}.detach()\n        return self.u\n")
+    (tmp_path / "s.toml").write_text(BARE)
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.cli", "run", "--scenario", str(tmp_path / "s.toml"),
+                        "--controllers", f"detaches_{which}:E,baseline", "--no-plots", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tmp_path)}, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert f"detaches_{which}:E: the element changed sys.{which} (closed); put back" in p.stderr
+    assert "baseline: ok" in p.stderr and ("written to" in p.stdout) is True
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert {c["status"] for c in doc["controllers"].values()} == {"ok"}
+    assert len((tmp_path / "o" / "timeseries_baseline.csv").read_text().splitlines()) == 202
+
+
+def test_an_xml_the_model_does_not_load_is_no_reading_of_an_engine_setting(tmp_path, capsys):
+    """Pass 36 (a2): a stray Engines/unused2.xml naming fcs/flap-cmd-norm, or a note="..." attribute,
+    let the setting fly byte-identically."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/flap-cmd-norm" = 1.0\n')
+    (Path(ac) / "bwb_uav" / "Engines" / "unused2.xml").write_text("<x>fcs/flap-cmd-norm</x>\n")
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("<fdm_config ", '<fdm_config note="fcs/flap-cmd-norm" ', 1))
+    assert 'note="fcs/flap-cmd-norm"' in xml.read_text()
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+
+
+@pytest.mark.parametrize("a,b", [("propulsion/tank/contents-lbs", "propulsion/tank[0]/contents-lbs"),
+                                 ("fcs/mixture-cmd-norm", "fcs/mixture-cmd-norm[0]")])
+def test_two_engine_set_names_of_one_property_are_refused(a, b, tmp_path, capsys):
+    """Pass 36 (a3): the second overwrote the first, and the first was then said to be a value
+    "JSBSim keeps at 1": false, 0 is within the tank's capacity."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{a}" = 0.5\n"{b}" = 1\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"engine.set.'{b}' = 1: names the property engine.set.'{a}' names too" in line
+
+
+def test_the_set_hint_for_a_baseline_gain_is_toml(tmp_path, capsys):
+    """Pass 36 (a4): "write --set 'baseline.gains={altitude_integrator = True}'", which is no TOML."""
+    (tmp_path / "n.toml").write_text(BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n")
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "n.toml"\nvariants = ["calm"]\n')
+    args = ["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline", "--workers", "0",
+            "--out", str(tmp_path / "ev"), "--set"]
+    line = one_line(capsys, cli.main(args + ["baseline.gains.altitude_integrator=true"]))
+    hint = line.split("write --set ")[1].strip("'")
+    assert hint == "baseline.gains={altitude_integrator = true}"
+    assert cli.main(args + [hint]) in (0, 1)
+
+
+def test_a_resource_limit_that_cannot_be_put_back_is_said_so_once(monkeypatch, capsys):
+    """Pass 36 (a5): "changed the resource limit RLIMIT_NOFILE, which cannot be put back, the resource
+    limit RLIMIT_OFILE, which cannot be put back; put back": one limit, two names, and a contradiction."""
+    import resource
+
+    from acrc_jsb import process_state
+
+    state = process_state.ProcessState()
+    names = [n for n in state.limits if state.limits[n][0] == resource.RLIMIT_NOFILE]
+    assert names == ["RLIMIT_NOFILE"]
+    real = resource.setrlimit
+    was = resource.getrlimit(resource.RLIMIT_NOFILE)
+    lowered = (min(was[0], 4096), min(was[0], 4096))
+    monkeypatch.setattr(resource, "getrlimit", lambda r, g=resource.getrlimit: lowered if r == resource.RLIMIT_NOFILE
+                        else g(r))
+
+    def refuse(r, v):
+        if r == resource.RLIMIT_NOFILE:
+            raise ValueError("not allowed to raise maximum limit")
+        return real(r, v)
+    monkeypatch.setattr(resource, "setrlimit", refuse)
+    if lowered == was:
+        pytest.skip("the limit is no higher than the lowered one")
+    state.restore("E")
+    err = capsys.readouterr().err
+    assert err.strip() == ("acrc-jsb: warning: E lowered the hard resource limit RLIMIT_NOFILE, which this process may "
+                           "not raise again: what follows runs under it")
+
+
+@pytest.mark.parametrize("option", [["--aircraft", "bwb_uav"], ["--aircraft-dir", str(airframe.REPO_AIRCRAFT)]])
+def test_an_aircraft_option_that_finds_the_scenarios_own_airframe_is_warned_about(option, tmp_path, capsys):
+    """Pass 36 (b1): flown byte-identically without a word, where --duration-s and --controllers warn."""
+    assert _run_text(tmp_path, BARE, *option) == 0
+    assert f"{' '.join(option)}: finds the airframe the scenario flies without it (" in capsys.readouterr().err
+    other = _users_uav(tmp_path)
+    assert _run_text(tmp_path, BARE, "--aircraft-dir", other, "--force") == 0
+    assert "finds the airframe" not in capsys.readouterr().err
+
+
+def test_a_users_file_named_like_a_half_written_one_is_kept_on_resume(tmp_path, capsys):
+    """Pass 36 (b2): .notes.txt.abcdefgh.acrc-part was removed as "left half-written by a study that
+    died", though no study writes notes.txt and none had died."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    mine = out / ".notes.txt.abcdefgh.acrc-part"
+    mine.write_text("precious")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert mine.read_text() == "precious" and "removed" not in capsys.readouterr().err
+
+
+def test_a_full_disk_while_a_study_writes_its_summaries_leaves_them_as_they_were(tmp_path, monkeypatch, capsys):
+    """Pass 36 (b3): no space for a heat map: exit 3, right, but sweep.csv was new beside the old heat
+    maps and worst.md (a fresh sweep: a sweep.csv and no heat map)."""
+    import errno
+
+    from acrc_jsb.outputs import results
+
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    names = ("sweep.csv", "worst.md", "heatmap_rms_baseline.png")
+    before = {n: (out / n).read_bytes() for n in names}
+    (out / "cells.jsonl").write_text("")                 # every cell flown again, so every summary rewritten
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", str(out / "heatmap_rms_baseline.png"))
+    monkeypatch.setattr(results, "replace_figure", full)
+    capsys.readouterr()
+    assert "No space left on device" in one_line(capsys, _sweep(tmp_path, out, "--resume"), 3)
+    assert {n: (out / n).read_bytes() for n in names} == before
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".acrc-part")]

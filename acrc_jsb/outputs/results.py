@@ -5,6 +5,7 @@ when complete, so an existing output folder is never replaced by a partial resul
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -42,23 +43,59 @@ def dumps(doc):
 PART_SUFFIX = ".acrc-part"       # replace_file's temporary file: ".NAME." + mkstemp's 8 characters + this
 
 
-def is_part_file(p):
-    """Whether ``p`` is named as :func:`replace_file`'s temporary file is."""
+def part_of_file(p):
+    """The name of the file whose :func:`replace_file` temporary ``p`` is named as, or None."""
     import re
 
-    return re.fullmatch(r"\..+\.[A-Za-z0-9_]{8}" + re.escape(PART_SUFFIX), Path(p).name) is not None
+    m = re.fullmatch(r"\.(.+)\.[A-Za-z0-9_]{8}" + re.escape(PART_SUFFIX), Path(p).name)
+    return m.group(1) if m else None
 
 
-def clean_parts(folder):
+def is_part_file(p):
+    """Whether ``p`` is named as :func:`replace_file`'s temporary file is."""
+    return part_of_file(p) is not None
+
+
+def clean_parts(folder, names):
     """Remove :func:`replace_file`'s temporary files in ``folder`` (a study's, whose lock this process
-    holds: no writer of this tool is writing there) that a process killed as it wrote left behind;
-    return them. Regular files only; nothing else is touched."""
+    holds: no writer of this tool is writing there) of the files ``names`` (glob patterns: what the
+    study writes there) that a process killed as it wrote left behind; return them. Regular files
+    only; nothing else is touched (a user's ``.notes.txt.abcdefgh.acrc-part`` is the user's)."""
+    import fnmatch
+
     cleaned = []
     for p in sorted(Path(folder).iterdir()):
-        if is_part_file(p) and p.is_file() and not p.is_symlink():
+        of = part_of_file(p)
+        if of is not None and any(fnmatch.fnmatchcase(of, n) for n in names) and p.is_file() and not p.is_symlink():
             p.unlink(missing_ok=True)
             cleaned.append(p)
     return cleaned
+
+
+_STAGED = []        # the files of the one_set being written: [(temporary, path)], renamed at its end
+
+
+@contextlib.contextmanager
+def one_set():
+    """Within the block, every :func:`replace_file` writes its temporary file and waits; at the
+    block's end all are renamed into place together, or, where the block raised (a full disk on the
+    third figure), all are removed: the files a study writes as one set (its summaries and figures)
+    are all new or all as they were, never a new table beside an old figure."""
+    staged = []
+    _STAGED.append(staged)
+    try:
+        yield
+    except BaseException:
+        for tmp, _ in staged:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        raise
+    finally:
+        _STAGED.remove(staged)
+    for tmp, path in staged:
+        os.replace(tmp, path)
 
 
 def replace_file(path, write):
@@ -73,7 +110,10 @@ def replace_file(path, write):
         os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())
         write(Path(tmp))
-        os.replace(tmp, path)
+        if _STAGED:                      # one of a set: renamed with the others (one_set)
+            _STAGED[-1].append((tmp, path))
+        else:
+            os.replace(tmp, path)
     except BaseException as exc:
         if tmp is not None:
             try:

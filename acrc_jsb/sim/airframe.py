@@ -346,6 +346,25 @@ def model_files(af):
     return _walk(af)[0]
 
 
+def loaded_files(af):
+    """The XML files JSBSim loads for ``af``: its XML and, from it on, every file an element's
+    ``file`` attribute names (engines, thrusters, systems, sections moved out), found where
+    :func:`model_files` looks. An XML in its folder that nothing refers to is not among them."""
+    folder = af.xml_path.parent
+    systems = Path(af.root) / "systems"
+    bases = [folder, folder / "Engines", folder / "Systems", Path(af.root) / "engine", systems]
+    files, todo = [af.xml_path], [af.xml_path]
+    seen = {af.xml_path.resolve()}
+    while todo and len(seen) < 1000:
+        for ref in _file_references(todo.pop()):
+            for cand in (c for base in bases for c in (base / ref, base / f"{ref}.xml")):
+                if cand.is_file() and cand.suffix == ".xml" and cand.resolve() not in seen:
+                    seen.add(cand.resolve())
+                    files.append(cand)
+                    todo.append(cand)
+    return files
+
+
 def check_openable(af):
     """Before JSBSim loads ``af``: a file its XML refers to (an engine, a propeller, a system, a
     section moved out with ``file=``) that is there but is no regular file (a named pipe, a device)
@@ -423,9 +442,10 @@ DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation")
 
 
 def names_in_model(path):
-    """Every text and attribute value of an XML file's elements, outside its descriptive parts
+    """Every text and ``value`` attribute of an XML file's elements, outside its descriptive parts
     (the file header: author, notes, references) and its comments: what JSBSim may read a property
-    name from (an ``<input>``, a ``<property>``, a switch's test); an empty list where it cannot be read."""
+    name from (an ``<input>``, a ``<property>``, a switch's test and default); an empty list where
+    it cannot be read."""
     root = xml_root(path)
     if root is None:
         return []
@@ -434,7 +454,8 @@ def names_in_model(path):
     def walk(e):
         if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
             return
-        out.extend(v for v in e.attrib.values())
+        if e.get("value"):
+            out.append(e.get("value"))
         if e.text and e.text.strip():
             out.append(e.text)
         for c in e:

@@ -325,6 +325,15 @@ class Simulator:
             if not found:
                 raise AircraftError(f"{af.profile_source}: {where} = {given!r}: {self.xml_path.name} has no property "
                                     f"{prop.name!r} (its XML and systems define what it has); name one it has")
+        whose = {}                         # two names of one property ("tank" and "tank[0]"): the second one wins
+        for name, value in self.profile["engine"]["set"].items():
+            full = self.node(P.Prop(name, "-", "-", 1.0, "engine setting")).get_fully_qualified_name()
+            if full in whose:
+                raise AircraftError(f"{af.profile_source}: engine.set.{name!r} = {value!r}: names the property "
+                                    f"engine.set.{whose[full]!r} names too (JSBSim reads both as "
+                                    f"{full.removeprefix('/fdm/jsbsim/')!r}), so one of them would be lost; give it "
+                                    "once")
+            whose[full] = name
         if af.profile_path_given:          # a profile file's own engine.set: one the model holds already is nothing
             for name, value in self.profile["engine"]["set"].items():
                 held = self.get(P.Prop(name, "-", "-", 1.0, "engine setting"))
@@ -543,8 +552,7 @@ class Simulator:
             if key in _SETTINGS_JUDGED:
                 continue
             if texts is None:      # what the model's files may read a name from (not a comment, not its header)
-                texts = [t for path in AF.model_files(self.airframe) if Path(path).suffix.lower() == ".xml"
-                         for t in AF.names_in_model(path)]
+                texts = [t for path in AF.loaded_files(self.airframe) for t in AF.names_in_model(path)]
             if any(name in text for text in texts):
                 _SETTINGS_JUDGED.add(key)
                 continue

@@ -232,11 +232,12 @@ def check_overrides(overrides, origin):
                                 "or leave it out")
         if name == "baseline":
             from ..errors import unknown_key
+            from ..schema import toml_text
 
             for key, value in table.items():
                 if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
                     raise ScenarioError(f"{origin}: baseline.{key} = {value!r}: the baseline's settings are one "
-                                        f"table, gains; write --set 'baseline.gains={{{key[6:]} = {value!r}}}'")
+                                        f"table, gains; write --set 'baseline.gains={{{key[6:]} = {toml_text(value)}}}'")
                 if key != "gains":
                     raise unknown_key(origin, f"baseline.{key}", value, ["gains"])
             if "gains" in table and not isinstance(table["gains"], dict):

@@ -456,6 +456,19 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     duration = float(d["duration_s"])
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
+    if aircraft is not None or aircraft_dir is not None:      # given, and the airframe the file flies: nothing
+        own_dir = d.get("aircraft_dir")
+        if own_dir is not None and not Path(own_dir).expanduser().is_absolute() and Path(source).is_file():
+            own_dir = str(Path(source).resolve().parent / own_dir)
+        try:
+            own = AF.find(d["aircraft"], own_dir).xml_path.resolve()
+        except (AcrcError, OSError):                          # the file's own cannot be found: the option acts
+            own = None
+        if own is not None and own == af.xml_path.resolve():
+            given = " ".join(f"{o} {v}" for o, v in (("--aircraft", aircraft), ("--aircraft-dir", aircraft_dir))
+                             if v is not None)
+            warnings.append(f"{source}: {given}: finds the airframe the scenario flies without it ({own}), so "
+                            "giving it changes nothing")
     env = af.profile["envelope"]
     last = last_event_s(duration, control_hz)
     for k, item in enumerate(d["commands"]):

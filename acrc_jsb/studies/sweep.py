@@ -277,7 +277,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
             if (out / name).exists() and not any(fnmatch.fnmatchcase(name, pattern) for pattern in old):
                 raise OutputError(f"{out / name}: --force: the sweep in this folder did not draw it, and this one "
                                   "would replace it; move it away or give another --out (nothing was run)")
-    prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS)
+    prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS,
+                   parts=old_outputs(out))
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
@@ -320,7 +321,7 @@ def _cell_task(source, aircraft, aircraft_dir, controllers, cell):
     return run_cell(source, aircraft, aircraft_dir, cell, controllers)
 
 
-def prepare_folder(out, spec, spec_name, resume, force, outputs):
+def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None):
     """The output folder of a resumable study: new, resumed (the same spec) or started again.
 
     ``spec`` is what defines the study (written to ``spec_name``); resuming a folder that holds
@@ -328,17 +329,20 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs):
     output the study writes (``outputs``, glob patterns) and nothing else, and only in a folder this
     tool wrote (its marker). The folder is locked for this process's life: a second study into it,
     resumed or not, is refused while this one runs. Nothing is created before every check passed.
+    A file of ``parts`` (glob patterns, by default ``outputs``) that a study killed as it wrote it
+    left half-written (:func:`acrc_jsb.outputs.results.replace_file`'s temporary name) is removed.
     """
     from ..outputs import results as R
 
     try:
-        return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs)
+        return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs,
+                        outputs if parts is None else parts)
     except OSError as exc:                   # the path that failed (a parent that could not be made, ...)
         raise OutputError(f"{exc.filename or out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
                           "(nothing was run)") from None
 
 
-def _prepare(R, out, spec, spec_name, resume, force, outputs):
+def _prepare(R, out, spec, spec_name, resume, force, outputs, parts):
     spec_path = out / spec_name
     # the code it was begun with is part of it: another acrc-jsb version would finish it with other numbers
     spec = json.loads(R.dumps({**spec, "code_sha256": tasks.code_digest()}))   # as written and read back
@@ -430,7 +434,7 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs):
         for p in R.clean_dead(out):          # a run that died into this name: its temporary folder
             print(f"acrc-jsb: removed {p}, left by a run that died", file=sys.stderr)
         if (resume or force) and out.is_dir() and R.written_by_us(out):    # ours, and locked by us now
-            for p in R.clean_parts(out):     # a file half-written by a study killed as it wrote it
+            for p in R.clean_parts(out, (*parts, spec_name, R.MARKER)):   # half-written by a study killed then
                 print(f"acrc-jsb: removed {p}, left half-written by a study that died", file=sys.stderr)
         if force and out.exists() and not resume:
             for pattern in outputs:

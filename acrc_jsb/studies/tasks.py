@@ -645,12 +645,14 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
 def write_whole(write):
     """Write a study's outputs (``write()``, once every task has ended) with SIGINT, SIGTERM and
     SIGHUP held back: its files are one set, so a signal meanwhile leaves all of them written, never
-    a new summary beside an old figure. The signal is raised after the last file, marked
+    a new summary beside an old figure; a write that fails (a full disk) leaves all of them as they
+    were (:func:`acrc_jsb.outputs.results.one_set`). The signal is raised after the last file, marked
     ``outputs_written``. Returns what ``write`` returns."""
     from ..interrupts import deferred, interrupt_for
+    from ..outputs.results import one_set
 
     pending = []
-    with deferred(pending):
+    with deferred(pending), one_set():     # all renamed into place at the end, or none (a full disk)
         result = write()
     if pending:
         exc = interrupt_for(pending[0])
