@@ -13,6 +13,7 @@ from pathlib import Path
 
 from . import schema as S
 from .errors import AcrcError, ScenarioError
+from .sim.airframe import DEFAULT_AIRCRAFT
 
 # Every numeric command-line option, declared once: checked before anything runs. The bounds are
 # what the tool can do in one sitting, not physics: more than 100 seeds or 64 workers is a typo on
@@ -444,7 +445,16 @@ def cmd_trim(args):
     from .sim.airframe import check_in_envelope
     from .sim.jsbsim_adapter import Simulator
 
+    given = " ".join(f"{o} {v}" for o, v in (("--aircraft", args.aircraft), ("--aircraft-dir", args.aircraft_dir))
+                     if v is not None)
+    args.aircraft = args.aircraft if args.aircraft is not None else DEFAULT_AIRCRAFT
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
+    if given:                            # the airframe trimmed without them: giving them changes nothing
+        from .sim import airframe as AF
+
+        if AF.find(DEFAULT_AIRCRAFT, None).xml_path.resolve() == sim.airframe.xml_path.resolve():
+            print(f"acrc-jsb: warning: {given}: finds the airframe trimmed without it ({sim.airframe.xml_path}), so "
+                  "giving it changes nothing", file=sys.stderr)
     check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m)
     check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
@@ -529,6 +539,8 @@ def cmd_design(args):
 
     _json_destination(args.json, args.force)
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    for w in sc.warnings:            # its --aircraft that changes nothing, as run says
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     dp = runner.design_point(sc)
     gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
     tp = dp.trim.as_dict()
@@ -759,10 +771,15 @@ def _parses_as_address(address):
             return False
     except (ValueError, TypeError):
         return False
+    # the port as a port is written (٣, 1_0, +1 and 01 were read as numbers by int())
+    if not re.fullmatch(r"[1-9][0-9]{0,4}", loc.rsplit(":", 1)[-1].rstrip("/")):
+        return False
     try:                                         # an IP address, or a host name (tcp://:8786 and tcp://[::zz]:99
         ipaddress.ip_address(host)               # were waited on as schedulers that did not answer)
         return True
     except ValueError:
+        if re.fullmatch(r"[0-9.]+", host):       # dotted digits: an IPv4 address or nothing (999.1.1.1)
+            return False
         label = r"[A-Za-z0-9_]([A-Za-z0-9_-]{0,61}[A-Za-z0-9_])?"
         return len(host) <= 253 and re.fullmatch(rf"{label}(\.{label})*\.?", host) is not None
 
@@ -860,7 +877,8 @@ def build_parser():
     t = sub.add_parser("trim", **_HELP, help="trim the aircraft in level flight and print the solution")
     t.add_argument("--altitude-m", type=_float, required=True)
     t.add_argument("--speed-kmh", type=_float, required=True)
-    t.add_argument("--aircraft", default="bwb_uav", help="a name in aircraft/, --aircraft-dir or JSBSim's")
+    t.add_argument("--aircraft", default=None, help=f"a name in aircraft/, --aircraft-dir or JSBSim's (default "
+                   f"{DEFAULT_AIRCRAFT})")
     t.add_argument("--aircraft-dir", default=None, help="folder holding NAME/NAME.xml")
     t.set_defaults(func=cmd_trim)
     ls = sub.add_parser("list", **_HELP, help="list the scenarios and aircraft")

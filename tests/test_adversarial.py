@@ -2182,7 +2182,9 @@ def test_an_out_under_a_folder_called_tilde_is_that_folder_not_home(tmp_path, mo
 
 
 @pytest.mark.parametrize("address", ["tcp://[::1", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:0",
-                                     "tcp://:8786", "tcp://[::zz]:99", "tcp://a..b:8786"])
+                                     "tcp://:8786", "tcp://[::zz]:99", "tcp://a..b:8786", "tcp://127.0.0.1:٣",
+                                     "tcp://127.0.0.1:1_0", "tcp://127.0.0.1:+1", "tcp://127.0.0.1:01",
+                                     "tcp://999.1.1.1:1", "tcp://256.256.256.256:1"])
 def test_a_scheduler_address_that_cannot_be_read_is_bad_input(address, capsys):
     status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", address])
     assert f"--scheduler = {address!r}: give a Dask scheduler's address" in one_line(capsys, status)
@@ -5488,11 +5490,12 @@ def test_a_users_file_named_like_a_half_written_one_is_kept_on_resume(tmp_path, 
     died", though no study writes notes.txt and none had died."""
     out = tmp_path / "sw"
     assert _sweep(tmp_path, out) == 0
-    mine = out / ".notes.txt.abcdefgh.acrc-part"
-    mine.write_text("precious")
+    mine = [out / ".notes.txt.abcdefgh.acrc-part", out / ".sweep.csv.ABCDEFGH.acrc-part"]   # mkstemp: lower case
+    for p in mine:
+        p.write_text("precious")
     capsys.readouterr()
     assert _sweep(tmp_path, out, "--resume") == 0
-    assert mine.read_text() == "precious" and "removed" not in capsys.readouterr().err
+    assert all(p.read_text() == "precious" for p in mine) and "removed" not in capsys.readouterr().err
 
 
 def test_a_full_disk_while_a_study_writes_its_summaries_leaves_them_as_they_were(tmp_path, monkeypatch, capsys):
@@ -5515,3 +5518,39 @@ def test_a_full_disk_while_a_study_writes_its_summaries_leaves_them_as_they_were
     assert "No space left on device" in one_line(capsys, _sweep(tmp_path, out, "--resume"), 3)
     assert {n: (out / n).read_bytes() for n in names} == before
     assert not [p.name for p in out.iterdir() if p.name.endswith(".acrc-part")]
+
+
+# --- the thirty-seventh pass ---------------------------------------------------------------------
+@pytest.mark.parametrize("prop", ["fcs/roll-trim-cmd-norm[0]", "fcs/yaw-trim-cmd-norm[00]",
+                                  "simulation/pause[0]", "fcs/elevator-cmd-norm[0]"])
+def test_a_property_the_harness_sets_is_refused_with_its_index_too(prop, tmp_path, capsys):
+    """Pass 37 (a1): fcs/roll-trim-cmd-norm[0] = 0.05, JSBSim's fcs/roll-trim-cmd-norm, passed the
+    check of what the harness sets itself, and the trim zeroed it: 1.5 deg of aileron trim changed nothing."""
+    ac = _users_uav(tmp_path, lambda t: t + f'\n[engine.set]\n"{prop}" = 0.05\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"engine.set.'{prop}' = 0.05: " in line and ("sets this property itself" in line or
+                                                        "JSBSim's settings of the run" in line)
+
+
+@pytest.mark.parametrize("command", [["trim", "--altitude-m", "200", "--speed-kmh", "120"], ["design", "--no-check"]])
+@pytest.mark.parametrize("option", [["--aircraft", "bwb_uav"], ["--aircraft-dir", str(airframe.REPO_AIRCRAFT)]])
+def test_trim_and_design_warn_of_an_aircraft_option_that_changes_nothing(command, option, capsys):
+    """Pass 37 (a2): run warned of them; trim and design said nothing."""
+    assert cli.main([*command, *option]) == 0
+    assert f"{' '.join(option)}: finds the airframe" in capsys.readouterr().err
+    assert cli.main(command) == 0
+    assert "finds the airframe" not in capsys.readouterr().err
+
+
+def test_a_property_the_model_only_declares_is_no_reading_of_it(tmp_path, capsys):
+    """Pass 37 (a3): <property value="0.0">fcs/unused-thing</property> in a system of the model's,
+    and nothing reading it: the setting flew byte-identically."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/unused-thing" = 1.0\n')
+    folder = Path(ac) / "bwb_uav"
+    (folder / "extra.xml").write_text('<?xml version="1.0"?>\n<system name="extra">\n'
+                                      '  <property value="0.0">fcs/unused-thing</property>\n</system>\n')
+    xml = folder / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace('<system file="split_surface_actuators"/>',
+                                           '<system file="split_surface_actuators"/>\n  <system file="extra"/>', 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/unused-thing' = 1.0: nothing in bwb_uav.xml or its files reads" in line

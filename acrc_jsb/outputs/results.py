@@ -47,7 +47,7 @@ def part_of_file(p):
     """The name of the file whose :func:`replace_file` temporary ``p`` is named as, or None."""
     import re
 
-    m = re.fullmatch(r"\.(.+)\.[A-Za-z0-9_]{8}" + re.escape(PART_SUFFIX), Path(p).name)
+    m = re.fullmatch(r"\.(.+)\.[a-z0-9_]{8}" + re.escape(PART_SUFFIX), Path(p).name)   # mkstemp's letters
     return m.group(1) if m else None
 
 

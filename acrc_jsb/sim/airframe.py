@@ -36,6 +36,7 @@ from ..errors import AcrcError, AircraftError, did_you_mean, field_error
 REPO_ROOT = Path(__file__).resolve().parents[2]
 REPO_AIRCRAFT = REPO_ROOT / "aircraft"
 REPO_SYSTEMS = REPO_ROOT / "systems"
+DEFAULT_AIRCRAFT = "bwb_uav"     # the paper's UAV: what a scenario, trim and design fly unless told otherwise
 
 DEFAULTS = {
     "commands": {"throttle": ["fcs/throttle-cmd-norm"], "elevator": "fcs/elevator-cmd-norm",
@@ -209,14 +210,15 @@ def _checked(doc, source):
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
-            if table == "engine.set" and re.fullmatch(SIMULATION_CONTROLS, name):
+            plain = re.sub(r"\[0+\]", "", name)         # JSBSim reads x[0] as x: refused as x is
+            if table == "engine.set" and re.fullmatch(SIMULATION_CONTROLS, plain):
                 raise field_error(source, f"{table}.{name!r}", val, "is one of JSBSim's settings of the run "
                                   "(its time, trim, reset, pause, end, output, a model switched off, its integrators "
                                   "and gravity model, or the hold-down that holds the aircraft still), which "
                                   "acrc-jsb drives or flies at JSBSim's defaults; a value here would stop, freeze or "
                                   "bypass the flight, or fly other physics than its trims and results rest on; "
                                   "leave it out", AircraftError)
-            if table == "engine.set" and re.fullmatch(HARNESS_SETS, name):
+            if table == "engine.set" and re.fullmatch(HARNESS_SETS, plain):
                 raise field_error(source, f"{table}.{name!r}", val, "acrc-jsb sets this property itself (the "
                                   "initial condition, the engines' start, the trim or the commands), so a value here "
                                   "would change nothing; leave it out", AircraftError)
@@ -239,9 +241,9 @@ def _check_profile(p, source):
         if other:                     # one property written for two commands: one of them is lost
             raise field_error(source, role, name, f"is also {other}: each command needs a property of its own",
                               AircraftError)
-    written = {name for _, name in roles}
+    written = {re.sub(r"\[0+\]", "", name) for _, name in roles}
     for name, val in p["engine"]["set"].items():
-        if name in written:           # the profile's own command names: written every control step
+        if re.sub(r"\[0+\]", "", name) in written:     # the profile's own command names: written every control step
             raise field_error(source, f"engine.set.{name!r}", val, "is one of this profile's commands, which "
                               "acrc-jsb writes itself (the trim, then every control step), so a value here would "
                               "change nothing; leave it out", AircraftError)
@@ -439,6 +441,8 @@ def _file_references(xml):
 
 # a model file's parts that describe it and are never read as its properties
 DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation")
+# where a <property> declares one (<property value="0.0">fcs/x</property> at a system's top level)
+DECLARING_TAGS = ("system", "flight_control", "autopilot", "fdm_config")
 
 
 def names_in_model(path):
@@ -451,15 +455,17 @@ def names_in_model(path):
         return []
     out = []
 
-    def walk(e):
+    def walk(e, parent=None):
         if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
+            return
+        if e.tag == "property" and parent in DECLARING_TAGS:     # a declaration, with its start value: no reading
             return
         if e.get("value"):
             out.append(e.get("value"))
         if e.text and e.text.strip():
             out.append(e.text)
         for c in e:
-            walk(c)
+            walk(c, e.tag)
             if c.tail and c.tail.strip():
                 out.append(c.tail)
     walk(root)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .. import schema as S
 from ..errors import AcrcError, ScenarioError, did_you_mean, field_error, unknown_key
+from ..sim.airframe import DEFAULT_AIRCRAFT
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 TURBULENCE_HIGH_ALTITUDE_M = 609.6      # 2000 ft: above it MIL-F-8785C's intensity comes from the severity alone
@@ -127,7 +128,7 @@ TOP = S.Table(fields={
                    doc="the scenario's name (default: the file's); it names the output folder under runs/"),
     "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc=S.ONE_LINE_DOC,
                           doc="one line on what is flown"),
-    "aircraft": S.Text("bwb_uav", pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
+    "aircraft": S.Text(DEFAULT_AIRCRAFT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
     "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first); a relative one is beside this file"),
     "duration_s": S.Number(S.REQUIRED, lo=0.1, hi=36000.0, unit="s", doc="how long to fly"),
     "rates": RATES,
