@@ -374,7 +374,7 @@ def cmd_margins(args):
         if clash:
             raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
                                 "give a --json file outside it (nothing was run)")
-    _json_destination(args.json, args.force)
+    _json_destination(args.json, args.force, getattr(args, "resume", False))
 
     controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     if args.scenario and args.suite:
@@ -675,12 +675,14 @@ _int, _float = _plain(int), _plain(float)
 
 
 # tcp only: tls, ucx and websockets need a security or transport configuration this tool does not take
-SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|[A-Za-z0-9.\-]+:\d+"
+SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._\-]+):\d+"   # host:port as Dask reads it
 
 
-def _json_destination(path, force):
+def _json_destination(path, force, resume=False):
     """A ``--json FILE`` checked before the work: not a folder, its folder there, and not replacing
-    an existing file without --force."""
+    an existing file without --force; with ``resume`` (``margins --suite --resume``, which --force
+    cannot go with: it would start the study again), one acrc-jsb wrote is replaced, as the
+    resumed study writes its result again."""
     from .errors import OutputError
 
     if path is None:
@@ -725,14 +727,20 @@ def _json_destination(path, force):
     if is_mount_point(p):
         raise OutputError(f"{p}: --json = {path!r}: is a mount point, so it cannot be replaced; give a new file name "
                           "(nothing was run)")
-    if not force:
-        raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     try:                                        # --force replaces a file this tool wrote, not any file
         import json
 
         ours = str(json.loads(p.read_text(encoding="utf-8")).get("written_by", "")).startswith("acrc-jsb")
     except (OSError, ValueError, AttributeError):
         ours = False
+    if resume and not force:
+        if ours:
+            return
+        raise OutputError(f"{p}: --json = {path!r}: already exists and was not written by acrc-jsb (no "
+                          "\"written_by\" of it), so the resumed study does not replace it; give a new file name "
+                          "(nothing was run)")
+    if not force:
+        raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     if not ours:
         raise OutputError(f"{p}: --json = {path!r}: --force: was not written by acrc-jsb (no \"written_by\" of it), "
                           "so it is not replaced; give a new file name (nothing was run)")
@@ -746,7 +754,7 @@ def _write_json_output(path, doc, args):
     from .outputs.results import write_json
 
     try:
-        _json_destination(path, getattr(args, "force", False))
+        _json_destination(path, getattr(args, "force", False), getattr(args, "resume", False))
     except OutputError as exc:
         text = str(exc).replace(" (nothing was run)", "")
         raise RuntimeFault(f"{text}; it changed while the work ran, which was done but is not written: rerun") \
@@ -805,7 +813,7 @@ def _study_args(args):
                                 "(the scheduler's own workers fly the tasks)")
     elif args.scheduler_timeout is not None:
         raise ScenarioError(f"--scheduler-timeout = {args.scheduler_timeout:g}: applies to --scheduler only")
-    if getattr(args, "resume", False) and getattr(args, "force", False) and not getattr(args, "json", None):
+    if getattr(args, "resume", False) and getattr(args, "force", False):
         raise ScenarioError("--resume, --force: give one of them (--resume finishes the study in the folder, "
                             "--force starts it again)")
     if args.out is not None and not args.out.strip():

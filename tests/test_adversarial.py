@@ -5554,3 +5554,84 @@ def test_a_property_the_model_only_declares_is_no_reading_of_it(tmp_path, capsys
                                            '<system file="split_surface_actuators"/>\n  <system file="extra"/>', 1))
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert "engine.set.'fcs/unused-thing' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+
+
+# --- the thirty-eighth pass ----------------------------------------------------------------------
+def _probe_uav(tmp_path, system_extra="", xml_extra="", systems_copy=None):
+    """The UAV with fcs/probe-norm declared in its actuators' system (a copy beside its XML, which
+    JSBSim loads first) and set in engine.set."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/probe-norm" = 1.0\n')
+    folder = Path(ac) / "bwb_uav"
+    text = (airframe.REPO_SYSTEMS / "split_surface_actuators.xml").read_text()
+    head = '<system name="split_surface_actuators">'
+    assert head in text
+    (folder / "split_surface_actuators.xml").write_text(
+        text.replace(head, head + '\n  <property value="0">fcs/probe-norm</property>' + system_extra, 1))
+    if systems_copy is not None:
+        (folder / "Systems").mkdir()
+        (folder / "Systems" / "split_surface_actuators.xml").write_text(
+            text.replace(head, head + '\n  <property value="0">fcs/probe-norm</property>' + systems_copy, 1))
+    xml = folder / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("</fdm_config>", xml_extra + "</fdm_config>", 1))
+    return ac
+
+
+READS_PROBE = ('\n  <channel name="probe"><pure_gain name="fcs/probe-out"><input>{}</input><gain>1.0</gain>'
+               '</pure_gain></channel>')
+
+
+@pytest.mark.parametrize("case", ["output", "longer_name", "copy_not_loaded"])
+def test_what_is_no_reading_of_an_engine_setting(case, tmp_path, capsys):
+    """Pass 38 (a1-a3): an <output> file listing the property, a read of fcs/probe-norm-x, and a
+    copy of a system in Systems/ that JSBSim does not load (the one beside the XML comes first)
+    each let a setting nothing reads fly byte-identically."""
+    ac = _probe_uav(tmp_path, **{
+        "output": dict(xml_extra='<output name="probe.csv" type="CSV" rate="1"><property>fcs/probe-norm</property>'
+                                 '</output>\n'),
+        "longer_name": dict(system_extra='\n  <property value="0">fcs/probe-norm-x</property>' +
+                            READS_PROBE.format("fcs/probe-norm-x")),
+        "copy_not_loaded": dict(systems_copy=READS_PROBE.format("fcs/probe-norm")),
+    }[case])
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/probe-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+
+
+def test_a_setting_a_loaded_system_reads_is_taken(tmp_path):
+    """The control: the same property read by a channel of the system JSBSim loads is not judged."""
+    ac = _probe_uav(tmp_path, system_extra=READS_PROBE.format("-fcs/probe-norm"))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_an_actuators_failure_switch_in_engine_set_is_refused(tmp_path, capsys):
+    """Pass 38 (a4): fail_stuck on the left elevator in engine.set failed it in every flight; the
+    elevator's scale was then measured as 15 deg (the mean of a stuck and a moving side) and
+    full_scale_deg blamed, and an elevator_stuck fault on that side flew byte-identically."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/elevator-left-actuator/malfunction/fail_stuck" = 1.0\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/elevator-left-actuator/malfunction/fail_stuck' = 1.0: is an actuator's failure switch" \
+        in line
+
+
+def test_margins_resume_replaces_its_own_json_and_refuses_force(tmp_path, capsys):
+    """Pass 38 (b1): --resume --force --json was taken (exit 0), --force then meaning "replace the
+    JSON" where it means "start again" everywhere else; --resume --json advised --force."""
+    suite = _suite(tmp_path)
+    args = ["margins", "--suite", suite, "--controllers", "acrc", "--workers", "0", "--out", str(tmp_path / "mg"),
+            "--json", str(tmp_path / "mg.json")]
+    assert cli.main(args) == 0
+    assert "--resume, --force: give one of them" in one_line(capsys, cli.main(args + ["--resume", "--force"]))
+    before = (tmp_path / "mg" / "tasks.jsonl").read_bytes()
+    assert cli.main(args + ["--resume"]) == 0                   # its own JSON, written again
+    assert (tmp_path / "mg" / "tasks.jsonl").read_bytes() == before
+    (tmp_path / "mg.json").write_text('{"mine": 1}\n')
+    capsys.readouterr()
+    line = one_line(capsys, cli.main(args + ["--resume"]))
+    assert "already exists and was not written by acrc-jsb" in line
+    assert (tmp_path / "mg.json").read_text() == '{"mine": 1}\n'
+
+
+def test_a_bare_ipv6_scheduler_address_is_taken_as_dask_reads_it(tmp_path, capsys):
+    """Pass 38 (b2): '[::1]:1' was refused as no scheduler's address; tcp://[::1]:1 was taken."""
+    status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", "[::1]:1", "--scheduler-timeout", "1",
+                       "--out", str(tmp_path / "sw")])
+    assert "no Dask scheduler answered within 1 s" in one_line(capsys, status, 3)

@@ -127,6 +127,10 @@ HARNESS_SETS = (r"ic/.*|fcs/(throttle|elevator|aileron|rudder)-cmd-norm(\[\d+\])
 # the linear models and the reference results are JSBSim's defaults), and the hold-down, which holds
 # the aircraft where it is: set by a profile they stop, freeze or bypass what is flown
 SIMULATION_CONTROLS = r"forces/hold-down|simulation/.*"
+# an actuator's failure switches (JSBSim's FGActuator): a scenario's [[faults]] fail a surface, at a
+# time of its own and named in the results; set by a profile, one failed every flight unnamed
+# (a stuck left elevator, which the elevator's scale then measured as half the full scale)
+ACTUATOR_FAILURES = r".*/malfunction/(fail_zero|fail_hardover|fail_stuck)"
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -218,6 +222,11 @@ def _checked(doc, source):
                                   "acrc-jsb drives or flies at JSBSim's defaults; a value here would stop, freeze or "
                                   "bypass the flight, or fly other physics than its trims and results rest on; "
                                   "leave it out", AircraftError)
+            if table == "engine.set" and re.fullmatch(ACTUATOR_FAILURES, plain):
+                raise field_error(source, f"{table}.{name!r}", val, "is an actuator's failure switch, which would "
+                                  "fail it in every flight, unnamed in the results; a scenario's [[faults]] "
+                                  "(elevator_stuck, ...) fail a surface at a time of their own; leave it out",
+                                  AircraftError)
             if table == "engine.set" and re.fullmatch(HARNESS_SETS, plain):
                 raise field_error(source, f"{table}.{name!r}", val, "acrc-jsb sets this property itself (the "
                                   "initial condition, the engines' start, the trim or the commands), so a value here "
@@ -349,21 +358,36 @@ def model_files(af):
 
 
 def loaded_files(af):
-    """The XML files JSBSim loads for ``af``: its XML and, from it on, every file an element's
-    ``file`` attribute names (engines, thrusters, systems, sections moved out), found where
-    :func:`model_files` looks. An XML in its folder that nothing refers to is not among them."""
+    """The XML files JSBSim loads for ``af``: its XML and, from it on, the file each element's
+    ``file`` attribute names, found as JSBSim finds it (FGModel, FGPropulsion and FGFCS's
+    ``FindFullPathName``): beside the XML first, then its ``Engines`` (an engine, a thruster, the
+    propulsion) or ``Systems`` folder (a system, the flight control, the autopilot), then the
+    engine or systems path it was given; ``.xml`` added to a name without it. The first found is
+    the one loaded: a copy elsewhere, and an XML in the folder that nothing refers to, are not."""
     folder = af.xml_path.parent
-    systems = Path(af.root) / "systems"
-    bases = [folder, folder / "Engines", folder / "Systems", Path(af.root) / "engine", systems]
+    if af.source == "jsbsim":
+        engine_path, systems_path = Path(af.root) / "engine", Path(af.root) / "systems"
+    else:                                     # jsbsim_adapter._set_paths
+        engine_path = folder / "Engines" if (folder / "Engines").is_dir() else Path(af.root) / "engine"
+        systems_path = REPO_SYSTEMS
+    order = {"propulsion": [folder, folder / "Engines", engine_path],
+             "fcs": [folder, folder / "Systems", systems_path]}
+    kind = {"engine": "propulsion", "thruster": "propulsion", "propulsion": "propulsion",
+            "system": "fcs", "flight_control": "fcs", "autopilot": "fcs"}
     files, todo = [af.xml_path], [af.xml_path]
     seen = {af.xml_path.resolve()}
     while todo and len(seen) < 1000:
-        for ref in _file_references(todo.pop()):
-            for cand in (c for base in bases for c in (base / ref, base / f"{ref}.xml")):
-                if cand.is_file() and cand.suffix == ".xml" and cand.resolve() not in seen:
-                    seen.add(cand.resolve())
-                    files.append(cand)
-                    todo.append(cand)
+        root = xml_root(todo.pop())
+        for e in ([] if root is None else root.iter()):
+            ref = e.get("file") if isinstance(e.tag, str) else None
+            if not ref:
+                continue
+            name = ref if ref.endswith(".xml") else ref + ".xml"
+            found = next((b / name for b in order.get(kind.get(e.tag), [folder]) if (b / name).is_file()), None)
+            if found is not None and found.resolve() not in seen:
+                seen.add(found.resolve())
+                files.append(found)
+                todo.append(found)
     return files
 
 
@@ -439,10 +463,18 @@ def _file_references(xml):
     return [] if root is None else [e.get("file") for e in root.iter() if e.get("file")]
 
 
-# a model file's parts that describe it and are never read as its properties
-DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation")
+# a model file's parts that describe it or write its properties, and never read them: the file
+# header, descriptions, and outputs (a component's <output>, an <output> file's <property> list)
+DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation", "output")
 # where a <property> declares one (<property value="0.0">fcs/x</property> at a system's top level)
 DECLARING_TAGS = ("system", "flight_control", "autopilot", "fdm_config")
+
+
+def reads_name(text, name):
+    """Whether ``text`` (of :func:`names_in_model`) names the property ``name`` as a whole, not as
+    part of another (``fcs/probe2-norm`` in ``fcs/probe2-norm-x``); ``x[0]`` and ``x`` are one."""
+    plain, t = re.sub(r"\[0+\]", "", name).lstrip("/"), re.sub(r"\[0+\]", "", text)
+    return re.search(r"(?:^|[^A-Za-z0-9_/.\[\]])/?" + re.escape(plain) + r"(?![A-Za-z0-9_\-/\[\]])", t) is not None
 
 
 def names_in_model(path):

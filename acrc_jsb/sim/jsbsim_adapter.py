@@ -553,7 +553,7 @@ class Simulator:
                 continue
             if texts is None:      # what the model's files may read a name from (not a comment, not its header)
                 texts = [t for path in AF.loaded_files(self.airframe) for t in AF.names_in_model(path)]
-            if any(name in text for text in texts):
+            if any(AF.reads_name(text, name) for text in texts):
                 _SETTINGS_JUDGED.add(key)
                 continue
             other = Simulator(self.aircraft, self.airframe.aircraft_dir, self.dt_s)
