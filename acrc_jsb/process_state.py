@@ -120,7 +120,8 @@ class ProcessState:
     ``open`` replaced), the resource limits (a file size limit: nothing could be written), the
     umask (the outputs' modes). Each is put back afterwards, with a warning that names it. Other
     modules' functions a plug-in rewrites (``json.dumps``, ``os.replace``) are not: it is code run in
-    the harness's process, as trusted as the harness's own. The signal handlers are :func:`acrc_jsb.interrupts.handlers_kept`'s."""
+    the harness's process, as trusted as the harness's own. The signal handlers are
+    :func:`acrc_jsb.interrupts.handlers_kept`'s."""
 
     def __init__(self):
         self.changed = []             # what changed that is put back elsewhere (the signal mask)
@@ -145,7 +146,8 @@ class ProcessState:
         import builtins
 
         names = vars(builtins)
-        moved = sorted(k for k in set(names) | set(self.builtins) if names.get(k, _GONE) is not self.builtins.get(k, _GONE))
+        moved = sorted(k for k in set(names) | set(self.builtins)
+                       if names.get(k, _GONE) is not self.builtins.get(k, _GONE))
         for k in moved:
             if k in self.builtins:
                 setattr(builtins, k, self.builtins[k])
@@ -195,29 +197,24 @@ class ProcessState:
         now = os.umask(self.umask)
         if now != self.umask:
             changed.append(f"the umask (back to {self.umask:03o})")
+        not_back = []                 # what could not be put back: said apart from what was
         if self.cwd is not None and _cwd() != self.cwd:
             try:
                 os.chdir(self.cwd)
                 changed.append(f"the working folder (back to {self.cwd})")
             except OSError as exc:
-                changed.append(f"the working folder, which cannot be changed back to {self.cwd} "
-                               f"({exc.strerror or exc})")
-        if changed:
-            try:
-                print(f"acrc-jsb: warning: {who} changed {', '.join(changed)}; put back", file=sys.stderr)
-            except (OSError, ValueError):     # a stderr that was broken before the flight too
-                pass
+                not_back.append(f"changed the working folder, which cannot be changed back to {self.cwd} "
+                                f"({exc.strerror or exc})")
         if kept_low:
-            try:
-                print(f"acrc-jsb: warning: {who} lowered the hard resource limit{'s' if len(kept_low) > 1 else ''} "
-                      f"{', '.join(kept_low)}, which this process may not raise again: what follows runs under "
-                      f"{'them' if len(kept_low) > 1 else 'it'}", file=sys.stderr)
-            except (OSError, ValueError):
-                pass
+            not_back.append(f"lowered the hard resource limit{'s' if len(kept_low) > 1 else ''} "
+                            f"{', '.join(kept_low)}, which this process may not raise again: what follows runs under "
+                            f"{'them' if len(kept_low) > 1 else 'it'}")
         if lost:
+            not_back.append(f"closed file descriptor{'s' if len(lost) > 1 else ''} {', '.join(lost)} and the "
+                            f"cop{'ies' if len(lost) > 1 else 'y'} kept of {'them' if len(lost) > 1 else 'it'}, which "
+                            "cannot be put back")
+        for text in ([f"changed {', '.join(changed)}; put back"] if changed else []) + not_back:
             try:
-                print(f"acrc-jsb: warning: {who} closed file descriptor{'s' if len(lost) > 1 else ''} "
-                      f"{', '.join(lost)} and the cop{'ies' if len(lost) > 1 else 'y'} kept of "
-                      f"{'them' if len(lost) > 1 else 'it'}, which cannot be put back", file=sys.stderr)
-            except (OSError, ValueError):
+                print(f"acrc-jsb: warning: {who} {text}", file=sys.stderr)
+            except (OSError, ValueError):     # a stderr that was broken before the flight too
                 pass

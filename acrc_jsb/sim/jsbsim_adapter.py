@@ -536,13 +536,14 @@ class Simulator:
         return point
 
     def _refuse_settings_without_effect(self, point, altitude_m, airspeed_kmh, heading_deg):
-        """A profile file's ``engine.set`` property that none of the model's XML names, and whose
+        """A profile file's ``engine.set`` property that none of the XML files JSBSim loads reads
+        (:func:`acrc_jsb.sim.airframe.loaded_files`, ``names_in_model``, ``reads_name``), and whose
         value leaves this trim bit for bit as it is without it, is one nothing reads (JSBSim ties
         ``fcs/flap-cmd-norm`` and ``gear/gear-cmd-norm`` for every model; a model without flaps or
-        gear reads neither): refused, as it would fly the model unchanged. A property an XML names
-        may act only in a manoeuvre (a damper's gain): it is not judged (a comment or the file's
-        header naming it is no reading). The trim is flown again without each judged property, on a
-        model of its own, once per process."""
+        gear reads neither): refused, as it would fly the model unchanged. A property a loaded XML
+        reads may act only in a manoeuvre (a damper's gain): it is not judged (a comment, the file's
+        header, an output or a bare declaration naming it is no reading). The trim is flown again
+        without each judged property, on a model of its own, once per process."""
         settings = self.profile["engine"]["set"]
         if not settings:
             return

@@ -237,7 +237,8 @@ def check_overrides(overrides, origin):
             for key, value in table.items():
                 if key.startswith("gains."):          # --set baseline.gains.k_theta=3: the table's form
                     raise ScenarioError(f"{origin}: baseline.{key} = {value!r}: the baseline's settings are one "
-                                        f"table, gains; write --set 'baseline.gains={{{key[6:]} = {toml_text(value)}}}'")
+                                        "table, gains; write --set "
+                                        f"'baseline.gains={{{key[6:]} = {toml_text(value)}}}'")
                 if key != "gains":
                     raise unknown_key(origin, f"baseline.{key}", value, ["gains"])
             if "gains" in table and not isinstance(table["gains"], dict):
