@@ -74,12 +74,9 @@ def _api_words(text, controllers, aircraft=None, aircraft_dir=None):
     arguments where the command line's options are named."""
     import re
 
-    given = " ".join(f"{o} {v}" for o, v in (("--aircraft", aircraft), ("--aircraft-dir", aircraft_dir))
-                     if v is not None)
-    if given:
-        ours = ", ".join(f"{o} = {v!r}" for o, v in (("aircraft", aircraft), ("aircraft_dir", aircraft_dir))
-                         if v is not None)
-        text = text.replace(f": {given}: ", f": {ours}: ")
+    for option, name, value in (("--aircraft", "aircraft", aircraft), ("--aircraft-dir", "aircraft_dir", aircraft_dir)):
+        if value is not None:
+            text = text.replace(f": {option} {value}: ", f": {name} = {value!r}: ")
     if controllers is not None:
         text = text.replace(f": --controllers {','.join(controllers)}: ", f": controllers = {list(controllers)!r}: ")
         text = text.replace("(--controllers = ", "(controllers = ")

@@ -374,7 +374,7 @@ def cmd_margins(args):
         if clash:
             raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
                                 "give a --json file outside it (nothing was run)")
-    _json_destination(args.json, args.force, getattr(args, "resume", False))
+    _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None)
 
     controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
     if args.scenario and args.suite:
@@ -418,7 +418,8 @@ def cmd_margins(args):
         print(f"  {c}: {margins.verdict_text(v, 'gain')}, {margins.verdict_text(v, 'delay_s')}")
     print(f"({time.perf_counter() - t0:.1f} s)")
     if args.json and args.suite:
-        _write_json_output(args.json, {"suite": args.suite, "margins": per, "verdict": verdict}, args)
+        _write_json_output(args.json, {"suite": args.suite, "out": os.path.abspath(out), "margins": per,
+                                       "verdict": verdict}, args)   # its folder: what a --resume of it replaces
     return 0
 
 
@@ -445,16 +446,21 @@ def cmd_trim(args):
     from .sim.airframe import check_in_envelope
     from .sim.jsbsim_adapter import Simulator
 
-    given = " ".join(f"{o} {v}" for o, v in (("--aircraft", args.aircraft), ("--aircraft-dir", args.aircraft_dir))
-                     if v is not None)
+    if args.aircraft == DEFAULT_AIRCRAFT:    # the airframe trimmed without it: giving it changes nothing
+        print(f"acrc-jsb: warning: --aircraft {args.aircraft}: is the default aircraft, so giving it changes nothing",
+              file=sys.stderr)
     args.aircraft = args.aircraft if args.aircraft is not None else DEFAULT_AIRCRAFT
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
-    if given:                            # the airframe trimmed without them: giving them changes nothing
+    if args.aircraft_dir is not None:
         from .sim import airframe as AF
 
-        if AF.find(DEFAULT_AIRCRAFT, None).xml_path.resolve() == sim.airframe.xml_path.resolve():
-            print(f"acrc-jsb: warning: {given}: finds the airframe trimmed without it ({sim.airframe.xml_path}), so "
-                  "giving it changes nothing", file=sys.stderr)
+        try:
+            own = AF.find(args.aircraft, None).xml_path.resolve()
+        except AcrcError:                    # found in that folder alone: it acts
+            own = None
+        if own == sim.airframe.xml_path.resolve():
+            print(f"acrc-jsb: warning: --aircraft-dir {args.aircraft_dir}: finds the airframe trimmed without it "
+                  f"({sim.airframe.xml_path}), so giving it changes nothing", file=sys.stderr)
     check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m)
     check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
@@ -678,11 +684,12 @@ _int, _float = _plain(int), _plain(float)
 SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._\-]+):\d+"   # host:port as Dask reads it
 
 
-def _json_destination(path, force, resume=False):
+def _json_destination(path, force, resumed=None):
     """A ``--json FILE`` checked before the work: not a folder, its folder there, and not replacing
-    an existing file without --force; with ``resume`` (``margins --suite --resume``, which --force
-    cannot go with: it would start the study again), one acrc-jsb wrote is replaced, as the
-    resumed study writes its result again."""
+    an existing file without --force; with ``resumed``, the folder of the study ``margins --suite
+    --resume`` finishes (which --force cannot go with: it would start the study again), the result
+    that study wrote is replaced, as it writes its result again (another command's or study's is
+    not)."""
     from .errors import OutputError
 
     if path is None:
@@ -730,15 +737,17 @@ def _json_destination(path, force, resume=False):
     try:                                        # --force replaces a file this tool wrote, not any file
         import json
 
-        ours = str(json.loads(p.read_text(encoding="utf-8")).get("written_by", "")).startswith("acrc-jsb")
+        old = json.loads(p.read_text(encoding="utf-8"))
+        ours = str(old.get("written_by", "")).startswith("acrc-jsb")
+        this_study = old.get("written_by") == "acrc-jsb margins" and old.get("out") == resumed
     except (OSError, ValueError, AttributeError):
-        ours = False
-    if resume and not force:
-        if ours:
+        ours = this_study = False
+    if resumed is not None and not force:
+        if this_study:
             return
-        raise OutputError(f"{p}: --json = {path!r}: already exists and was not written by acrc-jsb (no "
-                          "\"written_by\" of it), so the resumed study does not replace it; give a new file name "
-                          "(nothing was run)")
+        raise OutputError(f"{p}: --json = {path!r}: already exists and is not the result of the study in {resumed} "
+                          "(another command's or study's, or no acrc-jsb result), so the resumed study does not "
+                          "replace it; give a new file name (nothing was run)")
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     if not ours:
@@ -754,7 +763,8 @@ def _write_json_output(path, doc, args):
     from .outputs.results import write_json
 
     try:
-        _json_destination(path, getattr(args, "force", False), getattr(args, "resume", False))
+        resumed = getattr(args, "resume", False) and getattr(args, "resolved_out", None) is not None
+        _json_destination(path, getattr(args, "force", False), os.path.abspath(args.resolved_out) if resumed else None)
     except OutputError as exc:
         text = str(exc).replace(" (nothing was run)", "")
         raise RuntimeFault(f"{text}; it changed while the work ran, which was done but is not written: rerun") \

@@ -5479,10 +5479,15 @@ def test_a_resource_limit_that_cannot_be_put_back_is_said_so_once(monkeypatch, c
 def test_an_aircraft_option_that_finds_the_scenarios_own_airframe_is_warned_about(option, tmp_path, capsys):
     """Pass 36 (b1): flown byte-identically without a word, where --duration-s and --controllers warn."""
     assert _run_text(tmp_path, BARE, *option) == 0
-    assert f"{' '.join(option)}: finds the airframe the scenario flies without it (" in capsys.readouterr().err
+    said = "is the scenario's own aircraft" if option[0] == "--aircraft" else \
+        "finds the airframe the scenario flies without it ("
+    assert f"{' '.join(option)}: {said}" in capsys.readouterr().err
     other = _users_uav(tmp_path)
     assert _run_text(tmp_path, BARE, "--aircraft-dir", other, "--force") == 0
-    assert "finds the airframe" not in capsys.readouterr().err
+    assert "changes nothing" not in capsys.readouterr().err
+    assert _run_text(tmp_path, BARE, "--aircraft", "bwb_uav", "--aircraft-dir", other, "--force") == 0
+    err = capsys.readouterr().err                  # pass 39 (a5): the name alone is the scenario's own
+    assert "--aircraft bwb_uav: is the scenario's own aircraft" in err and "--aircraft-dir" not in err
 
 
 def test_a_users_file_named_like_a_half_written_one_is_kept_on_resume(tmp_path, capsys):
@@ -5537,9 +5542,12 @@ def test_a_property_the_harness_sets_is_refused_with_its_index_too(prop, tmp_pat
 def test_trim_and_design_warn_of_an_aircraft_option_that_changes_nothing(command, option, capsys):
     """Pass 37 (a2): run warned of them; trim and design said nothing."""
     assert cli.main([*command, *option]) == 0
-    assert f"{' '.join(option)}: finds the airframe" in capsys.readouterr().err
+    said = "finds the airframe" if option[0] == "--aircraft-dir" else "aircraft"
+    assert f"{' '.join(option)}: is the {'default' if command[0] == 'trim' else 'scenario' + chr(39) + 's own'} " \
+        f"{said}" in capsys.readouterr().err if option[0] == "--aircraft" else \
+        f"{' '.join(option)}: finds the airframe" in capsys.readouterr().err
     assert cli.main(command) == 0
-    assert "finds the airframe" not in capsys.readouterr().err
+    assert "changes nothing" not in capsys.readouterr().err
 
 
 def test_a_property_the_model_only_declares_is_no_reading_of_it(tmp_path, capsys):
@@ -5623,11 +5631,13 @@ def test_margins_resume_replaces_its_own_json_and_refuses_force(tmp_path, capsys
     before = (tmp_path / "mg" / "tasks.jsonl").read_bytes()
     assert cli.main(args + ["--resume"]) == 0                   # its own JSON, written again
     assert (tmp_path / "mg" / "tasks.jsonl").read_bytes() == before
-    (tmp_path / "mg.json").write_text('{"mine": 1}\n')
-    capsys.readouterr()
-    line = one_line(capsys, cli.main(args + ["--resume"]))
-    assert "already exists and was not written by acrc-jsb" in line
-    assert (tmp_path / "mg.json").read_text() == '{"mine": 1}\n'
+    for other in ('{"mine": 1}\n', '{"written_by": "acrc-jsb design", "gains": {}}\n',     # pass 39 (b1): another
+                  json.dumps({**json.loads((tmp_path / "mg.json").read_text()), "out": "/elsewhere"})):  # result
+        (tmp_path / "mg.json").write_text(other)
+        capsys.readouterr()
+        line = one_line(capsys, cli.main(args + ["--resume"]))
+        assert f"already exists and is not the result of the study in {tmp_path / 'mg'}" in line
+        assert (tmp_path / "mg.json").read_text() == other
 
 
 def test_a_bare_ipv6_scheduler_address_is_taken_as_dask_reads_it(tmp_path, capsys):
@@ -5635,3 +5645,47 @@ def test_a_bare_ipv6_scheduler_address_is_taken_as_dask_reads_it(tmp_path, capsy
     status = cli.main(["sweep", "--scenario", "case1", *GRID, "--scheduler", "[::1]:1", "--scheduler-timeout", "1",
                        "--out", str(tmp_path / "sw")])
     assert "no Dask scheduler answered within 1 s" in one_line(capsys, status, 3)
+
+
+
+# --- the thirty-ninth pass -----------------------------------------------------------------------
+@pytest.mark.parametrize("section", ["aerodynamics", "propulsion", "mass_balance"])
+def test_a_property_declared_in_a_models_section_is_no_reading_of_it(section, tmp_path, capsys):
+    """Pass 39 (a1): a <property value="0"> at the top of <aerodynamics> (or <propulsion>, ...) was
+    taken for a reading, and the setting flew byte-identically."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/probe-norm" = 0.5\n')
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    assert f"<{section}>" in text
+    xml.write_text(text.replace(f"<{section}>", f'<{section}>\n    <property value="0">fcs/probe-norm</property>', 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/probe-norm' = 0.5: nothing in bwb_uav.xml or its files reads" in line
+
+
+def test_a_channel_switched_by_a_setting_reads_it(tmp_path):
+    """Pass 39 (a2): a channel's execute="fcs/damper-on-norm" reads it; the setting was refused as
+    one nothing reads (the trim is the same: the channel acts in the flight)."""
+    ac = _probe_uav(tmp_path, system_extra='\n  <channel name="probe" execute="fcs/probe-norm"><pure_gain '
+                    'name="fcs/probe-out"><input>velocities/q-rad_sec</input><gain>1.0</gain></pure_gain></channel>')
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_a_model_part_that_reads_an_undefined_property_once_switched_on_is_one_line(tmp_path, capsys):
+    """Found with pass 39 (a2): a channel the profile's engine.set switches on, whose input nothing
+    defines, raised JSBSim's LogExceptionError from the trim's spin-up: a traceback."""
+    ac = _probe_uav(tmp_path, system_extra='\n  <channel name="probe" execute="fcs/probe-norm"><pure_gain '
+                    'name="fcs/probe-out"><input>fcs/probe-in</input><gain>1.0</gain></pure_gain></channel>')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "JSBSim cannot evaluate this model as it runs (t = " in line and "fcs/probe-in does not exist" in line
+
+
+def test_a_file_an_element_jsbsim_ignores_names_is_not_loaded(tmp_path, capsys):
+    """Pass 39 (a3): <note file="notes"/> in <aerodynamics> pulled notes.xml into what the model reads."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fcs/flap-cmd-norm" = 1.0\n')
+    folder = Path(ac) / "bwb_uav"
+    (folder / "notes.xml").write_text("<notes><item>fcs/flap-cmd-norm</item></notes>\n")
+    xml = folder / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("<aerodynamics>", '<aerodynamics>\n    <note file="notes"/>', 1))
+    assert folder / "notes.xml" not in airframe.loaded_files(airframe.find("bwb_uav", ac))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line

@@ -379,7 +379,7 @@ def loaded_files(af):
     while todo and len(seen) < 1000:
         root = xml_root(todo.pop())
         for e in ([] if root is None else root.iter()):
-            ref = e.get("file") if isinstance(e.tag, str) else None
+            ref = e.get("file") if isinstance(e.tag, str) and e.tag in FOLLOWED_TAGS else None
             if not ref:
                 continue
             name = ref if ref.endswith(".xml") else ref + ".xml"
@@ -466,8 +466,16 @@ def _file_references(xml):
 # a model file's parts that describe it or write its properties, and never read them: the file
 # header, descriptions, and outputs (a component's <output>, an <output> file's <property> list)
 DESCRIPTIVE_TAGS = ("fileheader", "description", "documentation", "output")
-# where a <property> declares one (<property value="0.0">fcs/x</property> at a system's top level)
-DECLARING_TAGS = ("system", "flight_control", "autopilot", "fdm_config")
+# the elements within which a <property> is read (a function's argument); anywhere else it declares
+# one with its start value (<property value="0.0">fcs/x</property> at the top of a system, the
+# aerodynamics, the propulsion, an engine's file), or is a distributor's output: no reading
+READING_TAGS = ("function",)
+# the attributes JSBSim reads a property name from: a switch's test and default, a channel's switch
+READ_ATTRIBUTES = ("value", "execute")
+# the elements whose file= JSBSim follows (FGFDMExec and FGModelLoader: a section moved out of the
+# aircraft's XML, an engine and its thruster, a system); any other element's file= is not loaded
+FOLLOWED_TAGS = ("engine", "thruster", "system", "flight_control", "autopilot", "aerodynamics", "propulsion",
+                 "mass_balance", "ground_reactions", "metrics", "external_reactions", "buoyant_forces")
 
 
 def reads_name(text, name):
@@ -478,26 +486,26 @@ def reads_name(text, name):
 
 
 def names_in_model(path):
-    """Every text and ``value`` attribute of an XML file's elements, outside its descriptive parts
-    (the file header: author, notes, references) and its comments: what JSBSim may read a property
-    name from (an ``<input>``, a ``<property>``, a switch's test and default); an empty list where
-    it cannot be read."""
+    """Every text and :data:`READ_ATTRIBUTES` value of an XML file's elements, outside its
+    descriptive parts (the file header: author, notes, references), its outputs and its comments,
+    a ``<property>``'s only within a function: what JSBSim may read a property name from (an
+    ``<input>``, a function's ``<property>``, a switch's test and default, a channel's ``execute``);
+    an empty list where it cannot be read."""
     root = xml_root(path)
     if root is None:
         return []
     out = []
 
-    def walk(e, parent=None):
+    def walk(e, in_function=False):
         if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
             return
-        if e.tag == "property" and parent in DECLARING_TAGS:     # a declaration, with its start value: no reading
+        if e.tag == "property" and not in_function:     # a declaration or an output: no reading
             return
-        if e.get("value"):
-            out.append(e.get("value"))
+        out.extend(e.get(a) for a in READ_ATTRIBUTES if e.get(a))
         if e.text and e.text.strip():
             out.append(e.text)
         for c in e:
-            walk(c, e.tag)
+            walk(c, in_function or e.tag in READING_TAGS)
             if c.tail and c.tail.strip():
                 out.append(c.tail)
     walk(root)

@@ -436,7 +436,14 @@ class Simulator:
             raise SimulationError(f"{self.xml_path}: JSBSim refused the initial conditions")
 
     def step(self):
-        if not self.fdm.run():
+        try:
+            ran = self.fdm.run()
+        except Exception as exc:   # a property a part of the model reads only once it runs (a channel an
+            reraise_signal(exc)    # engine.set switches on) that nothing defines: the model's fault, in one line
+            UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
+            raise AircraftError(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs (t = "
+                                f"{self.time_s:g} s): {' '.join(str(exc).split())}") from None
+        if not ran:
             self.raise_stopped()
 
     @property
@@ -490,8 +497,9 @@ class Simulator:
                                 "capacity); name one it takes, give a value within its limit, or leave it out")
         self.start_engines()
         self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
-        for _ in range(int(round(1.0 / self.dt_s))):
-            self.step()
+        with _quiet_stdout():              # JSBSim's own lines of a model it cannot run: the one line below says it
+            for _ in range(int(round(1.0 / self.dt_s))):
+                self.step()
         self.set_initial_condition(altitude_m, airspeed_kmh, heading_deg)
         self.run_ic()
         try:

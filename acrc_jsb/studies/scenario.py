@@ -457,19 +457,20 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     duration = float(d["duration_s"])
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
-    if aircraft is not None or aircraft_dir is not None:      # given, and the airframe the file flies: nothing
+    if aircraft is not None and aircraft == d["aircraft"]:     # the file's own name: nothing
+        warnings.append(f"{source}: --aircraft {aircraft}: is the scenario's own aircraft (its aircraft key, or the "
+                        "default), so giving it changes nothing")
+    if aircraft_dir is not None:              # a folder that finds the airframe found without it: nothing
         own_dir = d.get("aircraft_dir")
         if own_dir is not None and not Path(own_dir).expanduser().is_absolute() and Path(source).is_file():
             own_dir = str(Path(source).resolve().parent / own_dir)
         try:
-            own = AF.find(d["aircraft"], own_dir).xml_path.resolve()
-        except (AcrcError, OSError):                          # the file's own cannot be found: the option acts
+            own = AF.find(ac_name, own_dir).xml_path.resolve()
+        except (AcrcError, OSError):                          # not found without it: the folder acts
             own = None
         if own is not None and own == af.xml_path.resolve():
-            given = " ".join(f"{o} {v}" for o, v in (("--aircraft", aircraft), ("--aircraft-dir", aircraft_dir))
-                             if v is not None)
-            warnings.append(f"{source}: {given}: finds the airframe the scenario flies without it ({own}), so "
-                            "giving it changes nothing")
+            warnings.append(f"{source}: --aircraft-dir {aircraft_dir}: finds the airframe the scenario flies without "
+                            f"it ({own}), so giving it changes nothing")
     env = af.profile["envelope"]
     last = last_event_s(duration, control_hz)
     for k, item in enumerate(d["commands"]):
@@ -498,10 +499,12 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         steps.append(CommandStep(float(item["time_s"]), h, v, psi))
         if h is not None and not env["altitude_m"][0] <= h <= env["altitude_m"][1]:
             warnings.append(f"{source}: {prefix.rstrip('.')}: altitude {h:g} m is outside {ac_name}'s envelope "
-                            f"{env['altitude_m']} m: it will end as diverged")
+                            f"{env['altitude_m']} m: a flight that reaches it leaves the envelope and ends as "
+                            "diverged")
         if v is not None and not env["speed_kmh"][0] <= v <= env["speed_kmh"][1]:
             warnings.append(f"{source}: {prefix.rstrip('.')}: airspeed {v:g} km/h is outside {ac_name}'s envelope "
-                            f"{env['speed_kmh']} km/h: it will end as diverged")
+                            f"{env['speed_kmh']} km/h: a flight that reaches it leaves the envelope and ends as "
+                            "diverged")
         if h is not None and abs(h - initial.altitude_m) > WARN_ALTITUDE_CHANGE_M:
             warnings.append(f"{source}: {prefix.rstrip('.')}: altitude {h:g} m is {h - initial.altitude_m:+g} m from the initial "
                             f"{initial.altitude_m:g} m (more than {WARN_ALTITUDE_CHANGE_M:g} m; for a step relative to "
