@@ -279,9 +279,8 @@ def cmd_sweep(args):
                        aircraft=args.aircraft, aircraft_dir=args.aircraft_dir, start_moved=True)
     from .studies.runner import check_airframe
 
-    for w in (w for w in sc.warnings if scenario.SAME_CONTROLLERS not in w):   # as run gives them (a sweep's
-        # --controllers names the grid's, so the scenario's own list given again is no warning)
-        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
+    for w in sc.warnings:                 # as run gives them (the scenario's own list given again too: the
+        print(f"acrc-jsb: warning: {w}", file=sys.stderr)    # grid is flown for the same controllers)
     check_airframe(sc)
     altitudes = sweep.parse_grid(args.altitude_m, "--altitude-m")
     speeds = sweep.parse_grid(args.speed_kmh, "--speed-kmh")
@@ -329,11 +328,25 @@ def cmd_sweep(args):
     return 0
 
 
+EVALUATED = ("baseline", "acrc", "nn")     # evaluate's controllers where --controllers is not given
+ELEMENTS = ("acrc", "nn")                  # margins' and tune's
+
+
+def _warn_default_controllers(args, resolved, default, why=""):
+    """A ``--controllers`` that resolves to the command's own default changes nothing: said, as run
+    says of the scenario's own list."""
+    if args.controllers is not None and list(resolved) == list(default):
+        print(f"acrc-jsb: warning: --controllers {args.controllers}: is {args.command}'s default "
+              f"({','.join(default)}){' ' + why if why else ''}, so giving it changes nothing", file=sys.stderr)
+
+
 def cmd_evaluate(args):
     _study_args(args)
     from .studies import evaluation
 
-    controllers = _controllers(args.controllers) if args.controllers is not None else ["baseline", "acrc", "nn"]
+    controllers = _controllers(args.controllers) if args.controllers is not None else list(EVALUATED)
+    _warn_default_controllers(args, ["baseline", *(c for c in controllers if c != "baseline")], EVALUATED,
+                              "(the baseline flies in every study)")
     out = Path(args.out) if args.out else Path("runs") / f"evaluate_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points
     _not_reproduce_part(out, args.force)
@@ -376,7 +389,8 @@ def cmd_margins(args):
                                 "give a --json file outside it (nothing was run)")
     _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None)
 
-    controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"])
+    controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else list(ELEMENTS))
+    _warn_default_controllers(args, controllers, ELEMENTS)
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
     from .control.element import element_class
@@ -427,8 +441,9 @@ def cmd_tune(args):
     _study_args(args)
     from .studies import tuning
 
-    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else ["acrc", "nn"],
+    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else list(ELEMENTS),
                               "acrc, nn or both (the tuning grid covers these)")
+    _warn_default_controllers(args, elements, ELEMENTS)
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points
     _not_reproduce_part(out, args.force)
@@ -545,8 +560,15 @@ def cmd_design(args):
 
     _json_destination(args.json, args.force)
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
-    for w in sc.warnings:            # its --aircraft that changes nothing, as run says
-        print(f"acrc-jsb: warning: {w}", file=sys.stderr)
+    cond = sc.conditions
+    if cond is not None and not cond.empty:     # design flies the design point alone: they change nothing here
+        given = [k for k, v in (("faults", cond.faults), ("wind", cond.wind), ("gust", cond.gust),
+                                ("turbulence", cond.turbulence), ("sensor noise", cond.sensor_noise)) if v]
+        print(f"acrc-jsb: warning: {sc.source}: design reads the scenario's aircraft and design point alone: its "
+              f"{', '.join(given)} change nothing here (run flies them)", file=sys.stderr)
+    for w in sc.warnings:            # its --aircraft that changes nothing, as run says (the others are of
+        if ": --aircraft" in w:      # what design does not fly: its steps, its disturbances)
+            print(f"acrc-jsb: warning: {w}", file=sys.stderr)
     dp = runner.design_point(sc)
     gains = runner.make_baseline(sc, dp, 1.0 / sc.control_hz).gains
     tp = dp.trim.as_dict()

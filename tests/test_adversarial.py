@@ -626,7 +626,7 @@ def test_a_duration_that_is_not_whole_steps_is_refused_and_one_that_drops_events
 def test_sweep_seeds_where_nothing_is_random_are_refused(tmp_path, capsys):
     scen = tmp_path / "s.toml"
     scen.write_text(BARE)
-    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--seeds", "3", "--controllers", "baseline",
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--seeds", "3",
                        "--workers", "0", "--out", str(tmp_path / "o")])
     assert "nothing in this scenario is random" in one_line(capsys, status)
 
@@ -839,7 +839,7 @@ def test_an_out_through_a_missing_folder_and_dotdot_is_the_folder_it_names(tmp_p
     (tmp_path / "o2" / "mine.txt").write_text("mine")
     (tmp_path / "s.toml").write_text(BARE)
     for argv in (["run", "--scenario", "s.toml", "--no-plots", "--out", "newdir/../o2"],
-                 ["sweep", "--scenario", "s.toml", *GRID, "--controllers", "baseline", "--workers", "0",
+                 ["sweep", "--scenario", "s.toml", *GRID, "--workers", "0",
                   "--out", "nd/../o2"]):
         assert "already exists" in one_line(capsys, cli.main(argv))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o2", "s.toml"]
@@ -1742,7 +1742,7 @@ def test_a_subclass_of_a_built_in_element_runs_its_own_methods(tmp_path, monkeyp
 
 def _sweep(tmp_path, out, *extra):
     scen = _short(tmp_path)
-    return cli.main(["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0",
+    return cli.main(["sweep", "--scenario", str(scen), *GRID, "--workers", "0",      # its own list: baseline
                      "--out", str(out), *extra])
 
 
@@ -2055,8 +2055,8 @@ def test_every_study_checks_what_run_checks_before_flying(command, tmp_path, cap
     if command == "tune":
         suite.write_text(suite.read_text() + 'part = "tuning"\n')
     out = tmp_path / "o"
-    argv = {"evaluate": ["evaluate", "--suite", str(suite), "--controllers", "baseline"],
-            "sweep": ["sweep", "--scenario", str(tmp_path / "s.toml"), *GRID, "--controllers", "baseline"],
+    argv = {"evaluate": ["evaluate", "--suite", str(suite)],
+            "sweep": ["sweep", "--scenario", str(tmp_path / "s.toml"), *GRID],
             "margins": ["margins", "--scenario", str(tmp_path / "s.toml"), "--controllers", "acrc"],
             "tune": ["tune", "--suite", str(suite), "--controllers", "acrc"]}[command]
     argv += ["--workers", "0", "--out", str(out)] if command != "margins" else []
@@ -2500,7 +2500,7 @@ def test_a_sweep_refuses_cells_that_move_a_command_out_of_its_range(tmp_path, ca
     scen.write_text("duration_s = 2.0\n[initial]\naltitude_m = 1000.0\nspeed_kmh = 100.0\n"
                     "[[commands]]\ntime_s = 1.0\naltitude_m = 500.0\n")
     status = cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "50:1000:2", "--speed-kmh", "100:100:1",
-                       "--controllers", "baseline", "--workers", "0", "--out", str(tmp_path / "sw")])
+                       "--workers", "0", "--out", str(tmp_path / "sw")])
     assert "the cell at 50 m and 100 km/h moves" in one_line(capsys, status) and not (tmp_path / "sw").exists()
 
 
@@ -3277,7 +3277,7 @@ def test_ctrl_c_to_the_process_group_of_a_local_cluster_study_is_one_line(sig, c
     scen = _short(tmp_path)
     out = tmp_path / "sw"
     p = subprocess.Popen([sys.executable, "-m", "acrc_jsb.cli", "sweep", "--scenario", str(scen), "--altitude-m",
-                          "200:1400:12", "--speed-kmh", "100:120:4", "--controllers", "baseline", "--workers", "2",
+                          "200:1400:12", "--speed-kmh", "100:120:4", "--workers", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True,
                          preexec_fn=lambda: [signal.signal(x, signal.SIG_DFL) for x in (signal.SIGINT, signal.SIGHUP)])
     cells = out / "cells.jsonl"
@@ -3941,7 +3941,7 @@ def test_an_altitude_prefilter_where_no_altitude_step_is_flown_is_refused(tmp_pa
     assert "controllers.baseline.gains.altitude_cmd_tau_s = 5.0: shapes the altitude command, which no step of " \
            "the flight changes (no command gives altitude_m)" in one_line(capsys, _run_text(tmp_path, text))
     (tmp_path / "short.toml").write_text(text)
-    status = cli.main(["sweep", "--scenario", str(tmp_path / "short.toml"), *GRID, "--controllers", "baseline",
+    status = cli.main(["sweep", "--scenario", str(tmp_path / "short.toml"), *GRID,
                        "--workers", "0", "--out", str(tmp_path / "sw")])
     assert "altitude_cmd_tau_s = 5.0: shapes the altitude command" in one_line(capsys, status)
     assert not (tmp_path / "sw").exists()
@@ -5689,3 +5689,67 @@ def test_a_file_an_element_jsbsim_ignores_names_is_not_loaded(tmp_path, capsys):
     assert folder / "notes.xml" not in airframe.loaded_files(airframe.find("bwb_uav", ac))
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+
+
+def test_a_command_outside_the_envelope_is_warned_about_without_promising_a_divergence(tmp_path, capsys):
+    """Pass 39 (a6): "it will end as diverged", for a flight that ended "ok" (500 km/h commanded at
+    12 s of 15: the autopilot never got there)."""
+    assert _run_text(tmp_path, BARE + "[[commands]]\ntime_s = 1.0\nspeed_kmh = 500.0\n") == 0
+    err = capsys.readouterr().err
+    assert "airspeed 500 km/h is outside bwb_uav's envelope [75.0, 160.0] km/h: a flight that reaches it leaves " \
+           "the envelope and ends as diverged" in err and "it will end" not in err
+
+
+# --- the fortieth pass ---------------------------------------------------------------------------
+def test_a_model_part_that_reads_an_undefined_property_later_is_one_line_in_the_scale_probe(tmp_path, capsys):
+    """Pass 40 (a1): a channel switched on at 3 s reading a property nothing defines: trim, run and
+    design ended in a traceback from the elevator's scale probe (exit 1)."""
+    ac = _probe_uav(tmp_path, system_extra=(
+        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
+        'simulation/sim-time-sec GE 3</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
+        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
+        '</value></product></function></fcs_function></channel>'))
+    prof = Path(ac) / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "JSBSim cannot evaluate this model as it runs (t = " in line and "fcs/undefined-late does not exist" in line
+
+
+def test_a_distributor_case_value_reads_its_property(tmp_path):
+    """Pass 40 (a2): <property value="fcs/probe-norm">...</property> in a distributor's case reads
+    fcs/probe-norm; the setting was refused as one nothing reads."""
+    ac = _probe_uav(tmp_path, system_extra=(
+        '\n  <channel name="probe"><distributor name="probe-dist" type="inclusive"><case><test>'
+        'simulation/sim-time-sec GE 3</test><property value="fcs/probe-norm">fcs/probe-out</property></case>'
+        '</distributor></channel>\n  <property value="0">fcs/probe-out</property>'))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_design_says_a_scenarios_disturbances_change_nothing_there(tmp_path, capsys):
+    """Pass 40 (a4): design --scenario with faults, noise or turbulence gave the same JSON without a
+    word, and its one warning (the turbulence's severity at 200 m) implied the turbulence acted."""
+    scen = tmp_path / "f.toml"
+    scen.write_text(BARE + "[[faults]]\ntime_s = 1.0\nkind = \"engine_power\"\nfactor = 0.5\n"
+                    "[disturbances.turbulence]\nseverity = 4\nwindspeed_20ft_mps = 15.0\n")
+    assert cli.main(["design", "--scenario", str(scen), "--no-check"]) == 0
+    err = capsys.readouterr().err
+    assert "design reads the scenario's aircraft and design point alone: its faults, turbulence change nothing" \
+        in err and "severity" not in err
+
+
+@pytest.mark.parametrize("command", ["evaluate", "sweep", "margins"])
+def test_a_studys_controllers_equal_to_its_default_are_warned_about(command, tmp_path, capsys):
+    """Pass 40 (b1): run warned of --controllers equal to what is in force; evaluate (acrc,nn: the
+    baseline flies anyway), sweep (the scenario's own list) and margins (acrc,nn) flew the same
+    studies byte for byte without a word."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + '[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n[controllers]\nrun = ["baseline", "acrc"]\n')
+    (tmp_path / "g.toml").write_text('[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\npart = "tuning"\n')
+    argv = {"evaluate": ["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "acrc,nn", "--workers", "0"],
+            "sweep": ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline,acrc", "--workers", "0"],
+            "margins": ["margins", "--scenario", str(scen), "--controllers", "acrc,nn"]}[command]
+    if command != "margins":
+        argv += ["--out", str(tmp_path / "o")]
+    assert cli.main(argv) in (0, 1)
+    err = capsys.readouterr().err
+    assert ("is the scenario's own controllers.run" if command == "sweep" else f"is {command}'s default") in err

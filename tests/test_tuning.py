@@ -92,7 +92,7 @@ def test_a_tuning_scenarios_own_value_of_a_tuned_key_is_refused_before_anything_
                                      '[[scenarios]]\nscenario = "own.toml"\npart = "tuning"\n')
     out = tmp_path / "tu"
     capsys.readouterr()
-    assert cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--controllers", "acrc,nn", "--workers", "0",
+    assert cli.main(["tune", "--suite", str(tmp_path / "t.toml"), "--workers", "0",      # (acrc,nn: its default)
                      "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "own.toml: controllers.nn.hidden = 7" in err and "held_out" in err, err

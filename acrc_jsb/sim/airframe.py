@@ -499,9 +499,9 @@ def names_in_model(path):
     def walk(e, in_function=False):
         if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
             return
-        if e.tag == "property" and not in_function:     # a declaration or an output: no reading
+        out.extend(e.get(a) for a in READ_ATTRIBUTES if e.get(a))    # a distributor case's value= too
+        if e.tag == "property" and not in_function:     # its text: a declaration or an output, no reading
             return
-        out.extend(e.get(a) for a in READ_ATTRIBUTES if e.get(a))
         if e.text and e.text.strip():
             out.append(e.text)
         for c in e:

@@ -660,8 +660,9 @@ class Simulator:
         seen = []
         for value in (base + p, base - p):
             self.set(cmd, value)
-            for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
-                self.fdm.run()
+            with _quiet_stdout():          # a model that cannot run from here: step's one line says it
+                for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
+                    self.step()
             seen.append(np.mean([self.get(q) for q in props]))
         self.set(cmd, base)
         return abs(seen[0] - seen[1]) / (2 * p) * DEG_PER_RAD
