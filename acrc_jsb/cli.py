@@ -476,8 +476,10 @@ def cmd_trim(args):
         if own == sim.airframe.xml_path.resolve():
             print(f"acrc-jsb: warning: --aircraft-dir {args.aircraft_dir}: finds the airframe trimmed without it "
                   f"({sim.airframe.xml_path}), so giving it changes nothing", file=sys.stderr)
-    check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m)
-    check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh)
+    check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m,
+                      profile_source=sim.airframe.profile_source)
+    check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh,
+                      profile_source=sim.airframe.profile_source)
     tp = sim.trim(args.altitude_m, args.speed_kmh)
     d = tp.as_dict()                     # read before the check flies the model on
     sim.check_elevator_scale()           # the elevator's degrees below are the profile's scale
@@ -773,8 +775,9 @@ def _json_destination(path, force, resumed=None):
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     if not ours:
-        raise OutputError(f"{p}: --json = {path!r}: --force: was not written by acrc-jsb (no \"written_by\" of it), "
-                          "so it is not replaced; give a new file name (nothing was run)")
+        raise OutputError(f"{p}: --json = {path!r}: --force: is no --json result of acrc-jsb (it has no \"written_by\": "
+                          "another command's own output, such as a study's spec, or not this tool's), so it is not "
+                          "replaced; give a new file name (nothing was run)")
 
 
 def _write_json_output(path, doc, args):

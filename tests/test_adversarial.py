@@ -1247,7 +1247,7 @@ def test_a_study_or_reproduce_into_a_link_is_refused(tmp_path, capsys):
 def test_json_force_replaces_only_a_file_this_tool_wrote(tmp_path, capsys):
     mine = tmp_path / "mine.json"
     mine.write_text('{"mine": 1}')
-    assert "was not written by acrc-jsb" in one_line(capsys, cli.main(["design", "--no-check", "--json", str(mine),
+    assert "is no --json result of acrc-jsb" in one_line(capsys, cli.main(["design", "--no-check", "--json", str(mine),
                                                                        "--force"]))
     assert mine.read_text() == '{"mine": 1}'
 
@@ -5753,3 +5753,43 @@ def test_a_studys_controllers_equal_to_its_default_are_warned_about(command, tmp
     assert cli.main(argv) in (0, 1)
     err = capsys.readouterr().err
     assert ("is the scenario's own controllers.run" if command == "sweep" else f"is {command}'s default") in err
+
+
+def test_jsbsims_own_aircraft_folder_as_aircraft_dir_finds_its_stock_model(capsys):
+    """Pass 40 (a5): --aircraft-dir set to JSBSim's own aircraft folder was refused ("Could not open
+    file: eng_io320"): its engines were looked for in the layout of a user's folder."""
+    folder = str(airframe._jsbsim_root() / "aircraft")
+    assert cli.main(["trim", "--aircraft", "c172x", "--aircraft-dir", folder, "--altitude-m", "1000",
+                     "--speed-kmh", "180"]) == 0
+    assert f"--aircraft-dir {folder}: finds the airframe trimmed without it" in capsys.readouterr().err
+
+
+# --- the forty-first pass ------------------------------------------------------------------------
+@pytest.mark.parametrize("edit,clash", [
+    ('\n[commands]\naileron = "fcs/elevator-cmd-norm[0]"\n', "commands.aileron = 'fcs/elevator-cmd-norm[0]': is also "
+                                                            "commands.elevator"),
+    ('\n[commands]\nthrottle = ["fcs/throttle-cmd-norm", "fcs/throttle-cmd-norm[0]"]\n',
+     "commands.throttle[1] = 'fcs/throttle-cmd-norm[0]': is also commands.throttle[0]")])
+def test_two_commands_on_one_property_are_refused_with_an_index_too(edit, clash, tmp_path, capsys):
+    """Pass 41 (a1): aileron = "fcs/elevator-cmd-norm[0]", the elevator's own command, was flown
+    (the altitude-error RMS 12.7 m against 6.9), a second throttle [0] changed nothing."""
+    ac = _users_uav(tmp_path, lambda t: t + edit)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert clash in line
+
+
+def test_a_stock_models_envelope_is_named_as_the_defaults(capsys):
+    """Pass 41 (a3): "(its profile's [envelope])" for f16, which has no profile.toml."""
+    line = one_line(capsys, cli.main(["trim", "--aircraft", "f16", "--altitude-m", "3000", "--speed-kmh", "600"]))
+    assert "outside f16's envelope" in line and "(the [envelope] of the defaults (no " in line
+
+
+def test_json_force_over_another_commands_output_says_what_it_is(tmp_path, capsys):
+    """Pass 41 (b1): --json at a sweep's sweep.json with --force was refused as "not written by
+    acrc-jsb": false, a sweep wrote it; it is no --json result."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    before = (out / "sweep.json").read_bytes()
+    line = one_line(capsys, cli.main(["design", "--no-check", "--json", str(out / "sweep.json"), "--force"]))
+    assert "is no --json result of acrc-jsb (it has no \"written_by\": another command's own output" in line
+    assert "was not written by acrc-jsb" not in line and (out / "sweep.json").read_bytes() == before

@@ -245,8 +245,8 @@ def _check_profile(p, source):
     cmds = p["commands"]
     roles = [(f"commands.throttle[{i}]", t) for i, t in enumerate(cmds["throttle"])] + \
         [(f"commands.{k}", cmds[k]) for k in ("elevator", "aileron", "rudder")]
-    for i, (role, name) in enumerate(roles):
-        other = next((r for r, n in roles[:i] if n == name), None)
+    for i, (role, name) in enumerate(roles):         # x[0] is x to JSBSim: one property
+        other = next((r for r, n in roles[:i] if re.sub(r"\[0+\]", "", n) == re.sub(r"\[0+\]", "", name)), None)
         if other:                     # one property written for two commands: one of them is lost
             raise field_error(source, role, name, f"is also {other}: each command needs a property of its own",
                               AircraftError)
@@ -289,10 +289,14 @@ def _check_profile(p, source):
     return p
 
 
-def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None, source=None, strict=False):
-    """Refuse a flight condition outside the profile's envelope, naming the envelope. ``strict``
-    (where a flight starts): its edges are refused too, since a run that leaves the envelope ends as
-    diverged, and one trimmed on its edge leaves it in the first step."""
+def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None, source=None, strict=False,
+                      profile_source=None):
+    """Refuse a flight condition outside the profile's envelope, naming the envelope (and, with
+    ``profile_source``, a built-in profile or the defaults as such: a stock model has no profile
+    file). ``strict`` (where a flight starts): its edges are refused too, since a run that leaves
+    the envelope ends as diverged, and one trimmed on its edge leaves it in the first step."""
+    builtin = profile_source is not None and profile_source.startswith(("the built-in profile", "the defaults"))
+    whose = f"the [envelope] of {profile_source}" if builtin else "its profile's [envelope]"
     for key, value, unit in (("altitude_m", altitude_m, "m"), ("speed_kmh", speed_kmh, "km/h")):
         if value is None:
             continue
@@ -300,7 +304,7 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
         if not lo <= value <= hi or (strict and value in (lo, hi)):
             where = f"{source}: " if source else ""
             raise AircraftError(f"{where}{field} = {value:g}: outside {aircraft}'s envelope, {key} from {lo:g} "
-                                f"to {hi:g} {unit} (its profile's [envelope]"
+                                f"to {hi:g} {unit} ({whose}"
                                 f"{'; a flight starts inside its edges, not on them' if strict else ''})")
 
 
@@ -574,7 +578,8 @@ def find(name, aircraft_dir=None):
                                 f" ({'it holds ' + ', '.join(held) if held else 'it holds no aircraft'}); give the "
                                 "folder that holds the aircraft, or leave aircraft_dir out to fly the "
                                 "repository's or JSBSim's")
-        candidates.append(("user", user.resolve(), REPO_ROOT))    # JSBSim would read a relative one from its root
+        if user.resolve() != (_jsbsim_root() / "aircraft").resolve():   # JSBSim's own: its models, laid out as
+            candidates.append(("user", user.resolve(), REPO_ROOT))     # its own (engines in its engine/)
     candidates.append(("repository", REPO_AIRCRAFT, REPO_ROOT))
     jroot = _jsbsim_root()
     candidates.append(("jsbsim", jroot / "aircraft", jroot))

@@ -445,15 +445,17 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         _either(source, "initial.", ini, "altitude_m", "altitude_above_design_m", lambda v: design.altitude_m + v, True),
         _either(source, "initial.", ini, "speed_kmh", "speed_factor_of_design", lambda v: design.speed_kmh * v, True),
         ini["heading_deg"])
+    envelope = dict(source=source, profile_source=af.profile_source)
     if "design_point" in d:
-        AF.check_in_envelope(af.profile, ac_name, "design_point.altitude_m", altitude_m=design.altitude_m, source=source)
-        AF.check_in_envelope(af.profile, ac_name, "design_point.speed_kmh", speed_kmh=design.speed_kmh, source=source)
+        AF.check_in_envelope(af.profile, ac_name, "design_point.altitude_m", altitude_m=design.altitude_m, **envelope)
+        AF.check_in_envelope(af.profile, ac_name, "design_point.speed_kmh", speed_kmh=design.speed_kmh, **envelope)
+
     def written(key, rel_key):               # the key the file holds, and what a relative one resolves to
         return f"initial.{rel_key} = {ini[rel_key]!r} resolves to initial.{key}" if rel_key in ini else f"initial.{key}"
     AF.check_in_envelope(af.profile, ac_name, written("altitude_m", "altitude_above_design_m"),
-                         altitude_m=initial.altitude_m, source=source, strict=True)
+                         altitude_m=initial.altitude_m, strict=True, **envelope)
     AF.check_in_envelope(af.profile, ac_name, written("speed_kmh", "speed_factor_of_design"),
-                         speed_kmh=initial.speed_kmh, source=source, strict=True)
+                         speed_kmh=initial.speed_kmh, strict=True, **envelope)
     duration = float(d["duration_s"])
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []
