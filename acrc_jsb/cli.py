@@ -466,16 +466,11 @@ def cmd_trim(args):
               file=sys.stderr)
     args.aircraft = args.aircraft if args.aircraft is not None else DEFAULT_AIRCRAFT
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
-    if args.aircraft_dir is not None:
-        from .sim import airframe as AF
+    from .sim.airframe import found_without
 
-        try:
-            own = AF.find(args.aircraft, None).xml_path.resolve()
-        except AcrcError:                    # found in that folder alone: it acts
-            own = None
-        if own == sim.airframe.xml_path.resolve():
-            print(f"acrc-jsb: warning: --aircraft-dir {args.aircraft_dir}: finds the airframe trimmed without it "
-                  f"({sim.airframe.xml_path}), so giving it changes nothing", file=sys.stderr)
+    if args.aircraft_dir is not None and found_without(sim.airframe, args.aircraft, None):
+        print(f"acrc-jsb: warning: --aircraft-dir {args.aircraft_dir}: finds the airframe trimmed without it "
+              f"({sim.airframe.xml_path}), so giving it changes nothing", file=sys.stderr)
     check_in_envelope(sim.profile, args.aircraft, "--altitude-m", altitude_m=args.altitude_m,
                       profile_source=sim.airframe.profile_source)
     check_in_envelope(sim.profile, args.aircraft, "--speed-kmh", speed_kmh=args.speed_kmh,

@@ -131,6 +131,11 @@ SIMULATION_CONTROLS = r"forces/hold-down|simulation/.*"
 # time of its own and named in the results; set by a profile, one failed every flight unnamed
 # (a stuck left elevator, which the elevator's scale then measured as half the full scale)
 ACTUATOR_FAILURES = r".*/malfunction/(fail_zero|fail_hardover|fail_stuck)"
+def plain_name(name):
+    """A property's name as JSBSim reads it: ``x[0]`` (or ``x[00]``) is ``x``."""
+    return re.sub(r"\[0+\]", "", name)
+
+
 _PROPERTY = r"[A-Za-z_][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-\[\]]+)*"
 _POSITION = _PROPERTY + r"-(deg|rad|norm)"
 
@@ -214,7 +219,7 @@ def _checked(doc, source):
             if table == "engine.set" and not re.fullmatch(_PROPERTY, name):
                 raise field_error(source, f"{table}.{name!r}", val, "the key must be a JSBSim property name "
                                   "(letters, digits, _ and -, parts joined by /)", AircraftError)
-            plain = re.sub(r"\[0+\]", "", name)         # JSBSim reads x[0] as x: refused as x is
+            plain = plain_name(name)                    # JSBSim reads x[0] as x: refused as x is
             if table == "engine.set" and re.fullmatch(SIMULATION_CONTROLS, plain):
                 raise field_error(source, f"{table}.{name!r}", val, "is one of JSBSim's settings of the run "
                                   "(its time, trim, reset, pause, end, output, a model switched off, its integrators "
@@ -246,13 +251,13 @@ def _check_profile(p, source):
     roles = [(f"commands.throttle[{i}]", t) for i, t in enumerate(cmds["throttle"])] + \
         [(f"commands.{k}", cmds[k]) for k in ("elevator", "aileron", "rudder")]
     for i, (role, name) in enumerate(roles):         # x[0] is x to JSBSim: one property
-        other = next((r for r, n in roles[:i] if re.sub(r"\[0+\]", "", n) == re.sub(r"\[0+\]", "", name)), None)
+        other = next((r for r, n in roles[:i] if plain_name(n) == plain_name(name)), None)
         if other:                     # one property written for two commands: one of them is lost
             raise field_error(source, role, name, f"is also {other}: each command needs a property of its own",
                               AircraftError)
-    written = {re.sub(r"\[0+\]", "", name) for _, name in roles}
+    written = {plain_name(name) for _, name in roles}
     for name, val in p["engine"]["set"].items():
-        if re.sub(r"\[0+\]", "", name) in written:     # the profile's own command names: written every control step
+        if plain_name(name) in written:     # the profile's own command names: written every control step
             raise field_error(source, f"engine.set.{name!r}", val, "is one of this profile's commands, which "
                               "acrc-jsb writes itself (the trim, then every control step), so a value here would "
                               "change nothing; leave it out", AircraftError)
@@ -359,6 +364,15 @@ def model_files(af):
     a ``file`` attribute wherever it lies (a thruster at ``../../../shared/prop`` was read, and left
     out of the fingerprint). A study's fingerprint covers them."""
     return _walk(af)[0]
+
+
+def found_without(af, name, aircraft_dir):
+    """Whether ``name`` is found at ``af``'s very XML with ``aircraft_dir`` (the folder searched
+    without a given ``--aircraft-dir``): then the option that found ``af`` changes nothing."""
+    try:
+        return find(name, aircraft_dir).xml_path.resolve() == af.xml_path.resolve()
+    except (AcrcError, OSError):            # not found without it: the option acts
+        return False
 
 
 def loaded_files(af):
@@ -485,7 +499,7 @@ FOLLOWED_TAGS = ("engine", "thruster", "system", "flight_control", "autopilot", 
 def reads_name(text, name):
     """Whether ``text`` (of :func:`names_in_model`) names the property ``name`` as a whole, not as
     part of another (``fcs/probe2-norm`` in ``fcs/probe2-norm-x``); ``x[0]`` and ``x`` are one."""
-    plain, t = re.sub(r"\[0+\]", "", name).lstrip("/"), re.sub(r"\[0+\]", "", text)
+    plain, t = plain_name(name).lstrip("/"), plain_name(text)
     return re.search(r"(?:^|[^A-Za-z0-9_/.\[\]])/?" + re.escape(plain) + r"(?![A-Za-z0-9_\-/\[\]])", t) is not None
 
 

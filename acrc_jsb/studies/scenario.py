@@ -351,6 +351,13 @@ def _renamed(source, prefix, table, renamed):
             raise field_error(source, prefix + old, table[old], f"renamed: use {new}")
 
 
+def _beside(source, folder):
+    """A scenario's own relative ``aircraft_dir``, read beside the scenario file."""
+    if folder is not None and not Path(folder).expanduser().is_absolute() and Path(source).is_file():
+        return str(Path(source).resolve().parent / folder)
+    return folder
+
+
 def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None, start_moved=False):
     """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it.
     With ``start_moved`` (a sweep, which flies it from the cells of its grid), what depends on the
@@ -418,9 +425,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if aircraft is not None and not re.fullmatch(IDENTIFIER, str(aircraft)):      # as the file's own key
         raise field_error("the command line", "--aircraft", aircraft, f"{IDENTIFIER_DOC} (a folder is given with "
                           "--aircraft-dir)")
-    if aircraft_dir is None and ac_dir is not None and not Path(ac_dir).expanduser().is_absolute() \
-            and Path(source).is_file():
-        ac_dir = str(Path(source).resolve().parent / ac_dir)     # a scenario's own: beside the scenario file
+    own_dir = _beside(source, d.get("aircraft_dir"))          # a scenario's own: beside the scenario file
+    if aircraft_dir is None:
+        ac_dir = own_dir
     try:
         af = AF.find(ac_name, ac_dir)
     except AcrcError as exc:
@@ -462,17 +469,9 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     if aircraft is not None and aircraft == d["aircraft"]:     # the file's own name: nothing
         warnings.append(f"{source}: --aircraft {aircraft}: is the scenario's own aircraft (its aircraft key, or the "
                         "default), so giving it changes nothing")
-    if aircraft_dir is not None:              # a folder that finds the airframe found without it: nothing
-        own_dir = d.get("aircraft_dir")
-        if own_dir is not None and not Path(own_dir).expanduser().is_absolute() and Path(source).is_file():
-            own_dir = str(Path(source).resolve().parent / own_dir)
-        try:
-            own = AF.find(ac_name, own_dir).xml_path.resolve()
-        except (AcrcError, OSError):                          # not found without it: the folder acts
-            own = None
-        if own is not None and own == af.xml_path.resolve():
-            warnings.append(f"{source}: --aircraft-dir {aircraft_dir}: finds the airframe the scenario flies without "
-                            f"it ({own}), so giving it changes nothing")
+    if aircraft_dir is not None and AF.found_without(af, ac_name, own_dir):   # the folder changes nothing
+        warnings.append(f"{source}: --aircraft-dir {aircraft_dir}: finds the airframe the scenario flies without "
+                        f"it ({af.xml_path.resolve()}), so giving it changes nothing")
     env = af.profile["envelope"]
     last = last_event_s(duration, control_hz)
     for k, item in enumerate(d["commands"]):
