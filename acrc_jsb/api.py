@@ -197,6 +197,15 @@ class Result:
         from .errors import OutputError
 
         try:
+            there = os.path.isdir(out_dir) and bool(os.listdir(out_dir))
+        except OSError:                        # (write_run says why it cannot be replaced)
+            there = True
+        if force and not there:
+            import warnings
+
+            warnings.warn(f"Result.write: force=True: {out_dir} {'is empty' if os.path.isdir(out_dir) else 'does not exist'}"
+                          ", so there is nothing to replace and giving it changes nothing", stacklevel=2)
+        try:
             partial = any(r.status == "interrupted" for r in self.runs)
             return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force,
                                      partial=partial)

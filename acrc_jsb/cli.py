@@ -181,6 +181,8 @@ def cmd_run(args):
     if base is None:                                      # a folder in the way: before the trims (a default
         results.check_not_reproduce_part(out, args.force)   # one is never in the way: _claim picks a free name)
         results.check_destination(out, args.force)
+        if args.force:
+            results.warn_force_changes_nothing(out)
     dp = runner.preflight(sc)                            # bad input: before anything is written
     from .interrupts import deferred, interrupt_for
 
@@ -224,6 +226,14 @@ def cmd_run(args):
         what = "every flight had ended: the whole run" if doc.get("complete") else "what was flown"
         print(f"acrc-jsb: interrupted; {what} is in {doc['written_to']}", file=sys.stderr)
         return exit_status_of_interrupt(interrupt)
+    faulted = [r for r in flown if r.model_fault]
+    if faulted:                          # the aircraft's fault, not the controllers': a runtime fault
+        from .errors import EXIT_RUNTIME_FAULT
+
+        names = ", ".join(r.controller for r in faulted)
+        print(f"acrc-jsb: error: {' '.join(faulted[0].reason.split())} (a fault of the aircraft model, not of the "
+              f"controllers: {names} failed so; the flights are in {doc['written_to']})", file=sys.stderr)
+        return EXIT_RUNTIME_FAULT
     return 0
 
 
@@ -691,7 +701,11 @@ def _plain(kind):
         if "_" in text or not text.isascii():       # '3_0' is 30; '٢' is 2: TOML and --set refuse both
             raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r} (plain ASCII digits, no "
                                              "underscores)")
-        return kind(text)
+        value = kind(text)
+        if kind is float and value in (float("inf"), float("-inf")) and "inf" not in text.lower():     # 1e400: said as given,
+            raise argparse.ArgumentTypeError(f"invalid float value: {text!r} (beyond the largest float "  # not as inf
+                                             f"in magnitude, about {sys.float_info.max:.1e})")
+        return value
     read.__name__ = kind.__name__              # argparse names it in its "invalid float value" message
     return read
 
@@ -703,7 +717,7 @@ _int, _float = _plain(int), _plain(float)
 SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._\-]+):\d+"   # host:port as Dask reads it
 
 
-def _json_destination(path, force, resumed=None):
+def _json_destination(path, force, resumed=None, again=False):
     """A ``--json FILE`` checked before the work: not a folder, its folder there, and not replacing
     an existing file without --force; with ``resumed``, the folder of the study ``margins --suite
     --resume`` finishes (which --force cannot go with: it would start the study again), the result
@@ -737,6 +751,10 @@ def _json_destination(path, force, resumed=None):
     try:
         mode = os.lstat(p).st_mode
     except FileNotFoundError:
+        if force and not again:          # (said once, before the work, not as it is checked again)
+            from .outputs.results import warn_force_changes_nothing
+
+            warn_force_changes_nothing(p, "file")
         return
     except OSError as exc:
         raise OutputError(f"{p}: --json = {path!r}: cannot be looked at: {exc.strerror or exc} (nothing was run)") \
@@ -784,7 +802,8 @@ def _write_json_output(path, doc, args):
 
     try:
         resumed = getattr(args, "resume", False) and getattr(args, "resolved_out", None) is not None
-        _json_destination(path, getattr(args, "force", False), os.path.abspath(args.resolved_out) if resumed else None)
+        _json_destination(path, getattr(args, "force", False), os.path.abspath(args.resolved_out) if resumed else None,
+                          again=True)
     except OutputError as exc:
         text = str(exc).replace(" (nothing was run)", "")
         raise RuntimeFault(f"{text}; it changed while the work ran, which was done but is not written: rerun") \
@@ -991,12 +1010,37 @@ class _Diagnostics:
     """stderr for the console script: progress, warnings and the one-line errors are diagnostics,
     and one that cannot be written (``2>/dev/full``, a reader gone) costs nothing: the run goes on,
     keeps what it flew and exits with the status it would have had. What is written to a stream
-    that has failed once goes nowhere."""
+    that has failed once goes nowhere.
+
+    Warnings are held while the command checks its inputs (:meth:`hold`): a refusal that comes
+    later (bad input) is then the one line it promises (:meth:`drop_held`), and the warnings are
+    written, in order, with the first line that is no warning (a progress line, an error of another
+    kind, a plug-in's) or as the command ends (:meth:`release`)."""
+
+    WARNING = "acrc-jsb: warning: "
 
     def __init__(self, stream):
         self._stream = stream
+        self._held = None            # the text held back (complete warning lines, then a partial one)
 
-    def write(self, text):
+    def hold(self):
+        if self._held is None:
+            self._held = ""
+
+    def drop_held(self):
+        """Forget the warnings held (a refusal follows); text after them that is no warning is kept."""
+        if self._held is not None:
+            lines = self._held.splitlines(keepends=True)
+            self._held = "".join(line for line in lines if not (line.endswith("\n") and
+                                                                line.startswith(self.WARNING)))
+            self.release()
+
+    def release(self):
+        held, self._held = self._held, None
+        if held:
+            self._write(held)
+
+    def _write(self, text):
         if self._stream is not None:
             try:
                 return self._stream.write(text)
@@ -1004,7 +1048,22 @@ class _Diagnostics:
                 self._stream = None
         return len(text)
 
+    def write(self, text):
+        if self._held is None:
+            return self._write(text)
+        self._held += text
+        lines = self._held.splitlines(keepends=True)
+        for line in lines:           # a line that is no warning (or cannot become one) ends the holding
+            whole = line.endswith("\n")
+            if (whole and not line.startswith(self.WARNING)) or \
+                    (not whole and not self.WARNING.startswith(line[:len(self.WARNING)])):
+                self.release()
+                break
+        return len(text)
+
     def flush(self):
+        if self._held is not None:
+            return
         if self._stream is not None:
             try:
                 self._stream.flush()
@@ -1111,17 +1170,23 @@ def main(argv=None, _ending=False):
                 pass
     if _ending and not isinstance(sys.stderr, _Diagnostics):
         sys.stderr = _Diagnostics(sys.stderr)
+    if _ending:
+        sys.stderr.hold()            # until the inputs are judged: a refusal is then one line
     if _ending and "stdout" not in closed and not isinstance(sys.stdout, _Results):
         sys.stdout = _Results(sys.stdout, None)      # what the command is, known once parsed
     parser = build_parser()
     try:
         args = parser.parse_args(_negative_values_attached(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:
+        if _ending:
+            sys.stderr.release()
         if _ending and exc.code in (0, None):       # --help: what it gives is what it prints (argparse
             return _help_printed(closed)            # itself says nothing of a stdout that fails)
         raise
     if _ending:
         _parsed.append(args)
+        if args.debug:               # a traceback to read: everything said as it comes
+            sys.stderr.release()
         if isinstance(sys.stdout, _Results):
             sys.stdout.prints_only = _prints_only(args)
         if args.command not in ("list", "trim", "design"):     # the others may draw figures
@@ -1160,6 +1225,8 @@ def main(argv=None, _ending=False):
 
             traceback.print_exc()
         one_line = " ".join(str(exc).split())      # JSBSim's own messages may span lines
+        if isinstance(sys.stderr, _Diagnostics) and not isinstance(exc, RuntimeFault):
+            sys.stderr.drop_held()       # bad input is one line: the warnings held before it are moot
         print(f"acrc-jsb: error: {one_line}", file=sys.stderr)
         return EXIT_RUNTIME_FAULT if isinstance(exc, RuntimeFault) else EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
@@ -1187,6 +1254,8 @@ def main(argv=None, _ending=False):
         return _interrupted(args, intr)
     finally:
         if _ending:              # the process ends now: a late signal has nothing left to interrupt
+            if isinstance(sys.stderr, _Diagnostics):
+                sys.stderr.release()
             import signal
 
             for sig in interrupts.SIGNALS:

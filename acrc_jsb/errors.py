@@ -30,6 +30,12 @@ class AircraftError(AcrcError):
     """An aircraft cannot be found or loaded, or a property it should have is missing."""
 
 
+class ModelFault(AircraftError):
+    """The aircraft model failed as it ran: JSBSim could not evaluate a part of it in mid-flight (a
+    part switched on reads a property nothing defines). The model's fault, not a controller's: a
+    run that meets it exits 3 with its flights written."""
+
+
 class TrimError(AcrcError):
     """JSBSim's trimmer cannot find a steady state at the requested condition."""
 

@@ -2736,9 +2736,13 @@ def test_a_local_cluster_leaves_port_8787_alone(tmp_path):
     (["trim", "--altitude-m", "\uff12\uff10\uff10", "--speed-kmh", "120"], "invalid float value"),
     (["sweep", "--scenario", "case1", "--altitude-m", "1_00:200:2", "--speed-kmh", "120:120:1"], "give lo:hi:n"),
     (["sweep", "--scenario", "case1", *GRID, "--workers", "1_0"], "invalid int value: '1_0'"),
+    (["trim", "--speed-kmh", "120", "--altitude-m", "1e400"], "argument --altitude-m: invalid float value: '1e400' "
+                                                             "(beyond the largest float in magnitude"),
+    (["run", "--scenario", "case2", "--duration-s=-1e999"], "invalid float value: '-1e999' (beyond the largest"),
 ])
 def test_numbers_python_reads_but_a_reader_would_not_are_refused(argv, message, capsys):
-    """--duration-s 3_0 flew 30 s; full-width or Arabic-Indic digits were read (TOML refuses both)."""
+    """--duration-s 3_0 flew 30 s; full-width or Arabic-Indic digits were read (TOML refuses both);
+    --altitude-m 1e400 was refused as "--altitude-m = inf", not the value given (left from pass 39)."""
     try:
         status = cli.main(argv)
     except SystemExit as exc:               # argparse's own errors, in the project's one line
@@ -5793,3 +5797,135 @@ def test_json_force_over_another_commands_output_says_what_it_is(tmp_path, capsy
     line = one_line(capsys, cli.main(["design", "--no-check", "--json", str(out / "sweep.json"), "--force"]))
     assert "is no --json result of acrc-jsb (it has no \"written_by\": another command's own output" in line
     assert "was not written by acrc-jsb" not in line and (out / "sweep.json").read_bytes() == before
+
+
+# --- left from the fortieth pass -----------------------------------------------------------------
+def test_a_model_part_failing_in_mid_flight_is_a_runtime_fault_with_the_flights_written(tmp_path, capsys):
+    """Left from pass 40 (a1): a channel switched on at 6 s that reads a property nothing defines
+    failed every controller with JSBSim's reason, and run exited 0 as if the controllers had
+    failed. It is the aircraft model's fault: one line that says so, exit 3, the folder written."""
+    ac = _probe_uav(tmp_path, system_extra=(
+        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
+        'simulation/sim-time-sec GE 6</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
+        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
+        '</value></product></function></fcs_function></channel>'))
+    prof = Path(ac) / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    out = tmp_path / "o"
+    status = cli.main(["run", "--scenario", "case2", "--aircraft-dir", ac, "--duration-s", "8", "--controllers",
+                       "baseline,acrc", "--no-plots", "--out", str(out)])
+    said = capsys.readouterr().err
+    err = [line for line in said.splitlines() if line.startswith("acrc-jsb: error: ")]
+    assert status == 3 and len(err) == 1, said
+    assert "JSBSim cannot evaluate this model as it runs (t = " in err[0] and "fcs/undefined-late" in err[0]
+    assert "a fault of the aircraft model, not of the controllers: baseline, acrc failed so" in err[0]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert [metrics["controllers"][c]["status"] for c in ("baseline", "acrc")] == ["failed", "failed"]
+    assert metrics["complete"] is True
+
+
+def test_the_console_script_holds_warnings_back_until_the_inputs_are_judged():
+    """Left from pass 40: a warning (an option equal to what is in force) printed before a refusal
+    that came later made bad input two lines. The console script's stderr holds warnings while the
+    command checks its inputs: dropped before a refusal, written in order before the first line that
+    is no warning, and as the command ends."""
+    import io
+
+    s = io.StringIO()
+    d = cli._Diagnostics(s)
+    d.hold()
+    print("acrc-jsb: warning: one", file=d)
+    d.write("acrc-jsb: war")               # a warning's first piece: still held
+    assert s.getvalue() == ""
+    d.write("ning: two\n")
+    d.drop_held()
+    print("acrc-jsb: error: bad", file=d)
+    assert s.getvalue() == "acrc-jsb: error: bad\n"
+    s = io.StringIO()
+    d = cli._Diagnostics(s)
+    d.hold()
+    print("acrc-jsb: warning: one", file=d)
+    assert s.getvalue() == ""
+    print("  baseline: ok", file=d)          # the work began: everything, in order, from here on
+    print("acrc-jsb: warning: two", file=d)
+    assert s.getvalue() == "acrc-jsb: warning: one\n  baseline: ok\nacrc-jsb: warning: two\n"
+    s = io.StringIO()
+    d = cli._Diagnostics(s)
+    d.hold()
+    d.write("x")                              # a plug-in's own text, no warning: not held
+    assert s.getvalue() == "x"
+    s = io.StringIO()
+    d = cli._Diagnostics(s)
+    d.hold()
+    print("acrc-jsb: warning: kept", file=d)
+    d.release()
+    assert s.getvalue() == "acrc-jsb: warning: kept\n"
+
+
+def test_a_warning_before_a_refusal_is_left_unsaid_and_one_before_the_work_is_said(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "own.toml").write_text("duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\n"
+                                       "speed_factor_of_design = 1.0\n[controllers.nn]\nhidden = 7\n")
+    (tmp_path / "t.toml").write_text('name = "t"\n[[scenarios]]\nscenario = "own.toml"\npart = "tuning"\n')
+    env = dict(os.environ, HOME=str(tmp_path))
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "tune", "--suite", "t.toml", "--controllers",
+                        "acrc,nn", "--workers", "0", "--out", "tu"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=300, env=env)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and "own.toml: controllers.nn.hidden = 7" in lines[0], p.stderr
+    assert not (tmp_path / "tu").exists()
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "trim", "--aircraft", "bwb_uav", "--altitude-m",
+                        "200", "--speed-kmh", "120"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == 0 and p.stderr.strip().splitlines() == [
+        "acrc-jsb: warning: --aircraft bwb_uav: is the default aircraft, so giving it changes nothing"], p.stderr
+
+
+
+def test_force_where_there_is_nothing_to_replace_is_said_to_change_nothing(tmp_path, capsys):
+    """Left from pass 41: --force onto a folder or --json file that does not exist was taken
+    without a word, and changes nothing."""
+    said = "so there is nothing to replace and giving it changes nothing"
+    assert _run_text(tmp_path, BARE, "--force") == 0
+    assert f"acrc-jsb: warning: --force: {tmp_path / 'o'} does not exist, {said}" in capsys.readouterr().err
+    assert _run_text(tmp_path, BARE, "--force") == 0            # the run's own folder: replaced, no word
+    assert said not in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert _sweep(tmp_path, tmp_path / "empty", "--force") == 0
+    assert f"--force: {tmp_path / 'empty'} is empty, {said}" in capsys.readouterr().err
+    assert cli.main(["design", "--no-check", "--json", str(tmp_path / "d.json"), "--force"]) == 0
+    assert f"--force: {tmp_path / 'd.json'} does not exist, {said}" in capsys.readouterr().err
+    assert cli.main(["design", "--no-check", "--json", str(tmp_path / "d.json"), "--force"]) == 0
+    assert said not in capsys.readouterr().err
+
+
+def test_the_api_says_force_changes_nothing_where_nothing_is_there(tmp_path):
+    from acrc_jsb import api
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    res = api.Flight(str(scen)).fly()                  # (BARE flies the baseline alone)
+    with pytest.warns(UserWarning, match="force=True: .* does not exist, so there is nothing to replace"):
+        res.write(tmp_path / "w", plots=False, force=True)
+    assert (tmp_path / "w" / "metrics.json").is_file()
+
+
+# --- the forty-second pass -----------------------------------------------------------------------
+def test_a_folder_that_links_only_the_xml_to_the_repositorys_is_no_option_that_changes_nothing(tmp_path, capsys):
+    """Pass 42 (a1): an --aircraft-dir whose bwb_uav.xml is a link to the repository's, with a
+    profile.toml (design = "auto") or an engine of its own, flew other numbers and was said to
+    change nothing: only the XML's resolved path was compared. A link to the whole folder is."""
+    ac = Path(_users_uav(tmp_path, lambda t: t.replace('design = "fixed"', 'design = "auto"')))
+    assert 'design = "auto"' in (ac / "bwb_uav" / "profile.toml").read_text()
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    xml.unlink()
+    xml.symlink_to(airframe.REPO_AIRCRAFT / "bwb_uav" / "bwb_uav.xml")
+    assert cli.main(["design", "--no-check", "--aircraft-dir", str(ac)]) == 0
+    said = capsys.readouterr()
+    assert "changes nothing" not in said.err and "baseline design: auto" in said.out
+    whole = tmp_path / "whole"
+    whole.mkdir()
+    (whole / "bwb_uav").symlink_to(airframe.REPO_AIRCRAFT / "bwb_uav")
+    assert cli.main(["design", "--no-check", "--aircraft-dir", str(whole)]) == 0
+    assert f"--aircraft-dir {whole}: finds the airframe" in capsys.readouterr().err

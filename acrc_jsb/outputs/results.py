@@ -273,6 +273,19 @@ PATH_MAX_BYTES = 4096      # a whole path, on Linux (PATH_MAX)
 KEPT_NAME = r"\..+\.(lock|acrc-tmp-\d+-.*|acrc-old-\d+)"
 
 
+def warn_force_changes_nothing(path, what="folder"):
+    """``--force`` where there is nothing to replace (no such folder or file, or an empty folder):
+    accepted, and said to change nothing."""
+    path = Path(path)
+    try:
+        there = path.is_dir() and any(path.iterdir()) if what == "folder" else os.path.lexists(path)
+    except OSError:                      # a folder that cannot be listed: the checks say what it is
+        there = True
+    if not there:
+        print(f"acrc-jsb: warning: --force: {path} {'is empty' if what == 'folder' and path.is_dir() else 'does not exist'}"
+              ", so there is nothing to replace and giving it changes nothing", file=sys.stderr)
+
+
 def check_name(path, field="--out"):
     """Refuse a path with a name too long for the file system (with room for what is added to it),
     or a whole path too long for the system, with room for the names written inside it."""

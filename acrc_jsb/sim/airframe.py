@@ -367,10 +367,17 @@ def model_files(af):
 
 
 def found_without(af, name, aircraft_dir):
-    """Whether ``name`` is found at ``af``'s very XML with ``aircraft_dir`` (the folder searched
-    without a given ``--aircraft-dir``): then the option that found ``af`` changes nothing."""
+    """Whether ``name`` is found as ``af`` with ``aircraft_dir`` (the folder searched without a given
+    ``--aircraft-dir``): the same files, each resolved, that JSBSim loads (:func:`loaded_files`)
+    and the same profile. Then the option that found ``af`` changes nothing. A folder that links
+    the XML alone to the other's is no such airframe: its own profile.toml and engine are flown."""
+    def files_of(a):
+        profile = a.xml_path.parent / "profile.toml"
+        return ([p.resolve() for p in loaded_files(a)], profile.resolve() if profile.is_file() else None,
+                a.source == "jsbsim")
     try:
-        return find(name, aircraft_dir).xml_path.resolve() == af.xml_path.resolve()
+        other = find(name, aircraft_dir)
+        return other.xml_path.resolve() == af.xml_path.resolve() and files_of(other) == files_of(af)
     except (AcrcError, OSError):            # not found without it: the option acts
         return False
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import properties as P
 from ..control.signals import MEASUREMENTS
-from ..errors import AircraftError, SimulationError, TrimError
+from ..errors import AircraftError, ModelFault, SimulationError, TrimError
 from ..interrupts import reraise_signal
 from ..units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
@@ -438,13 +438,19 @@ class Simulator:
     def step(self):
         try:
             ran = self.fdm.run()
-        except Exception as exc:   # a property a part of the model reads only once it runs (a channel an
-            reraise_signal(exc)    # engine.set switches on) that nothing defines: the model's fault, in one line
-            UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
-            raise AircraftError(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs (t = "
-                                f"{self.time_s:g} s): {' '.join(str(exc).split())}") from None
+        except Exception as exc:
+            self.raise_model_failed(exc)
         if not ran:
             self.raise_stopped()
+
+    def raise_model_failed(self, exc):
+        """JSBSim's exception from a step (``fdm.run``): a property a part of the model reads only once
+        it runs (a channel an engine.set or the flight switches on) that nothing defines. The
+        model's fault, raised as one line (:class:`ModelFault`); a signal inside the call, as it is."""
+        reraise_signal(exc)
+        UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
+        raise ModelFault(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs (t = "
+                         f"{self.time_s:g} s): {' '.join(str(exc).split())}") from None
 
     @property
     def time_s(self):

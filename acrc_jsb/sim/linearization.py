@@ -65,7 +65,7 @@ def _derivative(sim):
     rpm0 = g(P.ENGINE_RPM)
     out = np.array([vt_dot, alpha_dot, g(P.THETA_DOT), g(P.QDOT), g(P.CLIMB_RATE), beta_dot, g(P.PHI_DOT),
                     g(P.PDOT), g(P.PSI_DOT), g(P.RDOT), 0.0])
-    sim.fdm.run()                       # the propeller integrates its torque balance explicitly
+    sim.step()                          # the propeller integrates its torque balance explicitly
     out[-1] = (g(P.ENGINE_RPM) - rpm0) / sim.dt_s
     return out
 

@@ -63,6 +63,8 @@ def _check_folders(out, cases, suite_folder, force):
                 raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written (nothing was run)")
             results.check_parent(p, out)       # where its folders and files are renamed into place
             break
+    if force:
+        results.warn_force_changes_nothing(out)
     for name in cases:
         results.check_destination(out / name, force)
     suite = out / suite_folder

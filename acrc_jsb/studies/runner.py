@@ -89,6 +89,7 @@ class RunResult:
     loop_time_s: float = 0.0            # the fixed-rate loop alone (no model loading, no trim): what bench times
     loop_steps: int = 0
     extra: dict = field(default_factory=dict)
+    model_fault: bool = False           # failed because the aircraft model could not be evaluated (ModelFault)
 
 
 def empty_timeseries():
@@ -365,7 +366,11 @@ def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt, progress=Non
         if k >= next_tick:
             progress.step()
             next_tick += tick
-        if not run():
+        try:                     # (no cost in the loop where nothing is raised)
+            ran = run()
+        except Exception as exc:     # noqa: BLE001 JSBSim's own, from a part of the model
+            sim.raise_model_failed(exc)
+        if not ran:
             sim.raise_stopped()
     return n_steps + 1, "ok", ""
 
@@ -409,7 +414,7 @@ def fly(scenario, controller="baseline", dp: DesignPoint | None = None, progress
 
 
 def _fly(scenario, controller, dp, progress):
-    from ..errors import AcrcError, described, text_of
+    from ..errors import AcrcError, ModelFault, described, text_of
     from ..interrupts import interrupt_in_chain, is_signal
     from ..sim import disturbances as DS
 
@@ -483,7 +488,8 @@ def _fly(scenario, controller, dp, progress):
             extra.update({"adaptive_parameters": EL.checked_count(el.n_params), "adaptive_param_norm_final":
                           EL.checked_norm(norm, rows * scenario.dt_s) if EL.kernel_kind(el) == EL.KIND_PYTHON else norm})
     result = RunResult(controller=controller, timeseries=df, status=status, reason=reason, initial_trim=tp,
-                       wall_time_s=time.perf_counter() - wall0, loop_time_s=loop_s, loop_steps=rows, extra=extra)
+                       wall_time_s=time.perf_counter() - wall0, loop_time_s=loop_s, loop_steps=rows, extra=extra,
+                       model_fault=isinstance(failure, ModelFault))
     if interrupt is not None:
         interrupt.partial = result
         raise interrupt
@@ -769,7 +775,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
     is the caller's so that nothing flown is lost even to a signal between two statements here.
     ``dp``: the design point from :func:`preflight` (found here when not given)."""
     from ..control.jit import check_environment
-    from ..errors import AcrcError, described, text_of
+    from ..errors import AcrcError, ModelFault, described, text_of
     from ..interrupts import interrupt_in_chain, is_signal, take_swallowed
 
     check_environment()                 # a kernel variable that cannot be read: before anything flies
@@ -797,6 +803,7 @@ def fly_all(scenario, flown, echo=None, progress=False, dp=None):
             else:
                 r = _partial_of(exc) or not_flown(name, text_of(exc) if isinstance(exc, AcrcError) else
                                          f"an exception while flying: {described(exc)}")
+                r.model_fault = r.model_fault or isinstance(exc, ModelFault)
         flown.append(r)
         interrupt = interrupt or take_swallowed()     # a signal that landed in a __del__ during the flight
         if echo:

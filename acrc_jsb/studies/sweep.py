@@ -409,6 +409,8 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts):
         elif any(out.iterdir()):
             raise OutputError(f"{out}: --resume: this folder was not written by this command ({spec_name} is "
                               "missing); give a new --out")
+    if force and not resume:
+        R.warn_force_changes_nothing(out)
     if force and out.exists() and not resume and any(out.iterdir()):
         if not (spec_path.is_file() and R.written_by_us(out)):
             what = (f"it holds {R.MARKER} but no {spec_name}: another command's" if R.written_by_us(out) else
