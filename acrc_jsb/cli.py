@@ -1194,6 +1194,7 @@ def main(argv=None, _ending=False):
     from . import interrupts
     from .errors import EXIT_BAD_INPUT, EXIT_RUNTIME_FAULT, RuntimeFault
 
+    signals = 0 if _ending else interrupts.raised_count()     # (the console script's: from its first moment)
     previous = interrupts.install()         # SIGTERM keeps what was flown, as Ctrl-C does
     hook, sys.unraisablehook = sys.unraisablehook, _unraisable
     try:
@@ -1213,7 +1214,9 @@ def main(argv=None, _ending=False):
         if _ending:
             sys.stdout.flush()           # what it printed, written now: a stdout that fails is said here
         late = interrupts.take_swallowed()      # one no point of the command could honour: said, not lost
-        if late is not None and status == 0:
+        if late is None and status in (0, 1):   # one a library took for an error of its own and went on
+            late = interrupts.swallowed_since(signals)    # from (an `except ImportError:` around an import)
+        if late is not None and status in (0, 1):
             print("acrc-jsb: interrupted as the work ended; everything was flown and written", file=sys.stderr)
             from .errors import exit_status_of_interrupt
 
@@ -1247,8 +1250,8 @@ def main(argv=None, _ending=False):
         from .errors import EXIT_RUNTIME_FAULT as status
 
         return status
-    except Exception as exc:         # a signal inside an import or a class body arrives wrapped (RuntimeError)
-        intr = interrupts.interrupt_in_chain(exc)
+    except Exception as exc:         # a signal inside an import or a class body arrives wrapped (RuntimeError),
+        intr = interrupts.interrupt_behind(exc, signals)    # or turned into an ImportError with no chain
         if intr is None:
             raise
         return _interrupted(args, intr)

@@ -77,6 +77,15 @@ def swallowed_since(count):
     return interrupt_for(_RAISED[-1]) if len(_RAISED) > count else None
 
 
+def interrupt_behind(exc, count=0):
+    """The signal's interrupt behind the exception ``exc``: the one it is or was raised from
+    (:func:`interrupt_in_chain`), or, where a library turned it into an exception of its own with no
+    chain (numpy's C code imports into an ``ImportError``: "PyCapsule_Import could not import module
+    'datetime'"), the signal a handler raised since :func:`raised_count` gave ``count``; or None."""
+    intr = interrupt_in_chain(exc)
+    return intr if intr is not None else swallowed_since(count)
+
+
 _SWALLOWED = []     # signals whose interrupt Python could only ignore (raised inside a __del__)
 
 

@@ -2834,7 +2834,8 @@ def test_a_signal_an_element_wraps_in_its_own_exception_keeps_what_it_flew(tmp_p
                     "except BaseException as e:\n                raise RuntimeError('wrapped') from e")
     assert _run_text(tmp_path, BARE, "--controllers", "baseline,wraps:E") == 143
     m = json.loads((tmp_path / "o.partial" / "metrics.json").read_text())["controllers"]["wraps:E"]
-    assert m["status"] == "interrupted" and m["reason"].startswith("interrupted at t = 0.49")
+    assert m["status"] == "interrupted" and m["reason"] == "interrupted after t = 0.48 s"   # (pass 42, b4: the
+    assert m["ended_at_s"] == pytest.approx(0.48)                              # last row kept, not the next)
     assert len(pd.read_csv(next((tmp_path / "o.partial").glob("timeseries_wraps*.csv")))) == 49
 
 
@@ -5929,3 +5930,75 @@ def test_a_folder_that_links_only_the_xml_to_the_repositorys_is_no_option_that_c
     (whole / "bwb_uav").symlink_to(airframe.REPO_AIRCRAFT / "bwb_uav")
     assert cli.main(["design", "--no-check", "--aircraft-dir", str(whole)]) == 0
     assert f"--aircraft-dir {whole}: finds the airframe" in capsys.readouterr().err
+
+
+def _console_with_an_import_that(behaviour, module, args, cwd):
+    """The console script, run where importing ``module`` meets a SIGINT (sent to the process itself)
+    that the importing library then either turns into an ImportError with no chain, as numpy's C code
+    does ("PyCapsule_Import could not import module 'datetime'"), or takes for a missing module and
+    goes on from (an ``except ImportError:`` fallback)."""
+    import subprocess
+    import sys
+
+    code = ("import builtins, os, signal\nimport acrc_jsb.launch as L\nreal = builtins.__import__\nmet = []\n"
+            "def imp(name, globals=None, locals=None, fromlist=(), level=0):\n"
+            f"    if name == {module!r} and not met:\n        met.append(1)\n        try:\n"
+            "            os.kill(os.getpid(), signal.SIGINT)\n        except KeyboardInterrupt:\n"
+            + ("            raise ImportError('PyCapsule_Import could not import module \"datetime\"') from None\n"
+               if behaviour == "wraps" else "            pass\n") +
+            "    return real(name, globals, locals, fromlist, level)\n"
+            "builtins.__import__ = imp\nL.entry()\n")
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=300,
+                          cwd=cwd, env=dict(os.environ, HOME=str(cwd)))
+
+
+@pytest.mark.parametrize("module,said", [("argparse", "acrc-jsb: interrupted; nothing was flown yet"),   # (launch's)
+                                         ("numpy", "acrc-jsb: interrupted")])                   # (the command's)
+@pytest.mark.parametrize("behaviour", ["wraps", "swallows"])
+def test_a_signal_a_library_turns_into_an_import_error_is_not_lost_as_the_modules_are_read(behaviour, module, said,
+                                                                                          tmp_path):
+    """Pass 42 (b1, b2): a SIGINT 0.05-0.2 s into a run gave numpy's ImportError traceback and exit 1
+    once, and twice was lost: the whole run flew and exited 0."""
+    p = _console_with_an_import_that(behaviour, module, ["list"], tmp_path)
+    if behaviour == "swallows" and module == "numpy":      # list goes on, and ends: said as it ends
+        said = "acrc-jsb: interrupted as the work ended; everything was flown and written"
+    assert p.returncode == 130 and p.stderr.strip().splitlines()[-1:] == [said], p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_a_signal_a_library_swallowed_in_the_work_is_honoured_as_it_ends(tmp_path):
+    """Pass 42 (b1): the lazily read module of a command (jsbsim, read as the run begins) swallowing
+    the signal: the run flies and writes everything, then says it was interrupted (130)."""
+    (tmp_path / "s.toml").write_text(BARE)
+    p = _console_with_an_import_that("swallows", "jsbsim", ["run", "--scenario", "s.toml", "--no-plots", "--out",
+                                                            "o"], tmp_path)
+    assert p.returncode == 130, p.stderr
+    assert p.stderr.strip().splitlines()[-1] == ("acrc-jsb: interrupted as the work ended; everything was flown and "
+                                                 "written")
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["complete"] is True
+    p = _console_with_an_import_that("wraps", "jsbsim", ["run", "--scenario", "s.toml", "--no-plots", "--out",
+                                                         "o2"], tmp_path)
+    assert p.returncode == 130 and "Traceback" not in p.stderr, p.stderr
+    assert p.stderr.strip().splitlines()[-1].startswith("acrc-jsb: interrupted"), p.stderr
+
+
+def test_a_record_with_a_negative_zero_or_a_zero_rms_is_dropped_or_summed_without_a_warning(tmp_path, capsys):
+    """Pass 42 (b3): a record edited to "altitude_error_rms_m": -0.0 was kept, written "-0", and the
+    heat map's percentage of a zero RMS leaked numpy's divide-by-zero warning with its source line."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out, "--controllers", "baseline,acrc") == 0
+    cells = out / "cells.jsonl"
+    lines = [json.loads(x) for x in cells.read_text().splitlines()]
+    base = next(i for i, r in enumerate(lines) if r["controller"] == "baseline")
+    for value, dropped in (("-0.0", True), ("0.0", False)):
+        lines[base]["altitude_error_rms_m"] = 0.0
+        cells.write_text("".join(json.dumps(r).replace('"altitude_error_rms_m": 0.0,', f'"altitude_error_rms_m": {value},')
+                                 + "\n" for r in lines))
+        capsys.readouterr()
+        assert _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume") == 0
+        err = capsys.readouterr().err
+        assert "RuntimeWarning" not in err and "divide" not in err, err
+        assert ("1 line(s) dropped" in err) == dropped, err
+        assert ",-0," not in (out / "sweep.csv").read_text()
+        lines = [json.loads(x) for x in cells.read_text().splitlines()]
+        base = next(i for i, r in enumerate(lines) if r["controller"] == "baseline")

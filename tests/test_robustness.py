@@ -62,7 +62,7 @@ def test_an_interrupted_flight_keeps_what_it_flew(design, monkeypatch):
     with pytest.raises(KeyboardInterrupt) as caught:       # re-raised, carrying what was flown
         runner.fly(sc, "acrc", dp=design)
     r = caught.value.partial
-    assert r.status == "interrupted" and "interrupted at t = 7.99 s" in r.reason
+    assert r.status == "interrupted" and r.reason == "interrupted after t = 7.98 s"
     assert len(r.timeseries) == 799 and np.isfinite(r.timeseries.altitude_m).all()
     results = []
     interrupt = runner.fly_all(dataclasses.replace(sc, controllers=["baseline", "acrc", "nn"]), results)

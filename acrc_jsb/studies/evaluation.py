@@ -37,7 +37,7 @@ def table(records):
 
     def ratio(row):
         k = (row.scenario, row.variant, row.seed)
-        if row.status != "ok" or k not in ok_base.index:
+        if row.status != "ok" or k not in ok_base.index or not ok_base.loc[k] > 0:   # (an RMS of 0: no flight's)
             return np.nan
         return row.altitude_error_rms_m / ok_base.loc[k]
     df["ratio_to_baseline"] = df.apply(ratio, axis=1)

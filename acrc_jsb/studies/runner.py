@@ -457,12 +457,12 @@ def _fly(scenario, controller, dp, progress):
     except KeyboardInterrupt as exc:        # Ctrl-C or SIGTERM: what was flown is kept, then re-raised
         interrupt = exc
         rows = int(np.sum(~np.isnan(log["time_s"])))
-        status, reason = "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
+        status, reason = "interrupted", _interrupted_after(rows, scenario.dt_s)
     except BaseException as exc:   # noqa: B036 an element's failure mid-flight: what was flown is kept, then re-raised
         rows = int(np.sum(~np.isnan(log["time_s"])))
         intr = interrupt_in_chain(exc)
         if intr is not None and is_signal(intr):       # a signal the element wrapped in an exception of its own
-            interrupt, status, reason = intr, "interrupted", f"interrupted at t = {rows * scenario.dt_s:.2f} s"
+            interrupt, status, reason = intr, "interrupted", _interrupted_after(rows, scenario.dt_s)
         else:
             failure, status = exc, "failed"
             reason = text_of(exc) if isinstance(exc, AcrcError) else f"an exception while flying: {described(exc)}"
@@ -500,6 +500,11 @@ def _fly(scenario, controller, dp, progress):
             pass
         raise failure
     return result
+
+
+def _interrupted_after(rows, dt):
+    """An interrupted flight's reason, naming the time of the last row it kept (its ``ended_at_s``)."""
+    return f"interrupted after t = {(rows - 1) * dt:.2f} s" if rows > 0 else "interrupted before its first step"
 
 
 def not_flown(controller, why):

@@ -499,7 +499,8 @@ def heatmaps(out, df, altitudes, speeds, controllers):
             maps.append((stem, grids[c], f"{c}: altitude-error RMS [m]", "viridis"))
         else:
             other = stem[len("heatmap_acrc_vs_"):]
-            imp = 100.0 * (grids[other] - grids["acrc"]) / grids[other]
+            with np.errstate(divide="ignore", invalid="ignore"):     # an RMS of 0 (a record's): no percentage
+                imp = np.where(grids[other] > 0, 100.0 * (grids[other] - grids["acrc"]) / grids[other], np.nan)
             maps.append((stem, imp, f"ACRC improvement over {other} [% of its RMS]", "RdBu"))
     for stem, g, title, cmap in maps:
         fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=110)

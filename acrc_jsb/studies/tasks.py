@@ -134,11 +134,11 @@ METRIC_MAX = 1e9
 
 def _metric(v):
     """A metric this tool writes: a finite number from 0 to :data:`METRIC_MAX` (an integer beyond a
-    float is not one)."""
+    float is not one, nor is -0.0: no metric is computed as one, and it is written "-0")."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return False
     try:
-        return math.isfinite(v) and 0 <= v <= METRIC_MAX
+        return math.isfinite(v) and 0 <= v <= METRIC_MAX and math.copysign(1.0, v) > 0
     except OverflowError:          # 10**400, valid JSON, beyond every float
         return False
 
