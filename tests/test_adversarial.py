@@ -5815,10 +5815,15 @@ def test_a_model_part_failing_in_mid_flight_is_a_runtime_fault_with_the_flights_
     out = tmp_path / "o"
     status = cli.main(["run", "--scenario", "case2", "--aircraft-dir", ac, "--duration-s", "8", "--controllers",
                        "baseline,acrc", "--no-plots", "--out", str(out)])
-    said = capsys.readouterr().err
+    both = capsys.readouterr()
+    said = both.err
     err = [line for line in said.splitlines() if line.startswith("acrc-jsb: error: ")]
     assert status == 3 and len(err) == 1, said
-    assert "JSBSim cannot evaluate this model as it runs (t = " in err[0] and "fcs/undefined-late" in err[0]
+    # the flight's own time (JSBSim's clock runs on from the trim) and the part's file and line; JSBSim's
+    # own record of it ("In file ...: line N") is not printed among the results on stdout
+    assert "JSBSim cannot evaluate this model as it runs (at t = 5.01 s of the flight; " in err[0], err[0]
+    assert "split_surface_actuators.xml, line " in err[0] and "fcs/undefined-late" in err[0]
+    assert "In file" not in both.out, both.out
     assert "a fault of the aircraft model, not of the controllers: baseline, acrc failed so" in err[0]
     metrics = json.loads((out / "metrics.json").read_text())
     assert [metrics["controllers"][c]["status"] for c in ("baseline", "acrc")] == ["failed", "failed"]

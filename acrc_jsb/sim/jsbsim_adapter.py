@@ -44,9 +44,47 @@ def _jsbsim():
         # the importing thread its Python DefaultLogger, which prints through sys.stdout (hidden and
         # captured by _quiet_stdout); any other thread had JSBSim's console logger, whose warnings
         # ("Property ... is already defined") went to std::cerr, through every quieting.
-        jsbsim.set_logger(jsbsim.DefaultLogger())
+        _THREAD.logger = _logger_class(jsbsim)()      # (kept alive here: JSBSim holds it by pointer)
+        jsbsim.set_logger(_THREAD.logger)
         _THREAD.logger_set = True
     return jsbsim
+
+
+def _logger_class(jsbsim):
+    """JSBSim's log records, written through sys.stdout as its DefaultLogger writes them, where
+    they are asked for: within :func:`_quiet_stdout` (whose sink reads them: the reason for a model
+    it cannot load) or with ``ACRC_JSB_DEBUG``. Elsewhere (a flight's steps) they are kept, the
+    last one only, not printed: a model part that fails in mid-flight printed its "In file ...:
+    line N" and JSBSim's message among the run's results on stdout; :class:`ModelFault` says it."""
+    class Logger(jsbsim.FGLogger):
+        def __init__(self):
+            super().__init__()
+            self.text, self.last = "", ""
+
+        def set_level(self, level):
+            self.text = ""
+
+        def file_location(self, filename, line):
+            self.text += f"\nIn file {filename}: line {line}\n"
+
+        def message(self, text):
+            self.text += text
+
+        def format(self, fmt):
+            pass
+
+        def flush(self):
+            text, self.text = self.text, ""
+            if text.strip():
+                self.last = text
+            from ..control.jit import debug_on
+
+            if text and (getattr(_THREAD, "quiet", 0) > 0 or debug_on()):
+                try:
+                    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+                except (OSError, ValueError):       # (a stdout that failed: said where the run writes)
+                    pass
+    return Logger
 
 
 @contextlib.contextmanager
@@ -66,6 +104,7 @@ def _quiet_stdout(captured=None):
     sys.stdout.flush()
     saved = os.dup(1)
     sink = tempfile.TemporaryFile("w+", errors="replace") if captured is not None else open(os.devnull, "w")
+    _THREAD.quiet = getattr(_THREAD, "quiet", 0) + 1         # JSBSim's log records, into the sink
     try:
         with sink, contextlib.redirect_stdout(sink):
             os.dup2(sink.fileno(), 1)
@@ -78,6 +117,7 @@ def _quiet_stdout(captured=None):
                     sink.seek(0)
                     captured.append(sink.read())
     finally:
+        _THREAD.quiet -= 1
         os.dup2(saved, 1)
         os.close(saved)
 
@@ -260,6 +300,7 @@ class Simulator:
         self.profile = af.profile
         self.aircraft = aircraft
         self.dt_s = float(dt_s)
+        self.flight_start_s = None      # JSBSim's clock as a flight's t = 0 (the runner's loop sets it)
         self._jsbsim = jsbsim
         self.fdm = jsbsim.FGFDMExec(str(af.root))
         self._unevaluated = False      # loaded, but JSBSim could not evaluate it
@@ -449,8 +490,15 @@ class Simulator:
         model's fault, raised as one line (:class:`ModelFault`); a signal inside the call, as it is."""
         reraise_signal(exc)
         UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
-        raise ModelFault(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs (t = "
-                         f"{self.time_s:g} s): {' '.join(str(exc).split())}") from None
+        import re
+
+        logger = getattr(_THREAD, "logger", None)
+        where = re.search(r"In file (.+): line (\d+)", getattr(logger, "last", "") or "")
+        at = (f"at t = {self.time_s - self.flight_start_s:.2f} s of the flight" if self.flight_start_s is not None
+              else f"t = {self.time_s:g} s")
+        raise ModelFault(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs ({at}"
+                         f"{f'; {where.group(1)}, line {where.group(2)}' if where else ''}): "
+                         f"{' '.join(str(exc).split())}") from None
 
     @property
     def time_s(self):

@@ -341,6 +341,7 @@ def _loop(sim, ctrl, sched, events, log, noise, n_steps, every, dt, progress=Non
     read = sim.reader()
     write = sim.command_writer()
     run = sim.fdm.run
+    sim.flight_start_s = sim.time_s          # the flight's t = 0, for a model that fails in mid-flight
     step = ctrl.step_function(read(), log, noise)
     ctl, flat = ctrl.memory()
     ctrl.set_command(sched.altitude_m, sched.speed_mps, sched.heading_rad)
