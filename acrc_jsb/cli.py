@@ -568,11 +568,14 @@ def cmd_design(args):
     _json_destination(args.json, args.force)
     sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
     cond = sc.conditions
-    if cond is not None and not cond.empty:     # design flies the design point alone: they change nothing here
-        given = [k for k, v in (("faults", cond.faults), ("wind", cond.wind), ("gust", cond.gust),
-                                ("turbulence", cond.turbulence), ("sensor noise", cond.sensor_noise)) if v]
-        print(f"acrc-jsb: warning: {sc.source}: design reads the scenario's aircraft and design point alone: its "
-              f"{', '.join(given)} change nothing here (run flies them)", file=sys.stderr)
+    given = [] if cond is None or cond.empty else \
+        [k for k, v in (("faults", cond.faults), ("wind", cond.wind), ("gust", cond.gust),
+                        ("turbulence", cond.turbulence), ("sensor noise", cond.sensor_noise)) if v]
+    given += [f"[controllers.{c}] settings" for c, table in sc.settings.items()     # an element's own table
+              if c != "baseline" and any((c, k) not in sc.origins for k in table)]
+    if given:                                   # design flies the design point alone: they change nothing here
+        print(f"acrc-jsb: warning: {sc.source}: design reads the scenario's aircraft, design point and baseline "
+              f"alone: its {', '.join(given)} change nothing here (run flies them)", file=sys.stderr)
     for w in sc.warnings:            # its --aircraft that changes nothing, as run says (the others are of
         if ": --aircraft" in w:      # what design does not fly: its steps, its disturbances)
             print(f"acrc-jsb: warning: {w}", file=sys.stderr)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from dataclasses import dataclass, field
 
 from .errors import ScenarioError, did_you_mean, one_line_repr
@@ -78,8 +79,10 @@ class Number(Field):
             finite = math.isfinite(value)
         except OverflowError:
             raise Invalid(f"allowed {self.describe_range()}") from None
-        if not finite:
-            raise Invalid("must be finite")
+        if not finite:                 # 1e400 in a file or --set reads as inf: said, as the value is named inf
+            raise Invalid("must be finite" + ("" if math.isnan(value) else
+                                              f" (inf, or a number beyond the largest float, about "
+                                              f"{sys.float_info.max:.1e}, which reads as inf)"))
         if self.integer and int(value) != value:
             raise Invalid("must be a whole number")
         if (self.lo is not None and (value <= self.lo if self.above else value < self.lo)) or \

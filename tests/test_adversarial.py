@@ -5738,8 +5738,8 @@ def test_design_says_a_scenarios_disturbances_change_nothing_there(tmp_path, cap
                     "[disturbances.turbulence]\nseverity = 4\nwindspeed_20ft_mps = 15.0\n")
     assert cli.main(["design", "--scenario", str(scen), "--no-check"]) == 0
     err = capsys.readouterr().err
-    assert "design reads the scenario's aircraft and design point alone: its faults, turbulence change nothing" \
-        in err and "severity" not in err
+    assert "design reads the scenario's aircraft, design point and baseline alone: its faults, turbulence change " \
+        "nothing" in err and "severity" not in err
 
 
 @pytest.mark.parametrize("command", ["evaluate", "sweep", "margins"])
@@ -6007,3 +6007,49 @@ def test_a_record_with_a_negative_zero_or_a_zero_rms_is_dropped_or_summed_withou
         assert ",-0," not in (out / "sweep.csv").read_text()
         lines = [json.loads(x) for x in cells.read_text().splitlines()]
         base = next(i for i, r in enumerate(lines) if r["controller"] == "baseline")
+
+
+# --- the forty-third pass ------------------------------------------------------------------------
+def test_design_says_a_scenarios_element_settings_change_nothing_there(tmp_path, capsys):
+    """Pass 43 (a1): design --scenario with [controllers.acrc] input_filter_radps = 0 printed the
+    same design, byte for byte, without a word; a baseline gain there does change it (no warning)."""
+    scen = tmp_path / "e.toml"
+    scen.write_text(BARE + '[controllers]\nrun = ["baseline", "acrc"]\n[controllers.acrc]\ninput_filter_radps = 0\n')
+    assert cli.main(["design", "--scenario", str(scen), "--no-check"]) == 0
+    assert f"{scen}: design reads the scenario's aircraft, design point and baseline alone: its [controllers.acrc] " \
+        "settings change nothing here (run flies them)" in capsys.readouterr().err
+    scen.write_text(BARE + "[controllers.baseline.gains]\nk_theta = 3.0\n")
+    assert cli.main(["design", "--scenario", str(scen), "--no-check"]) == 0
+    said = capsys.readouterr()
+    assert "change nothing" not in said.err and "k_theta" in said.out
+
+
+def test_a_number_beyond_the_largest_float_in_a_file_says_why_it_is_inf(tmp_path, capsys):
+    """Pass 43 (a3): k_obs = 1e400 was refused as "k_obs = inf: must be finite", a value not written."""
+    line = one_line(capsys, _run_text(tmp_path, BARE + "[controllers.acrc]\nk_obs = 1e400\n"))
+    assert "controllers.acrc.k_obs = inf: must be finite (inf, or a number beyond the largest float, about 1.8e+308, " \
+        "which reads as inf)" in line
+
+
+def test_a_record_with_a_lone_surrogate_or_a_deflection_beyond_a_turn_is_dropped(tmp_path, capsys):
+    """Pass 43 (b1, b2): a record whose reason is "\\ud800" (strict JSON, no text UTF-8 can write)
+    crashed --resume in the summary's CSV writer, every time; elevator_max_abs_deg = 1e6 was kept."""
+    from acrc_jsb.studies import suite as SU
+
+    assert tasks._parse('{"key": "a", "reason": "\\ud800"}') is None
+    assert tasks._parse('{"key": "a", "reason": "\\u00e9"}') == {"key": "a", "reason": "\u00e9"}
+    rec = {"status": "ok", "altitude_error_rms_m": 1.0, "altitude_error_max_abs_m": 2.0}
+    for key, value, kept in (("elevator_max_abs_deg", 1e6, False), ("elevator_max_abs_deg", 25.0, True),
+                             ("alpha_max_dev_deg", 361.0, False), ("airspeed_max_dev_kmh", 2e4, False),
+                             ("altitude_error_max_abs_m", 2e5, False)):
+        assert tasks.finite_or_none({**rec, key: value}, SU.METRICS) == kept, (key, value)
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    cells = out / "cells.jsonl"
+    line = json.loads(cells.read_text().splitlines()[0])
+    line.update(status="failed", reason="\ud800")
+    cells.write_text(json.dumps(line) + "\n")             # (ensure_ascii: written as the six characters \ud800)
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    assert "\\ud800" not in cells.read_text()

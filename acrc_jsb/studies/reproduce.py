@@ -181,8 +181,9 @@ def _run(out, quick, plots, force, echo, workers, suite_name, fresh):
     for name in ORDER_SCENARIOS[:2] if quick else ORDER_SCENARIOS:
         rms, status = order_sweep(name, orders)
         found.append(claims.order_claim(name, rms, status))
-    df, verdicts = evaluation.run(suite_name, out / f"suite_{suite_name}", workers=workers, force=True, progress=True,
-                                  plots=plots)
+    suite = out / f"suite_{suite_name}"         # an old one replaced (checked to be evaluate's); none: nothing to
+    df, verdicts = evaluation.run(suite_name, suite, workers=workers, progress=True, plots=plots,   # force
+                                  force=suite.is_dir())
     found += claims.suite_claims(verdicts, df, suite_name)
     raw = element_costs(calls=500 if quick else 2000, repeats=7 if quick else 15)
     tag = "inner" if "chebyshev_inner" in raw else "called"      # as the paper: the modules alone

@@ -40,10 +40,12 @@ def _no_repeats(pairs):
 
 
 def _parse(line):
-    """A record line as a dict with a string key, or None."""
+    """A record line as a dict with a string key, or None. A text holding a lone surrogate
+    (``"\\ud800"``, strict JSON, but no text the writer, which writes UTF-8, can write) is none."""
     try:
         rec = json.loads(line, parse_constant=_refuse, object_pairs_hook=_no_repeats)
-    except (ValueError, RecursionError):
+        json.dumps(rec, ensure_ascii=False).encode("utf-8")
+    except (ValueError, RecursionError):        # (UnicodeEncodeError is a ValueError)
         return None
     return rec if isinstance(rec, dict) and isinstance(rec.get("key"), str) else None
 
@@ -83,7 +85,7 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
     status, reason = rec.get("status", "ok"), rec.get("reason")
     flight = tuple(statuses) == FLIGHT_STATUSES
     return (status != "ok" or all(rec.get(k) is not None for k in needed)) \
-        and all(rec.get(k) is None or _metric(rec[k]) for k in keys) \
+        and all(rec.get(k) is None or _metric(rec[k], k) for k in keys) \
         and status in statuses and isinstance(reason, (str, type(None))) \
         and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
         and not (flight and status == "ok" and reason) \
@@ -130,15 +132,21 @@ REASON_MAX_CHARS = 10000        # the longest reason this tool writes is a few h
 # times by the longest flight (10 h) and a study's wall clock, a margin by its search's range. A
 # record beyond it (1e308, hand-edited) is not this tool's: it would overflow the heat maps.
 METRIC_MAX = 1e9
+# Tighter, by the unit a metric's name ends in: an angle's deviation or a surface's deflection is
+# never beyond a whole turn; an airspeed's deviation never beyond 10 000 km/h (the fastest stock
+# model's envelope is a fifth of it); an altitude error never beyond 100 km (envelopes end at 20 km).
+UNIT_MAX = {"_deg": 360.0, "_kmh": 1e4, "_m": 1e5}
 
 
-def _metric(v):
-    """A metric this tool writes: a finite number from 0 to :data:`METRIC_MAX` (an integer beyond a
-    float is not one, nor is -0.0: no metric is computed as one, and it is written "-0")."""
+def _metric(v, key=""):
+    """A metric this tool writes: a finite number from 0 to :data:`METRIC_MAX`, or to its unit's
+    bound (:data:`UNIT_MAX`, by the end of its ``key``); an integer beyond a float is not one, nor
+    is -0.0: no metric is computed as one, and it is written "-0"."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return False
+    top = next((m for unit, m in UNIT_MAX.items() if key.endswith(unit)), METRIC_MAX)
     try:
-        return math.isfinite(v) and 0 <= v <= METRIC_MAX and math.copysign(1.0, v) > 0
+        return math.isfinite(v) and 0 <= v <= top and math.copysign(1.0, v) > 0
     except OverflowError:          # 10**400, valid JSON, beyond every float
         return False
 
