@@ -1018,7 +1018,7 @@ class _Diagnostics:
     Warnings are held while the command checks its inputs (:meth:`hold`): a refusal that comes
     later (bad input) is then the one line it promises (:meth:`drop_held`), and the warnings are
     written, in order, with the first line that is no warning (a progress line, an error of another
-    kind, a plug-in's) or as the command ends (:meth:`release`)."""
+    kind, a plug-in's), before the command's first result on stdout, or as it ends (:meth:`release`)."""
 
     WARNING = "acrc-jsb: warning: "
 
@@ -1114,6 +1114,8 @@ class _Results:
         return None
 
     def write(self, text):
+        if text and isinstance(sys.stderr, _Diagnostics):      # the command gives its result: the work began,
+            sys.stderr.release()                              # and its warnings come before it, as they came
         out = self._do(self._stream.write, text)
         return len(text) if out is None else out
 

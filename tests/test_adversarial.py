@@ -5886,6 +5886,12 @@ def test_a_warning_before_a_refusal_is_left_unsaid_and_one_before_the_work_is_sa
                         "200", "--speed-kmh", "120"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0 and p.stderr.strip().splitlines() == [
         "acrc-jsb: warning: --aircraft bwb_uav: is the default aircraft, so giving it changes nothing"], p.stderr
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "trim", "--aircraft", "bwb_uav", "--altitude-m",
+                        "200", "--speed-kmh", "120"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=300, env=env)
+    lines = p.stdout.splitlines()        # held, and written before the result, as it came
+    assert p.returncode == 0 and lines[0].startswith("acrc-jsb: warning: --aircraft bwb_uav") and \
+        lines[1].startswith("trim of bwb_uav"), p.stdout
 
 
 
