@@ -492,13 +492,13 @@ class Simulator:
         UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
         import re
 
-        logger = getattr(_THREAD, "logger", None)
-        where = re.search(r"In file (.+): line (\d+)", getattr(logger, "last", "") or "")
+        said = " ".join(str(exc).split())
+        last = getattr(getattr(_THREAD, "logger", None), "last", "") or ""     # JSBSim's record of it, if it
+        where = re.search(r"In file (.+): line (\d+)", last) if said and said in " ".join(last.split()) else None
         at = (f"at t = {self.time_s - self.flight_start_s:.2f} s of the flight" if self.flight_start_s is not None
               else f"t = {self.time_s:g} s")
         raise ModelFault(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs ({at}"
-                         f"{f'; {where.group(1)}, line {where.group(2)}' if where else ''}): "
-                         f"{' '.join(str(exc).split())}") from None
+                         f"{f'; {where.group(1)}, line {where.group(2)}' if where else ''}): {said}") from None
 
     @property
     def time_s(self):
