@@ -196,8 +196,9 @@ class Result:
                 raise ScenarioError(f"Result.write: {name} = {value!r}: must be True or False")
         from .errors import OutputError
 
-        try:
-            there = os.path.isdir(out_dir) and bool(os.listdir(out_dir))
+        try:                                   # (a file or a link in the way: write_run says what it is)
+            there = os.path.lexists(out_dir) and not (os.path.isdir(out_dir) and not os.path.islink(out_dir)
+                                                      and not os.listdir(out_dir))
         except OSError:                        # (write_run says why it cannot be replaced)
             there = True
         if force and not there:

@@ -333,8 +333,9 @@ def cmd_sweep(args):
                         force=args.force, aircraft=args.aircraft,
                         aircraft_dir=args.aircraft_dir)
     ok = sum(1 for r in records if r.get("status") == "ok")
-    print(f"{len(records)} cells ({ok} ok) in {time.perf_counter() - t0:.1f} s; written to {out}: sweep.csv, "
-          f"heat maps, worst.md")
+    cells = len(altitudes) * len(speeds)     # a cell is a point of the grid; each flies every controller and seed
+    print(f"{cells} cell{'s' if cells > 1 else ''}, {len(records)} flights ({ok} ok) in {time.perf_counter() - t0:.1f} "
+          f"s; written to {out}: sweep.csv, heat maps, worst.md")
     return 0
 
 
@@ -566,7 +567,7 @@ def cmd_design(args):
     from .studies import fidelity, runner, scenario
 
     _json_destination(args.json, args.force)
-    sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir)
+    sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir, design_only=True)
     cond = sc.conditions
     given = [] if cond is None or cond.empty else \
         [k for k, v in (("faults", cond.faults), ("wind", cond.wind), ("gust", cond.gust),

@@ -6059,3 +6059,63 @@ def test_a_record_with_a_lone_surrogate_or_a_deflection_beyond_a_turn_is_dropped
     assert _sweep(tmp_path, out, "--resume") == 0
     assert "1 line(s) dropped" in capsys.readouterr().err
     assert "\\ud800" not in cells.read_text()
+
+
+# --- the forty-fourth pass -----------------------------------------------------------------------
+def test_design_designs_a_design_point_on_the_envelopes_edge(tmp_path, capsys):
+    """Pass 44 (a1): a profile's design point at 4500 m (the envelope's top) was refused by design
+    for nominal.toml's start (0 m above it: on the edge), which design never flies."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("altitude_m = 200.0", "altitude_m = 4500.0", 1))
+    assert cli.main(["design", "--aircraft-dir", ac, "--no-check"]) == 0
+    assert "design point: 4500 m, 120 km/h" in capsys.readouterr().out
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "4600", "--speed-kmh", "120"]))
+    assert "outside bwb_uav's envelope" in line      # (the envelope still stands where a flight starts)
+
+
+@pytest.mark.parametrize("second,said", [
+    ("a.toml", "scenarios[1].scenario = 'a.toml': is scenarios[0]'s too; list a scenario once"),
+    ("b.toml", "scenarios[1].scenario = 'b.toml': is named 'same' (its name, or its file's name), as "
+               "scenarios[0]'s")])
+def test_a_suite_whose_scenarios_share_a_name_says_which(second, said, tmp_path, capsys):
+    """Pass 44 (a2): two files named alike were refused as "scenarios = ['case1', 'case1']: names a
+    scenario twice", values the suite never wrote."""
+    for f in ("a.toml", "b.toml"):
+        (tmp_path / f).write_text('name = "same"\n' + BARE)
+    (tmp_path / "u.toml").write_text(f'name = "u"\n[[scenarios]]\nscenario = "a.toml"\nvariants = ["calm"]\n'
+                                     f'[[scenarios]]\nscenario = "{second}"\nvariants = ["calm"]\n')
+    line = one_line(capsys, cli.main(["evaluate", "--suite", str(tmp_path / "u.toml"), "--workers", "0",
+                                      "--out", str(tmp_path / "e")]))
+    assert said in line and not (tmp_path / "e").exists()
+
+
+def test_the_api_says_nothing_of_force_onto_a_file_in_the_way(tmp_path):
+    """Pass 44 (a3): Result.write onto an existing file with force=True warned that it "does not
+    exist", then refused it as a file."""
+    import warnings
+
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    res = api.Flight(str(scen)).fly()
+    keep = tmp_path / "keep.txt"
+    keep.write_text("mine")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with pytest.raises(AcrcError, match="is a file"):
+            res.write(keep, plots=False, force=True)
+    assert not [str(w.message) for w in seen if "does not exist" in str(w.message)]
+    assert keep.read_text() == "mine"
+
+
+def test_a_sweep_counts_its_cells_and_its_flights_apart(tmp_path, capsys):
+    """Pass 44 (b1): "3 cells (3 ok)" for one cell flown by three controllers."""
+    assert _sweep(tmp_path, tmp_path / "sw", "--controllers", "baseline,acrc") == 0
+    assert "1 cell, 2 flights (2 ok) in " in capsys.readouterr().out
+    from acrc_jsb.studies import sweep
+    import pandas as pd
+
+    df = pd.DataFrame([{"altitude_m": 200.0, "speed_kmh": 120.0, "controller": "acrc", "seed": 0, "status": "failed",
+                        "reason": "x", "altitude_error_rms_m": None}])
+    assert "1 flight did not complete (a cell's controller and seed each):" in sweep.worst(df, ["acrc"])

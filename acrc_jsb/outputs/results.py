@@ -277,8 +277,9 @@ def warn_force_changes_nothing(path, what="folder"):
     """``--force`` where there is nothing to replace (no such folder or file, or an empty folder):
     accepted, and said to change nothing."""
     path = Path(path)
-    try:
-        there = path.is_dir() and any(path.iterdir()) if what == "folder" else os.path.lexists(path)
+    try:                                 # anything in the way (a file, a link) is the checks' to name
+        there = os.path.lexists(path) and not (what == "folder" and path.is_dir() and not path.is_symlink()
+                                               and not any(path.iterdir()))
     except OSError:                      # a folder that cannot be listed: the checks say what it is
         there = True
     if not there:

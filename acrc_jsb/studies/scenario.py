@@ -358,15 +358,17 @@ def _beside(source, folder):
     return folder
 
 
-def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None, start_moved=False):
+def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None, start_moved=False, design_only=False):
     """Read and validate a scenario; ``controllers``, ``aircraft`` and ``aircraft_dir`` override it.
     With ``start_moved`` (a sweep, which flies it from the cells of its grid), what depends on the
-    altitudes flown (the turbulence's intensity there) is left for the caller to judge over them."""
+    altitudes flown (the turbulence's intensity there) is left for the caller to judge over them.
+    With ``design_only`` (``design``, which flies none of it), the start is not judged against the
+    envelope: a design point on its edge, where a start that follows it may not be, is designed."""
     path = resolve(name_or_path)
     source = str(path)
     doc = read_toml(path, ScenarioError)
     return from_document(doc, source, default_name=path.stem, controllers=controllers, aircraft=aircraft,
-                         aircraft_dir=aircraft_dir, start_moved=start_moved)
+                         aircraft_dir=aircraft_dir, start_moved=start_moved, design_only=design_only)
 
 
 def read_toml(path, cls=ScenarioError):
@@ -396,7 +398,7 @@ def _no_empty_table(source, prefix, doc, cls=ScenarioError):
 
 
 def from_document(doc, source="<scenario>", default_name="scenario", controllers=None, aircraft=None,
-                  aircraft_dir=None, start_moved=False):
+                  aircraft_dir=None, start_moved=False, design_only=False):
     from ..control import element as EL
     from ..sim import airframe as AF
 
@@ -459,10 +461,11 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
 
     def written(key, rel_key):               # the key the file holds, and what a relative one resolves to
         return f"initial.{rel_key} = {ini[rel_key]!r} resolves to initial.{key}" if rel_key in ini else f"initial.{key}"
-    AF.check_in_envelope(af.profile, ac_name, written("altitude_m", "altitude_above_design_m"),
-                         altitude_m=initial.altitude_m, strict=True, **envelope)
-    AF.check_in_envelope(af.profile, ac_name, written("speed_kmh", "speed_factor_of_design"),
-                         speed_kmh=initial.speed_kmh, strict=True, **envelope)
+    if not design_only:
+        AF.check_in_envelope(af.profile, ac_name, written("altitude_m", "altitude_above_design_m"),
+                             altitude_m=initial.altitude_m, strict=True, **envelope)
+        AF.check_in_envelope(af.profile, ac_name, written("speed_kmh", "speed_factor_of_design"),
+                             speed_kmh=initial.speed_kmh, strict=True, **envelope)
     duration = float(d["duration_s"])
     check_whole_steps(source, "duration_s", duration, sim_hz)
     steps, warnings = [], []

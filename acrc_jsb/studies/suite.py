@@ -112,8 +112,15 @@ def load(name_or_path):
                                 "two passes of one manoeuvre last as long (their RMS ratio compares them)")
         entries.append({**e, "source": sc.source, "label": sc.name})
     labels = [e["label"] for e in entries]
-    if len(set(labels)) != len(labels):
-        raise ScenarioError(f"{src}: scenarios = {labels}: names a scenario twice")
+    if len(set(labels)) != len(labels):      # a study's records are keyed by the scenario's name
+        twice = next(lab for lab in labels if labels.count(lab) > 1)
+        i, j = [k for k, lab in enumerate(labels) if lab == twice][:2]
+        same = entries[i]["source"] == entries[j]["source"]
+        raise ScenarioError(f"{src}: scenarios[{j}].scenario = {d['scenarios'][j]['scenario']!r}: "
+                            + (f"is scenarios[{i}]'s too; list a scenario once" if same else
+                               f"is named {twice!r} (its name, or its file's name), as scenarios[{i}]'s "
+                               f"({entries[i]['source']}) is; a suite's scenarios have names of their own "
+                               "(the records are keyed by them): give one a name = of its own"))
     return Suite(name=d.get("name", path.stem), source=src, description=d["description"], seeds=tuple(d["seeds"]),
                  turbulence=d["turbulence"], entries=tuple(entries),
                  turbulence_given=tuple(raw["turbulence"]) if isinstance(raw.get("turbulence"), dict) else ())

@@ -532,7 +532,8 @@ def worst(df, controllers, n=5):
     lines = ["# Worst cells", ""]
     bad = df[df.status != "ok"]
     if len(bad):
-        lines += [f"{len(bad)} cells did not complete:", ""]
+        lines += [f"{len(bad)} flight{'s' if len(bad) > 1 else ''} did not complete (a cell's controller and seed "
+                  "each):", ""]
         for _, r in bad.head(20).iterrows():
             lines.append(f"- {r.altitude_m:g} m, {r.speed_kmh:g} km/h, {r.controller} seed {r.seed}: {r.status}: {r.reason}")
         lines.append("")
