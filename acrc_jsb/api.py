@@ -69,6 +69,29 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
             bad(name, value, "must not be empty (None: the scenario's own)")
 
 
+def _refuse_uncopyable(settings):
+    """The first value of ``settings`` that cannot be copied (a generator, an open file), in the
+    project's one-line error, naming where it is."""
+    import copy
+
+    from .errors import ScenarioError
+
+    def walk(value, where):
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(v, f"{where}.{k}" if where else str(k))
+        elif isinstance(value, (list, tuple)):
+            for i, v in enumerate(value):
+                walk(v, f"{where}[{i}]")
+        else:
+            try:
+                copy.deepcopy(value)
+            except Exception:                   # noqa: BLE001 whatever the value's own copying raises
+                raise ScenarioError(f"api.Flight settings: {where} = {value!r}: cannot be kept as given (it cannot "
+                                    "be copied); give a number, a text, a list or a dict") from None
+    walk(settings, "")
+
+
 def _api_words(text, controllers, aircraft=None, aircraft_dir=None):
     """A loader's warning in this API's words: its ``controllers``, ``aircraft`` and ``aircraft_dir``
     arguments where the command line's options are named."""
@@ -100,7 +123,11 @@ class Flight:
         _check_arguments(scenario, settings, controllers, duration_s, aircraft, aircraft_dir)
         import copy
 
-        settings = copy.deepcopy(settings)      # what was checked is what flies: the caller's dict may change later
+        try:                                    # what was checked is what flies: the caller's dict may change later
+            settings = copy.deepcopy(settings)
+        except Exception:                       # noqa: BLE001 a value that cannot be kept as given (a generator)
+            _refuse_uncopyable(settings)
+            raise
         try:
             sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
         except SC.ScenarioError as exc:          # the loader speaks of the command line's options: these are ours

@@ -567,11 +567,14 @@ def cmd_design(args):
     from .studies import fidelity, runner, scenario
 
     _json_destination(args.json, args.force)
-    sc = scenario.load(args.scenario, aircraft=args.aircraft, aircraft_dir=args.aircraft_dir, design_only=True)
+    sc = scenario.load(args.scenario or "nominal", aircraft=args.aircraft, aircraft_dir=args.aircraft_dir,
+                       design_only=True)
     cond = sc.conditions
     given = [] if cond is None or cond.empty else \
         [k for k, v in (("faults", cond.faults), ("wind", cond.wind), ("gust", cond.gust),
                         ("turbulence", cond.turbulence), ("sensor noise", cond.sensor_noise)) if v]
+    given += ["[[commands]] steps"] if sc.commands and args.scenario else []   # (the default's are not the user's;
+    # its start and duration, which every scenario has, are not said)
     given += [f"[controllers.{c}] settings" for c, table in sc.settings.items()     # an element's own table
               if c != "baseline" and any((c, k) not in sc.origins for k in table)]
     if given:                                   # design flies the design point alone: they change nothing here
@@ -946,7 +949,7 @@ def build_parser():
     ls.add_argument("--all", action="store_true", help="also list every bundled JSBSim aircraft")
     ls.set_defaults(func=cmd_list)
     d = sub.add_parser("design", **_HELP, help="print the baseline's gains, modes and loop margins at its design point")
-    d.add_argument("--scenario", default="nominal", help="whose aircraft and design point")
+    d.add_argument("--scenario", help="whose aircraft and design point (default nominal)")
     d.add_argument("--aircraft")
     d.add_argument("--aircraft-dir")
     d.add_argument("--json", help="also write gains, margins and the modes (linear and identified) to this file")

@@ -3,6 +3,7 @@ input, nothing written or lost, nothing accepted and then ignored."""
 import json
 import math
 import os
+import re
 import shutil
 import signal
 from pathlib import Path
@@ -1878,11 +1879,13 @@ def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsy
 def test_a_resumed_margin_record_is_checked_like_the_others():
     from acrc_jsb.studies import margins
 
-    ok = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
+    task = {"key": "k", "scenario": "s", "variant": "calm", "seed": 0, "controller": "acrc", "margin": "gain"}
+    ok = {**task, "status": "ok", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
           "reason": "q RMS 3x the baseline's"}
-    assert margins.valid_record(ok) and margins.valid_record({"status": "failed", "reason": "x"})
+    assert margins.valid_record(ok) and margins.valid_record({**task, "status": "failed", "reason": "x", "wall_s": 1.0})
     for broken in ({**ok, "margin_value": None}, {**ok, "margin_value": "2"}, {**ok, "margin_value": -1.0},
-                   {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"}):
+                   {**ok, "bounded": 1}, {**ok, "flights": -2}, {**ok, "status": "weird"},
+                   {k: v for k, v in ok.items() if k != "controller"}):      # (pass 45: a task's field missing)
         assert not margins.valid_record(broken), broken
 
 
@@ -4742,7 +4745,8 @@ def test_a_resumed_margin_record_the_search_could_never_write_is_dropped():
     a margin beside "baseline_did_not_complete" were kept and printed as results."""
     from acrc_jsb.studies import margins
 
-    gain = {"status": "ok", "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
+    gain = {"key": "k", "scenario": "s", "variant": "calm", "seed": 0, "controller": "acrc", "status": "ok",
+            "margin": "gain", "margin_value": 2.5, "bounded": False, "flights": 7, "wall_s": 1.0,
             "reason": "q RMS 3x the baseline's"}
     delay = {**gain, "margin": "delay", "margin_value": 0.12}
     assert margins.valid_record(gain) and margins.valid_record(delay)
@@ -4751,7 +4755,7 @@ def test_a_resumed_margin_record_the_search_could_never_write_is_dropped():
     for broken in ({**gain, "margin_value": 5e5}, {**gain, "margin_value": 0.0, "bounded": True},
                    {**delay, "margin_value": 500.0}, {**gain, "margin": "speed"}, {**gain, "flights": 0},
                    {**gain, "status": "baseline_did_not_complete", "reason": "stable up to 100"},
-                   {"status": "failed", "reason": "x", "bounded": True}):
+                   {**gain, "status": "failed", "reason": "x", "bounded": True, "margin_value": None, "flights": None}):
         assert not margins.valid_record(broken), broken
 
 
@@ -4899,8 +4903,9 @@ def test_a_flight_record_that_contradicts_its_own_metrics_is_dropped():
 def test_a_margin_record_whose_value_its_reason_or_flight_count_contradicts_is_dropped():
     from acrc_jsb.studies import margins
 
-    top = {"status": "ok", "margin": "gain", "margin_value": 100.0, "bounded": True, "flights": 2,
-           "reason": "stable up to 100", "wall_s": 0.2}
+    top = {"key": "k", "scenario": "s", "variant": "calm", "seed": 0, "controller": "acrc", "status": "ok",
+           "margin": "gain", "margin_value": 100.0, "bounded": True, "flights": 2, "reason": "stable up to 100",
+           "wall_s": 0.2}
     nominal = {**top, "margin_value": 1.0, "bounded": False, "flights": 1, "reason": "unstable at the nominal "
                "setting: q grew"}
     found = {**top, "margin_value": 7.5, "bounded": False, "flights": 8, "reason": "q RMS 3x the baseline's"}
@@ -6119,3 +6124,73 @@ def test_a_sweep_counts_its_cells_and_its_flights_apart(tmp_path, capsys):
     df = pd.DataFrame([{"altitude_m": 200.0, "speed_kmh": 120.0, "controller": "acrc", "seed": 0, "status": "failed",
                         "reason": "x", "altitude_error_rms_m": None}])
     assert "1 flight did not complete (a cell's controller and seed each):" in sweep.worst(df, ["acrc"])
+
+
+# --- the forty-fifth pass ------------------------------------------------------------------------
+@pytest.mark.parametrize("drop", [("altitude_m", "speed_kmh", "controller", "seed"), ("controller",), ("wall_s",),
+                                  ("reason",)])
+def test_a_sweep_record_without_its_tasks_fields_is_dropped(drop, tmp_path, capsys):
+    """Pass 45 (b1): a record with its altitude, speed, controller and seed deleted matched its cell
+    by key alone: kept, and written as a blank row ("nan m, nan km/h" in worst.md)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    cells = out / "cells.jsonl"
+    rec = json.loads(cells.read_text().splitlines()[0])
+    cells.write_text(json.dumps({k: v for k, v in rec.items() if k not in drop}) + "\n")
+    capsys.readouterr()
+    assert _sweep(tmp_path, out, "--resume") == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    assert json.loads(cells.read_text().splitlines()[-1]).keys() == rec.keys()
+    assert "nan" not in (out / "worst.md").read_text()
+
+
+@pytest.mark.parametrize("drop", ["scenario", "controller", "seed", "variant", "part"])
+def test_an_evaluation_record_without_its_tasks_fields_is_dropped(drop, tmp_path, capsys):
+    """Pass 45 (b2, b3): without "scenario" the resumed summary's figure raised AttributeError (a
+    traceback, exit 1); without "controller", "seed" or "variant" the verdict lost a flight."""
+    suite = _suite(tmp_path)
+    out = tmp_path / "ev"
+    argv = ["evaluate", "--suite", suite, "--controllers", "acrc", "--workers", "0", "--out", str(out)]
+    assert cli.main(argv) == 0
+    verdict = (out / "summary.md").read_text()
+    path = out / "tasks.jsonl"
+    lines = path.read_text().splitlines()
+    first = json.loads(lines[0])
+    del first[drop]
+    path.write_text("\n".join([json.dumps(first), *lines[1:]]) + "\n")
+    capsys.readouterr()
+    assert cli.main([*argv, "--resume"]) == 0
+    assert "1 line(s) dropped" in capsys.readouterr().err
+    assert (out / "summary.md").read_text() == verdict
+
+
+@pytest.mark.parametrize("settings,where", [({"acrc": {"gamma": (x for x in [1.0, 1.0])}}, "acrc.gamma"),
+                                            ({"acrc": {"intervals": [[0.0, 1.0], (x for x in [])]}},
+                                             "acrc.intervals[1]")])
+def test_the_api_names_a_setting_it_cannot_keep(settings, where):
+    """Pass 45 (a1): a generator as a setting raised TypeError ("cannot pickle 'generator' object"),
+    naming no setting."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=rf"api.Flight settings: {re.escape(where)} = <generator .*: cannot be kept"):
+        api.Flight("case2", settings=settings)
+
+
+def test_design_says_a_given_scenarios_steps_change_nothing_and_the_default_is_quiet(tmp_path, capsys):
+    """Pass 45 (a2): design --scenario with a 300 m step printed the same design without a word."""
+    scen = tmp_path / "c.toml"
+    scen.write_text(BARE + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 300.0\n")
+    assert cli.main(["design", "--scenario", str(scen), "--no-check"]) == 0
+    assert "its [[commands]] steps change nothing here (run flies them)" in capsys.readouterr().err
+    assert cli.main(["design", "--no-check"]) == 0          # nominal.toml's steps are not the user's
+    assert "change nothing" not in capsys.readouterr().err
+
+
+def test_a_profiles_name_is_the_aircrafts_or_refused(tmp_path, capsys):
+    """Pass 45 (a3): name = "other" in bwb_uav's profile.toml was taken and appeared nowhere."""
+    ac = _users_uav(tmp_path, lambda t: 'name = "other"\n' + t)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "profile.toml: name = 'other': this is the profile of 'bwb_uav' (the XML it is beside)" in line
+    ac = _users_uav(tmp_path / "same", lambda t: 'name = "bwb_uav"\n' + t)
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0

@@ -149,7 +149,7 @@ def _property(doc, position=False):
 # ranges are what a JSBSim airframe can meaningfully have, not this UAV's: they catch a typo (a
 # speed in m/s where km/h belongs, a throttle of 30) and leave every real aircraft room.
 PROFILE_SCHEMA = S.Table(fields={
-    "name": S.Text(doc="the aircraft's name (informative)"),
+    "name": S.Text(doc="the aircraft's name (informative: its folder's and XML's, or refused)"),
     "commands": S.Table(fields={
         "throttle": S.ListOf(item=_property("throttle command"), min_len=1, max_len=16, unique=True,
                              doc="one throttle command per engine"),
@@ -324,7 +324,10 @@ def load_profile(name, folder, builtin=None):
         raw = read_toml(path, AircraftError)
         doc = _checked(raw, str(path))
         _no_empty_table(str(path), "", raw, AircraftError)      # after: a misspelt one is an unknown key first
-        doc.pop("name", None)
+        given = doc.pop("name", None)
+        if given is not None and given != name:     # informative: it names the aircraft, or is refused
+            raise AircraftError(f"{path}: name = {given!r}: this is the profile of {name!r} (the XML it is beside); "
+                                f"give {name!r} or leave name out")
         prof = _check_profile(_merge(base, doc), str(path))
         _check_retrofit(prof, str(path))
         _check_gains(prof, str(path))

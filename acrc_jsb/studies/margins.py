@@ -168,7 +168,7 @@ def valid_record(rec):
     :data:`DELAY_MAX_S`), ``bounded`` true or false and a whole count of flights; where not, no
     margin at all (a search that failed, or whose baseline did not complete, found none)."""
     if not tasks.finite_or_none(rec, ("margin_value", "wall_s"), statuses=tasks.MARGIN_STATUSES,
-                                fields=RECORD_KEYS) or "status" not in rec:
+                                fields=RECORD_KEYS, required=SEARCH_FIELDS + tasks.RECORD_FIELDS) or "status" not in rec:
         return False
     if rec["status"] != "ok":
         return all(rec.get(k) is None for k in ("margin_value", "bounded", "flights"))

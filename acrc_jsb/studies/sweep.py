@@ -284,7 +284,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     done = tasks.run(todo_all, fly_cell, rec, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
                      inputs=inputs, controllers=controllers,
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
-                                                                             needed=METRIC_KEYS, fields=RECORD_KEYS),
+                                                                             needed=METRIC_KEYS, fields=RECORD_KEYS,
+                                                                             required=CELL_FIELDS + tasks.RECORD_FIELDS),
                      progress=progress, what="cells")
     records = [done[c["key"]] for c in todo_all]
     tasks.write_whole(lambda: write_outputs(out, records, altitudes, speeds, controllers))

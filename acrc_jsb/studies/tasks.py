@@ -73,12 +73,14 @@ MARGIN_STATUSES = ("ok", "failed", "baseline_did_not_complete")
 CHECK_STATUSES = ("ok", "unstable", "failed")
 
 
-def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
+def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None, required=()):
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
     flown whole has them all); the status one of ``statuses``, those this study writes; the
     reason, if any, a text, and one that says something wherever the status is not "ok" (the
-    writer always says why); given ``fields`` (every key the study's records hold), no other key.
+    writer always says why); given ``fields`` (every key the study's records hold), no other key;
+    each of ``required`` (its task's own fields and :data:`RECORD_FIELDS`, which the writer always
+    writes) present: a record without its altitude or its controller matched its task by key alone.
     A flight's record agrees with itself: "ok" with no reason (a flight flown whole has none), and
     "untrimmable" with no metric (nothing was flown); a failed or diverged one may hold the metrics
     of the part flown."""
@@ -90,7 +92,7 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None):
         and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
         and not (flight and status == "ok" and reason) \
         and not (flight and status == "untrimmable" and any(rec.get(k) is not None for k in keys if k != "wall_s")) \
-        and (fields is None or set(rec) <= set(fields)) \
+        and (fields is None or set(rec) <= set(fields)) and all(k in rec for k in required) \
         and all(_at_most(rec.get(a), rec.get(b)) for a, b in BOUNDED_BY)
 
 

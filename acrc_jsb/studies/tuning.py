@@ -248,7 +248,9 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"),
                          needed=SU.METRICS if r.get("check") is None else (),
                          statuses=tasks.FLIGHT_STATUSES if r.get("check") is None else tasks.CHECK_STATUSES,
-                         fields=SU.RECORD_KEYS + ("candidate", "check")) and (
+                         fields=SU.RECORD_KEYS + ("candidate", "check"),
+                         required=SU.TASK_FIELDS + ("candidate", "check", "status", "reason") +
+                         (("wall_s",) if r.get("check") is None else ())) and (      # (a check times nothing)
                          r.get("check") is None or valid_check(r)),
                      scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
     records = [done[t["key"]] for t in todo]
