@@ -420,7 +420,7 @@ def cmd_margins(args):
     else:
         s = SU.single(args.scenario or "case2")
         SU.check_airframes(s)
-        SU.check(s, controllers)          # what run checks, before anything flies
+        SU.check(s, controllers, variants=margins.VARIANTS)     # what run checks, before anything flies (calm)
         margins.check_no_delay(s, controllers)
         todo = margins.tasks_of(s, controllers)
         recs = []

@@ -6194,3 +6194,24 @@ def test_a_profiles_name_is_the_aircrafts_or_refused(tmp_path, capsys):
     assert "profile.toml: name = 'other': this is the profile of 'bwb_uav' (the XML it is beside)" in line
     ac = _users_uav(tmp_path / "same", lambda t: 'name = "bwb_uav"\n' + t)
     assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+# --- the forty-sixth pass ------------------------------------------------------------------------
+def test_margins_of_one_scenario_says_its_turbulence_is_not_flown_without_naming_a_suite(tmp_path, capsys):
+    """Pass 46 (a2): margins --scenario with a turbulent scenario warned "the calm variant flies calm,
+    the turbulent one the suite's turbulence": there is no suite and no turbulent variant there."""
+    scen = tmp_path / "t.toml"
+    scen.write_text(BARE + "[disturbances.turbulence]\nseverity = 4\nwindspeed_20ft_mps = 5.0\n")
+    assert cli.main(["margins", "--scenario", str(scen), "--controllers", "acrc"]) == 0
+    err = capsys.readouterr().err
+    assert "its own turbulence is not flown: every flight here is calm" in err and "suite's" not in err, err
+
+
+def test_the_readme_says_every_simulation_property_is_refused_in_engine_set(tmp_path, capsys):
+    """Pass 46 (a1): the README said "simulation/* but its integrators and gravity model", read as
+    "except them"; the tool refuses them on purpose (pass 35)."""
+    text = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    assert "every `simulation/*` property, its integrators and gravity model included" in text
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"simulation/gravity-model" = 0\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "engine.set.'simulation/gravity-model' = 0: is one of JSBSim's settings of the run" in line

@@ -330,8 +330,10 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
         if task["source"] not in warned:
             warned.add(task["source"])
             if scenario.load(task["source"]).conditions.turbulence:
-                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: its own turbulence is not flown: the "
-                      "calm variant flies calm, the turbulent one the suite's turbulence", file=sys.stderr)
+                how = ("the calm variant flies calm, the turbulent one the suite's turbulence" if "turbulent" in variants
+                       else "every flight here is calm")          # (margins: each search is flown calm)
+                print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: its own turbulence is not flown: {how}",
+                      file=sys.stderr)
             for w in (w for w in sc.warnings if DROPPED in w or scenario.SAME_DURATION in w):   # the suite's duration_s
                 print(f"acrc-jsb: warning: {suite.source}: {task['scenario']}: {w}", file=sys.stderr)
             for w in unflown_tables(scenario.load(task["source"]), controllers):    # the scenario's file, named
