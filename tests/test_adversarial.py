@@ -5575,6 +5575,19 @@ def test_a_property_the_model_only_declares_is_no_reading_of_it(tmp_path, capsys
 
 
 # --- the thirty-eighth pass ----------------------------------------------------------------------
+def _gated_uav(tmp_path, at_s):
+    """The UAV with a channel that JSBSim's clock switches on at ``at_s`` (the trim's spin-up runs
+    on it too), reading a property nothing defines: the model fails once it is on."""
+    ac = _probe_uav(tmp_path, system_extra=(
+        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
+        f'simulation/sim-time-sec GE {at_s}</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
+        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
+        '</value></product></function></fcs_function></channel>'))
+    prof = Path(ac) / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    return ac
+
+
 def _probe_uav(tmp_path, system_extra="", xml_extra="", systems_copy=None):
     """The UAV with fcs/probe-norm declared in its actuators' system (a copy beside its XML, which
     JSBSim loads first) and set in engine.set."""
@@ -5714,13 +5727,7 @@ def test_a_command_outside_the_envelope_is_warned_about_without_promising_a_dive
 def test_a_model_part_that_reads_an_undefined_property_later_is_one_line_in_the_scale_probe(tmp_path, capsys):
     """Pass 40 (a1): a channel switched on at 3 s reading a property nothing defines: trim, run and
     design ended in a traceback from the elevator's scale probe (exit 1)."""
-    ac = _probe_uav(tmp_path, system_extra=(
-        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
-        'simulation/sim-time-sec GE 3</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
-        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
-        '</value></product></function></fcs_function></channel>'))
-    prof = Path(ac) / "bwb_uav" / "profile.toml"
-    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    ac = _gated_uav(tmp_path, 3)
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert "JSBSim cannot evaluate this model as it runs (t = " in line and "fcs/undefined-late does not exist" in line
 
@@ -5810,13 +5817,7 @@ def test_a_model_part_failing_in_mid_flight_is_a_runtime_fault_with_the_flights_
     """Left from pass 40 (a1): a channel switched on at 6 s that reads a property nothing defines
     failed every controller with JSBSim's reason, and run exited 0 as if the controllers had
     failed. It is the aircraft model's fault: one line that says so, exit 3, the folder written."""
-    ac = _probe_uav(tmp_path, system_extra=(
-        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
-        'simulation/sim-time-sec GE 6</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
-        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
-        '</value></product></function></fcs_function></channel>'))
-    prof = Path(ac) / "bwb_uav" / "profile.toml"
-    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    ac = _gated_uav(tmp_path, 6)
     out = tmp_path / "o"
     status = cli.main(["run", "--scenario", "case2", "--aircraft-dir", ac, "--duration-s", "8", "--controllers",
                        "baseline,acrc", "--no-plots", "--out", str(out)])
