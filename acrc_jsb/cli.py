@@ -370,6 +370,9 @@ def cmd_evaluate(args):
         print(f"  {c}: {'HARM' if r['harm'] else 'no harm'}: {r['completed']} of {r['flights']} flights completed "
               f"where the baseline did; worst RMS ratio {evaluation.worst_text(r)}, median "
               f"{evaluation.median_text(r)}")
+    if not v:                        # a study of the baseline alone: its flights, and no verdict to give
+        print("  no retrofit judged: only the baseline flew (--controllers baseline); give acrc, nn or module:Class "
+              "of an element to judge one against it")
     return 1 if any(r["harm"] for r in v.values()) else 0
 
 

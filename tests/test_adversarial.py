@@ -5095,9 +5095,10 @@ def test_a_tank_filled_beyond_its_capacity_is_not_called_read_only(tmp_path, cap
 
 
 def test_a_default_airspeed_protection_above_every_speed_names_the_profiles_envelope(tmp_path, capsys):
-    ac = _users_uav(tmp_path, lambda t: t.replace("speed_kmh = [75.0, 160.0]", "speed_kmh = [119.9, 120.1]"))
+    # (9 km/h wide: narrower, the profile's Vt interval is refused first, as more than ten times the reach)
+    ac = _users_uav(tmp_path, lambda t: t.replace("speed_kmh = [75.0, 160.0]", "speed_kmh = [116.0, 125.0]"))
     line = one_line(capsys, _run_text(tmp_path, BARE, "--aircraft-dir", ac, "--controllers", "baseline,acrc"))
-    assert "profile.toml: envelope.speed_kmh = [119.9, 120.1]: the default airspeed protection of acrc" in line
+    assert "profile.toml: envelope.speed_kmh = [116, 125]: the default airspeed protection of acrc" in line
     assert "s.toml" not in line
 
 
@@ -6216,3 +6217,64 @@ def test_the_readme_says_every_simulation_property_is_refused_in_engine_set(tmp_
     ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"simulation/gravity-model" = 0\n')
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert "engine.set.'simulation/gravity-model' = 0: is one of JSBSim's settings of the run" in line
+
+
+# --- the forty-seventh pass ----------------------------------------------------------------------
+@pytest.mark.parametrize("noise,gain,command", [("psi_rad = 0.01", "k_phi", "bank"),
+                                                ("altitude_m = 0.5", "k_theta", "pitch"),
+                                                ("climb_rate_mps = 0.5", "k_theta", "pitch")])
+def test_noise_read_into_a_command_no_surface_follows_is_warned_about(noise, gain, command, tmp_path, capsys):
+    """Pass 47 (a1): psi noise with k_phi = 0 (altitude or climb-rate noise with k_theta = 0) was
+    flown without a word: only the logged bank (pitch) command moved, nothing flown."""
+    text = BARE + f"[disturbances.sensor_noise]\n{noise}\n[controllers.baseline.gains]\n{gain} = 0.0\n"
+    assert _run_text(tmp_path, text) == 0
+    k = noise.split(" =")[0]
+    err = capsys.readouterr().err
+    assert f"disturbances.sensor_noise.{k}: nothing flown here feels it (the baseline reads it through " in err
+    assert f"into a {command} command, which {gain} = 0 in the gains flown takes to no surface" in err, err
+
+
+@pytest.mark.parametrize("inputs,interval", [('["Vt", "alpha"]', "[-15.0, 20.0]"), ('["Vt", "theta"]', "[-90.0, 90.0]")])
+def test_an_interval_in_degrees_for_radians_is_refused(inputs, interval, tmp_path, capsys):
+    """Pass 47 (a2): alpha's interval written [-15, 20] (degrees; the envelope is 0.61 rad wide) was
+    flown as radians: the polynomials saw the input nearly constant."""
+    text = BARE + f'[controllers]\nrun = ["acrc"]\n[controllers.acrc]\ninputs = {inputs}\nintervals = [[20.0, 45.0], ' \
+        f'{interval}]\n'
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert f"intervals[1] = {interval.replace('.0', '')} for " in line and "times as wide as the " in line
+    assert "give it in rad, about that range" in line
+
+
+def test_a_scenarios_own_interval_does_not_blame_the_profiles_chebyshev(tmp_path, capsys):
+    """Pass 47 (a3): a scenario's own Vt interval [21, 45] warned that the shipped profile's
+    chebyshev.vt_mps changes nothing; the same interval as the profile's said nothing."""
+    text = BARE + '[controllers]\nrun = ["acrc"]\n[controllers.acrc]\nintervals = [[21.0, 45.0], [-0.6, 0.6]]\n'
+    assert _run_text(tmp_path, text) == 0
+    assert "chebyshev" not in capsys.readouterr().err
+
+
+def test_evaluate_with_the_baseline_alone_says_it_judged_no_retrofit(tmp_path, capsys):
+    """Pass 47 (b1): evaluate --controllers baseline flew the baseline, judged nothing (an empty
+    verdict table) and exited 0 without a word. A study of the baseline alone is one (its flights
+    over the suite); it says that no retrofit was judged."""
+    assert cli.main(["evaluate", "--suite", _suite(tmp_path), "--controllers", "baseline", "--workers", "0",
+                     "--out", str(tmp_path / "e")]) == 0
+    assert "  no retrofit judged: only the baseline flew (--controllers baseline)" in capsys.readouterr().out
+    assert "No retrofit was judged: only the baseline flew." in (tmp_path / "e" / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("link", ["symbolic", "hard"])
+def test_run_force_keeps_a_users_link_at_a_name_the_run_wrote(link, tmp_path, capsys):
+    """Pass 47 (b2): a user's link put at report.html (a symbolic one, or a hard link in place of
+    metrics.json) was removed by run --force with the folder."""
+    assert _run_text(tmp_path, BARE) == 0
+    out = tmp_path / "o"
+    keep = tmp_path / "mine.txt"
+    keep.write_text("mine")
+    name = "report.html" if link == "symbolic" else "metrics.json"
+    (out / name).unlink()
+    (out / name).symlink_to(keep) if link == "symbolic" else os.link(keep, out / name)
+    capsys.readouterr()
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--force"))
+    assert f"holds '{name}', a {link} link" in line and "so it is not replaced" in line
+    assert os.path.lexists(out / name) and keep.read_text() == "mine"

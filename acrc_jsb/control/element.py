@@ -553,10 +553,17 @@ def reachable(input_name, profile):
     return None
 
 
+# An interval this many times wider than all its input can reach leaves the input a tenth of it or
+# less: the polynomials see it nearly constant, as an alpha interval written in degrees for radians
+# ([-15, 20] against the envelope's 0.61 rad) does, flown as if fine.
+WIDEST_OVER_REACH = 10.0
+
+
 def check_reached(source, prefix, inputs, intervals, profile):
     """An input's interval wholly outside what the input can reach (:func:`reachable`; a Vt given in
     km/h) holds the input at one end for the whole flight, so which interval it is changes nothing:
-    refused."""
+    refused; so is one more than :data:`WIDEST_OVER_REACH` times as wide as that reach (degrees
+    written for radians)."""
     from ..errors import field_error
 
     for j, (name, (lo, hi)) in enumerate(zip(inputs, intervals)):
@@ -566,6 +573,12 @@ def check_reached(source, prefix, inputs, intervals, profile):
                               f"lies wholly outside the {reach[0]:.4g} to {reach[1]:.4g} {reach[2]} that {name} can "
                               f"reach ({reach[3]}), so the input is held at one end for the whole flight "
                               f"and the interval changes nothing; give it in {reach[2]}, overlapping that range")
+        if reach is not None and hi - lo > WIDEST_OVER_REACH * (reach[1] - reach[0]):
+            raise field_error(source, prefix + "intervals", intervals, f"intervals[{j}] = [{lo:g}, {hi:g}] for {name} "
+                              f"is {(hi - lo) / (reach[1] - reach[0]):.0f} times as wide as the {reach[0]:.4g} to "
+                              f"{reach[1]:.4g} {reach[2]} that {name} can reach ({reach[3]}), so the input moves over "
+                              f"a tenth of it or less and the polynomials see it nearly constant; give it in "
+                              f"{reach[2]}, about that range")
 
 
 def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True, inherited=()):

@@ -255,11 +255,28 @@ def _not_run_outputs(folder):
     """What is in a run's folder that the run did not write: anything its marker does not list (all
     of it, where the marker lists nothing: edited, or from a version before it listed), anything
     at a name no run writes even where the marker lists it (an edited marker listing notes.txt
-    took the user's file for the run's), and any folder, even at a listed name (a run writes files
-    only)."""
+    took the user's file for the run's), and any folder or link, even at a listed name (a run writes
+    files of its own only: a user's symbolic or hard link put at report.html was removed)."""
     listed = marker_files(folder) or set()
     return sorted(p.name for p in Path(folder).iterdir() if p.name != MARKER and (
-        p.name not in listed or not RUN_WRITES.fullmatch(p.name) or (p.is_dir() and not p.is_symlink())))
+        p.name not in listed or not RUN_WRITES.fullmatch(p.name) or (p.is_dir() and not p.is_symlink())
+        or _linked(p)))
+
+
+def _linked(path):
+    """Why ``path`` is no file a run wrote though its name is one (a user's link put in its place),
+    or "": a symbolic link, or a hard link (a second name of another file; a run's files have one)."""
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return ""
+    import stat
+
+    if stat.S_ISLNK(st.st_mode):
+        return "a symbolic link"
+    if stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
+        return f"a hard link ({st.st_nlink} names for one file)"
+    return ""
 
 
 NAME_MAX_BYTES = 255       # a name in a folder, on the file systems this runs on (ext4, xfs, tmpfs, APFS)
@@ -374,7 +391,10 @@ def _why_force_may_not_replace(folder):
                 "holds cannot be told from what the user put there; it is not replaced; give another --out")
     foreign = _not_run_outputs(folder)
     if foreign:
-        what = "a folder, and a run writes files only" if (folder / foreign[0]).is_dir() and not \
+        linked = _linked(folder / foreign[0])
+        what = f"{linked}, and a run writes files of its own only" if linked and RUN_WRITES.fullmatch(foreign[0]) \
+            and foreign[0] in (marker_files(folder) or set()) else \
+            "a folder, and a run writes files only" if (folder / foreign[0]).is_dir() and not \
             (folder / foreign[0]).is_symlink() else \
             f"which the run that wrote this folder did not write (its {MARKER} does not list it)" \
             if RUN_WRITES.fullmatch(foreign[0]) else "which a run does not write"

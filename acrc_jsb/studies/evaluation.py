@@ -90,8 +90,10 @@ def markdown(df, suite, controllers):
              f"Altitude-error RMS [m] per flight, and each retrofit's over the baseline's (do no harm: every "
              f"flight the baseline completes, completed, at most {HARM_RATIO:g} times its RMS).", ""]
     v = verdicts(df, [c for c in controllers if c != "baseline"])
-    lines += ["## Verdicts", "", "| controller | do no harm | flights judged | not completed | worst ratio (flight) | "
-              "median ratio | better than the baseline |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines += ["## Verdicts", ""]
+    lines += ["No retrofit was judged: only the baseline flew.", ""] if not v else \
+        ["| controller | do no harm | flights judged | not completed | worst ratio (flight) | "
+         "median ratio | better than the baseline |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for c, r in v.items():
         lines.append(f"| {c} | {'**harm**' if r['harm'] else 'no harm'} | {r['flights']} | "
                      f"{r['flights'] - r['completed']} | {worst_text(r)} | "

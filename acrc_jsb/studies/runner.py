@@ -576,11 +576,15 @@ NOISE_READERS = {"altitude_m": ("k_h_rad_per_m", "ki_h_rad_per_m_s"), "airspeed_
                  "q_radps": ("k_q_s",), "phi_rad": ("k_phi",), "p_radps": ("k_p_s",), "r_radps": ("k_r_s",),
                  "psi_rad": ("k_psi",)}
 ELEMENT_READS = ("airspeed_mps", "alpha_rad", "theta_rad", "q_radps")
+# the gain that takes a reader's command on to a surface: the altitude and climb-rate loops make a
+# pitch command, which k_theta alone turns into elevator; the heading loop a bank command, k_phi's
+THROUGH = {"altitude_m": "k_theta", "climb_rate_mps": "k_theta", "psi_rad": "k_phi"}
 _NOISE_WARNED = set()
 
 
 def unread_noise(scenario, controllers, gains):
-    """The sensor-noise channels with a deviation that nothing flown reads (:data:`NOISE_READERS`)."""
+    """The sensor-noise channels with a deviation that nothing flown reads (:data:`NOISE_READERS`),
+    or whose reading no surface feels (:data:`THROUGH` at 0: only the logged command moves)."""
     noise = scenario.conditions.sensor_noise or {}
     off = {"ki_h_rad_per_m_s": not gains.altitude_integrator, "ki_v_per_m": not gains.speed_integrator}
     if any(c != "baseline" and c not in EL.BUILTIN for c in controllers):
@@ -588,7 +592,8 @@ def unread_noise(scenario, controllers, gains):
     elements = any(c != "baseline" for c in controllers)
     return [k for k, readers in NOISE_READERS.items() if noise.get(k, 0.0) > 0
             and not (elements and k in ELEMENT_READS)
-            and all(getattr(gains, g) == 0.0 or off.get(g, False) for g in readers)]
+            and (all(getattr(gains, g) == 0.0 or off.get(g, False) for g in readers)
+                 or (k in THROUGH and getattr(gains, THROUGH[k]) == 0.0))]
 
 
 def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None):
@@ -617,8 +622,14 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         if (str(scenario.source), k) not in _NOISE_WARNED:
             _NOISE_WARNED.add((str(scenario.source), k))
             readers = " or ".join(NOISE_READERS[k])
-            print(f"acrc-jsb: warning: {scenario.source}: disturbances.sensor_noise.{k}: nothing flown here reads it "
-                  f"(the baseline through {readers}, 0 in the gains flown"
+            through = THROUGH.get(k)
+            if through and getattr(gains, through) == 0.0:     # read, into a command no surface follows
+                how = (f"nothing flown here feels it (the baseline reads it through {readers} into a "
+                       f"{'pitch' if through == 'k_theta' else 'bank'} command, which {through} = 0 in the gains "
+                       "flown takes to no surface")
+            else:
+                how = f"nothing flown here reads it (the baseline through {readers}, 0 in the gains flown"
+            print(f"acrc-jsb: warning: {scenario.source}: disturbances.sensor_noise.{k}: {how}"
                   f"{'' if k in ELEMENT_READS else '; the elements do not read it'}), so it changes nothing",
                   file=sys.stderr)
     own = scenario.settings.get("baseline", {}).get("gains", {})
@@ -720,11 +731,15 @@ def warn_unused_chebyshev(scenario, retros):
         if cheb[key] == AF.DEFAULTS["chebyshev"][key]:
             continue
         value = EL.default_interval(name, scenario.profile, scenario.design_point.speed_kmh)
-        own = {}
+        own, aside = {}, False
         for c, retro in retros.items():     # each flown element's retrofit settings, as check_controllers made them
-            if name in retro["inputs"]:
+            mine = {k: scenario.origin_of(c, k)[1].startswith("retrofit.") for k in ("inputs", "intervals")}
+            if name in retro["inputs"] and mine["intervals"]:        # the profile's [retrofit.NAME] sets it aside
                 own[c] = [float(x) for x in retro["intervals"][list(retro["inputs"]).index(name)]]
-        if any(iv == value for iv in own.values()):
+            elif name in retro["inputs"] or not mine["inputs"]:      # the scenario's (or --set's) own intervals or
+                aside = True                                        # inputs: a profile serves every scenario, and
+                break                                               # is not blamed for this one's choice
+        if aside or any(iv == value for iv in own.values()):
             continue
         psrc = AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source
         if (psrc, key) in _CHEBYSHEV_WARNED:
