@@ -130,6 +130,13 @@ class Flight:
             raise
         try:
             sc = SC.load(scenario, controllers=controllers, aircraft=aircraft, aircraft_dir=aircraft_dir)
+        except OSError as exc:                    # a name too long for the file system: a path given, bad input
+            import errno
+
+            if exc.errno != errno.ENAMETOOLONG:
+                raise
+            raise SC.ScenarioError(f"api.Flight: a path given ({str(exc.filename)[:120]}...): {exc.strerror}: a "
+                                   "name in it is longer than the file system takes (255 bytes)") from None
         except SC.ScenarioError as exc:          # the loader speaks of the command line's options: these are ours
             text = str(exc)
             if not text.startswith("the command line: "):

@@ -401,7 +401,8 @@ def cmd_margins(args):
         if clash:
             raise ScenarioError(f"--json = {args.json!r}, --out = {str(out)!r}: the --json file would be {clash}; "
                                 "give a --json file outside it (nothing was run)")
-    _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None)
+    _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None,
+                      force_also=[(out, "folder")] if out is not None else ())   # (one --force for both)
 
     controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else list(ELEMENTS))
     _warn_default_controllers(args, controllers, ELEMENTS)
@@ -418,7 +419,8 @@ def cmd_margins(args):
         args.resolved_out = out          # where an interrupt's message points
         _not_reproduce_part(out, args.force)
         per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
-                                   scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
+                                   scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force,
+                                   force_also=[(args.json, "file")] if args.json else ())
         print(f"written to {out}: margins.md, margins.json, margins.csv")
     else:
         s = SU.single(args.scenario or "case2")
@@ -727,7 +729,7 @@ _int, _float = _plain(int), _plain(float)
 SCHEDULER_ADDRESS = r"tcp://[^\s/]+(:\d+)?/?|(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._\-]+):\d+"   # host:port as Dask reads it
 
 
-def _json_destination(path, force, resumed=None, again=False):
+def _json_destination(path, force, resumed=None, again=False, force_also=()):
     """A ``--json FILE`` checked before the work: not a folder, its folder there, and not replacing
     an existing file without --force; with ``resumed``, the folder of the study ``margins --suite
     --resume`` finishes (which --force cannot go with: it would start the study again), the result
@@ -764,7 +766,7 @@ def _json_destination(path, force, resumed=None, again=False):
         if force and not again:          # (said once, before the work, not as it is checked again)
             from .outputs.results import warn_force_changes_nothing
 
-            warn_force_changes_nothing(p, "file")
+            warn_force_changes_nothing(p, "file", also=force_also)
         return
     except OSError as exc:
         raise OutputError(f"{p}: --json = {path!r}: cannot be looked at: {exc.strerror or exc} (nothing was run)") \
@@ -1257,6 +1259,15 @@ def main(argv=None, _ending=False):
 
             traceback.print_exc()
         where = exc.filename or "acrc-jsb"
+        import errno
+
+        if exc.errno == errno.ENAMETOOLONG:     # a path given (a scenario, an aircraft, a suite): bad input
+            if isinstance(sys.stderr, _Diagnostics):
+                sys.stderr.drop_held()
+            shown = str(where) if len(str(where)) <= 200 else f"{str(where)[:120]}...({len(str(where))} characters)"
+            print(f"acrc-jsb: error: {shown}: {exc.strerror or exc}: a name in it is longer than the file system "
+                  "takes (255 bytes); give a shorter one", file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(f"acrc-jsb: error: {where}: {exc.strerror or exc} (a runtime fault; what was complete is kept)",
               file=sys.stderr)
         from .errors import EXIT_RUNTIME_FAULT as status

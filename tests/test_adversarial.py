@@ -6263,7 +6263,7 @@ def test_evaluate_with_the_baseline_alone_says_it_judged_no_retrofit(tmp_path, c
     assert "No retrofit was judged: only the baseline flew." in (tmp_path / "e" / "summary.md").read_text()
 
 
-@pytest.mark.parametrize("link", ["symbolic", "hard"])
+@pytest.mark.parametrize("link", ["symbolic", "hard", "pipe"])
 def test_run_force_keeps_a_users_link_at_a_name_the_run_wrote(link, tmp_path, capsys):
     """Pass 47 (b2): a user's link put at report.html (a symbolic one, or a hard link in place of
     metrics.json) was removed by run --force with the folder."""
@@ -6273,8 +6273,66 @@ def test_run_force_keeps_a_users_link_at_a_name_the_run_wrote(link, tmp_path, ca
     keep.write_text("mine")
     name = "report.html" if link == "symbolic" else "metrics.json"
     (out / name).unlink()
-    (out / name).symlink_to(keep) if link == "symbolic" else os.link(keep, out / name)
+    if link == "pipe":                   # (pass 48, b2: a named pipe, a socket: a run writes regular files)
+        os.mkfifo(out / name)
+    else:
+        (out / name).symlink_to(keep) if link == "symbolic" else os.link(keep, out / name)
     capsys.readouterr()
     line = one_line(capsys, _run_text(tmp_path, BARE, "--force"))
-    assert f"holds '{name}', a {link} link" in line and "so it is not replaced" in line
+    said = "a pipe" if link == "pipe" else f"a {link} link"
+    assert f"holds '{name}', {said}" in line and "so it is not replaced" in line
     assert os.path.lexists(out / name) and keep.read_text() == "mine"
+
+
+
+# --- the forty-eighth pass -----------------------------------------------------------------------
+def test_a_profiles_chebyshev_vt_interval_far_wider_than_the_envelope_is_refused(tmp_path, capsys):
+    """Pass 48 (a1): chebyshev.vt_mps = [0, 1000] (42 times the envelope's airspeeds) was given to a
+    plug-in as its default interval without a word, where the same in a scenario was refused."""
+    ac = _users_uav(tmp_path, lambda t: t.replace("vt_mps = [20.0, 45.0]", "vt_mps = [0.0, 1000.0]"))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "chebyshev.vt_mps = [0.0, 1000.0]: is 42 times as wide as the airspeeds of envelope.speed_kmh" in line
+
+
+def test_a_path_too_long_for_the_file_system_is_bad_input(tmp_path, capsys):
+    """Pass 48 (a2): a 300-byte scenario or aircraft name ended "File name too long (a runtime
+    fault ...)", exit 3; the API raised a bare OSError."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    line = one_line(capsys, cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft", "b" * 300]))
+    assert "File name too long: a name in it is longer than the file system takes (255 bytes)" in line
+    assert "runtime fault" not in line
+    with pytest.raises(AcrcError, match="File name too long"):
+        api.Flight(str(tmp_path / ("a" * 300)))
+
+
+def test_altitude_noise_an_element_reads_is_not_said_to_change_nothing(tmp_path, capsys):
+    """Pass 48 (a3): altitude noise with k_theta = 0 under acrc was said to change nothing ("the
+    elements do not read it"); acrc's linear-model error reads the altitude, and its flight moved."""
+    text = BARE + '[disturbances.sensor_noise]\naltitude_m = 0.5\n[controllers]\nrun = ["baseline", "acrc"]\n' \
+        "[controllers.baseline.gains]\nk_theta = 0.0\n"
+    assert _run_text(tmp_path, text) == 0
+    assert "sensor_noise.altitude_m" not in capsys.readouterr().err
+    assert _run_text(tmp_path, text.replace('["baseline", "acrc"]', '["baseline"]'), "--force") == 0
+    assert "sensor_noise.altitude_m: nothing flown here feels it" in capsys.readouterr().err
+
+
+def test_a_long_aircraft_name_is_told_the_real_limit(tmp_path, capsys):
+    """Pass 48 (a4): aircraft = 300 characters was refused "at most 200 characters"; the rule is 64."""
+    line = one_line(capsys, _run_text(tmp_path, 'aircraft = "' + "b" * 300 + '"\n' + BARE))
+    assert "at most 64 characters" in line and "200" not in line
+
+
+def test_margins_force_for_its_json_alone_is_not_said_to_change_nothing(tmp_path, capsys):
+    """Pass 48 (b1): margins --suite ... --out NEW --json EXISTING --force replaced the JSON and
+    warned that --force changes nothing (NEW did not exist)."""
+    suite = _suite(tmp_path)
+    base = ["margins", "--suite", suite, "--controllers", "acrc", "--workers", "0"]
+    assert cli.main([*base, "--out", str(tmp_path / "m1"), "--json", str(tmp_path / "m.json")]) == 0
+    capsys.readouterr()
+    assert cli.main([*base, "--out", str(tmp_path / "m2"), "--json", str(tmp_path / "m.json"), "--force"]) == 0
+    assert "changes nothing" not in capsys.readouterr().err
+    assert cli.main([*base, "--out", str(tmp_path / "m3"), "--json", str(tmp_path / "n.json"), "--force"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("--force: ") == 1 and "n.json does not exist, and " in err and "m3 does not exist, so" in err

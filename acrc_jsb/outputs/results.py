@@ -265,7 +265,8 @@ def _not_run_outputs(folder):
 
 def _linked(path):
     """Why ``path`` is no file a run wrote though its name is one (a user's link put in its place),
-    or "": a symbolic link, or a hard link (a second name of another file; a run's files have one)."""
+    or "": a symbolic link, a hard link (a second name of another file; a run's files have one), or
+    no regular file at all (a named pipe, a socket, a device: a run writes regular files)."""
     try:
         st = os.lstat(path)
     except OSError:
@@ -276,6 +277,8 @@ def _linked(path):
         return "a symbolic link"
     if stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
         return f"a hard link ({st.st_nlink} names for one file)"
+    if not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):     # a pipe, a socket, a device
+        return _what_is(path)
     return ""
 
 
@@ -290,18 +293,34 @@ PATH_MAX_BYTES = 4096      # a whole path, on Linux (PATH_MAX)
 KEPT_NAME = r"\..+\.(lock|acrc-tmp-\d+-.*|acrc-old-\d+)"
 
 
-def warn_force_changes_nothing(path, what="folder"):
+def warn_force_changes_nothing(path, what="folder", also=()):
     """``--force`` where there is nothing to replace (no such folder or file, or an empty folder):
-    accepted, and said to change nothing."""
-    path = Path(path)
-    try:                                 # anything in the way (a file, a link) is the checks' to name
-        there = os.path.lexists(path) and not (what == "folder" and path.is_dir() and not path.is_symlink()
-                                               and not any(path.iterdir()))
-    except OSError:                      # a folder that cannot be listed: the checks say what it is
-        there = True
-    if not there:
-        print(f"acrc-jsb: warning: --force: {path} {'is empty' if what == 'folder' and path.is_dir() else 'does not exist'}"
-              ", so there is nothing to replace and giving it changes nothing", file=sys.stderr)
+    accepted, and said to change nothing. ``also``: the other (path, what) the same ``--force``
+    replaces in that command (margins' --out and --json): said only where none has anything, once."""
+    def has(p, kind):
+        p = Path(p)
+        try:                             # anything in the way (a file, a link) is the checks' to name
+            return os.path.lexists(p) and not (kind == "folder" and p.is_dir() and not p.is_symlink()
+                                               and not any(p.iterdir()))
+        except OSError:                  # a folder that cannot be listed: the checks say what it is
+            return True
+
+    every = [(Path(path), what), *((Path(p), k) for p, k in also)]
+    if any(has(p, k) for p, k in every):
+        return
+    key = frozenset(str(p) for p, _ in every)
+    if key in _FORCE_SAID:
+        return
+    _FORCE_SAID.add(key)
+
+    def state(p, kind):
+        return "is empty" if kind == "folder" and p.is_dir() else "does not exist"
+    others = "".join(f", and {p} {state(p, k)}" for p, k in every[1:])
+    print(f"acrc-jsb: warning: --force: {every[0][0]} {state(*every[0])}{others}, so there is nothing to replace and "
+          "giving it changes nothing", file=sys.stderr)
+
+
+_FORCE_SAID = set()     # the --force warnings said in this process (one per set of paths)
 
 
 def check_name(path, field="--out"):
@@ -392,7 +411,7 @@ def _why_force_may_not_replace(folder):
     foreign = _not_run_outputs(folder)
     if foreign:
         linked = _linked(folder / foreign[0])
-        what = f"{linked}, and a run writes files of its own only" if linked and RUN_WRITES.fullmatch(foreign[0]) \
+        what = f"{linked}, and a run writes regular files of its own only" if linked and RUN_WRITES.fullmatch(foreign[0]) \
             and foreign[0] in (marker_files(folder) or set()) else \
             "a folder, and a run writes files only" if (folder / foreign[0]).is_dir() and not \
             (folder / foreign[0]).is_symlink() else \

@@ -291,6 +291,13 @@ def _check_profile(p, source):
         raise field_error(source, "chebyshev.vt_mps", vt, f"lies wholly outside the airspeeds of envelope.speed_kmh "
                           f"({v_lo:.4g} to {v_hi:.4g} m/s), so the input would be held at one end for the whole "
                           "flight; give it in m/s, overlapping that range", AircraftError)
+    from ..control.element import WIDEST_OVER_REACH
+
+    if vt is not None and vt[1] - vt[0] > WIDEST_OVER_REACH * (v_hi - v_lo):    # as an element's own interval
+        raise field_error(source, "chebyshev.vt_mps", vt, f"is {(vt[1] - vt[0]) / (v_hi - v_lo):.0f} times as wide "
+                          f"as the airspeeds of envelope.speed_kmh ({v_lo:.4g} to {v_hi:.4g} m/s), so Vt would move "
+                          "over a tenth of it or less and the polynomials see it nearly constant; give it in m/s, "
+                          "about that range", AircraftError)
     return p
 
 

@@ -297,7 +297,7 @@ def markdown(records, per, verdict):
 
 
 def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=None, scheduler_timeout=5.0,
-        resume=False, force=False, progress=True):
+        resume=False, force=False, progress=True, force_also=()):
     from .sweep import prepare_folder
 
     s = SU.load(suite_name)
@@ -314,7 +314,7 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     spec = {"kind": "acrc-jsb margins", "suite": os.path.abspath(s.source), "controllers": list(controllers),
             "inputs_sha256": tasks.digest(inputs)}
     tasks.reach(scheduler, scheduler_timeout)
-    prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS)
+    prepare_folder(out, spec, "margins_spec.json", resume, force, OUTPUTS, force_also=force_also)
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
                      inputs=inputs, controllers=controllers,

@@ -569,13 +569,14 @@ def inert_command_shapers(scenario, given):
 
 # what reads each measurement the sensor noise may disturb: the baseline's gains on it (autopilot_law;
 # the altitude and speed integrators count where they are on), and the shipped elements (their
-# inputs, protections and linear model read the airspeed, alpha, pitch attitude and rate); a
+# inputs, protections and linear model read the airspeed, alpha, pitch attitude and rate, altitude); a
 # plug-in element may read anything. (alpha, which only the elements read: the scenario's own warning)
 NOISE_READERS = {"altitude_m": ("k_h_rad_per_m", "ki_h_rad_per_m_s"), "airspeed_mps": ("k_v_per_mps", "ki_v_per_m"),
                  "climb_rate_mps": ("k_hdot_rad_per_mps",), "theta_rad": ("k_theta",),
                  "q_radps": ("k_q_s",), "phi_rad": ("k_phi",), "p_radps": ("k_p_s",), "r_radps": ("k_r_s",),
                  "psi_rad": ("k_psi",)}
-ELEMENT_READS = ("airspeed_mps", "alpha_rad", "theta_rad", "q_radps")
+ELEMENT_READS = ("airspeed_mps", "alpha_rad", "theta_rad", "q_radps", "altitude_m")   # (the linear model's error
+# reads the altitude too: its altitude state against the measured one, model_error_altitude_m)
 # the gain that takes a reader's command on to a surface: the altitude and climb-rate loops make a
 # pitch command, which k_theta alone turns into elevator; the heading loop a bank command, k_phi's
 THROUGH = {"altitude_m": "k_theta", "climb_rate_mps": "k_theta", "psi_rad": "k_phi"}

@@ -124,11 +124,11 @@ CONTROLLERS_TABLE = S.Table(open_keys=True, fields={
                     doc="the controllers flown, in order: baseline, acrc, nn, or module:Class of an element"),
 })
 TOP = S.Table(fields={
-    "name": S.Text(S.ABSENT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC,
+    "name": S.Text(S.ABSENT, max_len=64, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC,
                    doc="the scenario's name (default: the file's); it names the output folder under runs/"),
     "description": S.Text("", max_len=500, pattern=S.ONE_LINE, pattern_doc=S.ONE_LINE_DOC,
                           doc="one line on what is flown"),
-    "aircraft": S.Text(DEFAULT_AIRCRAFT, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
+    "aircraft": S.Text(DEFAULT_AIRCRAFT, max_len=64, pattern=IDENTIFIER, pattern_doc=IDENTIFIER_DOC, doc="the airframe"),
     "aircraft_dir": S.Text(S.ABSENT, max_len=4096, doc="a folder holding AIRCRAFT/AIRCRAFT.xml (searched first); a relative one is beside this file"),
     "duration_s": S.Number(S.REQUIRED, lo=0.1, hi=36000.0, unit="s", doc="how long to fly"),
     "rates": RATES,

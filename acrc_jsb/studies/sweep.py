@@ -322,7 +322,7 @@ def _cell_task(source, aircraft, aircraft_dir, controllers, cell):
     return run_cell(source, aircraft, aircraft_dir, cell, controllers)
 
 
-def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None):
+def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None, force_also=()):
     """The output folder of a resumable study: new, resumed (the same spec) or started again.
 
     ``spec`` is what defines the study (written to ``spec_name``); resuming a folder that holds
@@ -337,13 +337,13 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None):
 
     try:
         return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs,
-                        outputs if parts is None else parts)
+                        outputs if parts is None else parts, force_also)
     except OSError as exc:                   # the path that failed (a parent that could not be made, ...)
         raise OutputError(f"{exc.filename or out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
                           "(nothing was run)") from None
 
 
-def _prepare(R, out, spec, spec_name, resume, force, outputs, parts):
+def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=()):
     spec_path = out / spec_name
     # the code it was begun with is part of it: another acrc-jsb version would finish it with other numbers
     spec = json.loads(R.dumps({**spec, "code_sha256": tasks.code_digest()}))   # as written and read back
@@ -411,7 +411,7 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts):
             raise OutputError(f"{out}: --resume: this folder was not written by this command ({spec_name} is "
                               "missing); give a new --out")
     if force and not resume:
-        R.warn_force_changes_nothing(out)
+        R.warn_force_changes_nothing(out, also=force_also)
     if force and out.exists() and not resume and any(out.iterdir()):
         if not (spec_path.is_file() and R.written_by_us(out)):
             what = (f"it holds {R.MARKER} but no {spec_name}: another command's" if R.written_by_us(out) else
