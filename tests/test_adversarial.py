@@ -6336,3 +6336,36 @@ def test_margins_force_for_its_json_alone_is_not_said_to_change_nothing(tmp_path
     assert cli.main([*base, "--out", str(tmp_path / "m3"), "--json", str(tmp_path / "n.json"), "--force"]) == 0
     err = capsys.readouterr().err
     assert err.count("--force: ") == 1 and "n.json does not exist, and " in err and "m3 does not exist, so" in err
+
+
+# --- the forty-ninth pass ------------------------------------------------------------------------
+@pytest.mark.parametrize("edit", [("mass_balance", "iyy", "-5.0"), ("mass_balance", "iyy", "0.0"),
+                                  ("mass_balance", "emptywt", "-6.614"), ("metrics", "wingarea", "-1.0")])
+def test_an_inertia_area_or_empty_weight_no_airframe_has_is_refused_by_name(edit, tmp_path, capsys):
+    """Pass 49 (a1, a2): a negative empty weight (offset by the payload) was flown as fine; a
+    negative or zero Iyy, a negative wing area, was refused as a trim "outside the flight envelope"."""
+    import re as _re
+
+    section, key, value = edit
+    ac = Path(_users_uav(tmp_path))
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    text, n = _re.subn(rf'(<{key} unit="[^"]*">)[^<]*', rf"\g<1>{value}", xml.read_text(), count=1)
+    assert n == 1
+    xml.write_text(text)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"<{section}><{key}> = {float(value):g}: " in line and "flight envelope" not in line
+
+
+def test_a_sweep_resumed_with_a_controller_flown_whole_nowhere_summarises_it(tmp_path, capsys):
+    """Pass 49 (b1): a one-cell sweep whose baseline record was edited to untrimmable crashed the
+    resumed worst.md with KeyError: 'baseline' (a traceback, exit 1)."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out, "--controllers", "baseline,acrc") == 0
+    cells = out / "cells.jsonl"
+    recs = [json.loads(x) for x in cells.read_text().splitlines()]
+    base = next(r for r in recs if r["controller"] == "baseline")
+    base.update({k: None for k in base if k.startswith(("airspeed_", "alpha_", "altitude_error"))},
+                status="untrimmable", reason="x")
+    cells.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    assert _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume") == 0
+    assert "Where ACRC helps least" not in (out / "worst.md").read_text()

@@ -122,6 +122,32 @@ def _quiet_stdout(captured=None):
         os.close(saved)
 
 
+# What a model's XML gives that no airframe can have at or below 0 (JSBSim takes each as written: a
+# negative Iyy trimmed nowhere and was blamed on the envelope; a negative empty weight, offset by
+# the payload, flew): the principal moments of inertia, the reference geometry; the empty weight
+# below 0 (at 0, a model of point masses alone).
+PHYSICAL = (("mass_balance/ixx", "the roll moment of inertia", True), ("mass_balance/iyy", "the pitch moment of "
+            "inertia", True), ("mass_balance/izz", "the yaw moment of inertia", True),
+            ("mass_balance/emptywt", "the empty weight", False), ("metrics/wingarea", "the wing's reference area", True),
+            ("metrics/wingspan", "the wing's span", True), ("metrics/chord", "the wing's mean chord", True))
+
+
+def check_physical(xml_path):
+    """Refuse a model whose XML gives a moment of inertia, a reference area, span or chord at or
+    below 0, or a negative empty weight (:data:`PHYSICAL`); what cannot be read is JSBSim's to say."""
+    root = AF.xml_root(xml_path)
+    for where, what, positive in PHYSICAL:
+        el = root.find(where) if root is not None else None
+        try:
+            value = float((el.text or "").strip()) if el is not None else None
+        except ValueError:
+            continue
+        if value is not None and not (value > 0.0 if positive else value >= 0.0):
+            raise AircraftError(f"{xml_path}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
+                                f"{'above' if positive else 'at least'} 0 (no airframe has "
+                                f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
+
+
 def _jsbsim_says(text, lines=4):
     """The last lines JSBSim printed, without its colour codes, as one line."""
     import re
@@ -392,6 +418,7 @@ class Simulator:
         if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
+        check_physical(af.xml_path)
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]

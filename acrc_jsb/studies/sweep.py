@@ -549,7 +549,7 @@ def worst(df, controllers, n=5):
     if "acrc" in controllers and "baseline" in controllers:
         p = ok.pivot_table(index=["altitude_m", "speed_kmh", "seed"], columns="controller",
                            values="altitude_error_rms_m").dropna()
-        if len(p):
+        if len(p) and {"baseline", "acrc"} <= set(p.columns):    # (one with no cell flown whole: nothing to set beside)
             p["gain"] = p["baseline"] - p["acrc"]
             lines += ["## Where ACRC helps least (baseline RMS - ACRC RMS)", "",
                       "| altitude [m] | speed [km/h] | seed | baseline [m] | ACRC [m] |", "| --- | --- | --- | --- | --- |"]
