@@ -6369,3 +6369,39 @@ def test_a_sweep_resumed_with_a_controller_flown_whole_nowhere_summarises_it(tmp
     cells.write_text("".join(json.dumps(r) + "\n" for r in recs))
     assert _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume") == 0
     assert "Where ACRC helps least" not in (out / "worst.md").read_text()
+
+
+# --- the fiftieth pass ---------------------------------------------------------------------------
+def test_a_margin_stable_up_to_a_declared_end_at_the_aim_meets_it():
+    """Pass 50 (a5): gamma 2000 with a declared top of 1e4 allows a factor of 5 (the aim), searched
+    to 4.999999995 (kept short of the end by a rounding): "at least 5 (aim 5: not known ... short
+    of the aim)", aim_met null."""
+    from acrc_jsb.studies import margins
+
+    assert margins._aim([(margins.TARGET_GAIN * (1.0 - 1e-9), True)], margins.TARGET_GAIN) is True
+    assert margins._aim([(margins.TARGET_GAIN * 0.99, True)], margins.TARGET_GAIN) is None
+    assert margins._aim([(margins.TARGET_GAIN * 0.99, False)], margins.TARGET_GAIN) is False
+
+
+def test_margins_of_a_plug_in_reads_its_table_in_the_scenario(tmp_path, monkeypatch, capsys):
+    """Pass 50 (a3): margins --scenario S --controllers mod:Class refused S's own [controllers."mod:Class"]
+    table as "a table for a controller that is not flown or known" (run flew it)."""
+    _plugin(tmp_path, monkeypatch, "mg_plug", DECL + "    SETTINGS = {'g': Number(1.0, lo=0.0, hi=10.0)}\n"
+            "    LEARNING_RATES = ('g',)\n")
+    scen = tmp_path / "p.toml"
+    scen.write_text(BARE + '[controllers."mg_plug:E"]\ng = 2.0\n')
+    assert cli.main(["margins", "--scenario", str(scen), "--controllers", "mg_plug:E"]) == 0
+    assert "not flown or known" not in capsys.readouterr().err
+    scen.write_text(BARE + '[controllers."mg_plug:E"]\ng = 20.0\n')          # checked as a flown one's is
+    assert "controllers.mg_plug:E.g = 20.0" in one_line(capsys, cli.main(["margins", "--scenario", str(scen),
+                                                                         "--controllers", "mg_plug:E"]))
+
+
+def test_a_plug_ins_own_default_is_named_as_its_declaration(tmp_path, monkeypatch, capsys):
+    """Pass 50 (a4): a plug-in whose declared gamma default is 0 was refused as
+    "s.toml: controllers.mod:Class.gamma = 0.0", a key the scenario never wrote."""
+    _plugin(tmp_path, monkeypatch, "gz_plug", DECL + "    SETTINGS = {'gamma': Number(0.0, lo=0.0, hi=10.0)}\n"
+            "    LEARNING_RATES = ('gamma',)\n")
+    line = one_line(capsys, _run_text(tmp_path, BARE, "--controllers", "baseline,gz_plug:E"))
+    assert "gz_plug:E's declared default (its SETTINGS, not given in " in line and ": gamma = 0" in line
+    assert "s.toml: controllers.gz_plug:E.gamma" not in line

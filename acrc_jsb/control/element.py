@@ -646,8 +646,13 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=Tru
                                   f"(channels = {retro['channels']}); leave {channel} out of channels instead")
     rates = [v for k in cls.LEARNING_RATES for v in (own[k] if isinstance(own[k], list) else [own[k]])]
     if rates and all(v == 0 for v in rates):
-        given = next((k for k in cls.LEARNING_RATES if k in table), cls.LEARNING_RATES[0])
-        raise field_error(source, prefix + given, table.get(given, own[given]), "every learning rate "
+        given = next((k for k in cls.LEARNING_RATES if k in table), None)
+        src, pre = source, prefix
+        if given is None:                # not the table's: the profile's default, or the element's declared one
+            given = next((k for k in cls.LEARNING_RATES if k in inherited), cls.LEARNING_RATES[0])
+            src, pre = inherited.get(given, (f"{cls.__module__}:{cls.__qualname__}'s declared default (its "
+                                             f"SETTINGS, not given in {source})", ""))
+        raise field_error(src, pre + given, table.get(given, own[given]), "every learning rate "
                           f"({', '.join(cls.LEARNING_RATES)}) is 0: the element would never adapt and would fly "
                           "as the baseline; give a rate above 0")
     if len(retro["intervals"]) != len(retro["inputs"]):

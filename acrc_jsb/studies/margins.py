@@ -253,7 +253,8 @@ def _aim(found, target):
     declared ranges end first), so the aim is not known, not failed."""
     if not found:
         return False
-    if all(x >= target for x, _ in found):
+    target = target * (1.0 - 1e-6)       # a search's end is kept 1e-9 short of a declared range's (largest_factor):
+    if all(x >= target for x, _ in found):     # stable there is stable at the aim the range allows, not short of it
         return True
     return False if any(x < target and not b for x, b in found) else None
 

@@ -557,8 +557,15 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if tables.get(name) and name not in run:
             warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
                             f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
+    # a plug-in's table the file's list does not fly: kept and checked as a built-in's is (a study's
+    # --controllers flies it: margins of module:Class read its settings here), said not to be flown
+    unflown = [k for k in tables if ":" in k and k not in run and k not in EL.BUILTIN]
+    for name in unflown:
+        EL.element_class(name, source, f"controllers.{name}")     # importable, or its one line
+        warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
+                        f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
     settings = {"baseline": dict(tables.get("baseline", {}))}
-    for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"]:
+    for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"] + unflown:
         # the airframe's defaults first, the scenario's settings over them
         settings[name] = EL.layer(af.profile["retrofit"].get(name, {}), tables.get(name, {}),
                                   lambda n: EL.default_interval(n, af.profile, design.speed_kmh))
