@@ -6321,7 +6321,7 @@ def test_altitude_noise_an_element_reads_is_not_said_to_change_nothing(tmp_path,
 def test_a_long_aircraft_name_is_told_the_real_limit(tmp_path, capsys):
     """Pass 48 (a4): aircraft = 300 characters was refused "at most 200 characters"; the rule is 64."""
     line = one_line(capsys, _run_text(tmp_path, 'aircraft = "' + "b" * 300 + '"\n' + BARE))
-    assert "at most 64 characters" in line and "200" not in line
+    assert "at most 64 characters" in line and "at most 200" not in line      # (not "200": the tmp path may hold it)
 
 
 def test_margins_force_for_its_json_alone_is_not_said_to_change_nothing(tmp_path, capsys):
