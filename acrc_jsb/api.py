@@ -230,16 +230,12 @@ class Result:
                 raise ScenarioError(f"Result.write: {name} = {value!r}: must be True or False")
         from .errors import OutputError
 
-        try:                                   # (a file or a link in the way: write_run says what it is)
-            there = os.path.lexists(out_dir) and not (os.path.isdir(out_dir) and not os.path.islink(out_dir)
-                                                      and not os.listdir(out_dir))
-        except OSError:                        # (write_run says why it cannot be replaced)
-            there = True
-        if force and not there:
+        empty = results.nothing_to_replace(out_dir) if force else ""
+        if empty:
             import warnings
 
-            warnings.warn(f"Result.write: force=True: {out_dir} {'is empty' if os.path.isdir(out_dir) else 'does not exist'}"
-                          ", so there is nothing to replace and giving it changes nothing", stacklevel=2)
+            warnings.warn(f"Result.write: force=True: {out_dir} {empty}, so there is nothing to replace and giving it "
+                          "changes nothing", stacklevel=2)
         try:
             partial = any(r.status == "interrupted" for r in self.runs)
             return results.write_run(out_dir, self.scenario, list(self.runs), plots=plots, force=force,

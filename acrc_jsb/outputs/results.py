@@ -293,30 +293,33 @@ PATH_MAX_BYTES = 4096      # a whole path, on Linux (PATH_MAX)
 KEPT_NAME = r"\..+\.(lock|acrc-tmp-\d+-.*|acrc-old-\d+)"
 
 
-def warn_force_changes_nothing(path, what="folder", also=()):
-    """``--force`` where there is nothing to replace (no such folder or file, or an empty folder):
-    accepted, and said to change nothing. ``also``: the other (path, what) the same ``--force``
-    replaces in that command (margins' --out and --json): said only where none has anything, once."""
-    def has(p, kind):
-        p = Path(p)
-        try:                             # anything in the way (a file, a link) is the checks' to name
-            return os.path.lexists(p) and not (kind == "folder" and p.is_dir() and not p.is_symlink()
-                                               and not any(p.iterdir()))
-        except OSError:                  # a folder that cannot be listed: the checks say what it is
-            return True
+def nothing_to_replace(path, kind="folder"):
+    """Why a ``--force`` onto ``path`` has nothing to replace ("does not exist", "is empty": a folder
+    with nothing in it), or "" where something is there (anything in the way, a file or a link, and a
+    folder that cannot be listed, is the checks' to name)."""
+    p = Path(path)
+    try:
+        if not os.path.lexists(p):
+            return "does not exist"
+        return "is empty" if kind == "folder" and p.is_dir() and not p.is_symlink() and not any(p.iterdir()) else ""
+    except OSError:
+        return ""
 
+
+def warn_force_changes_nothing(path, what="folder", also=()):
+    """``--force`` where there is nothing to replace (:func:`nothing_to_replace`): accepted, and said
+    to change nothing. ``also``: the other (path, what) the same ``--force`` replaces in that command
+    (margins' --out and --json): said only where none has anything, once."""
     every = [(Path(path), what), *((Path(p), k) for p, k in also)]
-    if any(has(p, k) for p, k in every):
+    states = [nothing_to_replace(p, k) for p, k in every]
+    if not all(states):
         return
     key = frozenset(str(p) for p, _ in every)
     if key in _FORCE_SAID:
         return
     _FORCE_SAID.add(key)
-
-    def state(p, kind):
-        return "is empty" if kind == "folder" and p.is_dir() else "does not exist"
-    others = "".join(f", and {p} {state(p, k)}" for p, k in every[1:])
-    print(f"acrc-jsb: warning: --force: {every[0][0]} {state(*every[0])}{others}, so there is nothing to replace and "
+    others = "".join(f", and {p} {st}" for (p, _), st in zip(every[1:], states[1:]))
+    print(f"acrc-jsb: warning: --force: {every[0][0]} {states[0]}{others}, so there is nothing to replace and "
           "giving it changes nothing", file=sys.stderr)
 
 

@@ -553,17 +553,15 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
             raise field_error(source, f"controllers.{k}", v, "must be a table")
     if controllers is not None and list(controllers) == list(ctl["run"]):   # its own list, or the default
         warnings.append(f"{source}: --controllers {','.join(run)}: {SAME_CONTROLLERS}, so giving it changes nothing")
-    for name in EL.BUILTIN:           # checked as if flown (a run with --controllers flies it), but not flown here
-        if tables.get(name) and name not in run:
-            warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
-                            f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
     # a plug-in's table the file's list does not fly: kept and checked as a built-in's is (a study's
-    # --controllers flies it: margins of module:Class read its settings here), said not to be flown
+    # --controllers flies it: margins of module:Class read its settings here)
     unflown = [k for k in tables if ":" in k and k not in run and k not in EL.BUILTIN]
     for name in unflown:
         EL.element_class(name, source, f"controllers.{name}")     # importable, or its one line
-        warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
-                        f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
+    for name in [*EL.BUILTIN, *unflown]:   # checked as if flown (a run with --controllers flies it), but not flown here
+        if tables.get(name) and name not in run:
+            warnings.append(f"{source}: controllers.{name}: {name} is not flown here ({src_field} = {run}), so its "
+                            f"settings change nothing in this run; they act where it flies (--controllers ...,{name})")
     settings = {"baseline": dict(tables.get("baseline", {}))}
     for name in list(EL.BUILTIN) + [c for c in run if c not in EL.BUILTIN and c != "baseline"] + unflown:
         # the airframe's defaults first, the scenario's settings over them
