@@ -6405,3 +6405,60 @@ def test_a_plug_ins_own_default_is_named_as_its_declaration(tmp_path, monkeypatc
     line = one_line(capsys, _run_text(tmp_path, BARE, "--controllers", "baseline,gz_plug:E"))
     assert "gz_plug:E's declared default (its SETTINGS, not given in " in line and ": gamma = 0" in line
     assert "s.toml: controllers.gz_plug:E.gamma" not in line
+
+
+# --- the fifty-first sitting: what pass 50 left ---------------------------------------------------
+@pytest.mark.parametrize("edit, said", [
+    (("ixx", None), "<mass_balance><ixx>: the roll moment of inertia is 0 kg m2 as JSBSim loads the model"),
+    (("iyy", "1e-9"), "<mass_balance><iyy>: the pitch moment of inertia, 1.36e-09 kg m2 as loaded, is a radius"),
+    (("wingarea", None), "<metrics><wingarea>: the wing's reference area is 0 m2 as JSBSim loads the model"),
+    (("wingarea", "1e-9"), "<metrics><wingarea> = 9.29e-11 m2 against a span of 3 m and a chord of 0.75 m"),
+    (("chord", None), "<metrics><chord>: the wing's mean chord is 0 m as JSBSim loads the model"),
+    (("ixx", "twice"), "<mass_balance><ixx> is given 2 times: JSBSim reads the first and ignores the rest")])
+def test_an_inertia_or_wing_left_out_tiny_or_given_twice_is_refused_by_name(edit, said, tmp_path, capsys):
+    """Pass 50 (left): an <ixx> or <wingarea> left out of the XML (JSBSim reads 0), or 1e-9, was
+    refused as a trim "outside the flight envelope"; a second, negative <ixx> after the first was
+    ignored in silence (JSBSim reads the first)."""
+    import re as _re
+
+    key, value = edit
+    ac = Path(_users_uav(tmp_path))
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    pattern = rf'<{key} unit="[^"]*">[^<]*</{key}>'
+    if value is None:
+        text, n = _re.subn(pattern, "", xml.read_text(), count=1)
+    elif value == "twice":
+        text, n = _re.subn(pattern, lambda m: m.group(0) + f'<{key} unit="SLUG*FT2">-5</{key}>', xml.read_text(),
+                           count=1)
+    else:
+        text, n = _re.subn(rf'(<{key} unit="[^"]*">)[^<]*', rf"\g<1>{value}", xml.read_text(), count=1)
+    assert n == 1
+    xml.write_text(text)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said in line and "flight envelope" not in line
+
+
+def test_the_least_size_judges_the_loaded_model_not_its_elements():
+    """A model with no <ixx> of its own whose point masses give one (JSBSim's F450, J246) is no slip;
+    the bound is a thousandth of the airframe's size, far below JSBSim's own stock models."""
+    from acrc_jsb.errors import AircraftError
+    from acrc_jsb.sim.jsbsim_adapter import LEAST_OF_REFERENCE, check_loaded
+
+    check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0, 2.0, 0.5)           # k = 0.32 m on a 2 m airframe
+    edge = (2.0 * LEAST_OF_REFERENCE) ** 2 * 10.0                          # k exactly a thousandth of 2 m
+    check_loaded("m.xml", 10.0, (edge, edge, edge), 1.0, 2.0, 0.5)
+    with pytest.raises(AircraftError, match="<mass_balance><izz>"):
+        check_loaded("m.xml", 10.0, (edge, edge, edge * 0.99), 1.0, 2.0, 0.5)
+    with pytest.raises(AircraftError, match="<metrics><wingspan>: the wing's span is 0 m"):
+        check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0, 0.0, 0.5)
+    check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0 * LEAST_OF_REFERENCE, 2.0, 0.5)
+    with pytest.raises(AircraftError, match="below 0.001 of span x chord"):
+        check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 0.99 * LEAST_OF_REFERENCE, 2.0, 0.5)
+
+
+@pytest.mark.parametrize("stock", ["F450", "J246"])
+def test_a_stock_model_whose_point_masses_give_its_inertia_is_not_refused_for_it(stock, capsys):
+    """F450 and J246 give no <ixx>, <iyy>, <izz>: their point masses do. They trim nowhere here (a
+    quadcopter, a rocket), as before; what is said is the trim, not their inertia."""
+    line = one_line(capsys, cli.main(["trim", "--aircraft", stock, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "moment of inertia" not in line and "JSBSim finds no steady level flight there" in line

@@ -7,6 +7,7 @@ and its silent creation of unknown properties become exceptions of :mod:`acrc_js
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 import threading
@@ -137,6 +138,10 @@ def check_physical(xml_path):
     below 0, or a negative empty weight (:data:`PHYSICAL`); what cannot be read is JSBSim's to say."""
     root = AF.xml_root(xml_path)
     for where, what, positive in PHYSICAL:
+        if root is not None and len(root.findall(where)) > 1:
+            raise AircraftError(f"{xml_path}: <{where.replace('/', '><')}> is given "
+                                f"{len(root.findall(where))} times: JSBSim reads the first and ignores the rest, so "
+                                f"all but one would change nothing; give {what} once")
         el = root.find(where) if root is not None else None
         try:
             value = float((el.text or "").strip()) if el is not None else None
@@ -146,6 +151,45 @@ def check_physical(xml_path):
             raise AircraftError(f"{xml_path}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
                                 f"{'above' if positive else 'at least'} 0 (no airframe has "
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
+
+
+# The least size of an airframe's mass and wing, as fractions of its reference length L (the larger
+# of span and chord): a radius of gyration sqrt(I/m) and a wing area over span x chord. JSBSim's own
+# stock models, loaded, have radii of 0.016 L (the paraglider's yaw) to 7.1 L (the mk82's pitch) and
+# areas of 0.047 (J246) to 9.3 (minisgs) span x chord; a thousandth is far below every one, where a
+# value is a slip of units or digits (an Iyy of 1e-9 flew nowhere and was blamed on the envelope).
+LEAST_OF_REFERENCE = 1e-3
+
+
+def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
+    """Refuse a model as JSBSim loaded it (point masses included) whose moments of inertia, wing area,
+    span or chord are 0 (the element left out: JSBSim reads 0) or below :data:`LEAST_OF_REFERENCE`
+    of the airframe's size; ``inertia_kgm2`` is (Ixx, Iyy, Izz)."""
+    size_m = max(span_m, chord_m)
+    for (element, what), value, unit in ((("metrics><wingspan", "the wing's span"), span_m, "m"),
+                                         (("metrics><chord", "the wing's mean chord"), chord_m, "m"),
+                                         (("metrics><wingarea", "the wing's reference area"), area_m2, "m2")):
+        if not value > 0.0:
+            raise AircraftError(f"{xml_path}: <{element}>: {what} is {value:g} {unit} as JSBSim loads the model "
+                                "(the element left out reads as 0); a wing that flies has one; give the "
+                                "model's own")
+    if area_m2 < LEAST_OF_REFERENCE * span_m * chord_m:
+        raise AircraftError(f"{xml_path}: <metrics><wingarea> = {area_m2:.3g} m2 against a span of {span_m:.3g} m "
+                            f"and a chord of {chord_m:.3g} m: below {LEAST_OF_REFERENCE:g} of span x chord (JSBSim's "
+                            "stock models have 0.047 to 9.3), a slip of units or digits; give the model's own")
+    for axis, value in zip("xyz", inertia_kgm2):
+        what = {"x": "roll", "y": "pitch", "z": "yaw"}[axis]
+        element = f"mass_balance><i{axis}{axis}"
+        if not value > 0.0:
+            raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia is {value:g} kg m2 as JSBSim "
+                                "loads the model (the element left out reads as 0, and no point mass adds one); "
+                                "every airframe has one; give the model's own")
+        radius_m = math.sqrt(value / mass_kg) if mass_kg > 0.0 else math.inf
+        if radius_m < LEAST_OF_REFERENCE * size_m:
+            raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia, {value:.3g} kg m2 as loaded, "
+                                f"is a radius of gyration of {radius_m:.3g} m on {mass_kg:.3g} kg: below "
+                                f"{LEAST_OF_REFERENCE:g} of the airframe's {size_m:.3g} m (JSBSim's stock models have "
+                                "0.016 to 7.1 of theirs), a slip of units or digits; give the model's own")
 
 
 def _jsbsim_says(text, lines=4):
@@ -419,6 +463,8 @@ class Simulator:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
         check_physical(af.xml_path)
+        check_loaded(self.xml_path, self.get(P.MASS), tuple(self.get(i) for i in (P.IXX, P.IYY, P.IZZ)),
+                     self.get(P.WING_AREA), self.get(P.WINGSPAN), self.get(P.CHORD))
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]
