@@ -6444,16 +6444,44 @@ def test_the_least_size_judges_the_loaded_model_not_its_elements():
     from acrc_jsb.errors import AircraftError
     from acrc_jsb.sim.jsbsim_adapter import LEAST_OF_REFERENCE, check_loaded
 
-    check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0, 2.0, 0.5)           # k = 0.32 m on a 2 m airframe
+    check_loaded("m.xml", 10.0, np.eye(3), 1.0, 2.0, 0.5)                 # k = 0.32 m on a 2 m airframe
     edge = (2.0 * LEAST_OF_REFERENCE) ** 2 * 10.0                          # k exactly a thousandth of 2 m
-    check_loaded("m.xml", 10.0, (edge, edge, edge), 1.0, 2.0, 0.5)
+    check_loaded("m.xml", 10.0, np.diag([edge, edge, 1.5 * edge]), 1.0, 2.0, 0.5)
     with pytest.raises(AircraftError, match="<mass_balance><izz>"):
-        check_loaded("m.xml", 10.0, (edge, edge, edge * 0.99), 1.0, 2.0, 0.5)
+        check_loaded("m.xml", 10.0, np.diag([1.0, 1.0, edge * 0.99]), 1.0, 2.0, 0.5)
     with pytest.raises(AircraftError, match="<metrics><wingspan>: the wing's span is 0 m"):
-        check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0, 0.0, 0.5)
-    check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 1.0 * LEAST_OF_REFERENCE, 2.0, 0.5)
+        check_loaded("m.xml", 10.0, np.eye(3), 1.0, 0.0, 0.5)
+    check_loaded("m.xml", 10.0, np.eye(3), 1.0 * LEAST_OF_REFERENCE, 2.0, 0.5)
     with pytest.raises(AircraftError, match="below 0.001 of span x chord"):
-        check_loaded("m.xml", 10.0, (1.0, 1.0, 1.0), 0.99 * LEAST_OF_REFERENCE, 2.0, 0.5)
+        check_loaded("m.xml", 10.0, np.eye(3), 0.99 * LEAST_OF_REFERENCE, 2.0, 0.5)
+
+
+def test_an_inertia_tensor_no_body_has_is_refused_or_warned(tmp_path, capsys):
+    """Pass 51 (a2): an <ixz> of 1e6 slug ft2 beside an Ixx of 5.7 (a tensor that is not positive
+    definite) trimmed with 22.5 deg of aileron and flew "ok"; an Izz of 100 beside Ixx + Iyy = 13
+    (no rigid body) flew "ok" in silence. The first is refused; the second, which some of JSBSim's
+    own models do by up to 19%, is warned about once."""
+    from acrc_jsb.errors import AircraftError
+    from acrc_jsb.sim import jsbsim_adapter as JA
+
+    J = np.array([[5.0, 0.0, -8.0], [0.0, 7.0, 0.0], [-8.0, 0.0, 9.0]])     # det < 0: not positive definite
+    with pytest.raises(AircraftError, match=r"is not positive definite \(a principal moment of -"):
+        JA.check_loaded("m.xml", 10.0, J, 1.0, 2.0, 0.5)
+    JA._TRIANGLE_WARNED.discard("t.xml")
+    for _ in range(2):
+        JA.check_loaded("t.xml", 10.0, np.diag([1.0, 1.0, 2.0]), 1.0, 2.0, 0.5)     # a flat body: at the edge
+    assert capsys.readouterr().err == ""
+    for _ in range(2):
+        JA.check_loaded("t.xml", 10.0, np.diag([1.0, 1.0, 3.0]), 1.0, 2.0, 0.5)
+    err = capsys.readouterr().err
+    assert err.count("break the triangle inequality: the largest exceeds the other two together by 50%") == 1
+    ac = Path(_users_uav(tmp_path))
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    assert '<ixz unit="SLUG*FT2">0.0' in text
+    xml.write_text(text.replace('<ixz unit="SLUG*FT2">0.0', '<ixz unit="SLUG*FT2">1e6'))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", str(ac), "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "<mass_balance>: the inertia tensor as JSBSim loads the model" in line and "not positive definite" in line
 
 
 @pytest.mark.parametrize("stock", ["F450", "J246"])
@@ -6462,3 +6490,58 @@ def test_a_stock_model_whose_point_masses_give_its_inertia_is_not_refused_for_it
     quadcopter, a rocket), as before; what is said is the trim, not their inertia."""
     line = one_line(capsys, cli.main(["trim", "--aircraft", stock, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert "moment of inertia" not in line and "JSBSim finds no steady level flight there" in line
+
+
+# --- the fifty-first pass ------------------------------------------------------------------------
+ZERO_RATE = DECL + "    SETTINGS = {'gamma': Number(0.0, lo=0.0, hi=10.0)}\n    LEARNING_RATES = ('gamma',)\n"
+
+
+def test_a_plug_ins_zero_default_rate_given_over_the_file_is_judged_as_given(tmp_path, monkeypatch, capsys):
+    """Pass 51 (a1): with a plug-in whose declared gamma is 0, evaluate --set 'mod:E.gamma=0' was
+    blamed on the scenario file (which holds no such key), and --set 'mod:E.gamma=5' was refused as
+    the declaration's 0 (the file was judged before the --set was laid over it); the API's
+    settings the same."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import ScenarioError
+
+    _plugin(tmp_path, monkeypatch, "zr_plug", ZERO_RATE)
+    suite = _suite(tmp_path)
+    base = ["evaluate", "--suite", suite, "--controllers", "baseline,zr_plug:E", "--workers", "0"]
+    line = one_line(capsys, cli.main([*base, "--out", str(tmp_path / "e0"), "--set", "zr_plug:E.gamma=0"]))
+    assert line.startswith("acrc-jsb: error: --set (over ") and "controllers.zr_plug:E.gamma = 0.0: every learning" \
+        in line
+    assert not (tmp_path / "e0").exists()
+    assert cli.main([*base, "--out", str(tmp_path / "e5"), "--set", "zr_plug:E.gamma=5"]) in (0, 1)
+    assert "declared default" not in capsys.readouterr().err
+    assert "declared default (its SETTINGS" in one_line(capsys, cli.main([*base, "--out", str(tmp_path / "e9")]))
+    scen = str(tmp_path / "s.toml")
+    with pytest.raises(ScenarioError, match=r"^api.Flight settings \(over .*controllers.zr_plug:E.gamma = 0.0"):
+        api.Flight(scen, controllers=["baseline", "zr_plug:E"], settings={"zr_plug:E": {"gamma": 0.0}})
+    api.Flight(scen, controllers=["baseline", "zr_plug:E"], settings={"zr_plug:E": {"gamma": 5.0}})
+    with pytest.raises(ScenarioError, match="declared default"):
+        api.Flight(scen, controllers=["baseline", "zr_plug:E"])
+
+
+def test_a_marker_that_is_a_folder_is_named_so(tmp_path, capsys):
+    """Pass 51 (b1): a folder standing at .acrc-jsb was reported as "no .acrc-jsb in it" by
+    run --force, sweep --resume and sweep --force (a link there was named as one)."""
+    from acrc_jsb.outputs import results as R
+
+    scen = _short(tmp_path)
+    out = tmp_path / "r"
+    assert cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(out)]) == 0
+    (out / R.MARKER).unlink()
+    (out / R.MARKER).mkdir()
+    capsys.readouterr()
+    line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(out), "--force"]))
+    assert f"its {R.MARKER} is a folder, not the marker file this tool writes" in line
+    sw = tmp_path / "sw"
+    assert _sweep(tmp_path, sw) == 0
+    (sw / R.MARKER).unlink()
+    (sw / R.MARKER).mkdir()
+    capsys.readouterr()
+    for flag in ("--resume", "--force"):
+        line = one_line(capsys, _sweep(tmp_path, sw, flag))
+        assert f"{flag}: is a folder, not the marker file this tool writes" in line
+    assert f"its {R.MARKER} is a folder, not the marker file" in one_line(capsys, _sweep(tmp_path, sw))
+    assert (sw / "cells.jsonl").is_file() and (sw / R.MARKER).is_dir()

@@ -581,7 +581,7 @@ def check_reached(source, prefix, inputs, intervals, profile):
                               f"{reach[2]}, about that range")
 
 
-def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True, inherited=()):
+def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=True, inherited=(), overridable=False):
     """Validate a ``[controllers.NAME]`` table for element ``cls``; return (own, retrofit) settings.
 
     Intervals left out default to the airframe profile's, one per input. ``airframe``: the element
@@ -591,7 +591,10 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=Tru
     defaults (its profile's ``[retrofit.NAME]``), not the table's own: one that a setting of the
     table's own leaves with nothing to do (the profile's ``authority_throttle`` where the scenario
     adapts the elevator alone) is a default set aside, not an error of the table's; one that keeps
-    a channel the table adapts from acting is named where it was given.
+    a channel the table adapts from acting is named where it was given. ``overridable``: the table
+    may yet have settings laid over it (a scenario as it loads, before ``--set`` or the API's
+    ``settings``), so learning rates that are all 0 only by the element's declared defaults are
+    left for the table as flown to answer (:func:`acrc_jsb.studies.runner.element_settings`).
     """
     from ..errors import field_error
 
@@ -645,7 +648,9 @@ def settings(cls, source, prefix, table, profile, design_speed_kmh, airframe=Tru
                 raise field_error(src, pre + key, whole[key], f"{why}, and the {channel} adapts here "
                                   f"(channels = {retro['channels']}); leave {channel} out of channels instead")
     rates = [v for k in cls.LEARNING_RATES for v in (own[k] if isinstance(own[k], list) else [own[k]])]
-    if rates and all(v == 0 for v in rates):
+    given = next((k for k in cls.LEARNING_RATES if k in table or k in inherited), None)
+    if rates and all(v == 0 for v in rates) and (given is not None or not overridable):
+        # (zero by the declaration alone, in a table settings may yet be laid over: the table as flown answers)
         given = next((k for k in cls.LEARNING_RATES if k in table), None)
         src, pre = source, prefix
         if given is None:                # not the table's: the profile's default, or the element's declared one

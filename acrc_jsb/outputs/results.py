@@ -172,15 +172,23 @@ def _what_is(path):
 
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation): a file, as the
-    tool writes it, never a link to one (:func:`marker_is_link`)."""
+    tool writes it, never a link to one (:func:`marker_not_a_file`)."""
     marker = Path(folder) / MARKER
     return marker.is_file() and not marker.is_symlink()
 
 
-def marker_is_link(folder):
-    """Whether the marker's name in ``folder`` is a symbolic link, which this tool never writes: a
-    folder with one is no folder of the tool's, whatever the link points at."""
-    return (Path(folder) / MARKER).is_symlink()
+def marker_not_a_file(folder):
+    """What stands at the marker's name in ``folder`` where it is no file this tool writes, in words
+    ("a symbolic link", "a folder", "a pipe"), or None (no marker, or a plain file): a folder with such
+    a thing is no folder of the tool's, whatever a link points at."""
+    marker = Path(folder) / MARKER
+    if marker.is_symlink():
+        return "a symbolic link"
+    if marker.is_dir():
+        return "a folder"
+    if not marker.exists() or marker.is_file():
+        return None
+    return _what_is(marker)
 
 
 def _digest(path):
@@ -223,7 +231,7 @@ def marker_files(folder):
 def marker_kind(folder):
     """What wrote ``folder`` (``run``, ``sweep``, ...) by its marker; None without one, or with one
     that is not this tool's (unreadable, torn, another tool's)."""
-    if marker_is_link(folder):
+    if marker_not_a_file(folder):
         return None
     try:
         doc = json.loads((Path(folder) / MARKER).read_text())
@@ -399,8 +407,9 @@ def _why_force_may_not_replace(folder):
         return stuck
     if not any(folder.iterdir()):
         return None
-    if marker_is_link(folder):
-        return (f"its {MARKER} is a symbolic link, not the marker file this tool writes, so the folder is not "
+    odd = marker_not_a_file(folder)
+    if odd:
+        return (f"its {MARKER} is {odd}, not the marker file this tool writes, so the folder is not "
                 "replaced; give another --out")
     if not written_by_us(folder):
         return f"this folder was not written by acrc-jsb (no {MARKER} in it), so it is not replaced; give another --out"

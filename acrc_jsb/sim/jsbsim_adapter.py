@@ -20,7 +20,7 @@ from . import properties as P
 from ..control.signals import MEASUREMENTS
 from ..errors import AircraftError, ModelFault, SimulationError, TrimError
 from ..interrupts import reraise_signal
-from ..units import DEG_PER_RAD, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
+from ..units import DEG_PER_RAD, KG_M2_PER_SLUG_FT2, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
 from . import airframe as AF
 from ..units import RAD_PER_DEG
@@ -161,10 +161,17 @@ def check_physical(xml_path):
 LEAST_OF_REFERENCE = 1e-3
 
 
+_TRIANGLE_WARNED = set()
+
+
 def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
     """Refuse a model as JSBSim loaded it (point masses included) whose moments of inertia, wing area,
     span or chord are 0 (the element left out: JSBSim reads 0) or below :data:`LEAST_OF_REFERENCE`
-    of the airframe's size; ``inertia_kgm2`` is (Ixx, Iyy, Izz)."""
+    of the airframe's size, or whose inertia tensor is not positive definite (a product of inertia
+    larger than the moments allow); warn, once per model and process, where its principal moments
+    break the triangle inequality (no rigid body has them; some of JSBSim's own models do).
+    ``inertia_kgm2`` is JSBSim's tensor J (3 x 3, the products with its signs)."""
+    J = np.asarray(inertia_kgm2, dtype=float)
     size_m = max(span_m, chord_m)
     for (element, what), value, unit in ((("metrics><wingspan", "the wing's span"), span_m, "m"),
                                          (("metrics><chord", "the wing's mean chord"), chord_m, "m"),
@@ -177,7 +184,8 @@ def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
         raise AircraftError(f"{xml_path}: <metrics><wingarea> = {area_m2:.3g} m2 against a span of {span_m:.3g} m "
                             f"and a chord of {chord_m:.3g} m: below {LEAST_OF_REFERENCE:g} of span x chord (JSBSim's "
                             "stock models have 0.047 to 9.3), a slip of units or digits; give the model's own")
-    for axis, value in zip("xyz", inertia_kgm2):
+    for i, axis in enumerate("xyz"):
+        value = float(J[i, i])
         what = {"x": "roll", "y": "pitch", "z": "yaw"}[axis]
         element = f"mass_balance><i{axis}{axis}"
         if not value > 0.0:
@@ -190,6 +198,21 @@ def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
                                 f"is a radius of gyration of {radius_m:.3g} m on {mass_kg:.3g} kg: below "
                                 f"{LEAST_OF_REFERENCE:g} of the airframe's {size_m:.3g} m (JSBSim's stock models have "
                                 "0.016 to 7.1 of theirs), a slip of units or digits; give the model's own")
+    principal = np.linalg.eigvalsh(0.5 * (J + J.T))
+    moments = f"Ixx, Iyy, Izz = {J[0, 0]:.4g}, {J[1, 1]:.4g}, {J[2, 2]:.4g} kg m2"
+    if not principal[0] > 0.0:
+        raise AircraftError(f"{xml_path}: <mass_balance>: the inertia tensor as JSBSim loads the model ({moments}; "
+                            f"products {abs(J[0, 1]):.4g}, {abs(J[0, 2]):.4g}, {abs(J[1, 2]):.4g}) is not positive "
+                            f"definite (a principal moment of {principal[0]:.4g} kg m2), which no body has: a product "
+                            "of inertia (<ixy>, <ixz>, <iyz>) too large for the moments; give the model's own")
+    excess = principal[2] - (principal[0] + principal[1])
+    if excess > 1e-9 * principal.sum() and str(xml_path) not in _TRIANGLE_WARNED:
+        _TRIANGLE_WARNED.add(str(xml_path))
+        print(f"acrc-jsb: warning: {xml_path}: <mass_balance>: the principal moments of inertia as JSBSim loads the "
+              f"model ({', '.join(f'{v:.4g}' for v in principal)} kg m2; {moments}) break the triangle inequality: "
+              f"the largest exceeds the other two together by {100.0 * excess / (principal[0] + principal[1]):.3g}%, "
+              "which no rigid body can; flown as given (some of JSBSim's own models do so, its 787-8 by 19%)",
+              file=sys.stderr)
 
 
 def _jsbsim_says(text, lines=4):
@@ -463,7 +486,8 @@ class Simulator:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
         check_physical(af.xml_path)
-        check_loaded(self.xml_path, self.get(P.MASS), tuple(self.get(i) for i in (P.IXX, P.IYY, P.IZZ)),
+        check_loaded(self.xml_path, self.get(P.MASS),
+                     np.asarray(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2,
                      self.get(P.WING_AREA), self.get(P.WINGSPAN), self.get(P.CHORD))
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions

@@ -93,8 +93,6 @@ TOTAL_WEIGHT = _p("inertia/weight-lbs", "lbs", "kg", KG_PER_LB, "the aircraft's 
 CG_X = _p("inertia/cg-x-in", "in", "m", M_PER_IN, "the centre of gravity's x (structural frame, aft positive)")
 IYY = _p("inertia/iyy-slugs_ft2", "slug ft2", "kg m2", KG_M2_PER_SLUG_FT2, "the pitch moment of inertia about the CG")
 WINGSPAN = _p("metrics/bw-ft", "ft", "m", M_PER_FT, "the wing span")
-IXX = _p("inertia/ixx-slugs_ft2", "slug ft2", "kg m2", KG_M2_PER_SLUG_FT2, "the roll moment of inertia about the CG")
-IZZ = _p("inertia/izz-slugs_ft2", "slug ft2", "kg m2", KG_M2_PER_SLUG_FT2, "the yaw moment of inertia about the CG")
 WING_AREA = _p("metrics/Sw-sqft", "ft2", "m2", M_PER_FT ** 2, "the wing's reference area")
 CHORD = _p("metrics/cbarw-ft", "ft", "m", M_PER_FT, "the wing's mean chord")
 

@@ -290,8 +290,9 @@ def with_settings(scenario, overrides, origin=None):
                     raise
                 try:
                     element_settings(scenario, name)
-                except AcrcError:
-                    raise exc from None          # the file's own error, whatever was set over it
+                except AcrcError:                # the file's own error, whatever was set over it, unless
+                    if not any(f"controllers.{name}.{key} = " in str(exc) for key in overrides[name]):
+                        raise exc from None      # it names a value set over it (equal to the file's)
                 text, head, named = str(exc), f"{scenario.source}: ", f"{origin} (over {scenario.source}): "
                 if text.startswith(named):       # it names the --set already
                     raise
@@ -302,6 +303,10 @@ def with_settings(scenario, overrides, origin=None):
                 raise unknown_key(scenario.source, f"controllers.baseline.{key}", value, ["gains"])
         BaselineGains().with_overrides(settings["baseline"].get("gains", {}), str(scenario.source),
                                        "controllers.baseline.gains.")
+    if origin:                          # what the file left to the table as flown (a plug-in's declared rates
+        for name in out.controllers:    # all 0: scenario.load defers that), for those nothing was laid over
+            if name != "baseline" and name not in overrides:
+                element_settings(out, name)
     return out
 
 

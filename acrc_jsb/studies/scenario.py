@@ -581,7 +581,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         if c != "baseline":
             inherited = {k: (af.profile_source, f"retrofit.{c}.") for k in settings[c] if k not in tables.get(c, {})}
             _, retro = EL.settings(EL.element_class(c, source, "controllers"), source, f"controllers.{c}.",
-                                   settings[c], af.profile, design.speed_kmh, inherited=inherited)
+                                   settings[c], af.profile, design.speed_kmh, inherited=inherited,
+                                   overridable=True)
             if "delay_s" in tables.get(c, {}) or "delay_s" not in af.profile["retrofit"].get(c, {}):
                 EL.check_delay(source, f"controllers.{c}.", retro, control_hz)
             else:                              # the airframe's default: its profile is named

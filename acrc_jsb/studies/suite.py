@@ -287,7 +287,11 @@ def _set_in_force(suite, controllers, settings, variants):
                 continue
             if n not in sc.settings and n not in controllers:
                 continue
-            _, own, retro = runner.element_settings(sc, n)
+            try:
+                _, own, retro = runner.element_settings(sc, n)
+            except AcrcError:             # the file alone cannot fly it (a plug-in's declared rates all 0):
+                del same[(n, k)]          # nothing is in force for the --set to equal; the --set is judged
+                continue
             if {**retro, **own}.get(k, object()) != same[(n, k)]:
                 del same[(n, k)]
         if not same:

@@ -364,17 +364,19 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
                               f"{str(kind_there).replace('acrc-jsb ', '')}, which this command neither finishes nor "
                               "replaces; give another --out (nothing was run)")
         if not R.written_by_us(out) and any(out.iterdir()):
-            raise OutputError(f"{out}: --out = {str(out)!r}: already exists and was not written by acrc-jsb (no "
-                              f"{R.MARKER} in it), so it is neither finished nor replaced; give another --out "
-                              "(nothing was run)")
+            odd = R.marker_not_a_file(out)
+            raise OutputError(f"{out}: --out = {str(out)!r}: already exists and was not written by acrc-jsb ("
+                              f"{f'its {R.MARKER} is {odd}, not the marker file this tool writes' if odd else f'no {R.MARKER} in it'}"
+                              "), so it is neither finished nor replaced; give another --out (nothing was run)")
         raise OutputError(f"{out}: --out = {str(out)!r}: already exists; pass --resume to finish it or "
                           "--force to start again (nothing was run)")
     if out.exists() and spec_path.exists() and not spec_path.is_file():
         raise OutputError(f"{spec_path}: is not a file; give a new --out")
     kind = spec.get("kind", "study")
-    if (resume or force) and out.is_dir() and R.marker_is_link(out):
-        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: is a symbolic link, not the marker "
-                          "file this tool writes, so nothing in the folder is used or removed; give a new --out")
+    if (resume or force) and out.is_dir() and R.marker_not_a_file(out):
+        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: is {R.marker_not_a_file(out)}, not "
+                          "the marker file this tool writes, so nothing in the folder is used or removed; give a new "
+                          "--out")
     if (resume or force) and out.is_dir() and R.written_by_us(out) and R.marker_kind(out) != kind:
         found = R.marker_kind(out)
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
