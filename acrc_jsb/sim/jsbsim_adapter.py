@@ -486,9 +486,13 @@ class Simulator:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
         check_physical(af.xml_path)
-        check_loaded(self.xml_path, self.get(P.MASS),
-                     np.asarray(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2,
-                     self.get(P.WING_AREA), self.get(P.WINGSPAN), self.get(P.CHORD))
+        import warnings
+
+        with warnings.catch_warnings():    # JSBSim's module hands J over as numpy's deprecated matrix class
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
+            inertia = np.array(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2
+        check_loaded(self.xml_path, self.get(P.MASS), inertia, self.get(P.WING_AREA), self.get(P.WINGSPAN),
+                     self.get(P.CHORD))
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]
