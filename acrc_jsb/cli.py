@@ -336,7 +336,23 @@ def cmd_sweep(args):
     cells = len(altitudes) * len(speeds)     # a cell is a point of the grid; each flies every controller and seed
     print(f"{cells} cell{'s' if cells > 1 else ''}, {len(records)} flights ({ok} ok) in {time.perf_counter() - t0:.1f} "
           f"s; written to {out}: sweep.csv, heat maps, worst.md")
-    return 0
+    return _model_fault_status(records, out) or 0
+
+
+def _model_fault_status(records, out):
+    """Exit status 3, said in one line, where a study's flights met the aircraft model failing in
+    mid-flight (recorded ``failed`` with :class:`~acrc_jsb.errors.ModelFault`'s reason, here or in a
+    worker): the model's fault, not the controllers', as ``run`` says it; None where none did."""
+    from .errors import EXIT_RUNTIME_FAULT, MODEL_FAULT_WORDS
+
+    faulted = [r for r in records if r.get("status") == "failed" and MODEL_FAULT_WORDS in str(r.get("reason") or "")]
+    if not faulted:
+        return None
+    names = ", ".join(dict.fromkeys(str(r.get("controller")) for r in faulted))
+    print(f"acrc-jsb: error: {' '.join(str(faulted[0]['reason']).split())} (a fault of the aircraft model, not of the "
+          f"controllers: {len(faulted)} flight{'s' if len(faulted) > 1 else ''} of {names} failed so; the study is "
+          f"written to {out})", file=sys.stderr)
+    return EXIT_RUNTIME_FAULT
 
 
 EVALUATED = ("baseline", "acrc", "nn")     # evaluate's controllers where --controllers is not given
@@ -373,7 +389,8 @@ def cmd_evaluate(args):
     if not v:                        # a study of the baseline alone: its flights, and no verdict to give
         print("  no retrofit judged: only the baseline flew (--controllers baseline); give acrc, nn or module:Class "
               "of an element to judge one against it")
-    return 1 if any(r["harm"] for r in v.values()) else 0
+    faulted = _model_fault_status(df.to_dict("records") if "reason" in df else [], out)
+    return faulted or (1 if any(r["harm"] for r in v.values()) else 0)
 
 
 def cmd_margins(args):

@@ -33,7 +33,11 @@ class AircraftError(AcrcError):
 class ModelFault(AircraftError):
     """The aircraft model failed as it ran: JSBSim could not evaluate a part of it in mid-flight (a
     part switched on reads a property nothing defines). The model's fault, not a controller's: a
-    run that meets it exits 3 with its flights written."""
+    run, an evaluation or a sweep that meets it exits 3 with its flights written (a study finds it
+    in its records' reasons by :data:`MODEL_FAULT_WORDS`)."""
+
+
+MODEL_FAULT_WORDS = "JSBSim cannot evaluate this model as it runs"     # in every ModelFault's text
 
 
 class TrimError(AcrcError):

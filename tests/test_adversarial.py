@@ -6545,3 +6545,26 @@ def test_a_marker_that_is_a_folder_is_named_so(tmp_path, capsys):
         assert f"{flag}: is a folder, not the marker file this tool writes" in line
     assert f"its {R.MARKER} is a folder, not the marker file" in one_line(capsys, _sweep(tmp_path, sw))
     assert (sw / "cells.jsonl").is_file() and (sw / R.MARKER).is_dir()
+
+
+def test_a_study_whose_model_fails_in_mid_flight_exits_3_with_its_records(tmp_path, capsys):
+    """Left from pass 50: a model part failing in mid-flight in a study was recorded "failed" per
+    flight and the study exited 0 (or 1, as harm); run's 3 said it was the model's. A sweep and an
+    evaluation now exit 3 with one line, their records and summaries written."""
+    ac = _gated_uav(tmp_path, 6)
+    scen = tmp_path / "s.toml"
+    scen.write_text(f'aircraft_dir = "{ac}"\n' + BARE.replace("duration_s = 2.0", "duration_s = 8.0") +
+                    '[controllers]\nrun = ["baseline", "acrc"]\n')
+    out = tmp_path / "sw"
+    status = cli.main(["sweep", "--scenario", str(scen), *GRID, "--workers", "0", "--out", str(out)])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
+    assert status == 3 and len(err) == 1, err
+    assert "JSBSim cannot evaluate this model as it runs" in err[0] and "flights of baseline, acrc failed so" in err[0]
+    assert (out / "cells.jsonl").is_file() and (out / "worst.md").is_file()
+    (tmp_path / "g.toml").write_text('name = "g"\n[[scenarios]]\nscenario = "s.toml"\nvariants = ["calm"]\n')
+    ev = tmp_path / "ev"
+    status = cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,acrc",
+                       "--workers", "0", "--out", str(ev)])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
+    assert status == 3 and len(err) == 1 and "a fault of the aircraft model" in err[0], err
+    assert (ev / "summary.md").is_file()

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import properties as P
 from ..control.signals import MEASUREMENTS
-from ..errors import AircraftError, ModelFault, SimulationError, TrimError
+from ..errors import MODEL_FAULT_WORDS, AircraftError, ModelFault, SimulationError, TrimError
 from ..interrupts import reraise_signal
 from ..units import DEG_PER_RAD, KG_M2_PER_SLUG_FT2, KMH_PER_MPS, M_PER_FT, MPS_PER_KMH
 
@@ -598,7 +598,7 @@ class Simulator:
         where = re.search(r"In file (.+): line (\d+)", last) if said and said in " ".join(last.split()) else None
         at = (f"at t = {self.time_s - self.flight_start_s:.2f} s of the flight" if self.flight_start_s is not None
               else f"t = {self.time_s:g} s")
-        raise ModelFault(f"{self.xml_path}: JSBSim cannot evaluate this model as it runs ({at}"
+        raise ModelFault(f"{self.xml_path}: {MODEL_FAULT_WORDS} ({at}"
                          f"{f'; {where.group(1)}, line {where.group(2)}' if where else ''}): {said}") from None
 
     @property
