@@ -6412,7 +6412,7 @@ def test_a_plug_ins_own_default_is_named_as_its_declaration(tmp_path, monkeypatc
     (("ixx", None), "<mass_balance><ixx>: the roll moment of inertia is 0 kg m2 as JSBSim loads the model"),
     (("iyy", "1e-9"), "<mass_balance><iyy>: the pitch moment of inertia, 1.36e-09 kg m2 as loaded, is a radius"),
     (("wingarea", None), "<metrics><wingarea>: the wing's reference area is 0 m2 as JSBSim loads the model"),
-    (("wingarea", "1e-9"), "<metrics><wingarea> = 9.29e-11 m2 against a span of 3 m and a chord of 0.75 m"),
+    (("wingarea", "1e-9"), "<metrics>: a wing area of 9.29e-11 m2 against a span of 3 m and a chord of 0.75 m"),
     (("chord", None), "<metrics><chord>: the wing's mean chord is 0 m as JSBSim loads the model"),
     (("ixx", "twice"), "<mass_balance><ixx> is given 2 times: JSBSim reads the first and ignores the rest")])
 def test_an_inertia_or_wing_left_out_tiny_or_given_twice_is_refused_by_name(edit, said, tmp_path, capsys):
@@ -6452,7 +6452,7 @@ def test_the_least_size_judges_the_loaded_model_not_its_elements():
     with pytest.raises(AircraftError, match="<metrics><wingspan>: the wing's span is 0 m"):
         check_loaded("m.xml", 10.0, np.eye(3), 1.0, 0.0, 0.5)
     check_loaded("m.xml", 10.0, np.eye(3), 1.0 * LEAST_OF_REFERENCE, 2.0, 0.5)
-    with pytest.raises(AircraftError, match="below 0.001 of span x chord"):
+    with pytest.raises(AircraftError, match="of span x chord, outside 0.001 to 1000"):
         check_loaded("m.xml", 10.0, np.eye(3), 0.99 * LEAST_OF_REFERENCE, 2.0, 0.5)
 
 
@@ -6488,8 +6488,10 @@ def test_an_inertia_tensor_no_body_has_is_refused_or_warned(tmp_path, capsys):
 def test_a_stock_model_whose_point_masses_give_its_inertia_is_not_refused_for_it(stock, capsys):
     """F450 and J246 give no <ixx>, <iyy>, <izz>: their point masses do. They trim nowhere here (a
     quadcopter, a rocket), as before; what is said is the trim, not their inertia."""
-    line = one_line(capsys, cli.main(["trim", "--aircraft", stock, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert "moment of inertia" not in line and "JSBSim finds no steady level flight there" in line
+    assert cli.main(["trim", "--aircraft", stock, "--altitude-m", "200", "--speed-kmh", "120"]) == 2
+    err = capsys.readouterr().err.splitlines()     # (J246's warning of no <emptywt> before it: the CLI's own)
+    assert len(err) == 1 + (stock == "J246") and err[-1].startswith("acrc-jsb: error: ")
+    assert "moment of inertia" not in err[-1] and "JSBSim finds no steady level flight there" in err[-1]
 
 
 # --- the fifty-first pass ------------------------------------------------------------------------
@@ -6568,3 +6570,142 @@ def test_a_study_whose_model_fails_in_mid_flight_exits_3_with_its_records(tmp_pa
     err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
     assert status == 3 and len(err) == 1 and "a fault of the aircraft model" in err[0], err
     assert (ev / "summary.md").is_file()
+
+
+# --- the fifty-second pass -----------------------------------------------------------------------
+def _moved_out(ac, section):
+    """The UAV's ``<section>`` moved out to a file of its own (``<section file="sec"/>``)."""
+    import re as _re
+
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    m = _re.search(rf"<{section}>.*?</{section}>", text, _re.S)
+    (xml.parent / "sec.xml").write_text('<?xml version="1.0"?>\n' + m.group(0) + "\n")
+    xml.write_text(text.replace(m.group(0), f'<{section} file="sec"/>'))
+    return xml.parent / "sec.xml"
+
+
+@pytest.mark.parametrize("section, old, new, said", [
+    ("mass_balance", '<emptywt unit="LBS">', '<emptywt unit="LBS">-10" x="', "sec.xml: <mass_balance><emptywt> = -10"),
+    ("mass_balance", '<ixx unit="SLUG*FT2">5.7046</ixx>', '<ixx unit="SLUG*FT2">5.7046</ixx><ixx unit="SLUG*FT2">1'
+     '</ixx>', "sec.xml: <mass_balance><ixx> is given 2 times: JSBSim reads the first"),
+    ("mass_balance", '<ixx unit="SLUG*FT2">5.7046', '<ixx unit="SLUG*FT2">-5.7046',
+     "sec.xml: <mass_balance><ixx> = -5.7046: the roll moment of inertia must be above 0"),
+    ("metrics", '<chord unit="FT">2.4606</chord>', '<chord unit="FT">2.4606</chord><chord unit="FT">0.5</chord>',
+     "sec.xml: <metrics><chord> is given 2 times")])
+def test_a_section_moved_out_to_its_own_file_is_checked_there(section, old, new, said, tmp_path, capsys):
+    """Pass 52 (a1, a2): with <mass_balance file="mb"/>, a negative empty weight flew, an <ixx> or
+    <chord> given twice changed nothing in silence, and a negative <ixx> was said to be "left out"
+    in the main XML."""
+    ac = _users_uav(tmp_path)
+    sec = _moved_out(ac, section)
+    text = sec.read_text()
+    assert old in text
+    if "emptywt" in old:               # -10 lbs offset by a heavier payload, as the tester flew it
+        import re as _re
+
+        text = _re.sub(r'<emptywt unit="LBS">[^<]*', '<emptywt unit="LBS">-10', text)
+        text = _re.sub(r'(<weight unit="LBS">)[^<]*', r"\g<1>126.0", text)
+    else:
+        text = text.replace(old, new, 1)
+    sec.write_text(text)
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said in line and "left out" not in line
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ('<ixz unit="SLUG*FT2">0.0</ixz>', '<ixz unit="SLUG*FT2">0.0</ixz><ixz unit="SLUG*FT2">3.0</ixz>',
+     "<mass_balance><ixz> is given 2 times: JSBSim reads the first"),
+    ('<location name="AERORP" unit="IN">', '<location name="AERORP" unit="IN"><x>60</x><y>0</y><z>0</z></location>'
+     '<location name="AERORP" unit="IN">', '<metrics><location name="AERORP"> is given 2 times: JSBSim reads the last'),
+    ("<pointmass name=\"payload\">", "<pointmass name=\"payload\"><weight unit=\"LBS\">60.0</weight>",
+     '<mass_balance><pointmass name="payload"><weight> is given 2 times')])
+def test_any_mass_or_geometry_element_given_twice_is_refused(old, new, said, tmp_path, capsys):
+    """Pass 52 (a3): a second <ixz>, <ixy>, point-mass <weight>, CG <x> or AERORP changed nothing, in
+    silence (byte-identical trims); only the moments, the empty weight and the wing had been judged."""
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    assert old in text
+    xml.write_text(text.replace(old, new, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said in line
+
+
+def test_no_stock_model_is_refused_for_an_element_given_twice_or_a_size():
+    """JSBSim's own models (their sections moved out, as F450's are, included) pass the XML checks;
+    J246 alone gives no <emptywt> (its point masses weigh it)."""
+    import jsbsim
+
+    from acrc_jsb.sim.jsbsim_adapter import check_physical
+
+    folder = Path(jsbsim.get_default_root_dir()) / "aircraft"
+    lacking = [n for n in sorted(p.name for p in folder.iterdir())
+               if (folder / n / f"{n}.xml").is_file() and check_physical(folder / n / f"{n}.xml") is not None]
+    assert lacking == ["J246"]
+
+
+def test_an_empty_weight_left_out_is_warned_about_with_the_weight_flown(tmp_path, capsys):
+    """Pass 52 (a4): no <emptywt> flew the 55 kg airframe at 5 kg (its payload and fuel) in silence."""
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    import re as _re
+
+    xml.write_text(_re.sub(r"<emptywt[^>]*>[^<]*</emptywt>", "", xml.read_text(), count=1))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("<mass_balance> gives no <emptywt>, which JSBSim reads as 0: the aircraft weighs its point "
+                     "masses and fuel alone (5 kg)") == 1
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ('<wingspan unit="FT">9.8425', '<wingspan unit="FT">5000', "a slip of units or digits in <ixx> or in "
+     "<metrics><wingspan>"),
+    ('<chord unit="FT">2.4606', '<chord unit="FT">0.0001', "outside 0.001 to 1000 (JSBSim's stock models have 0.047 "
+     "to 9.3): a slip of units or digits in <wingarea>, <wingspan> or <chord>"),
+    ('<ixx unit="SLUG*FT2">5.7046', '<ixx unit="SLUG*FT2">1e12', "<mass_balance><ixx>: the roll moment of inertia, "
+     "1.36e+12 kg m2 as loaded"),
+    ('<wingarea unit="FT2">23.6806', '<wingarea unit="FT2">2000', "though the profile's [envelope] holds this "
+     "condition")])
+def test_a_size_out_of_all_proportion_names_its_fields_or_the_model(old, new, said, tmp_path, capsys):
+    """Pass 52 (a5): a span of 5000 ft was blamed on <ixx> alone; a chord of 1e-4 ft, an Ixx of 1e12,
+    a wing area of 85 x span x chord were trims "outside the flight envelope", at the design point
+    the profile's envelope holds."""
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    assert old in text
+    xml.write_text(text.replace(old, new, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said in line and "outside the flight envelope" not in line
+
+
+def test_a_resumed_sweep_refuses_a_folder_at_a_heat_maps_name_before_flying(tmp_path, capsys):
+    """Pass 52 (b1): sweep --resume with a user's folder at heatmap_rms_acrc.png flew the missing
+    cell, then exited 3 naming the tool's temporary file; --force refused it before flying."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out, "--controllers", "baseline,acrc") == 0
+    lines = (out / "cells.jsonl").read_text().splitlines()
+    (out / "cells.jsonl").write_text(lines[0] + "\n")
+    (out / "heatmap_rms_acrc.png").unlink()
+    (out / "heatmap_rms_acrc.png").mkdir()
+    capsys.readouterr()
+    line = one_line(capsys, _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume"))
+    assert "heatmap_rms_acrc.png: --resume: is a folder, not a file this study writes" in line
+    assert len((out / "cells.jsonl").read_text().splitlines()) == 1
+
+
+def test_a_set_that_cannot_be_renamed_into_place_leaves_nothing_behind(tmp_path):
+    """Pass 52 (b2): a folder at one name of a study's set of summaries left three .acrc-part files
+    (the next --resume said a study "died"), and the error named a temporary file."""
+    from acrc_jsb.outputs import results as R
+
+    (tmp_path / "a.md").write_text("old")
+    (tmp_path / "b.png").mkdir()
+    with pytest.raises(IsADirectoryError) as info:
+        with R.one_set():
+            R.replace_text(tmp_path / "a.md", "new")
+            R.replace_text(tmp_path / "b.png", "new")
+    assert info.value.filename == str(tmp_path / "b.png")
+    assert (tmp_path / "a.md").read_text() == "old" and (tmp_path / "b.png").is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.md", "b.png"]

@@ -6,6 +6,7 @@ when complete, so an existing output folder is never replaced by a partial resul
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -94,8 +95,23 @@ def one_set():
         raise
     finally:
         _STAGED.remove(staged)
-    for tmp, path in staged:
-        os.replace(tmp, path)
+    done = 0
+    try:
+        for _, path in staged:           # what no rename can replace (a folder made at the name meanwhile):
+            if path.is_dir() and not path.is_symlink():      # found before any is renamed, so none is
+                raise IsADirectoryError(errno.EISDIR, "is a folder, which no file replaces", str(path))
+        for tmp, path in staged:
+            os.replace(tmp, path)
+            done += 1
+    except OSError as exc:               # the temporary files not renamed are removed; the error names the file
+        for tmp, _ in staged[done:]:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        if exc.filename is None or str(exc.filename) in {str(t) for t, _ in staged}:
+            exc.filename, exc.filename2 = str(staged[min(done, len(staged) - 1)][1]), None
+        raise
 
 
 def replace_file(path, write):

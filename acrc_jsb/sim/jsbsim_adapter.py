@@ -133,24 +133,75 @@ PHYSICAL = (("mass_balance/ixx", "the roll moment of inertia", True), ("mass_bal
             ("metrics/wingspan", "the wing's span", True), ("metrics/chord", "the wing's mean chord", True))
 
 
+# The sections those values are given in, each of which a model may move out to a file of its own
+# (<mass_balance file="mb"/>: JSBSim reads that file's root in its place), and the elements that may
+# stand more than once within them (every other one JSBSim reads once: the first, or for a named
+# <location> the last, so that a second copy changed nothing and was said nowhere).
+SECTIONS = ("mass_balance", "metrics")
+REPEATABLE = ("pointmass", "documentation", "description")
+
+
+def section_of(xml_path, root, name):
+    """(element, the file it is in) of a model's section as JSBSim reads it: the first ``<name>`` of
+    the XML, or the root of the file its ``file=`` names (beside the XML, ``.xml`` added); (None,
+    xml_path) where there is none, or the file cannot be read (JSBSim then says so itself)."""
+    el = root.find(name) if root is not None else None
+    ref = el.get("file") if el is not None else None
+    if not ref:
+        return el, Path(xml_path)
+    path = Path(xml_path).parent / (ref if ref.endswith(".xml") else ref + ".xml")
+    moved = AF.xml_root(path) if path.is_file() else None
+    return (moved if moved is not None and moved.tag == name else None), path
+
+
+def _given_twice(el, where):
+    """(the element's path, how many times) of the first element given more than once within ``el``
+    (a named <location> by its name too), outside :data:`REPEATABLE`; None where there is none."""
+    seen = {}
+    for c in el:
+        if isinstance(c.tag, str) and c.tag not in REPEATABLE:
+            key = c.tag + (f' name="{c.get("name")}"' if c.tag == "location" and c.get("name") else "")
+            seen[key] = seen.get(key, 0) + 1
+    twice = next(((k, n) for k, n in seen.items() if n > 1), None)
+    if twice:
+        return f"{where}<{twice[0]}>", twice[1]
+    for c in el:
+        if isinstance(c.tag, str):
+            found = _given_twice(c, f"{where}<{c.tag}{f' name=' + chr(34) + c.get('name') + chr(34) if c.get('name') else ''}>")
+            if found:
+                return found
+    return None
+
+
 def check_physical(xml_path):
     """Refuse a model whose XML gives a moment of inertia, a reference area, span or chord at or
-    below 0, or a negative empty weight (:data:`PHYSICAL`); what cannot be read is JSBSim's to say."""
+    below 0, or a negative empty weight (:data:`PHYSICAL`), or an element of its mass balance or
+    metrics twice (:func:`_given_twice`), each found where JSBSim reads it (a section moved out to
+    a file of its own is read there, and named). What cannot be read is JSBSim's to say. Returns
+    the file the mass balance is read from where it gives no ``<emptywt>`` (JSBSim reads 0), else
+    None."""
     root = AF.xml_root(xml_path)
+    sections = {name: section_of(xml_path, root, name) for name in SECTIONS}
+    for name, (el, path) in sections.items():
+        twice = _given_twice(el, f"<{name}>") if el is not None else None
+        if twice:
+            which = "the last" if twice[0].rsplit("<", 1)[-1].startswith("location name=") else "the first"
+            raise AircraftError(f"{path}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and ignores the "
+                                "rest, so all but one change nothing; give it once")
     for where, what, positive in PHYSICAL:
-        if root is not None and len(root.findall(where)) > 1:
-            raise AircraftError(f"{xml_path}: <{where.replace('/', '><')}> is given "
-                                f"{len(root.findall(where))} times: JSBSim reads the first and ignores the rest, so "
-                                f"all but one would change nothing; give {what} once")
-        el = root.find(where) if root is not None else None
+        name, key = where.split("/")
+        el, path = sections[name]
+        el = el.find(key) if el is not None else None
         try:
             value = float((el.text or "").strip()) if el is not None else None
         except ValueError:
             continue
         if value is not None and not (value > 0.0 if positive else value >= 0.0):
-            raise AircraftError(f"{xml_path}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
+            raise AircraftError(f"{path}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
                                 f"{'above' if positive else 'at least'} 0 (no airframe has "
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
+    el, path = sections["mass_balance"]
+    return path if el is not None and el.find("emptywt") is None else None
 
 
 # The least size of an airframe's mass and wing, as fractions of its reference length L (the larger
@@ -159,15 +210,17 @@ def check_physical(xml_path):
 # areas of 0.047 (J246) to 9.3 (minisgs) span x chord; a thousandth is far below every one, where a
 # value is a slip of units or digits (an Iyy of 1e-9 flew nowhere and was blamed on the envelope).
 LEAST_OF_REFERENCE = 1e-3
+MOST_OF_REFERENCE = 1e3           # and the most: a thousand times, far above every stock model's
 
 
 _TRIANGLE_WARNED = set()
+_EMPTY_WEIGHT_WARNED = set()
 
 
 def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
     """Refuse a model as JSBSim loaded it (point masses included) whose moments of inertia, wing area,
-    span or chord are 0 (the element left out: JSBSim reads 0) or below :data:`LEAST_OF_REFERENCE`
-    of the airframe's size, or whose inertia tensor is not positive definite (a product of inertia
+    span or chord are 0 (the element left out: JSBSim reads 0) or outside :data:`LEAST_OF_REFERENCE`
+    to :data:`MOST_OF_REFERENCE` of the airframe's size, or whose inertia tensor is not positive definite (a product of inertia
     larger than the moments allow); warn, once per model and process, where its principal moments
     break the triangle inequality (no rigid body has them; some of JSBSim's own models do).
     ``inertia_kgm2`` is JSBSim's tensor J (3 x 3, the products with its signs)."""
@@ -177,27 +230,32 @@ def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
                                          (("metrics><chord", "the wing's mean chord"), chord_m, "m"),
                                          (("metrics><wingarea", "the wing's reference area"), area_m2, "m2")):
         if not value > 0.0:
-            raise AircraftError(f"{xml_path}: <{element}>: {what} is {value:g} {unit} as JSBSim loads the model "
-                                "(the element left out reads as 0); a wing that flies has one; give the "
+            raise AircraftError(f"{xml_path}: <{element}>: {what} is {value:g} {unit} as JSBSim loads the model, "
+                                "where a wing that flies has one above 0 (an element left out reads as 0); give the "
                                 "model's own")
-    if area_m2 < LEAST_OF_REFERENCE * span_m * chord_m:
-        raise AircraftError(f"{xml_path}: <metrics><wingarea> = {area_m2:.3g} m2 against a span of {span_m:.3g} m "
-                            f"and a chord of {chord_m:.3g} m: below {LEAST_OF_REFERENCE:g} of span x chord (JSBSim's "
-                            "stock models have 0.047 to 9.3), a slip of units or digits; give the model's own")
+    if not LEAST_OF_REFERENCE * span_m * chord_m <= area_m2 <= MOST_OF_REFERENCE * span_m * chord_m:
+        raise AircraftError(f"{xml_path}: <metrics>: a wing area of {area_m2:.3g} m2 against a span of {span_m:.3g} m "
+                            f"and a chord of {chord_m:.3g} m is {area_m2 / (span_m * chord_m):.3g} of span x chord, "
+                            f"outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's "
+                            "stock models have 0.047 to 9.3): a slip of units or digits in <wingarea>, <wingspan> or "
+                            "<chord>; give the model's own")
     for i, axis in enumerate("xyz"):
         value = float(J[i, i])
         what = {"x": "roll", "y": "pitch", "z": "yaw"}[axis]
         element = f"mass_balance><i{axis}{axis}"
         if not value > 0.0:
             raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia is {value:g} kg m2 as JSBSim "
-                                "loads the model (the element left out reads as 0, and no point mass adds one); "
-                                "every airframe has one; give the model's own")
+                                "loads the model, point masses included, where every airframe has one above 0 (an "
+                                "element left out reads as 0); give the model's own")
         radius_m = math.sqrt(value / mass_kg) if mass_kg > 0.0 else math.inf
-        if radius_m < LEAST_OF_REFERENCE * size_m:
+        if not LEAST_OF_REFERENCE * size_m <= radius_m <= MOST_OF_REFERENCE * size_m:
+            longer = "<wingspan>" if span_m >= chord_m else "<chord>"
             raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia, {value:.3g} kg m2 as loaded, "
-                                f"is a radius of gyration of {radius_m:.3g} m on {mass_kg:.3g} kg: below "
-                                f"{LEAST_OF_REFERENCE:g} of the airframe's {size_m:.3g} m (JSBSim's stock models have "
-                                "0.016 to 7.1 of theirs), a slip of units or digits; give the model's own")
+                                f"is a radius of gyration of {radius_m:.3g} m on {mass_kg:.3g} kg, "
+                                f"{radius_m / size_m:.3g} of the airframe's {size_m:.3g} m (its {longer}), outside "
+                                f"{LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
+                                f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <i{axis}{axis}> or "
+                                f"in <metrics>{longer}; give the model's own")
     principal = np.linalg.eigvalsh(0.5 * (J + J.T))
     moments = f"Ixx, Iyy, Izz = {J[0, 0]:.4g}, {J[1, 1]:.4g}, {J[2, 2]:.4g} kg m2"
     if not principal[0] > 0.0:
@@ -485,7 +543,12 @@ class Simulator:
         if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
-        check_physical(af.xml_path)
+        no_empty_weight = check_physical(af.xml_path)
+        if no_empty_weight is not None and str(no_empty_weight) not in _EMPTY_WEIGHT_WARNED:
+            _EMPTY_WEIGHT_WARNED.add(str(no_empty_weight))
+            print(f"acrc-jsb: warning: {no_empty_weight}: <mass_balance> gives no <emptywt>, which JSBSim reads as 0: "
+                  f"the aircraft weighs its point masses and fuel alone ({self.get(P.TOTAL_WEIGHT):.4g} kg); give "
+                  "<emptywt> where it has an airframe of its own", file=sys.stderr)
         import warnings
 
         with warnings.catch_warnings():    # JSBSim's module hands J over as numpy's deprecated matrix class
@@ -667,10 +730,17 @@ class Simulator:
                                 f"{airspeed_kmh:g} at {1 / self.dt_s:g} Hz: JSBSim's trimmer finds no steady state "
                                 f"at this rate, though it finds one at {1 / REFERENCE_DT_S:g} Hz: the rate is the "
                                 f"cause; raise rates.sim_hz (towards {1 / REFERENCE_DT_S:g} Hz)") from None
+            envelope = self.profile["envelope"]
+            inside = all(lo <= v <= hi for v, (lo, hi) in ((altitude_m, envelope["altitude_m"]),
+                                                             (airspeed_kmh, envelope["speed_kmh"])))
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
-                            "(outside the flight envelope: too slow to stay below stall, or beyond "
-                            "the engine's power)") from None
+                            + ("(too slow to stay below stall, or beyond the engine's power, for the model as its "
+                               "files give it, though the profile's [envelope] holds this condition: near the "
+                               "envelope's edge, or the model's weight, inertia, geometry, aerodynamics or engine "
+                               "are not those of the airframe the envelope was written for)" if inside else
+                               "(outside the flight envelope: too slow to stay below stall, or beyond the engine's "
+                               "power)")) from None
         # flown 1 s and trimmed since it was set: a value the model recomputes is gone; one it
         # integrates (a tank's contents, burnt in the 1 s spin-up) has moved by a little only
         lost = self._engine_setting_lost(SETTING_DRIFT_REL)

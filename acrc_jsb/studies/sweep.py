@@ -277,7 +277,8 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
             if (out / name).exists() and not any(fnmatch.fnmatchcase(name, pattern) for pattern in old):
                 raise OutputError(f"{out / name}: --force: the sweep in this folder did not draw it, and this one "
                                   "would replace it; move it away or give another --out (nothing was run)")
-    prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS,
+    drawn = tuple(glob.escape(f"{stem}.png") for stem in heatmap_stems(controllers))   # what a resume writes too
+    prepare_folder(out, spec, "sweep.json", resume, force, old_outputs(out) if force else OUTPUTS + drawn,
                    parts=old_outputs(out))
     todo_all = cells(altitudes, speeds, controllers, seeds)
     fly_cell = functools.partial(_cell_task, source, aircraft, aircraft_dir, tuple(controllers))
