@@ -6409,11 +6409,11 @@ def test_a_plug_ins_own_default_is_named_as_its_declaration(tmp_path, monkeypatc
 
 # --- the fifty-first sitting: what pass 50 left ---------------------------------------------------
 @pytest.mark.parametrize("edit, said", [
-    (("ixx", None), "<mass_balance><ixx>: the roll moment of inertia is 0 kg m2 as JSBSim loads the model"),
+    (("ixx", None), "<mass_balance> gives no <ixx>, which JSBSim reads as 0: the roll moment of inertia is nothing"),
     (("iyy", "1e-9"), "<mass_balance><iyy>: the pitch moment of inertia, 1.36e-09 kg m2 as loaded, is a radius"),
-    (("wingarea", None), "<metrics><wingarea>: the wing's reference area is 0 m2 as JSBSim loads the model"),
+    (("wingarea", None), "<metrics> gives no <wingarea>, which JSBSim reads as 0, where a wing that flies has one"),
     (("wingarea", "1e-9"), "<metrics>: a wing area of 9.29e-11 m2 against a span of 3 m and a chord of 0.75 m"),
-    (("chord", None), "<metrics><chord>: the wing's mean chord is 0 m as JSBSim loads the model"),
+    (("chord", None), "<metrics> gives no <chord>, which JSBSim reads as 0, where a wing that flies has one"),
     (("ixx", "twice"), "<mass_balance><ixx> is given 2 times: JSBSim reads the first and ignores the rest")])
 def test_an_inertia_or_wing_left_out_tiny_or_given_twice_is_refused_by_name(edit, said, tmp_path, capsys):
     """Pass 50 (left): an <ixx> or <wingarea> left out of the XML (JSBSim reads 0), or 1e-9, was
@@ -6641,8 +6641,8 @@ def test_no_stock_model_is_refused_for_an_element_given_twice_or_a_size():
 
     folder = Path(jsbsim.get_default_root_dir()) / "aircraft"
     lacking = [n for n in sorted(p.name for p in folder.iterdir())
-               if (folder / n / f"{n}.xml").is_file() and check_physical(folder / n / f"{n}.xml") is not None]
-    assert lacking == ["J246"]
+               if (folder / n / f"{n}.xml").is_file() and "emptywt" in check_physical(folder / n / f"{n}.xml").absent]
+    assert lacking == ["J246", "blank"]         # (blank, JSBSim's empty template, does not load)
 
 
 def test_an_empty_weight_left_out_is_warned_about_with_the_weight_flown(tmp_path, capsys):
@@ -6709,3 +6709,113 @@ def test_a_set_that_cannot_be_renamed_into_place_leaves_nothing_behind(tmp_path)
     assert info.value.filename == str(tmp_path / "b.png")
     assert (tmp_path / "a.md").read_text() == "old" and (tmp_path / "b.png").is_dir()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.md", "b.png"]
+
+
+# --- the fifty-third pass ------------------------------------------------------------------------
+def _edited_xml(tmp_path, edit):
+    ac = _users_uav(tmp_path)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(edit(xml.read_text()))
+    return ac
+
+
+def _trim_line(capsys, ac):
+    return one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+
+
+def test_a_moved_out_section_with_inline_children_is_judged_merged(tmp_path, capsys):
+    """Pass 53 (a1): <mass_balance file="mb"> that kept its inline children: JSBSim merges the two,
+    reads the inline <ixx> and ignores the file's, and counts the point mass twice; nothing was said."""
+    import re as _re
+
+    def edit(text):
+        m = _re.search(r"<mass_balance>.*?</mass_balance>", text, _re.S)
+        (tmp_path / "ac" / "bwb_uav" / "mb.xml").write_text('<?xml version="1.0"?>\n' + m.group(0))
+        return text.replace("<mass_balance>", '<mass_balance file="mb">', 1)
+    line = _trim_line(capsys, _edited_xml(tmp_path, edit))
+    assert "mb.xml (with the <mass_balance> children written in bwb_uav.xml itself): <mass_balance><ixx> is given " \
+        "2 times" in line
+
+
+@pytest.mark.parametrize("what, said", [("mass_balance", "<mass_balance> is given 2 times: JSBSim reads the first"),
+                                        ("metrics", "<metrics> is given 2 times: JSBSim reads the first"),
+                                        ("system", '<system file="normally_aspirated_engine"> is given 2 times')])
+def test_a_section_or_a_system_file_given_twice_is_refused(what, said, tmp_path, capsys):
+    """Pass 53 (a2): a second <mass_balance> or <metrics> (JSBSim reads the first), or one
+    <system file> twice (byte-identical flights), was accepted in silence."""
+    import re as _re
+
+    def edit(text):
+        m = _re.search(r'<system file="normally_aspirated_engine"/>' if what == "system" else
+                       rf"<{what}>.*?</{what}>", text, _re.S)
+        return text.replace(m.group(0), m.group(0) + "\n" + m.group(0), 1)
+    assert said in _trim_line(capsys, _edited_xml(tmp_path, edit))
+
+
+def test_a_loaded_check_names_the_file_the_section_is_in(tmp_path, capsys):
+    """Pass 53 (a3): an <ixx> of 1e-4 in a moved-out mb.xml was refused naming bwb_uav.xml."""
+    ac = _users_uav(tmp_path)
+    sec = _moved_out(ac, "mass_balance")
+    sec.write_text(sec.read_text().replace('<ixx unit="SLUG*FT2">5.7046', '<ixx unit="SLUG*FT2">0.0001'))
+    line = _trim_line(capsys, ac)
+    assert line.startswith(f"acrc-jsb: error: {sec}: <mass_balance><ixx>: the roll moment of inertia")
+
+
+def test_a_moment_left_out_that_point_masses_barely_give_is_called_left_out(tmp_path, capsys):
+    """Pass 53 (a4): no <izz> beside a point mass at the CG (1.79e-30 kg m2 as loaded) was called a
+    slip of units or digits in <izz>, which the file does not have."""
+    import re as _re
+
+    line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: _re.sub(r"<izz[^>]*>[^<]*</izz>", "", t, count=1)))
+    assert "<mass_balance> gives no <izz>, which JSBSim reads as 0, and its point masses add " in line
+    assert "slip of units" not in line
+
+
+def test_negative_fuel_in_a_tank_is_refused(tmp_path, capsys):
+    """Pass 53 (a5): <contents> = -4.409 lbs was flown (as an empty tank: JSBSim clamps it), no word."""
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<contents unit="LBS">4.409', '<contents unit="LBS">-4.409'))
+    assert "<propulsion><tank> 0: <contents> = -4.409: no tank holds less than none" in _trim_line(capsys, ac)
+
+
+def test_an_elevator_stop_within_the_trim_deflection_is_refused(tmp_path, capsys):
+    """Pass 53 (a6): surfaces.limit_deg = 0.001, inside the trim's 0.083 deg, froze acrc's elevator as
+    saturated from t = 0 (freeze_when_saturated): it flew as the baseline, in silence."""
+    ac = _users_uav(tmp_path, lambda t: re.sub(r"(?m)^limit_deg = .*$", "limit_deg = 0.001", t))
+    line = one_line(capsys, _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE +
+                                      '[controllers]\nrun = ["baseline", "acrc"]\n'))
+    assert "profile.toml: surfaces.limit_deg = 0.001: the elevator's stop is within its trim deflection" in line
+    assert _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE + '[controllers]\nrun = ["baseline", "acrc"]\n'
+                     "[controllers.acrc]\nfreeze_when_saturated = false\n") == 0
+
+
+def test_a_gusts_parts_after_the_flight_are_warned_about(tmp_path, capsys):
+    """Pass 53 (a7): a gust at 8 s rising for 60 s in a 10 s flight flew byte-identically with
+    steady_s = 600, fall_s = 60 or steady_s = 2, fall_s = 1, and nothing was said."""
+    gust = "[disturbances.gust]\ntime_s = 1.0\nmagnitude_mps = 2.0\nrise_s = 5\nsteady_s = 9\nfall_s = 3\n"
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n' + gust) == 0
+    err = capsys.readouterr().err
+    assert "disturbances.gust.steady_s = 9: the gust's steady part would begin at t = 6 s, after the flight ends " \
+        "(2 s), so it changes nothing" in err and "disturbances.gust.fall_s = 3" in err
+    assert _run_text(tmp_path, BARE + '[controllers]\nrun = ["baseline"]\n' +
+                     gust.replace("rise_s = 5", "rise_s = 0.5"), "--force") == 0
+    err = capsys.readouterr().err
+    assert "steady_s" not in err and "disturbances.gust.fall_s = 3: the gust's fall would begin at t = 10.5 s" in err
+
+
+def test_a_sweep_cell_whose_model_fails_as_it_starts_exits_3(tmp_path, capsys):
+    """Pass 53 (b1): a part switched on above 900 ft failed the 300 m cells as their initial
+    conditions were set: recorded "failed", and the sweep exited 0 in silence (in mid-flight, 3)."""
+    ac = _probe_uav(tmp_path, system_extra=(
+        '\n  <channel name="gatectl"><switch name="fcs/gate"><default value="0"/><test value="1">'
+        'position/h-sl-ft GE 900</test></switch></channel>\n  <channel name="late" execute="fcs/gate">'
+        '<fcs_function name="fcs/gated-out"><function><product><property>fcs/undefined-late</property><value>2'
+        '</value></product></function></fcs_function></channel>'))
+    prof = Path(ac) / "bwb_uav" / "profile.toml"
+    prof.write_text(prof.read_text().replace('[engine.set]\n"fcs/probe-norm" = 1.0\n', ""))
+    scen = _short(tmp_path)
+    status = cli.main(["sweep", "--scenario", str(scen), "--aircraft-dir", ac, "--altitude-m", "200:300:2",
+                       "--speed-kmh", "120:120:1", "--workers", "0", "--out", str(tmp_path / "sw")])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
+    assert status == 3 and len(err) == 1, err
+    assert "JSBSim cannot evaluate this model as it runs (as its initial conditions are set" in err[0]
+    assert "a fault of the aircraft model, not of the controllers: 1 flight of baseline failed so" in err[0]

@@ -134,24 +134,46 @@ PHYSICAL = (("mass_balance/ixx", "the roll moment of inertia", True), ("mass_bal
 
 
 # The sections those values are given in, each of which a model may move out to a file of its own
-# (<mass_balance file="mb"/>: JSBSim reads that file's root in its place), and the elements that may
-# stand more than once within them (every other one JSBSim reads once: the first, or for a named
-# <location> the last, so that a second copy changed nothing and was said nowhere).
+# (<mass_balance file="mb"/>: JSBSim reads that file's root in its place, with any children written
+# inline in the XML before its own), and the elements that may stand more than once within them
+# (every other one JSBSim reads once: the first, or for a named <location> the last, so that a second
+# copy changed nothing and was said nowhere).
 SECTIONS = ("mass_balance", "metrics")
 REPEATABLE = ("pointmass", "documentation", "description")
+# the sections of a model's XML that JSBSim reads once (the first; a second was silently ignored);
+# a <system> may stand many times, but one file twice runs the same parts again, changing nothing
+ONE_SECTION = ("metrics", "mass_balance", "aerodynamics", "propulsion", "ground_reactions", "flight_control",
+               "autopilot", "external_reactions", "buoyant_forces")
+
+
+@dataclass(frozen=True)
+class Section:
+    """A section of a model as JSBSim reads it: its element (None where there is none, or its file
+    cannot be read), and where it is written, as a message names it (a file, or two)."""
+
+    element: object
+    where: str
 
 
 def section_of(xml_path, root, name):
-    """(element, the file it is in) of a model's section as JSBSim reads it: the first ``<name>`` of
-    the XML, or the root of the file its ``file=`` names (beside the XML, ``.xml`` added); (None,
-    xml_path) where there is none, or the file cannot be read (JSBSim then says so itself)."""
+    """:class:`Section` of a model's section as JSBSim reads it: the first ``<name>`` of the XML, or,
+    with ``file=``, the root of the file it names (beside the XML, ``.xml`` added) after the
+    children written inline (JSBSim merges the two)."""
+    import xml.etree.ElementTree as ET
+
     el = root.find(name) if root is not None else None
     ref = el.get("file") if el is not None else None
     if not ref:
-        return el, Path(xml_path)
+        return Section(el, str(xml_path))
     path = Path(xml_path).parent / (ref if ref.endswith(".xml") else ref + ".xml")
     moved = AF.xml_root(path) if path.is_file() else None
-    return (moved if moved is not None and moved.tag == name else None), path
+    moved = moved if moved is not None and moved.tag == name else None
+    inline = [c for c in el if isinstance(c.tag, str)]
+    if moved is None or not inline:
+        return Section(moved, str(path))
+    merged = ET.Element(name)
+    merged.extend(inline + list(moved))
+    return Section(merged, f"{path} (with the <{name}> children written in {Path(xml_path).name} itself)")
 
 
 def _given_twice(el, where):
@@ -173,35 +195,67 @@ def _given_twice(el, where):
     return None
 
 
+@dataclass(frozen=True)
+class PhysicalXml:
+    """What :func:`check_physical` found: where the mass balance and the metrics are written, and
+    which of :data:`PHYSICAL`'s elements they leave out (JSBSim reads 0)."""
+
+    mass_balance: str
+    metrics: str
+    absent: frozenset
+
+
 def check_physical(xml_path):
     """Refuse a model whose XML gives a moment of inertia, a reference area, span or chord at or
-    below 0, or a negative empty weight (:data:`PHYSICAL`), or an element of its mass balance or
-    metrics twice (:func:`_given_twice`), each found where JSBSim reads it (a section moved out to
-    a file of its own is read there, and named). What cannot be read is JSBSim's to say. Returns
-    the file the mass balance is read from where it gives no ``<emptywt>`` (JSBSim reads 0), else
-    None."""
+    below 0, or a negative empty weight (:data:`PHYSICAL`), an element of its mass balance or
+    metrics twice (:func:`_given_twice`), or a section JSBSim reads once (:data:`ONE_SECTION`) or
+    a system file twice, each found where JSBSim reads it (a section moved out to a file of its own
+    is read there, and named). What cannot be read is JSBSim's to say. Returns :class:`PhysicalXml`."""
     root = AF.xml_root(xml_path)
+    tops = [e for e in (root if root is not None else []) if isinstance(e.tag, str)]
+    for name in ONE_SECTION:
+        n = sum(1 for e in tops if e.tag == name)
+        if n > 1:
+            raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
+                                "rest, so all but one change nothing; give it once")
+    files = [e.get("file") for e in tops if e.tag == "system" and e.get("file")]
+    twice = next((f for f in files if files.count(f) > 1), None)
+    if twice:
+        raise AircraftError(f"{xml_path}: <system file=\"{twice}\"> is given {files.count(twice)} times: the "
+                            "copies run the same parts again, which changes nothing; give it once")
     sections = {name: section_of(xml_path, root, name) for name in SECTIONS}
-    for name, (el, path) in sections.items():
-        twice = _given_twice(el, f"<{name}>") if el is not None else None
+    for name, sec in sections.items():
+        twice = _given_twice(sec.element, f"<{name}>") if sec.element is not None else None
         if twice:
             which = "the last" if twice[0].rsplit("<", 1)[-1].startswith("location name=") else "the first"
-            raise AircraftError(f"{path}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and ignores the "
-                                "rest, so all but one change nothing; give it once")
+            raise AircraftError(f"{sec.where}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and "
+                                "ignores the rest, so all but one change nothing; give it once")
+    absent = set()
     for where, what, positive in PHYSICAL:
         name, key = where.split("/")
-        el, path = sections[name]
-        el = el.find(key) if el is not None else None
+        sec = sections[name]
+        el = sec.element.find(key) if sec.element is not None else None
+        if el is None:
+            absent.add(key)
         try:
             value = float((el.text or "").strip()) if el is not None else None
         except ValueError:
             continue
         if value is not None and not (value > 0.0 if positive else value >= 0.0):
-            raise AircraftError(f"{path}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
+            raise AircraftError(f"{sec.where}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
                                 f"{'above' if positive else 'at least'} 0 (no airframe has "
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
-    el, path = sections["mass_balance"]
-    return path if el is not None and el.find("emptywt") is None else None
+    tanks = section_of(xml_path, root, "propulsion")
+    for i, tank in enumerate(tanks.element.iter("tank") if tanks.element is not None else []):
+        el = tank.find("contents")
+        try:
+            value = float((el.text or "").strip()) if el is not None else None
+        except ValueError:
+            continue
+        if value is not None and not value >= 0.0:      # JSBSim flies it as an empty tank, in silence
+            raise AircraftError(f"{tanks.where}: <propulsion><tank> {i}: <contents> = {value:g}: no tank holds less "
+                                "than none (JSBSim would fly it empty); give 0 or more")
+    return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent))
 
 
 # The least size of an airframe's mass and wing, as fractions of its reference length L (the larger
@@ -217,60 +271,76 @@ _TRIANGLE_WARNED = set()
 _EMPTY_WEIGHT_WARNED = set()
 
 
-def check_loaded(xml_path, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
+def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
     """Refuse a model as JSBSim loaded it (point masses included) whose moments of inertia, wing area,
     span or chord are 0 (the element left out: JSBSim reads 0) or outside :data:`LEAST_OF_REFERENCE`
-    to :data:`MOST_OF_REFERENCE` of the airframe's size, or whose inertia tensor is not positive definite (a product of inertia
-    larger than the moments allow); warn, once per model and process, where its principal moments
-    break the triangle inequality (no rigid body has them; some of JSBSim's own models do).
+    to :data:`MOST_OF_REFERENCE` of the airframe's size, or whose inertia tensor is not positive
+    definite (a product of inertia larger than the moments allow); warn, once per model and process,
+    where its principal moments break the triangle inequality (no rigid body has them; some of
+    JSBSim's own models do). ``found``: :func:`check_physical`'s :class:`PhysicalXml` (where each
+    section is written, and what it leaves out), or the one file all are written in;
     ``inertia_kgm2`` is JSBSim's tensor J (3 x 3, the products with its signs)."""
+    if isinstance(found, (str, Path)):
+        found = PhysicalXml(str(found), str(found), frozenset())
     J = np.asarray(inertia_kgm2, dtype=float)
     size_m = max(span_m, chord_m)
-    for (element, what), value, unit in ((("metrics><wingspan", "the wing's span"), span_m, "m"),
-                                         (("metrics><chord", "the wing's mean chord"), chord_m, "m"),
-                                         (("metrics><wingarea", "the wing's reference area"), area_m2, "m2")):
+
+    def left_out(tag, key, value, unit):
+        where = found.metrics if tag == "metrics" else found.mass_balance
+        return (f"{where}: <{tag}> gives no <{key}>, which JSBSim reads as 0"
+                + (f", and its point masses add {value:.3g} {unit}" if value > 0.0 else ""))
+
+    for key, what, value, unit in (("wingspan", "the wing's span", span_m, "m"),
+                                   ("chord", "the wing's mean chord", chord_m, "m"),
+                                   ("wingarea", "the wing's reference area", area_m2, "m2")):
         if not value > 0.0:
-            raise AircraftError(f"{xml_path}: <{element}>: {what} is {value:g} {unit} as JSBSim loads the model, "
-                                "where a wing that flies has one above 0 (an element left out reads as 0); give the "
-                                "model's own")
+            head = left_out("metrics", key, 0.0, unit) if key in found.absent else \
+                f"{found.metrics}: <metrics><{key}>: {what} is {value:g} {unit} as JSBSim loads the model"
+            raise AircraftError(f"{head}, where a wing that flies has one above 0; give the model's own")
     if not LEAST_OF_REFERENCE * span_m * chord_m <= area_m2 <= MOST_OF_REFERENCE * span_m * chord_m:
-        raise AircraftError(f"{xml_path}: <metrics>: a wing area of {area_m2:.3g} m2 against a span of {span_m:.3g} m "
-                            f"and a chord of {chord_m:.3g} m is {area_m2 / (span_m * chord_m):.3g} of span x chord, "
-                            f"outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's "
-                            "stock models have 0.047 to 9.3): a slip of units or digits in <wingarea>, <wingspan> or "
+        raise AircraftError(f"{found.metrics}: <metrics>: a wing area of {area_m2:.3g} m2 against a span of "
+                            f"{span_m:.3g} m and a chord of {chord_m:.3g} m is {area_m2 / (span_m * chord_m):.3g} of "
+                            f"span x chord, outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
+                            "models have 0.047 to 9.3): a slip of units or digits in <wingarea>, <wingspan> or "
                             "<chord>; give the model's own")
     for i, axis in enumerate("xyz"):
         value = float(J[i, i])
+        key = f"i{axis}{axis}"
         what = {"x": "roll", "y": "pitch", "z": "yaw"}[axis]
-        element = f"mass_balance><i{axis}{axis}"
+        radius_m = math.sqrt(value / mass_kg) if mass_kg > 0.0 and value > 0.0 else (0.0 if value <= 0.0 else math.inf)
+        within = LEAST_OF_REFERENCE * size_m <= radius_m <= MOST_OF_REFERENCE * size_m
+        if key in found.absent and not within:
+            raise AircraftError(f"{left_out('mass_balance', key, value, 'kg m2')}: the {what} moment of inertia "
+                                f"is {'nothing' if value <= 0.0 else f'a radius of gyration of {radius_m:.3g} m'} on a "
+                                f"{size_m:.3g} m airframe, where every airframe has one of at least "
+                                f"{LEAST_OF_REFERENCE:g} of its size; give the model's own")
         if not value > 0.0:
-            raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia is {value:g} kg m2 as JSBSim "
-                                "loads the model, point masses included, where every airframe has one above 0 (an "
-                                "element left out reads as 0); give the model's own")
-        radius_m = math.sqrt(value / mass_kg) if mass_kg > 0.0 else math.inf
-        if not LEAST_OF_REFERENCE * size_m <= radius_m <= MOST_OF_REFERENCE * size_m:
+            raise AircraftError(f"{found.mass_balance}: <mass_balance><{key}>: the {what} moment of inertia is "
+                                f"{value:g} kg m2 as JSBSim loads the model, point masses included, where every "
+                                "airframe has one above 0; give the model's own")
+        if not within:
             longer = "<wingspan>" if span_m >= chord_m else "<chord>"
-            raise AircraftError(f"{xml_path}: <{element}>: the {what} moment of inertia, {value:.3g} kg m2 as loaded, "
-                                f"is a radius of gyration of {radius_m:.3g} m on {mass_kg:.3g} kg, "
-                                f"{radius_m / size_m:.3g} of the airframe's {size_m:.3g} m (its {longer}), outside "
-                                f"{LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
-                                f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <i{axis}{axis}> or "
-                                f"in <metrics>{longer}; give the model's own")
+            raise AircraftError(f"{found.mass_balance}: <mass_balance><{key}>: the {what} moment of inertia, "
+                                f"{value:.3g} kg m2 as loaded, is a radius of gyration of {radius_m:.3g} m on "
+                                f"{mass_kg:.3g} kg, {radius_m / size_m:.3g} of the airframe's {size_m:.3g} m (its "
+                                f"{longer}), outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
+                                f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <{key}> or in "
+                                f"<metrics>{longer}; give the model's own")
     principal = np.linalg.eigvalsh(0.5 * (J + J.T))
     moments = f"Ixx, Iyy, Izz = {J[0, 0]:.4g}, {J[1, 1]:.4g}, {J[2, 2]:.4g} kg m2"
     if not principal[0] > 0.0:
-        raise AircraftError(f"{xml_path}: <mass_balance>: the inertia tensor as JSBSim loads the model ({moments}; "
-                            f"products {abs(J[0, 1]):.4g}, {abs(J[0, 2]):.4g}, {abs(J[1, 2]):.4g}) is not positive "
-                            f"definite (a principal moment of {principal[0]:.4g} kg m2), which no body has: a product "
-                            "of inertia (<ixy>, <ixz>, <iyz>) too large for the moments; give the model's own")
+        raise AircraftError(f"{found.mass_balance}: <mass_balance>: the inertia tensor as JSBSim loads the model "
+                            f"({moments}; products {abs(J[0, 1]):.4g}, {abs(J[0, 2]):.4g}, {abs(J[1, 2]):.4g}) is not "
+                            f"positive definite (a principal moment of {principal[0]:.4g} kg m2), which no body has: a "
+                            "product of inertia (<ixy>, <ixz>, <iyz>) too large for the moments; give the model's own")
     excess = principal[2] - (principal[0] + principal[1])
-    if excess > 1e-9 * principal.sum() and str(xml_path) not in _TRIANGLE_WARNED:
-        _TRIANGLE_WARNED.add(str(xml_path))
-        print(f"acrc-jsb: warning: {xml_path}: <mass_balance>: the principal moments of inertia as JSBSim loads the "
-              f"model ({', '.join(f'{v:.4g}' for v in principal)} kg m2; {moments}) break the triangle inequality: "
-              f"the largest exceeds the other two together by {100.0 * excess / (principal[0] + principal[1]):.3g}%, "
-              "which no rigid body can; flown as given (some of JSBSim's own models do so, its 787-8 by 19%)",
-              file=sys.stderr)
+    if excess > 1e-9 * principal.sum() and found.mass_balance not in _TRIANGLE_WARNED:
+        _TRIANGLE_WARNED.add(found.mass_balance)
+        print(f"acrc-jsb: warning: {found.mass_balance}: <mass_balance>: the principal moments of inertia as JSBSim "
+              f"loads the model ({', '.join(f'{v:.4g}' for v in principal)} kg m2; {moments}) break the triangle "
+              f"inequality: the largest exceeds the other two together by "
+              f"{100.0 * excess / (principal[0] + principal[1]):.3g}%, which no rigid body can; flown as given (some "
+              "of JSBSim's own models do so, its 787-8 by 19%)", file=sys.stderr)
 
 
 def _jsbsim_says(text, lines=4):
@@ -543,10 +613,10 @@ class Simulator:
         if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
-        no_empty_weight = check_physical(af.xml_path)
-        if no_empty_weight is not None and str(no_empty_weight) not in _EMPTY_WEIGHT_WARNED:
-            _EMPTY_WEIGHT_WARNED.add(str(no_empty_weight))
-            print(f"acrc-jsb: warning: {no_empty_weight}: <mass_balance> gives no <emptywt>, which JSBSim reads as 0: "
+        found = check_physical(af.xml_path)
+        if "emptywt" in found.absent and found.mass_balance not in _EMPTY_WEIGHT_WARNED:
+            _EMPTY_WEIGHT_WARNED.add(found.mass_balance)
+            print(f"acrc-jsb: warning: {found.mass_balance}: <mass_balance> gives no <emptywt>, which JSBSim reads as 0: "
                   f"the aircraft weighs its point masses and fuel alone ({self.get(P.TOTAL_WEIGHT):.4g} kg); give "
                   "<emptywt> where it has an airframe of its own", file=sys.stderr)
         import warnings
@@ -554,7 +624,7 @@ class Simulator:
         with warnings.catch_warnings():    # JSBSim's module hands J over as numpy's deprecated matrix class
             warnings.simplefilter("ignore", PendingDeprecationWarning)
             inertia = np.array(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2
-        check_loaded(self.xml_path, self.get(P.MASS), inertia, self.get(P.WING_AREA), self.get(P.WINGSPAN),
+        check_loaded(found, self.get(P.MASS), inertia, self.get(P.WING_AREA), self.get(P.WINGSPAN),
                      self.get(P.CHORD))
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
@@ -634,9 +704,10 @@ class Simulator:
         try:
             with _quiet_stdout():
                 ok = self.fdm.run_ic()
-        except Exception as exc:  # JSBSim raises on undefined properties used in the model
+        except Exception as exc:  # JSBSim raises on undefined properties used in the model: its fault
             reraise_signal(exc)
-            raise SimulationError(f"{self.xml_path}: initial conditions rejected: {exc}") from None
+            raise ModelFault(f"{self.xml_path}: {MODEL_FAULT_WORDS} (as its initial conditions are set, at "
+                             f"t = {self.time_s:g} s): {' '.join(str(exc).split())}") from None
         if not ok:
             raise SimulationError(f"{self.xml_path}: JSBSim refused the initial conditions")
 

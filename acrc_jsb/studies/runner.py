@@ -662,6 +662,16 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
                                 "widen it")
+        trim_deg = abs(dp.trim.elevator_norm) * dp.trim.full_scale_deg
+        stop_deg = float(scenario.profile["surfaces"]["limit_deg"])
+        if "elevator" in retro["channels"] and retro["freeze_when_saturated"] and trim_deg >= stop_deg:
+            from ..sim import airframe as AF
+
+            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: "
+                                f"surfaces.limit_deg = {stop_deg:g}: the elevator's stop is within its trim "
+                                f"deflection at the design point ({trim_deg:.3g} deg), so {c}'s elevator is held as "
+                                "saturated from the start (freeze_when_saturated) and never adapts; give the "
+                                "elevator's real stop")
         env_lo, env_hi = scenario.profile["envelope"]["alpha_deg"]
         if "alpha_protection_band_deg" in scenario.settings.get(c, {}) and "elevator" in retro["channels"] and \
                 lo <= env_lo and hi >= env_hi:     # the flight stops at the envelope's alpha before the fade

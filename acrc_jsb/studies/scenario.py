@@ -190,6 +190,21 @@ def _too_late(duration_s, control_hz):
             f"before duration_s ({duration_s:g}): later, it would act on nothing the flight logs")
 
 
+def gust_beyond_end(source, gust, duration_s):
+    """Warnings for a gust's ``steady_s`` or ``fall_s`` given whose part begins after the flight
+    ends (a rise of 60 s from 8 s in a 10 s flight): what it says changes nothing flown."""
+    if not gust:
+        return []
+    steady_from = gust["time_s"] + gust.get("rise_s", 1.0)
+    out = []
+    for key, begins, part in (("steady_s", steady_from, "steady part"),
+                              ("fall_s", steady_from + gust.get("steady_s", 2.0), "fall")):
+        if key in gust and begins > duration_s + 1e-9:
+            out.append(f"{source}: disturbances.gust.{key} = {gust[key]:g}: the gust's {part} would begin at "
+                       f"t = {begins:g} s, after the flight ends ({duration_s:g} s), so it changes nothing")
+    return out
+
+
 SAME_DURATION = "is the scenario's own"      # with_duration's warning for a duration that changes nothing
 SAME_CONTROLLERS = "is the scenario's own controllers.run"     # from_document's, for --controllers
 
@@ -213,6 +228,7 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
     warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later than two control "
                                f"steps before its end ({last - 1e-9:g} s): " + ", ".join(dropped),) if dropped else ())
+    warnings += tuple(w for w in gust_beyond_end(sc.source, gust, float(duration_s)) if w not in warnings)
     if abs(float(duration_s) - sc.duration_s) <= 1e-9:     # given, and the scenario's own: it changes nothing
         warnings += (f"{sc.source}: duration {duration_s:g} s: {SAME_DURATION} (its duration_s), so giving it changes "
                      "nothing",)
@@ -608,6 +624,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
             raise field_error(source, f"faults[{k}].time_s", f["time_s"], _too_late(duration, control_hz))
     if conditions.gust and conditions.gust["time_s"] > last:
         raise field_error(source, "disturbances.gust.time_s", conditions.gust["time_s"], _too_late(duration, control_hz))
+    warnings += gust_beyond_end(source, conditions.gust, duration)
     _no_empty_table(source, "", doc)       # last: a misspelt one is an unknown key first
     return Scenario(
         name=str(d.get("name", _identifier(default_name))), source=source, description=d["description"],
