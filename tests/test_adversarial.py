@@ -6623,13 +6623,10 @@ def test_a_section_moved_out_to_its_own_file_is_checked_there(section, old, new,
 def test_any_mass_or_geometry_element_given_twice_is_refused(old, new, said, tmp_path, capsys):
     """Pass 52 (a3): a second <ixz>, <ixy>, point-mass <weight>, CG <x> or AERORP changed nothing, in
     silence (byte-identical trims); only the moments, the empty weight and the wing had been judged."""
-    ac = _users_uav(tmp_path)
-    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
-    text = xml.read_text()
-    assert old in text
-    xml.write_text(text.replace(old, new, 1))
-    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert said in line
+    def edit(text):
+        assert old in text
+        return text.replace(old, new, 1)
+    assert said in _trim_line(capsys, _edited_xml(tmp_path, edit))
 
 
 def test_no_stock_model_is_refused_for_an_element_given_twice_or_a_size():
@@ -6671,12 +6668,10 @@ def test_a_size_out_of_all_proportion_names_its_fields_or_the_model(old, new, sa
     """Pass 52 (a5): a span of 5000 ft was blamed on <ixx> alone; a chord of 1e-4 ft, an Ixx of 1e12,
     a wing area of 85 x span x chord were trims "outside the flight envelope", at the design point
     the profile's envelope holds."""
-    ac = _users_uav(tmp_path)
-    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
-    text = xml.read_text()
-    assert old in text
-    xml.write_text(text.replace(old, new, 1))
-    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    def edit(text):
+        assert old in text
+        return text.replace(old, new, 1)
+    line = _trim_line(capsys, _edited_xml(tmp_path, edit))
     assert said in line and "outside the flight envelope" not in line
 
 
