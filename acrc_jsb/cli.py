@@ -50,13 +50,15 @@ def _check_options(args):
             raise ScenarioError(f"--{key.replace('_', '-')} = {value!r}: {exc}") from None
 
 
-def _controllers(text):
+def _controllers(text, example="baseline,acrc"):
+    """The names of ``--controllers``; ``example`` is what the command takes (margins and tune: the
+    elements alone)."""
     items = [c.strip() for c in text.split(",")]
     if not any(items):
-        raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as baseline")
+        raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as {example}")
     if not all(items):
         raise ScenarioError(f"--controllers = {text!r}: an empty name between commas; give names such as "
-                            "baseline,acrc")
+                            f"{example}")
     twice = sorted({c for c in items if items.count(c) > 1})
     if twice:
         raise ScenarioError(f"--controllers = {text!r}: names {twice[0]!r} twice; give each controller once")
@@ -421,7 +423,7 @@ def cmd_margins(args):
     _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None,
                       force_also=[(out, "folder")] if out is not None else ())   # (one --force for both)
 
-    controllers = _elements_only(_controllers(args.controllers) if args.controllers is not None else list(ELEMENTS))
+    controllers = _elements_only(_controllers(args.controllers, "acrc,nn") if args.controllers is not None else list(ELEMENTS))
     _warn_default_controllers(args, controllers, ELEMENTS)
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
@@ -474,7 +476,7 @@ def cmd_tune(args):
     _study_args(args)
     from .studies import tuning
 
-    elements = _elements_only(_controllers(args.controllers) if args.controllers is not None else list(ELEMENTS),
+    elements = _elements_only(_controllers(args.controllers, "acrc,nn") if args.controllers is not None else list(ELEMENTS),
                               "acrc, nn or both (the tuning grid covers these)")
     _warn_default_controllers(args, elements, ELEMENTS)
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"

@@ -6814,3 +6814,54 @@ def test_a_sweep_cell_whose_model_fails_as_it_starts_exits_3(tmp_path, capsys):
     assert status == 3 and len(err) == 1, err
     assert "JSBSim cannot evaluate this model as it runs (as its initial conditions are set" in err[0]
     assert "a fault of the aircraft model, not of the controllers: 1 flight of baseline failed so" in err[0]
+
+
+# --- the fifty-fourth pass -----------------------------------------------------------------------
+@pytest.mark.parametrize("old, new, said", [
+    ('<system file="normally_aspirated_engine"/>', '<system file="normally_aspirated_engine"/><system '
+     'file="normally_aspirated_engine.xml"/>', "is given 2 times (as 'normally_aspirated_engine', "
+     "'normally_aspirated_engine.xml'): JSBSim loads the file once for each and runs its parts that many times over"),
+    ('<contents unit="LBS">4.409</contents>', '<contents unit="LBS">4.409</contents><contents unit="LBS">-100'
+     '</contents>', "<propulsion><tank> 0: <contents> is given 2 times: JSBSim reads the first"),
+    ("<htailarea ", "<htailareaa ", "<metrics><htailareaa>: JSBSim reads no such element there"),
+    ('<ixz unit="SLUG*FT2">0.0</ixz>', '<ixz unit="SLUG*FT2">0.0</ixz><ixxx unit="SLUG*FT2">50</ixxx>',
+     "<mass_balance><ixxx>: JSBSim reads no such element there"),
+    ('name="AERORP"', 'name="aerorp"', '<metrics><location name="aerorp">: JSBSim reads the locations named AERORP, '
+     "EYEPOINT, VRP only (case counts)"),
+    ('<htailarea unit="FT2">3.2292', '<htailarea unit="FT2">-3.2292', "<metrics><htailarea> = -3.2292: the "
+     "horizontal tail's area must be at least 0")])
+def test_what_jsbsim_never_reads_or_reads_once_is_refused(old, new, said, tmp_path, capsys):
+    """Pass 54 (a1, a3, a4): one system file under two spellings (loaded and run twice: the trim
+    moved), a tank's <contents> twice (the second, -100, never judged), a misspelt <htailareaa> or
+    <ixxx>, a location "aerorp", a negative tail area: each accepted in silence."""
+    def edit(text):
+        assert old in text
+        return text.replace(old, new, 1).replace("</htailarea>", "</htailareaa>" if new == "<htailareaa " else
+                                                 "</htailarea>", 1)
+    line = _trim_line(capsys, _edited_xml(tmp_path, edit))
+    assert said in line
+
+
+def test_an_elevator_stop_within_the_starts_trim_is_refused(tmp_path, capsys):
+    """Pass 54 (a5): limit_deg = 0.3 above the design trim's 0.083 deg but within the 3.3 deg a
+    start at 0.75 of the design speed trims to: acrc flew held off (a 60th of its adaptation)."""
+    ac = _users_uav(tmp_path, lambda t: re.sub(r"(?m)^limit_deg = .*$", "limit_deg = 0.3", t))
+    slow = BARE.replace("speed_factor_of_design = 1.0", "speed_factor_of_design = 0.75")
+    line = one_line(capsys, _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + slow +
+                                      '[controllers]\nrun = ["baseline", "acrc"]\n'))
+    assert "surfaces.limit_deg = 0.3: the elevator's stop is within its trim deflection where the flight starts" in line
+    assert _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE + '[controllers]\nrun = ["baseline", "acrc"]\n') == 0
+
+
+@pytest.mark.parametrize("command", ["margins", "tune"])
+def test_an_empty_controllers_list_is_told_an_example_the_command_takes(command, capsys):
+    """Pass 54 (a6): margins --controllers '' said "such as baseline", which margins refuses."""
+    line = one_line(capsys, cli.main([command, "--controllers", ""]))
+    assert "such as acrc,nn" in line and "baseline" not in line
+
+
+def test_a_gust_direction_part_a_billionth_of_the_largest_is_refused(tmp_path, capsys):
+    """Pass 54 (a7): direction = [1e-20, 0, -1] flew byte-identically to [0, 0, -1], in silence."""
+    text = BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 5.0, direction = [1e-20, 0.0, -1.0] }\n"
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert "disturbances.gust.direction = [1e-20, 0.0, -1.0]: direction[0] = 1e-20 is under a billionth" in line

@@ -142,6 +142,13 @@ def parse(source, disturbances, faults):
         # the norm, not any(): [5e-324, 0, 0] is not all zero, but its length is 0 in floating point
         raise field_error(source, "disturbances.gust.direction", g["direction"],
                           "must be a non-zero [x, y, z] in body axes (its length is 0 in floating point)")
+    if g is not None:                      # only its direction counts: a part a billionth of the largest is none
+        largest = max(abs(float(x)) for x in g["direction"])
+        fine = next((j for j, x in enumerate(g["direction"]) if 0.0 < abs(float(x)) < 1e-9 * largest), None)
+        if fine is not None:
+            raise field_error(source, "disturbances.gust.direction", g["direction"],
+                              f"direction[{fine}] = {g['direction'][fine]!r} is under a billionth of the largest "
+                              "component, so it turns the gust by nothing; give 0 there, or a larger part")
     if not isinstance(faults, list):
         raise field_error(source, "faults", faults, "must be a list of tables ([[faults]])")
     out = []

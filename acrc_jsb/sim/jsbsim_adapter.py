@@ -130,7 +130,17 @@ def _quiet_stdout(captured=None):
 PHYSICAL = (("mass_balance/ixx", "the roll moment of inertia", True), ("mass_balance/iyy", "the pitch moment of "
             "inertia", True), ("mass_balance/izz", "the yaw moment of inertia", True),
             ("mass_balance/emptywt", "the empty weight", False), ("metrics/wingarea", "the wing's reference area", True),
-            ("metrics/wingspan", "the wing's span", True), ("metrics/chord", "the wing's mean chord", True))
+            ("metrics/wingspan", "the wing's span", True), ("metrics/chord", "the wing's mean chord", True),
+            ("metrics/htailarea", "the horizontal tail's area", False),
+            ("metrics/vtailarea", "the vertical tail's area", False))
+# What JSBSim reads in those sections (FGAircraft's metrics, FGMassBalance), found in every one of its
+# 60 stock models; another element, or a <location> of another name, is read by nothing (a misspelt
+# <htailareaa>, an <ixxx>, a location "aerorp"): refused rather than flown as if it counted.
+READ_IN = {"metrics": ("wingarea", "wingspan", "chord", "wing_incidence", "htailarea", "htailarm", "vtailarea",
+                       "vtailarm", "location", "documentation", "description"),
+           "mass_balance": ("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "emptywt", "location", "pointmass",
+                            "documentation", "description")}
+METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic reference point, the pilot's eye, the VRP
 
 
 # The sections those values are given in, each of which a model may move out to a file of its own
@@ -218,11 +228,19 @@ def check_physical(xml_path):
         if n > 1:
             raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
                                 "rest, so all but one change nothing; give it once")
-    files = [e.get("file") for e in tops if e.tag == "system" and e.get("file")]
-    twice = next((f for f in files if files.count(f) > 1), None)
+    systems = {}                           # each system file as found (beside the XML, then its Systems)
+    for e in tops:
+        ref = e.get("file") if e.tag == "system" else None
+        if ref:
+            name = os.path.normpath(ref if ref.endswith(".xml") else ref + ".xml")
+            found = next((b / name for b in (Path(xml_path).parent, Path(xml_path).parent / "Systems")
+                          if (b / name).is_file()), None)
+            systems.setdefault(str(found.resolve()) if found else name, []).append(ref)
+    twice = next((refs for refs in systems.values() if len(refs) > 1), None)
     if twice:
-        raise AircraftError(f"{xml_path}: <system file=\"{twice}\"> is given {files.count(twice)} times: the "
-                            "copies run the same parts again, which changes nothing; give it once")
+        spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
+        raise AircraftError(f"{xml_path}: <system file=\"{twice[0]}\"> is given {len(twice)} times{spelt}: JSBSim "
+                            "loads the file once for each and runs its parts that many times over; give it once")
     sections = {name: section_of(xml_path, root, name) for name in SECTIONS}
     for name, sec in sections.items():
         twice = _given_twice(sec.element, f"<{name}>") if sec.element is not None else None
@@ -230,6 +248,24 @@ def check_physical(xml_path):
             which = "the last" if twice[0].rsplit("<", 1)[-1].startswith("location name=") else "the first"
             raise AircraftError(f"{sec.where}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and "
                                 "ignores the rest, so all but one change nothing; give it once")
+        for c in (sec.element if sec.element is not None else []):
+            if not isinstance(c.tag, str):
+                continue
+            if c.tag not in READ_IN[name]:
+                raise AircraftError(f"{sec.where}: <{name}><{c.tag}>: JSBSim reads no such element there (it reads "
+                                    f"{', '.join(t for t in READ_IN[name] if t not in ('documentation', 'description'))}"
+                                    "), so it changes nothing; name one it reads, or leave it out")
+            if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
+                named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
+                raise AircraftError(f"{sec.where}: <metrics><location{named}>: JSBSim reads the locations named "
+                                    f"{', '.join(METRICS_LOCATIONS)} only (case counts), so "
+                                    f"{'it' if named else 'one with no name'} changes nothing; name one of those, or "
+                                    "leave it out")
+        if name == "metrics" and sec.element is not None and not any(
+                c.tag == "location" and c.get("name") == "AERORP" for c in sec.element):
+            raise AircraftError(f"{sec.where}: <metrics> gives no <location name=\"AERORP\">, the point the "
+                                "aerodynamic moments are taken about (JSBSim would take the origin of the "
+                                "structural frame); give it")
     absent = set()
     for where, what, positive in PHYSICAL:
         name, key = where.split("/")
@@ -247,6 +283,10 @@ def check_physical(xml_path):
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
     tanks = section_of(xml_path, root, "propulsion")
     for i, tank in enumerate(tanks.element.iter("tank") if tanks.element is not None else []):
+        twice = _given_twice(tank, f"<propulsion><tank> {i}: ")
+        if twice:
+            raise AircraftError(f"{tanks.where}: {twice[0]} is given {twice[1]} times: JSBSim reads the first and "
+                                "ignores the rest, so all but one change nothing; give it once")
         el = tank.find("contents")
         try:
             value = float((el.text or "").strip()) if el is not None else None

@@ -542,7 +542,7 @@ def preflight(scenario):
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     tp = trim_start(sim, scenario)
     DS.check(sim, scenario.conditions, scenario.source)
-    check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad)
+    check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad, start=tp)
     return dp
 
 
@@ -602,7 +602,7 @@ def unread_noise(scenario, controllers, gains):
                  or (k in THROUGH and getattr(gains, THROUGH[k]) == 0.0))]
 
 
-def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None):
+def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None, start=None):
     """What only the whole flight can say about its controllers' settings: the scenario's baseline
     gains over the profile's (an integrator's gain where the profile switches it off), and an
     element's protections and delay that would keep it from ever acting (an alpha protection that
@@ -610,8 +610,11 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
     starts above every airspeed flown; a delay that outlasts the flight), and a baseline gain that
     shapes a command the flight never steps (:data:`COMMAND_SHAPERS`; ``shared_gains``: those laid
     over every scenario of a study, judged by the study over all of them), and, as a warning, sensor
-    noise that nothing ``flown`` reads (by default the scenario's controllers). Each error names where
-    the value was given (the scenario, its profile, ``--set``, the API's settings)."""
+    noise that nothing ``flown`` reads (by default the scenario's controllers), and an elevator stop
+    (the profile's ``surfaces.limit_deg``) within the elevator's trim deflection at the design point
+    or at the flight's ``start`` (its trim point, where known), which would hold an element that
+    freezes when saturated off from the first step. Each error names where the value was given (the
+    scenario, its profile, ``--set``, the API's settings)."""
     from . import scenario as SC
     from ..errors import ScenarioError
 
@@ -662,16 +665,17 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
                                 "widen it")
-        trim_deg = abs(dp.trim.elevator_norm) * dp.trim.full_scale_deg
         stop_deg = float(scenario.profile["surfaces"]["limit_deg"])
-        if "elevator" in retro["channels"] and retro["freeze_when_saturated"] and trim_deg >= stop_deg:
-            from ..sim import airframe as AF
+        for where, tp in (("at the design point", dp.trim), ("where the flight starts", start)):
+            trim_deg = abs(tp.elevator_norm) * tp.full_scale_deg if tp is not None else 0.0
+            if "elevator" in retro["channels"] and retro["freeze_when_saturated"] and trim_deg >= stop_deg:
+                from ..sim import airframe as AF
 
-            raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: "
-                                f"surfaces.limit_deg = {stop_deg:g}: the elevator's stop is within its trim "
-                                f"deflection at the design point ({trim_deg:.3g} deg), so {c}'s elevator is held as "
-                                "saturated from the start (freeze_when_saturated) and never adapts; give the "
-                                "elevator's real stop")
+                raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: "
+                                    f"surfaces.limit_deg = {stop_deg:g}: the elevator's stop is within its trim "
+                                    f"deflection {where} ({trim_deg:.3g} deg), so {c}'s elevator is held as "
+                                    "saturated from the start (freeze_when_saturated) and never adapts; give the "
+                                    "elevator's real stop")
         env_lo, env_hi = scenario.profile["envelope"]["alpha_deg"]
         if "alpha_protection_band_deg" in scenario.settings.get(c, {}) and "elevator" in retro["channels"] and \
                 lo <= env_lo and hi >= env_hi:     # the flight stops at the envelope's alpha before the fade

@@ -187,7 +187,7 @@ def _design(source):
 def _start_checked(source):
     """What ``acrc-jsb run`` checks with JSBSim before anything flies, for a suite's scenario: its
     start trims (an untrimmable one is bad input here as there), and its faults fit this aircraft
-    (their properties, the payload a mass change takes off). Returns the trim alpha [rad]."""
+    (their properties, the payload a mass change takes off). Returns the start's trim point."""
     from . import runner, scenario
     from ..sim import disturbances as DS
 
@@ -195,7 +195,7 @@ def _start_checked(source):
     sim = runner.Simulator(sc.aircraft, sc.aircraft_dir, sc.dt_s)
     tp = runner.trim_start(sim, sc)
     DS.check(sim, sc.conditions, sc.source)
-    return tp.alpha_rad
+    return tp
 
 
 def scenario_of(task, origin=None):
@@ -327,8 +327,9 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             turb_checked.add(task["source"])
             _check_shifted_noise_seed(suite, task)
         runner.check_airframe(sc)
-        runner.check_controllers(sc, [task["controller"]], _design(task["source"]), _start_checked(task["source"]),
-                                 shared_gains=shared, flown=controllers)
+        start = _start_checked(task["source"])
+        runner.check_controllers(sc, [task["controller"]], _design(task["source"]), start.alpha_rad,
+                                 shared_gains=shared, flown=controllers, start=start)
         for gain in acts:
             acts[gain] = acts[gain] or gain not in runner.inert_command_shapers(sc, [gain])
         if task["source"] not in warned:
