@@ -133,13 +133,15 @@ PHYSICAL = (("mass_balance/ixx", "the roll moment of inertia", True), ("mass_bal
             ("metrics/wingspan", "the wing's span", True), ("metrics/chord", "the wing's mean chord", True),
             ("metrics/htailarea", "the horizontal tail's area", False),
             ("metrics/vtailarea", "the vertical tail's area", False))
-# What JSBSim reads in those sections (FGAircraft's metrics, FGMassBalance), found in every one of its
-# 60 stock models; another element, or a <location> of another name, is read by nothing (a misspelt
-# <htailareaa>, an <ixxx>, a location "aerorp"): refused rather than flown as if it counted.
+# What JSBSim reads in those sections (FGAircraft's metrics, FGMassBalance, the ones found in its 60
+# stock models, and every model section's <property> declarations and <function>s, FGModelFunctions);
+# another element, or a <location> of another name, is read by nothing (a misspelt <htailareaa>, an
+# <ixxx>, a location "aerorp"): refused rather than flown as if it counted.
+_EVERY_SECTION = ("property", "function", "documentation", "description")
 READ_IN = {"metrics": ("wingarea", "wingspan", "chord", "wing_incidence", "htailarea", "htailarm", "vtailarea",
-                       "vtailarm", "location", "documentation", "description"),
-           "mass_balance": ("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "emptywt", "location", "pointmass",
-                            "documentation", "description")}
+                       "vtailarm", "location") + _EVERY_SECTION,
+           "mass_balance": ("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "emptywt", "location", "pointmass")
+           + _EVERY_SECTION}
 METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic reference point, the pilot's eye, the VRP
 
 
@@ -149,7 +151,7 @@ METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic referenc
 # (every other one JSBSim reads once: the first, or for a named <location> the last, so that a second
 # copy changed nothing and was said nowhere).
 SECTIONS = ("mass_balance", "metrics")
-REPEATABLE = ("pointmass", "documentation", "description")
+REPEATABLE = ("pointmass", "documentation", "description", "property", "function")
 # the sections of a model's XML that JSBSim reads once (the first; a second was silently ignored);
 # a <system> may stand many times, but one file twice runs the same parts again, changing nothing
 ONE_SECTION = ("metrics", "mass_balance", "aerodynamics", "propulsion", "ground_reactions", "flight_control",
@@ -253,7 +255,8 @@ def check_physical(xml_path):
                 continue
             if c.tag not in READ_IN[name]:
                 raise AircraftError(f"{sec.where}: <{name}><{c.tag}>: JSBSim reads no such element there (it reads "
-                                    f"{', '.join(t for t in READ_IN[name] if t not in ('documentation', 'description'))}"
+                                    f"{', '.join(t for t in READ_IN[name] if t not in _EVERY_SECTION)}, and "
+                                    "<property> and <function> as every section does"
                                     "), so it changes nothing; name one it reads, or leave it out")
             if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
                 named = f' name="{c.get("name")}"' if c.get("name") is not None else ""

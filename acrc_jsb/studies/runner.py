@@ -542,7 +542,7 @@ def preflight(scenario):
     sim = Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
     tp = trim_start(sim, scenario)
     DS.check(sim, scenario.conditions, scenario.source)
-    check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad, start=tp)
+    check_controllers(scenario, scenario.controllers, dp, tp.alpha_rad, start_trim=tp)
     return dp
 
 
@@ -602,7 +602,7 @@ def unread_noise(scenario, controllers, gains):
                  or (k in THROUGH and getattr(gains, THROUGH[k]) == 0.0))]
 
 
-def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None, start=None):
+def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flown=None, start_trim=None):
     """What only the whole flight can say about its controllers' settings: the scenario's baseline
     gains over the profile's (an integrator's gain where the profile switches it off), and an
     element's protections and delay that would keep it from ever acting (an alpha protection that
@@ -612,7 +612,7 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
     over every scenario of a study, judged by the study over all of them), and, as a warning, sensor
     noise that nothing ``flown`` reads (by default the scenario's controllers), and an elevator stop
     (the profile's ``surfaces.limit_deg``) within the elevator's trim deflection at the design point
-    or at the flight's ``start`` (its trim point, where known), which would hold an element that
+    or at the flight's start (``start_trim``, its trim point, where known), which would hold an element that
     freezes when saturated off from the first step. Each error names where the value was given (the
     scenario, its profile, ``--set``, the API's settings)."""
     from . import scenario as SC
@@ -666,7 +666,7 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
                                 "widen it")
         stop_deg = float(scenario.profile["surfaces"]["limit_deg"])
-        for where, tp in (("at the design point", dp.trim), ("where the flight starts", start)):
+        for where, tp in (("at the design point", dp.trim), ("where the flight starts", start_trim)):
             trim_deg = abs(tp.elevator_norm) * tp.full_scale_deg if tp is not None else 0.0
             if "elevator" in retro["channels"] and retro["freeze_when_saturated"] and trim_deg >= stop_deg:
                 from ..sim import airframe as AF

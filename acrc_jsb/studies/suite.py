@@ -329,7 +329,7 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
         runner.check_airframe(sc)
         start = _start_checked(task["source"])
         runner.check_controllers(sc, [task["controller"]], _design(task["source"]), start.alpha_rad,
-                                 shared_gains=shared, flown=controllers, start=start)
+                                 shared_gains=shared, flown=controllers, start_trim=start)
         for gain in acts:
             acts[gain] = acts[gain] or gain not in runner.inert_command_shapers(sc, [gain])
         if task["source"] not in warned:
