@@ -50,9 +50,10 @@ def _check_options(args):
             raise ScenarioError(f"--{key.replace('_', '-')} = {value!r}: {exc}") from None
 
 
-def _controllers(text, example="baseline,acrc"):
-    """The names of ``--controllers``; ``example`` is what the command takes (margins and tune: the
-    elements alone)."""
+def _controllers(text, example="baseline,acrc", elements=None):
+    """The names of ``--controllers``; ``example`` is what the command takes, and ``elements`` (margins
+    and tune: ``(names, words)``, the adaptive elements alone) what an unknown name is told is
+    allowed instead of every controller, the baseline among them."""
     items = [c.strip() for c in text.split(",")]
     if not any(items):
         raise ScenarioError(f"--controllers = {text!r}: give a comma-separated list such as {example}")
@@ -65,17 +66,27 @@ def _controllers(text, example="baseline,acrc"):
     from .control import element as EL
 
     for c in items:                  # a name the command line gave: blamed on it, not on a scenario file
+        if c == "baseline" and elements:
+            _elements_only(items, elements[1])
         if c != "baseline":
-            EL.element_class(c, "the command line", "--controllers")
+            try:
+                EL.element_class(c, "the command line", "--controllers")
+            except ScenarioError as exc:
+                if not elements or ": unknown controller;" not in str(exc):
+                    raise
+                from .errors import did_you_mean
+
+                raise ScenarioError(f"the command line: --controllers = {c!r}: unknown controller; "
+                                    f"{did_you_mean(c, elements[0])}allowed: {elements[1]}") from None
     return items
 
 
-def _elements_only(controllers, allowed="acrc, nn or module:Class of an element"):
+def _elements_only(controllers, allowed=None):
     """The margins and the tuning act on adaptive elements; the baseline is what they are added to
     (``allowed``: what the command takes instead; the tuning's grid covers the built-in ones only)."""
     if "baseline" in controllers:
         raise ScenarioError(f"--controllers = {','.join(controllers)!r}: the baseline is the reference, not an "
-                            f"adaptive element; give {allowed}")
+                            f"adaptive element; give {allowed or MARGINS_TAKE}")
     return controllers
 
 
@@ -359,6 +370,8 @@ def _model_fault_status(records, out):
 
 EVALUATED = ("baseline", "acrc", "nn")     # evaluate's controllers where --controllers is not given
 ELEMENTS = ("acrc", "nn")                  # margins' and tune's
+MARGINS_TAKE = "acrc, nn or module:Class of an element"      # what margins and tune take, in words
+TUNE_TAKES = "acrc, nn or both (the tuning grid covers these)"
 
 
 def _warn_default_controllers(args, resolved, default, why=""):
@@ -423,7 +436,8 @@ def cmd_margins(args):
     _json_destination(args.json, args.force, os.path.abspath(out) if args.resume and out is not None else None,
                       force_also=[(out, "folder")] if out is not None else ())   # (one --force for both)
 
-    controllers = _elements_only(_controllers(args.controllers, "acrc,nn") if args.controllers is not None else list(ELEMENTS))
+    controllers = _elements_only(_controllers(args.controllers, "acrc,nn", (ELEMENTS, MARGINS_TAKE))
+                                 if args.controllers is not None else list(ELEMENTS))
     _warn_default_controllers(args, controllers, ELEMENTS)
     if args.scenario and args.suite:
         raise ScenarioError(f"--scenario = {args.scenario!r}, --suite = {args.suite!r}: give one of them")
@@ -476,8 +490,8 @@ def cmd_tune(args):
     _study_args(args)
     from .studies import tuning
 
-    elements = _elements_only(_controllers(args.controllers, "acrc,nn") if args.controllers is not None else list(ELEMENTS),
-                              "acrc, nn or both (the tuning grid covers these)")
+    elements = _elements_only(_controllers(args.controllers, "acrc,nn", (ELEMENTS, TUNE_TAKES))
+                              if args.controllers is not None else list(ELEMENTS), TUNE_TAKES)
     _warn_default_controllers(args, elements, ELEMENTS)
     out = Path(args.out) if args.out else Path("runs") / f"tune_{Path(args.suite).stem}"
     args.resolved_out = out          # where an interrupt's message points

@@ -96,7 +96,8 @@ def did_you_mean(name, known):
     """``"did you mean 'x'? "`` for the nearest of ``known``, or ``""`` when none is near."""
     import difflib
 
-    near = difflib.get_close_matches(str(name), list(known), n=1)
+    same = [k for k in known if str(k).casefold() == str(name).casefold()]     # 'ACRC' for 'acrc'
+    near = same or difflib.get_close_matches(str(name), list(known), n=1)
     return f"did you mean {near[0]!r}? " if near else ""
 
 

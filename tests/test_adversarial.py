@@ -6865,3 +6865,63 @@ def test_a_gust_direction_part_a_billionth_of_the_largest_is_refused(tmp_path, c
     text = BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 5.0, direction = [1e-20, 0.0, -1.0] }\n"
     line = one_line(capsys, _run_text(tmp_path, text))
     assert "disturbances.gust.direction = [1e-20, 0.0, -1.0]: direction[0] = 1e-20 is under a billionth" in line
+
+
+# --- the fifty-fifth pass ------------------------------------------------------------------------
+def test_one_system_file_by_an_absolute_path_or_a_hard_link_is_one(tmp_path, capsys):
+    """Pass 55 (a1): normally_aspirated_engine beside its absolute path in the repository's systems/,
+    or beside a hard link to it, was loaded and run twice (the flight moved), in silence."""
+    from acrc_jsb.sim import airframe as AF
+
+    absolute = str(AF.REPO_SYSTEMS / "normally_aspirated_engine.xml")
+    line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: t.replace(
+        '<system file="normally_aspirated_engine"/>', f'<system file="normally_aspirated_engine"/><system '
+        f'file="{absolute}"/>', 1)))
+    assert "is given 2 times (as 'normally_aspirated_engine', " in line
+    ac = tmp_path / "linked"
+    shutil.copytree(tmp_path / "ac", ac)
+    systems = ac / "bwb_uav" / "Systems"
+    systems.mkdir()
+    shutil.copy(AF.REPO_SYSTEMS / "normally_aspirated_engine.xml", systems)
+    os.link(systems / "normally_aspirated_engine.xml", systems / "nae3.xml")
+    xml = ac / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace(f'<system file="{absolute}"/>', '<system file="nae3"/>'))
+    assert "is given 2 times (as 'normally_aspirated_engine', 'nae3')" in _trim_line(capsys, str(ac))
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ('<location name="CG" unit="IN">', '<location name="cg" unit="IN"><x>41.34</x><y>0</y><z>0</z></location>'
+     '<location name="CG" unit="IN">', '<mass_balance><location name="cg">: JSBSim reads the mass balance\'s location '
+     "named CG only"),
+    ('<pointmass name="payload">', '<pointmass name="payload"><colour>red</colour>',
+     "<mass_balance><pointmass><colour>: JSBSim reads no such element in a point mass")])
+def test_what_the_mass_balance_never_reads_is_refused(old, new, said, tmp_path, capsys):
+    """Pass 55 (a2): a location "cg" beside the CG, a <colour> in a point mass: each flew
+    byte-identically, in silence."""
+    def edit(text):
+        assert old in text
+        return text.replace(old, new, 1)
+    assert said in _trim_line(capsys, _edited_xml(tmp_path, edit))
+
+
+def test_a_spin_up_too_small_to_trim_after_is_named(tmp_path, capsys):
+    """Pass 55 (a5): engine.spin_up_throttle = 0.001 failed the trim, blamed on the XML and the
+    model's weight, geometry or engine; 0.3 trims."""
+    ac = _users_uav(tmp_path, lambda t: re.sub(r"(?m)^spin_up_throttle = .*$", "spin_up_throttle = 0.001", t))
+    line = _trim_line(capsys, ac)
+    assert "profile.toml: engine.spin_up_throttle = 0.001: the trim at altitude_m = 200, airspeed_kmh = 120 finds " \
+        "no steady level flight after a spin-up at this throttle, though it finds one after a spin-up at 0.3" in line
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["tune", "--controllers", "ACRC"], "did you mean 'acrc'? allowed: acrc, nn or both (the tuning grid"),
+    (["margins", "--controllers", "Baseline"], "unknown controller; allowed: acrc, nn or module:Class of an element"),
+    (["margins", "--controllers", "baseline,acrc"], "the baseline is the reference, not an adaptive element"),
+    (["run", "--scenario", "nominal", "--controllers", "ACRC"], "did you mean 'acrc'? allowed: baseline, acrc, nn")])
+def test_an_unknown_controller_is_told_what_the_command_takes(argv, said, capsys):
+    """Pass 55 (a6): tune and margins offered "baseline" (which they refuse) among the allowed names;
+    'ACRC' got no "did you mean 'acrc'"."""
+    line = one_line(capsys, cli.main(argv))
+    assert said in line
+    if argv[0] != "run":
+        assert "allowed: baseline" not in line

@@ -143,6 +143,8 @@ READ_IN = {"metrics": ("wingarea", "wingspan", "chord", "wing_incidence", "htail
            "mass_balance": ("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "emptywt", "location", "pointmass")
            + _EVERY_SECTION}
 METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic reference point, the pilot's eye, the VRP
+POINTMASS_READS = ("weight", "location", "form", "documentation", "description")     # FGMassBalance::AddPointMass
+POINTMASS_SHAPES = ("tube", "cylinder", "sphere", "ball")                            # its <form shape=...>
 
 
 # The sections those values are given in, each of which a model may move out to a file of its own
@@ -217,12 +219,14 @@ class PhysicalXml:
     absent: frozenset
 
 
-def check_physical(xml_path):
+def check_physical(xml_path, systems_dir=None):
     """Refuse a model whose XML gives a moment of inertia, a reference area, span or chord at or
     below 0, or a negative empty weight (:data:`PHYSICAL`), an element of its mass balance or
     metrics twice (:func:`_given_twice`), or a section JSBSim reads once (:data:`ONE_SECTION`) or
-    a system file twice, each found where JSBSim reads it (a section moved out to a file of its own
-    is read there, and named). What cannot be read is JSBSim's to say. Returns :class:`PhysicalXml`."""
+    a system file twice (found as JSBSim finds it: beside the XML, in its Systems folder, then in
+    ``systems_dir``; one file by any path or link is one), each found where JSBSim reads it (a
+    section moved out to a file of its own is read there, and named). What cannot be read is
+    JSBSim's to say. Returns :class:`PhysicalXml`."""
     root = AF.xml_root(xml_path)
     tops = [e for e in (root if root is not None else []) if isinstance(e.tag, str)]
     for name in ONE_SECTION:
@@ -230,14 +234,18 @@ def check_physical(xml_path):
         if n > 1:
             raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
                                 "rest, so all but one change nothing; give it once")
-    systems = {}                           # each system file as found (beside the XML, then its Systems)
+    systems = {}                           # each system file as found, by its file (an inode: links too)
+    bases = [Path(xml_path).parent, Path(xml_path).parent / "Systems"] + ([Path(systems_dir)] if systems_dir else [])
     for e in tops:
         ref = e.get("file") if e.tag == "system" else None
         if ref:
             name = os.path.normpath(ref if ref.endswith(".xml") else ref + ".xml")
-            found = next((b / name for b in (Path(xml_path).parent, Path(xml_path).parent / "Systems")
-                          if (b / name).is_file()), None)
-            systems.setdefault(str(found.resolve()) if found else name, []).append(ref)
+            found = next((b / name for b in bases if (b / name).is_file()), None)
+            key = name
+            if found is not None:
+                st = found.stat()
+                key = (st.st_dev, st.st_ino)
+            systems.setdefault(key, []).append(ref)
     twice = next((refs for refs in systems.values() if len(refs) > 1), None)
     if twice:
         spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
@@ -258,17 +266,35 @@ def check_physical(xml_path):
                                     f"{', '.join(t for t in READ_IN[name] if t not in _EVERY_SECTION)}, and "
                                     "<property> and <function> as every section does"
                                     "), so it changes nothing; name one it reads, or leave it out")
+            if name == "mass_balance" and c.tag == "location" and c.get("name") != "CG":
+                named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
+                raise AircraftError(f"{sec.where}: <mass_balance><location{named}>: JSBSim reads the mass "
+                                    "balance's location named CG only (case counts), so it changes nothing; name "
+                                    "it CG, or leave it out")
+            if name == "mass_balance" and c.tag == "pointmass":
+                for part in c:
+                    if isinstance(part.tag, str) and part.tag not in POINTMASS_READS:
+                        raise AircraftError(f"{sec.where}: <mass_balance><pointmass><{part.tag}>: JSBSim reads "
+                                            f"no such element in a point mass (it reads {', '.join(POINTMASS_READS[:3])}"
+                                            "), so it changes nothing; leave it out")
+                    if part.tag == "form" and part.get("shape") not in POINTMASS_SHAPES:
+                        raise AircraftError(f"{sec.where}: <mass_balance><pointmass><form shape="
+                                            f"{part.get('shape')!r}>: JSBSim knows the shapes "
+                                            f"{', '.join(POINTMASS_SHAPES)} only, and takes another as a point, so "
+                                            "the form changes nothing; give one of those, or leave it out")
             if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
                 named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
                 raise AircraftError(f"{sec.where}: <metrics><location{named}>: JSBSim reads the locations named "
                                     f"{', '.join(METRICS_LOCATIONS)} only (case counts), so "
                                     f"{'it' if named else 'one with no name'} changes nothing; name one of those, or "
                                     "leave it out")
-        if name == "metrics" and sec.element is not None and not any(
-                c.tag == "location" and c.get("name") == "AERORP" for c in sec.element):
-            raise AircraftError(f"{sec.where}: <metrics> gives no <location name=\"AERORP\">, the point the "
-                                "aerodynamic moments are taken about (JSBSim would take the origin of the "
-                                "structural frame); give it")
+        for section, point, what in (("metrics", "AERORP", "the point the aerodynamic moments are taken about"),
+                                     ("mass_balance", "CG", "where the empty weight it gives acts")):
+            needed = section == "metrics" or (sec.element is not None and sec.element.find("emptywt") is not None)
+            if name == section and needed and sec.element is not None and not any(
+                    c.tag == "location" and c.get("name") == point for c in sec.element):
+                raise AircraftError(f"{sec.where}: <{section}> gives no <location name=\"{point}\">, {what} "
+                                    "(JSBSim would take the origin of the structural frame); give it")
     absent = set()
     for where, what, positive in PHYSICAL:
         name, key = where.split("/")
@@ -569,6 +595,7 @@ class Simulator:
         self.fdm = jsbsim.FGFDMExec(str(af.root))
         self._unevaluated = False      # loaded, but JSBSim could not evaluate it
         self._judge_settings = True    # whether a trim judges the profile's engine.set (not on its own comparison)
+        self._spin_up_throttle = None  # the spin-up throttle of a diagnosis (_trims_at), over the profile's
         try:
             self._load(jsbsim, af, folder, aircraft)
         except BaseException:
@@ -656,7 +683,7 @@ class Simulator:
         if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
-        found = check_physical(af.xml_path)
+        found = check_physical(af.xml_path, Path(af.root) / "systems" if af.source == "jsbsim" else AF.REPO_SYSTEMS)
         if "emptywt" in found.absent and found.mass_balance not in _EMPTY_WEIGHT_WARNED:
             _EMPTY_WEIGHT_WARNED.add(found.mass_balance)
             print(f"acrc-jsb: warning: {found.mass_balance}: <mass_balance> gives no <emptywt>, which JSBSim reads as 0: "
@@ -828,7 +855,8 @@ class Simulator:
                                 "read-only or computed by it, or one it holds within a limit, such as a tank's "
                                 "capacity); name one it takes, give a value within its limit, or leave it out")
         self.start_engines()
-        self.set_throttle(float(self.profile["engine"]["spin_up_throttle"]))
+        self.set_throttle(self._spin_up_throttle if self._spin_up_throttle is not None else
+                          float(self.profile["engine"]["spin_up_throttle"]))
         with _quiet_stdout():              # JSBSim's own lines of a model it cannot run: the one line below says it
             for _ in range(int(round(1.0 / self.dt_s))):
                 self.step()
@@ -847,6 +875,15 @@ class Simulator:
             envelope = self.profile["envelope"]
             inside = all(lo <= v <= hi for v, (lo, hi) in ((altitude_m, envelope["altitude_m"]),
                                                              (airspeed_kmh, envelope["speed_kmh"])))
+            spin_up = float(self.profile["engine"]["spin_up_throttle"])
+            if self._spin_up_throttle is None and spin_up < AF.DEFAULTS["engine"]["spin_up_throttle"] and \
+                    self._trims_at(self.dt_s, altitude_m, airspeed_kmh, heading_deg,
+                                   spin_up_throttle=AF.DEFAULTS["engine"]["spin_up_throttle"]):
+                raise TrimError(f"{self.airframe.profile_source}: engine.spin_up_throttle = {spin_up:g}: the trim at "
+                                f"altitude_m = {altitude_m:g}, airspeed_kmh = {airspeed_kmh:g} finds no steady level "
+                                "flight after a spin-up at this throttle, though it finds one after a spin-up at "
+                                f"{AF.DEFAULTS['engine']['spin_up_throttle']:g}: the spin-up is the cause (the "
+                                "propeller must be turning when JSBSim's trimmer starts); give more") from None
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             + ("(too slow to stay below stall, or beyond the engine's power, for the model as its "
@@ -943,10 +980,13 @@ class Simulator:
                 break
             self.fdm.set_output_filename(k, os.devnull)
 
-    def _trims_at(self, dt_s, altitude_m, airspeed_kmh, heading_deg):
-        """Whether the same aircraft trims at the same condition at another step (a diagnosis)."""
+    def _trims_at(self, dt_s, altitude_m, airspeed_kmh, heading_deg, spin_up_throttle=None):
+        """Whether the same aircraft trims at the same condition at another step, or after a spin-up
+        at another throttle (a diagnosis)."""
         try:
-            Simulator(self.aircraft, self.airframe.aircraft_dir, dt_s).trim(altitude_m, airspeed_kmh, heading_deg)
+            other = Simulator(self.aircraft, self.airframe.aircraft_dir, dt_s)
+            other._spin_up_throttle = spin_up_throttle
+            other.trim(altitude_m, airspeed_kmh, heading_deg)
         except TrimError:
             return False
         return True
