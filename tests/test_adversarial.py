@@ -6925,3 +6925,53 @@ def test_an_unknown_controller_is_told_what_the_command_takes(argv, said, capsys
     assert said in line
     if argv[0] != "run":
         assert "allowed: baseline" not in line
+
+
+# --- the fifty-sixth pass ------------------------------------------------------------------------
+@pytest.mark.parametrize("form, said", [
+    ('<form shape="sphere"><radius unit="FT">1</radius><length unit="FT">5</length></form>',
+     '<form shape="sphere"><length>: a sphere reads radius only'),
+    ('<form shape="tube"><radius unit="FT">1</radius><length unit="FT">2</length><foo/></form>',
+     '<form shape="tube"><foo>: a tube reads radius and length only'),
+    ('<form shape="sphere"><radius unit="FT">-1</radius></form>', '<form shape="sphere"><radius> = -1: must be above 0'),
+    ('<form shape="tube"></form>', '<form shape="tube"><radius> = 0 (left out, read as 0): must be above 0'),
+    ('<form shape="tube"><radius unit="FT">1</radius><length unit="FT">-3</length></form>',
+     '<form shape="tube"><length> = -3: must be at least 0')])
+def test_a_point_mass_form_is_judged_as_jsbsim_reads_it(form, said, tmp_path, capsys):
+    """Pass 56 (a1, a2): a sphere's <length>, a <foo/> in a tube, a negative radius (squared by
+    JSBSim: flown as +1) and a form of no size (byte-identical to none) were accepted in silence."""
+    line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: t.replace("</pointmass>", form + "</pointmass>", 1)))
+    assert said in line
+
+
+def test_a_sphere_form_of_a_size_is_flown(tmp_path, capsys):
+    ac = _edited_xml(tmp_path, lambda t: t.replace(
+        "</pointmass>", '<form shape="sphere"><radius unit="FT">1</radius></form></pointmass>', 1))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+
+
+def test_a_radius_of_gyration_a_point_mass_spoils_names_the_point_masses(tmp_path, capsys):
+    """Pass 56 (a3): a payload of 1e9 lbs was blamed on <ixx> and <wingspan> alone."""
+    line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: re.sub(
+        r'<weight unit="LBS">[^<]*</weight>', '<weight unit="LBS">1e9</weight>', t, count=1)))
+    assert "a slip of units or digits in <ixx>, in <metrics><wingspan>, or in a point mass (its <weight> or <form>)" \
+        in line
+
+
+def test_two_system_files_a_link_tells_apart_are_two(tmp_path, capsys):
+    """Pass 56 (a4): 'x' and 'lnk/../x', where lnk is a link into Systems/sub, are two files (JSBSim
+    loads both), refused as one given twice: normpath had dropped 'lnk/..' as text."""
+    from acrc_jsb.sim import airframe as AF
+
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="normally_aspirated_engine"/>',
+                                                   '<system file="normally_aspirated_engine"/><system '
+                                                   'file="lnk/../normally_aspirated_engine"/>', 1))
+    folder = Path(ac) / "bwb_uav"
+    (folder / "Systems" / "sub").mkdir(parents=True)
+    (folder / "lnk").symlink_to("Systems/sub")
+    shutil.copy(AF.REPO_SYSTEMS / "normally_aspirated_engine.xml", folder)
+    (folder / "Systems" / "normally_aspirated_engine.xml").write_text(
+        '<?xml version="1.0"?>\n<system name="extra"><channel name="x"><fcs_function name="aux/extra"><function>'
+        "<value>1</value></function></fcs_function></channel></system>\n")
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    assert "given 2 times" not in capsys.readouterr().err

@@ -144,7 +144,35 @@ READ_IN = {"metrics": ("wingarea", "wingspan", "chord", "wing_incidence", "htail
            + _EVERY_SECTION}
 METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic reference point, the pilot's eye, the VRP
 POINTMASS_READS = ("weight", "location", "form", "documentation", "description")     # FGMassBalance::AddPointMass
-POINTMASS_SHAPES = ("tube", "cylinder", "sphere", "ball")                            # its <form shape=...>
+POINTMASS_SHAPES = {"tube": ("radius", "length"), "cylinder": ("radius", "length"),     # its <form shape=...>
+                    "sphere": ("radius",), "ball": ("radius",)}                      # and the sizes each reads
+
+
+def _check_form(where, form):
+    """A point mass's ``<form>`` as JSBSim reads it (:data:`POINTMASS_SHAPES`): a shape it knows, the
+    sizes that shape reads and no other element, none negative, and a radius above 0 (a form of no
+    size adds no inertia: it changes nothing)."""
+    shape = form.get("shape")
+    head = f"{where}: <mass_balance><pointmass><form{f' shape={chr(34)}{shape}{chr(34)}' if shape is not None else ''}>"
+    if shape not in POINTMASS_SHAPES:
+        raise AircraftError(f"{head}: JSBSim knows the shapes {', '.join(POINTMASS_SHAPES)} only, and takes another "
+                            "as a point, so the form changes nothing; give one of those, or leave it out")
+    sizes = POINTMASS_SHAPES[shape]
+    for part in form:
+        if isinstance(part.tag, str) and part.tag not in sizes + ("documentation", "description"):
+            raise AircraftError(f"{head}<{part.tag}>: a {shape} reads {' and '.join(sizes)} only, so it changes "
+                                "nothing; leave it out")
+    for size in sizes:
+        el = form.find(size)
+        try:
+            value = float((el.text or "").strip()) if el is not None else 0.0
+        except ValueError:
+            continue
+        if value < 0.0 or (size == "radius" and not value > 0.0):
+            raise AircraftError(f"{head}<{size}> = {value:g}{' (left out, read as 0)' if el is None else ''}: must be "
+                                f"{'above' if size == 'radius' else 'at least'} 0 (a {shape} of "
+                                f"{'no radius adds no inertia, so the form changes nothing' if size == 'radius' and value == 0 else 'negative size is no body'}); "
+                                "give its size, or leave the form out")
 
 
 # The sections those values are given in, each of which a model may move out to a file of its own
@@ -217,6 +245,7 @@ class PhysicalXml:
     mass_balance: str
     metrics: str
     absent: frozenset
+    point_masses: int = 0
 
 
 def check_physical(xml_path, systems_dir=None):
@@ -239,7 +268,7 @@ def check_physical(xml_path, systems_dir=None):
     for e in tops:
         ref = e.get("file") if e.tag == "system" else None
         if ref:
-            name = os.path.normpath(ref if ref.endswith(".xml") else ref + ".xml")
+            name = ref if ref.endswith(".xml") else ref + ".xml"      # as the system resolves it (a link's ..)
             found = next((b / name for b in bases if (b / name).is_file()), None)
             key = name
             if found is not None:
@@ -277,11 +306,8 @@ def check_physical(xml_path, systems_dir=None):
                         raise AircraftError(f"{sec.where}: <mass_balance><pointmass><{part.tag}>: JSBSim reads "
                                             f"no such element in a point mass (it reads {', '.join(POINTMASS_READS[:3])}"
                                             "), so it changes nothing; leave it out")
-                    if part.tag == "form" and part.get("shape") not in POINTMASS_SHAPES:
-                        raise AircraftError(f"{sec.where}: <mass_balance><pointmass><form shape="
-                                            f"{part.get('shape')!r}>: JSBSim knows the shapes "
-                                            f"{', '.join(POINTMASS_SHAPES)} only, and takes another as a point, so "
-                                            "the form changes nothing; give one of those, or leave it out")
+                    if part.tag == "form":
+                        _check_form(sec.where, part)
             if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
                 named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
                 raise AircraftError(f"{sec.where}: <metrics><location{named}>: JSBSim reads the locations named "
@@ -324,7 +350,9 @@ def check_physical(xml_path, systems_dir=None):
         if value is not None and not value >= 0.0:      # JSBSim flies it as an empty tank, in silence
             raise AircraftError(f"{tanks.where}: <propulsion><tank> {i}: <contents> = {value:g}: no tank holds less "
                                 "than none (JSBSim would fly it empty); give 0 or more")
-    return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent))
+    masses = sections["mass_balance"].element
+    return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent),
+                       len(masses.findall("pointmass")) if masses is not None else 0)
 
 
 # The least size of an airframe's mass and wing, as fractions of its reference length L (the larger
@@ -393,8 +421,9 @@ def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
                                 f"{value:.3g} kg m2 as loaded, is a radius of gyration of {radius_m:.3g} m on "
                                 f"{mass_kg:.3g} kg, {radius_m / size_m:.3g} of the airframe's {size_m:.3g} m (its "
                                 f"{longer}), outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
-                                f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <{key}> or in "
-                                f"<metrics>{longer}; give the model's own")
+                                f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <{key}>, in "
+                                f"<metrics>{longer}{', or in a point mass (its <weight> or <form>)' if found.point_masses else ''}"
+                                "; give the model's own")
     principal = np.linalg.eigvalsh(0.5 * (J + J.T))
     moments = f"Ixx, Iyy, Izz = {J[0, 0]:.4g}, {J[1, 1]:.4g}, {J[2, 2]:.4g} kg m2"
     if not principal[0] > 0.0:
