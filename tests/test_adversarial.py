@@ -6656,7 +6656,7 @@ def test_an_empty_weight_left_out_is_warned_about_with_the_weight_flown(tmp_path
 
 
 @pytest.mark.parametrize("old, new, said", [
-    ('<wingspan unit="FT">9.8425', '<wingspan unit="FT">5000', "a slip of units or digits in <ixx> or in "
+    ('<wingspan unit="FT">9.8425', '<wingspan unit="FT">5000', "a slip of units or digits in <ixx>, in "
      "<metrics><wingspan>"),
     ('<chord unit="FT">2.4606', '<chord unit="FT">0.0001', "outside 0.001 to 1000 (JSBSim's stock models have 0.047 "
      "to 9.3): a slip of units or digits in <wingarea>, <wingspan> or <chord>"),
@@ -6975,3 +6975,25 @@ def test_two_system_files_a_link_tells_apart_are_two(tmp_path, capsys):
         "<value>1</value></function></fcs_function></channel></system>\n")
     assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
     assert "given 2 times" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("where", ["/dev/full", "fifo", "file/x"])
+def test_reproduce_names_what_stands_at_its_out(where, tmp_path, capsys):
+    """Pass 56 (b1): reproduce --out /dev/full, /dev/null or a named pipe said "is a file"."""
+    if where == "fifo":
+        os.mkfifo(tmp_path / "fifo")
+    if where == "file/x":
+        (tmp_path / "file").write_text("mine")
+    out = where if where.startswith("/") else str(tmp_path / where)
+    line = one_line(capsys, cli.main(["reproduce", "--out", out, "--quick"]))
+    assert {"/dev/full": "is a device, not a folder", "fifo": "is a pipe, not a folder",
+            "file/x": "is a file, not a folder"}[where] in line
+
+
+def test_a_run_under_a_device_or_file_names_it(tmp_path, capsys):
+    """Pass 56 (b, noticed): run --out /dev/null/x said "its folder cannot be created: File exists"."""
+    (tmp_path / "file").write_text("mine")
+    line = one_line(capsys, cli.main(["run", "--scenario", str(_short(tmp_path)), "--no-plots", "--out",
+                                      str(tmp_path / "file" / "x" / "y")]))
+    assert f"{tmp_path / 'file'}: --out = " in line and "is a file, not a folder, so no folder can be made in it" in line
+    assert (tmp_path / "file").read_text() == "mine"

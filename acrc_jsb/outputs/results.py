@@ -777,6 +777,10 @@ class Destination:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             self._remove_created()
+            in_way = next((p for p in [parent, *parent.parents] if p.exists() and not p.is_dir()), None)
+            if in_way is not None:         # /dev/null/x: "File exists" said nothing of what is in the way
+                raise OutputError(f"{in_way}: --out = {str(out_dir)!r}: is {_what_is(in_way)}, not a folder, so no "
+                                  "folder can be made in it (nothing was run)") from None
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
                               f"{exc.strerror or exc} (nothing was run)") from None
         if not parent.is_dir():

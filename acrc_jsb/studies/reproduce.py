@@ -58,7 +58,8 @@ def _check_folders(out, cases, suite_folder, force):
     for p in [out, *out.parents]:
         if p.exists():
             if not p.is_dir():
-                raise OutputError(f"{p}: --out = {str(out)!r}: is a file, not a folder (nothing was run)")
+                raise OutputError(f"{p}: --out = {str(out)!r}: is {results._what_is(p)}, not a folder (nothing was "
+                                  "run)")
             if not os.access(p, os.W_OK):
                 raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written (nothing was run)")
             results.check_parent(p, out)       # where its folders and files are renamed into place
