@@ -205,8 +205,8 @@ BARE = "duration_s = 2.0\n[initial]\naltitude_above_design_m = 0.0\nspeed_factor
 @pytest.mark.parametrize("text,message", [
     (BARE + "[[faults]]\ntime_s = 1.0\nkind = ['engine_power']\nfactor = 0.5\n", "faults[0].kind = ['engine_power']"),
     (BARE + "[[faults]]\ntime_s = 1.0\nkind = {a = 1}\nfactor = 0.5\n", "faults[0].kind = {'a': 1}"),
-    (BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 5.0, direction = [5e-324, 0.0, 0.0] }\n",
-     "disturbances.gust.direction = [5e-324, 0.0, 0.0]: must be a non-zero"),
+    (BARE + "[disturbances]\ngust = { time_s = 1.0, magnitude_mps = 5.0, direction = [0.0, -0.0, 0.0] }\n",
+     "disturbances.gust.direction = [0.0, -0.0, 0.0]: must be a non-zero"),
     (SHORT + "[controllers.acrc]\nintervals = [[-1e308, 1e308], [-0.6, 0.6]]\n", "controllers.acrc.intervals"),
     (SHORT + "[controllers.acrc]\ndelay_s = 0.004\n", "controllers.acrc.delay_s = 0.004: must be a whole number of "
                                                       "control steps (1/control_hz = 0.01 s): 0 or 0.01"),
@@ -6997,3 +6997,37 @@ def test_a_run_under_a_device_or_file_names_it(tmp_path, capsys):
                                       str(tmp_path / "file" / "x" / "y")]))
     assert f"{tmp_path / 'file'}: --out = " in line and "is a file, not a folder, so no folder can be made in it" in line
     assert (tmp_path / "file").read_text() == "mine"
+
+
+# --- the fifty-seventh pass ----------------------------------------------------------------------
+def test_a_tiny_gust_direction_is_a_direction(tmp_path, capsys):
+    """Pass 57 (a3): [1e-170, 0, 0] was refused as "its length is 0 in floating point" (its square
+    is; its length is not), while [1e-150, 0, 0] flew as [1, 0, 0]. Any non-zero vector is a
+    direction; the smallest flies as the unit one."""
+    def flown(direction, name):
+        text = BARE + f"[disturbances]\ngust = {{ time_s = 1.0, magnitude_mps = 5.0, direction = {direction} }}\n"
+        (tmp_path / f"{name}.toml").write_text(text.replace("duration_s = 2.0", "duration_s = 3.0"))
+        assert cli.main(["run", "--scenario", str(tmp_path / f"{name}.toml"), "--no-plots", "--controllers",
+                         "baseline", "--out", str(tmp_path / name)]) == 0
+        return (tmp_path / name / "timeseries_baseline.csv").read_bytes()
+    assert flown("[5e-324, 0.0, 0.0]", "tiny") == flown("[1.0, 0.0, 0.0]", "unit")
+
+
+def test_one_side_faulted_where_both_sides_log_one_property_is_refused(tmp_path, capsys):
+    """Pass 57 (a1): elevator_left logged from the right elevator's property, and the left side
+    stuck: the log showed the stuck surface moving, in silence."""
+    ac = _users_uav(tmp_path, lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"',
+                                                  'elevator_left = "fcs/elevator-right-pos-deg"'))
+    assert 'fcs/elevator-right-pos-deg"' in (Path(ac) / "bwb_uav" / "profile.toml").read_text()
+    fault = '[[faults]]\nkind = "elevator_stuck"\ntime_s = 1.0\nside = "left"\n'
+    line = one_line(capsys, _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE + fault))
+    assert "faults[0].side = 'left': the profile logs both elevator sides from one property" in line
+
+
+@pytest.mark.parametrize("system", ['<system file=""/>', "<system/>", '<system name="x"></system>'])
+def test_a_system_that_loads_nothing_is_refused(system, tmp_path, capsys):
+    """Pass 57 (a2): an empty <system> (no file, no part of its own) trimmed byte-identically, in
+    silence."""
+    line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: t.replace(
+        '<system file="split_surface_actuators"/>', '<system file="split_surface_actuators"/>' + system, 1)))
+    assert "loads nothing" in line

@@ -138,10 +138,9 @@ def parse(source, disturbances, faults):
     if g is not None and not g["magnitude_mps"] > 0:
         raise field_error(source, "disturbances.gust.magnitude_mps", g["magnitude_mps"],
                           "must be above 0 (a gust of 0 is no gust; leave the table out)")
-    if g is not None and not float(np.linalg.norm(np.asarray(g["direction"], float))) > 0.0:
-        # the norm, not any(): [5e-324, 0, 0] is not all zero, but its length is 0 in floating point
+    if g is not None and not any(float(x) != 0.0 for x in g["direction"]):
         raise field_error(source, "disturbances.gust.direction", g["direction"],
-                          "must be a non-zero [x, y, z] in body axes (its length is 0 in floating point)")
+                          "must be a non-zero [x, y, z] in body axes (only its direction counts)")
     if g is not None:                      # only its direction counts: a part a billionth of the largest is none
         largest = max(abs(float(x)) for x in g["direction"])
         fine = next((j for j, x in enumerate(g["direction"]) if 0.0 < abs(float(x)) < 1e-9 * largest), None)
@@ -235,6 +234,7 @@ def events(sim, cond: Conditions):
     if cond.gust:
         g = cond.gust
         d = np.asarray(g.get("direction", [0.0, 0.0, 1.0]), float)
+        d = d / np.max(np.abs(d))              # scaled first: the norm of [1e-170, 0, 0] squares to 0
         d = d / np.linalg.norm(d)
 
         def gust(g=g, d=d):
@@ -262,6 +262,13 @@ def check(sim, cond: Conditions, source=None):
             raise AircraftError(f"{where}: faults[{cond.index(j)}].kind = {f['kind']!r}: needs the property "
                                 f"{need!r}, which {sim.xml_path.name} does not have; give a fault this aircraft "
                                 "models, or an aircraft that has the property")
+    shared = sim.positions["elevator_left"].name == sim.positions["elevator_right"].name
+    for j, f in enumerate(cond.faults):      # one side's fault where the log reads both sides from one property
+        if shared and f["kind"] in ("elevator_stuck", "elevator_effectiveness") and f.get("side", "both") != "both":
+            raise AircraftError(f"{where}: faults[{cond.index(j)}].side = {f['side']!r}: the profile logs both "
+                                f"elevator sides from one property ({sim.positions['elevator_left'].name!r}, its "
+                                "surfaces.elevator_left and elevator_right), so the log could not show one side "
+                                "apart from the other; give each side its own position property, or fault both")
     events(sim, cond)
     i, name = payload_of(sim.xml_path)
     weight = P.pointmass_weight(i)

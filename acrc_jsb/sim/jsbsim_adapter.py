@@ -263,6 +263,12 @@ def check_physical(xml_path, systems_dir=None):
         if n > 1:
             raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
                                 "rest, so all but one change nothing; give it once")
+    for e in tops:                         # a system with no file and no part of its own loads nothing
+        if e.tag == "system" and not (e.get("file") or "").strip() and not any(isinstance(c.tag, str) for c in e):
+            raise AircraftError(f"{xml_path}: <system{' file=' + chr(34) + e.get('file') + chr(34) if e.get('file') is not None else ''}"
+                                f"{' name=' + chr(34) + e.get('name') + chr(34) if e.get('name') else ''}>: names no "
+                                "file and holds no channel, so it loads nothing and changes nothing; give its file, "
+                                "or leave it out")
     systems = {}                           # each system file as found, by its file (an inode: links too)
     bases = [Path(xml_path).parent, Path(xml_path).parent / "Systems"] + ([Path(systems_dir)] if systems_dir else [])
     for e in tops:
