@@ -7031,3 +7031,21 @@ def test_a_system_that_loads_nothing_is_refused(system, tmp_path, capsys):
     line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: t.replace(
         '<system file="split_surface_actuators"/>', '<system file="split_surface_actuators"/>' + system, 1)))
     assert "loads nothing" in line
+
+
+def test_a_retrofit_flown_where_the_baseline_did_not_complete_has_no_nan_ratio(tmp_path, capsys):
+    """Pass 57 (b, noticed): a retrofit's cell beside a baseline that diverged read "8.017 (nan)"."""
+    import pandas as pd
+
+    from acrc_jsb.studies import evaluation, suite as SU
+
+    df = pd.DataFrame([
+        {"scenario": "s", "part": "held_out", "variant": "calm", "seed": 0, "controller": "baseline",
+         "status": "diverged", "reason": "x", "altitude_error_rms_m": 9.0},
+        {"scenario": "s", "part": "held_out", "variant": "calm", "seed": 0, "controller": "acrc", "status": "ok",
+         "reason": None, "altitude_error_rms_m": 8.017}])
+    df["ratio_to_baseline"] = [float("nan"), float("nan")]
+    df["second_pass_over_first_pass"] = float("nan")
+    suite = SU.load(_suite(tmp_path))
+    text = evaluation.markdown(df, suite, ["baseline", "acrc"])
+    assert "(nan)" not in text and "8.017 (no ratio: the baseline did not complete)" in text

@@ -118,6 +118,8 @@ def markdown(df, suite, controllers):
                     cells.append(f"{row.status}")
                 elif c == "baseline":
                     cells.append(f"{row.altitude_error_rms_m:.3f}")
+                elif math.isnan(row.ratio_to_baseline):      # the baseline did not complete this flight
+                    cells.append(f"{row.altitude_error_rms_m:.3f} (no ratio: the baseline did not complete)")
                 else:
                     cells.append(f"{row.altitude_error_rms_m:.3f} ({row.ratio_to_baseline:.3f})")
             lines.append(f"| {variant} | {seed} | " + " | ".join(cells) + " |")
