@@ -164,9 +164,8 @@ def _check_form(where, form):
                                 "nothing; leave it out")
     for size in sizes:
         el = form.find(size)
-        try:
-            value = float((el.text or "").strip()) if el is not None else 0.0
-        except ValueError:
+        value = _number(el) if el is not None else 0.0
+        if value is None:
             continue
         if value < 0.0 or (size == "radius" and not value > 0.0):
             raise AircraftError(f"{head}<{size}> = {value:g}{' (left out, read as 0)' if el is None else ''}: must be "
@@ -251,82 +250,18 @@ class PhysicalXml:
 def check_physical(xml_path, systems_dir=None):
     """Refuse a model whose XML gives a moment of inertia, a reference area, span or chord at or
     below 0, or a negative empty weight (:data:`PHYSICAL`), an element of its mass balance or
-    metrics twice (:func:`_given_twice`), or a section JSBSim reads once (:data:`ONE_SECTION`) or
-    a system file twice (found as JSBSim finds it: beside the XML, in its Systems folder, then in
-    ``systems_dir``; one file by any path or link is one), each found where JSBSim reads it (a
-    section moved out to a file of its own is read there, and named). What cannot be read is
-    JSBSim's to say. Returns :class:`PhysicalXml`."""
+    metrics twice (:func:`_given_twice`) or one JSBSim does not read there (:func:`_check_section`),
+    a section JSBSim reads once, or a system file twice (:func:`_check_sections_and_systems`), or a
+    tank's element twice or its contents negative (:func:`_check_tanks`), each found where JSBSim
+    reads it (a section moved out to a file of its own is read there, and named). What cannot be
+    read is JSBSim's to say. Returns :class:`PhysicalXml`."""
     root = AF.xml_root(xml_path)
-    tops = [e for e in (root if root is not None else []) if isinstance(e.tag, str)]
-    for name in ONE_SECTION:
-        n = sum(1 for e in tops if e.tag == name)
-        if n > 1:
-            raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
-                                "rest, so all but one change nothing; give it once")
-    for e in tops:                         # a system with no file and no part of its own loads nothing
-        if e.tag == "system" and not (e.get("file") or "").strip() and not any(isinstance(c.tag, str) for c in e):
-            raise AircraftError(f"{xml_path}: <system{' file=' + chr(34) + e.get('file') + chr(34) if e.get('file') is not None else ''}"
-                                f"{' name=' + chr(34) + e.get('name') + chr(34) if e.get('name') else ''}>: names no "
-                                "file and holds no channel, so it loads nothing and changes nothing; give its file, "
-                                "or leave it out")
-    systems = {}                           # each system file as found, by its file (an inode: links too)
-    bases = [Path(xml_path).parent, Path(xml_path).parent / "Systems"] + ([Path(systems_dir)] if systems_dir else [])
-    for e in tops:
-        ref = e.get("file") if e.tag == "system" else None
-        if ref:
-            name = ref if ref.endswith(".xml") else ref + ".xml"      # as the system resolves it (a link's ..)
-            found = next((b / name for b in bases if (b / name).is_file()), None)
-            key = name
-            if found is not None:
-                st = found.stat()
-                key = (st.st_dev, st.st_ino)
-            systems.setdefault(key, []).append(ref)
-    twice = next((refs for refs in systems.values() if len(refs) > 1), None)
-    if twice:
-        spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
-        raise AircraftError(f"{xml_path}: <system file=\"{twice[0]}\"> is given {len(twice)} times{spelt}: JSBSim "
-                            "loads the file once for each and runs its parts that many times over; give it once")
+    _check_sections_and_systems(xml_path, [e for e in (root if root is not None else []) if isinstance(e.tag, str)],
+                                systems_dir)
     sections = {name: section_of(xml_path, root, name) for name in SECTIONS}
     for name, sec in sections.items():
-        twice = _given_twice(sec.element, f"<{name}>") if sec.element is not None else None
-        if twice:
-            which = "the last" if twice[0].rsplit("<", 1)[-1].startswith("location name=") else "the first"
-            raise AircraftError(f"{sec.where}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and "
-                                "ignores the rest, so all but one change nothing; give it once")
-        for c in (sec.element if sec.element is not None else []):
-            if not isinstance(c.tag, str):
-                continue
-            if c.tag not in READ_IN[name]:
-                raise AircraftError(f"{sec.where}: <{name}><{c.tag}>: JSBSim reads no such element there (it reads "
-                                    f"{', '.join(t for t in READ_IN[name] if t not in _EVERY_SECTION)}, and "
-                                    "<property> and <function> as every section does"
-                                    "), so it changes nothing; name one it reads, or leave it out")
-            if name == "mass_balance" and c.tag == "location" and c.get("name") != "CG":
-                named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
-                raise AircraftError(f"{sec.where}: <mass_balance><location{named}>: JSBSim reads the mass "
-                                    "balance's location named CG only (case counts), so it changes nothing; name "
-                                    "it CG, or leave it out")
-            if name == "mass_balance" and c.tag == "pointmass":
-                for part in c:
-                    if isinstance(part.tag, str) and part.tag not in POINTMASS_READS:
-                        raise AircraftError(f"{sec.where}: <mass_balance><pointmass><{part.tag}>: JSBSim reads "
-                                            f"no such element in a point mass (it reads {', '.join(POINTMASS_READS[:3])}"
-                                            "), so it changes nothing; leave it out")
-                    if part.tag == "form":
-                        _check_form(sec.where, part)
-            if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
-                named = f' name="{c.get("name")}"' if c.get("name") is not None else ""
-                raise AircraftError(f"{sec.where}: <metrics><location{named}>: JSBSim reads the locations named "
-                                    f"{', '.join(METRICS_LOCATIONS)} only (case counts), so "
-                                    f"{'it' if named else 'one with no name'} changes nothing; name one of those, or "
-                                    "leave it out")
-        for section, point, what in (("metrics", "AERORP", "the point the aerodynamic moments are taken about"),
-                                     ("mass_balance", "CG", "where the empty weight it gives acts")):
-            needed = section == "metrics" or (sec.element is not None and sec.element.find("emptywt") is not None)
-            if name == section and needed and sec.element is not None and not any(
-                    c.tag == "location" and c.get("name") == point for c in sec.element):
-                raise AircraftError(f"{sec.where}: <{section}> gives no <location name=\"{point}\">, {what} "
-                                    "(JSBSim would take the origin of the structural frame); give it")
+        if sec.element is not None:
+            _check_section(name, sec)
     absent = set()
     for where, what, positive in PHYSICAL:
         name, key = where.split("/")
@@ -334,31 +269,117 @@ def check_physical(xml_path, systems_dir=None):
         el = sec.element.find(key) if sec.element is not None else None
         if el is None:
             absent.add(key)
-        try:
-            value = float((el.text or "").strip()) if el is not None else None
-        except ValueError:
-            continue
+        value = _number(el)
         if value is not None and not (value > 0.0 if positive else value >= 0.0):
             raise AircraftError(f"{sec.where}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
                                 f"{'above' if positive else 'at least'} 0 (no airframe has "
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
-    tanks = section_of(xml_path, root, "propulsion")
+    _check_tanks(section_of(xml_path, root, "propulsion"))
+    masses = sections["mass_balance"].element
+    return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent),
+                       len(masses.findall("pointmass")) if masses is not None else 0)
+
+
+def _number(el):
+    """An element's text as a number; None where there is no element or its text is no number
+    (JSBSim's to say)."""
+    try:
+        return float((el.text or "").strip()) if el is not None else None
+    except ValueError:
+        return None
+
+
+def _named(el):
+    """`` name="X"`` of an element that has a name, for a message."""
+    return f' name="{el.get("name")}"' if el.get("name") is not None else ""
+
+
+def _check_sections_and_systems(xml_path, tops, systems_dir):
+    """The model's top-level elements ``tops``: a section JSBSim reads once (:data:`ONE_SECTION`)
+    given twice; a ``<system>`` that names no file and holds no channel; one system file given twice
+    (found as JSBSim finds it: beside the XML, in its Systems folder, then in ``systems_dir``; one
+    file by any path or link, by its inode, is one)."""
+    for name in ONE_SECTION:
+        n = sum(1 for e in tops if e.tag == name)
+        if n > 1:
+            raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
+                                "rest, so all but one change nothing; give it once")
+    for e in tops:                         # a system with no file and no part of its own loads nothing
+        if e.tag == "system" and not (e.get("file") or "").strip() and not any(isinstance(c.tag, str) for c in e):
+            given = f' file="{e.get("file")}"' if e.get("file") is not None else ""
+            raise AircraftError(f"{xml_path}: <system{given}{_named(e)}>: names no file and holds no channel, so it "
+                                "loads nothing and changes nothing; give its file, or leave it out")
+    systems = {}                           # each system file as found, by its file (an inode: links too)
+    bases = [Path(xml_path).parent, Path(xml_path).parent / "Systems"] + ([Path(systems_dir)] if systems_dir else [])
+    for e in tops:
+        ref = e.get("file") if e.tag == "system" else None
+        if ref:
+            name = ref if ref.endswith(".xml") else ref + ".xml"      # as the system resolves it (a link's ..)
+            found = next((b / name for b in bases if (b / name).is_file()), None)
+            key = (found.stat().st_dev, found.stat().st_ino) if found is not None else name
+            systems.setdefault(key, []).append(ref)
+    twice = next((refs for refs in systems.values() if len(refs) > 1), None)
+    if twice:
+        spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
+        raise AircraftError(f"{xml_path}: <system file=\"{twice[0]}\"> is given {len(twice)} times{spelt}: JSBSim "
+                            "loads the file once for each and runs its parts that many times over; give it once")
+
+
+def _check_section(name, sec):
+    """A ``<metrics>`` or ``<mass_balance>`` (:class:`Section`) as JSBSim reads it: no element given
+    twice, none it does not read (:data:`READ_IN`; a point mass's :data:`POINTMASS_READS` and its
+    form), its locations by the names JSBSim reads, and the location it needs (the metrics' AERORP,
+    the empty weight's CG)."""
+    twice = _given_twice(sec.element, f"<{name}>")
+    if twice:
+        which = "the last" if twice[0].rsplit("<", 1)[-1].startswith("location name=") else "the first"
+        raise AircraftError(f"{sec.where}: {twice[0]} is given {twice[1]} times: JSBSim reads {which} and "
+                            "ignores the rest, so all but one change nothing; give it once")
+    for c in sec.element:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag not in READ_IN[name]:
+            raise AircraftError(f"{sec.where}: <{name}><{c.tag}>: JSBSim reads no such element there (it reads "
+                                f"{', '.join(t for t in READ_IN[name] if t not in _EVERY_SECTION)}, and <property> "
+                                "and <function> as every section does), so it changes nothing; name one it reads, "
+                                "or leave it out")
+        if name == "mass_balance" and c.tag == "location" and c.get("name") != "CG":
+            raise AircraftError(f"{sec.where}: <mass_balance><location{_named(c)}>: JSBSim reads the mass balance's "
+                                "location named CG only (case counts), so it changes nothing; name it CG, or leave "
+                                "it out")
+        if name == "mass_balance" and c.tag == "pointmass":
+            for part in c:
+                if isinstance(part.tag, str) and part.tag not in POINTMASS_READS:
+                    raise AircraftError(f"{sec.where}: <mass_balance><pointmass><{part.tag}>: JSBSim reads no such "
+                                        f"element in a point mass (it reads {', '.join(POINTMASS_READS[:3])}), so it "
+                                        "changes nothing; leave it out")
+                if part.tag == "form":
+                    _check_form(sec.where, part)
+        if name == "metrics" and c.tag == "location" and c.get("name") not in METRICS_LOCATIONS:
+            raise AircraftError(f"{sec.where}: <metrics><location{_named(c)}>: JSBSim reads the locations named "
+                                f"{', '.join(METRICS_LOCATIONS)} only (case counts), so "
+                                f"{'it' if _named(c) else 'one with no name'} changes nothing; name one of those, "
+                                "or leave it out")
+    point, what = (("AERORP", "the point the aerodynamic moments are taken about") if name == "metrics" else
+                   ("CG", "where the empty weight it gives acts"))
+    needed = name == "metrics" or sec.element.find("emptywt") is not None
+    if needed and not any(c.tag == "location" and c.get("name") == point for c in sec.element):
+        raise AircraftError(f"{sec.where}: <{name}> gives no <location name=\"{point}\">, {what} (JSBSim would take "
+                            "the origin of the structural frame); give it")
+
+
+def _check_tanks(tanks):
+    """The tanks of the model's ``<propulsion>`` (:class:`Section`): no element given twice, and no
+    negative contents (JSBSim flies them as an empty tank, in silence)."""
     for i, tank in enumerate(tanks.element.iter("tank") if tanks.element is not None else []):
         twice = _given_twice(tank, f"<propulsion><tank> {i}: ")
         if twice:
             raise AircraftError(f"{tanks.where}: {twice[0]} is given {twice[1]} times: JSBSim reads the first and "
                                 "ignores the rest, so all but one change nothing; give it once")
-        el = tank.find("contents")
-        try:
-            value = float((el.text or "").strip()) if el is not None else None
-        except ValueError:
-            continue
-        if value is not None and not value >= 0.0:      # JSBSim flies it as an empty tank, in silence
+        value = _number(tank.find("contents"))
+        if value is not None and not value >= 0.0:
             raise AircraftError(f"{tanks.where}: <propulsion><tank> {i}: <contents> = {value:g}: no tank holds less "
                                 "than none (JSBSim would fly it empty); give 0 or more")
-    masses = sections["mass_balance"].element
-    return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent),
-                       len(masses.findall("pointmass")) if masses is not None else 0)
 
 
 # The least size of an airframe's mass and wing, as fractions of its reference length L (the larger
