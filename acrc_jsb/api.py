@@ -135,8 +135,9 @@ class Flight:
 
             if exc.errno != errno.ENAMETOOLONG:
                 raise
-            raise SC.ScenarioError(f"api.Flight: a path given ({str(exc.filename)[:120]}...): {exc.strerror}: a "
-                                   "name in it is longer than the file system takes (255 bytes)") from None
+            from .errors import name_too_long
+
+            raise SC.ScenarioError(f"api.Flight: a path given, {name_too_long(exc.filename, exc.strerror)}") from None
         except SC.ScenarioError as exc:          # the loader speaks of the command line's options: these are ours
             text = str(exc)
             if not text.startswith("the command line: "):

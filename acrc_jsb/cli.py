@@ -1297,9 +1297,9 @@ def main(argv=None, _ending=False):
         if exc.errno == errno.ENAMETOOLONG:     # a path given (a scenario, an aircraft, a suite): bad input
             if isinstance(sys.stderr, _Diagnostics):
                 sys.stderr.drop_held()
-            shown = str(where) if len(str(where)) <= 200 else f"{str(where)[:120]}...({len(str(where))} characters)"
-            print(f"acrc-jsb: error: {shown}: {exc.strerror or exc}: a name in it is longer than the file system "
-                  "takes (255 bytes); give a shorter one", file=sys.stderr)
+            from .errors import name_too_long
+
+            print(f"acrc-jsb: error: {name_too_long(where, exc.strerror or exc)}; give a shorter one", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"acrc-jsb: error: {where}: {exc.strerror or exc} (a runtime fault; what was complete is kept)",
               file=sys.stderr)

@@ -40,6 +40,14 @@ class ModelFault(AircraftError):
 MODEL_FAULT_WORDS = "JSBSim cannot evaluate this model as it runs"     # in every ModelFault's text
 
 
+def name_too_long(path, strerror):
+    """The words for a path given with a name longer than the file system takes (ENAMETOOLONG):
+    bad input, the path shortened where it is long."""
+    path = str(path)
+    shown = path if len(path) <= 200 else f"{path[:120]}...({len(path)} characters)"
+    return f"{shown}: {strerror}: a name in it is longer than the file system takes (255 bytes)"
+
+
 class TrimError(AcrcError):
     """JSBSim's trimmer cannot find a steady state at the requested condition."""
 

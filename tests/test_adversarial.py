@@ -6442,7 +6442,7 @@ def test_the_least_size_judges_the_loaded_model_not_its_elements():
     """A model with no <ixx> of its own whose point masses give one (JSBSim's F450, J246) is no slip;
     the bound is a thousandth of the airframe's size, far below JSBSim's own stock models."""
     from acrc_jsb.errors import AircraftError
-    from acrc_jsb.sim.jsbsim_adapter import LEAST_OF_REFERENCE, check_loaded
+    from acrc_jsb.sim.model_checks import LEAST_OF_REFERENCE, check_loaded
 
     check_loaded("m.xml", 10.0, np.eye(3), 1.0, 2.0, 0.5)                 # k = 0.32 m on a 2 m airframe
     edge = (2.0 * LEAST_OF_REFERENCE) ** 2 * 10.0                          # k exactly a thousandth of 2 m
@@ -6462,7 +6462,7 @@ def test_an_inertia_tensor_no_body_has_is_refused_or_warned(tmp_path, capsys):
     (no rigid body) flew "ok" in silence. The first is refused; the second, which some of JSBSim's
     own models do by up to 19%, is warned about once."""
     from acrc_jsb.errors import AircraftError
-    from acrc_jsb.sim import jsbsim_adapter as JA
+    from acrc_jsb.sim import model_checks as JA
 
     J = np.array([[5.0, 0.0, -8.0], [0.0, 7.0, 0.0], [-8.0, 0.0, 9.0]])     # det < 0: not positive definite
     with pytest.raises(AircraftError, match=r"is not positive definite \(a principal moment of -"):
@@ -6634,7 +6634,7 @@ def test_no_stock_model_is_refused_for_an_element_given_twice_or_a_size():
     J246 alone gives no <emptywt> (its point masses weigh it)."""
     import jsbsim
 
-    from acrc_jsb.sim.jsbsim_adapter import check_physical
+    from acrc_jsb.sim.model_checks import check_physical
 
     folder = Path(jsbsim.get_default_root_dir()) / "aircraft"
     lacking = [n for n in sorted(p.name for p in folder.iterdir())

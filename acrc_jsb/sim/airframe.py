@@ -392,6 +392,12 @@ def found_without(af, name, aircraft_dir):
         return False
 
 
+def systems_folder(af):
+    """The systems folder JSBSim is given for ``af`` (jsbsim_adapter._set_paths): JSBSim's own for a
+    stock model, the repository's ``systems/`` for every other."""
+    return Path(af.root) / "systems" if af.source == "jsbsim" else REPO_SYSTEMS
+
+
 def loaded_files(af):
     """The XML files JSBSim loads for ``af``: its XML and, from it on, the file each element's
     ``file`` attribute names, found as JSBSim finds it (FGModel, FGPropulsion and FGFCS's
@@ -400,11 +406,11 @@ def loaded_files(af):
     engine or systems path it was given; ``.xml`` added to a name without it. The first found is
     the one loaded: a copy elsewhere, and an XML in the folder that nothing refers to, are not."""
     folder = af.xml_path.parent
+    systems_path = systems_folder(af)
     if af.source == "jsbsim":
-        engine_path, systems_path = Path(af.root) / "engine", Path(af.root) / "systems"
+        engine_path = Path(af.root) / "engine"
     else:                                     # jsbsim_adapter._set_paths
         engine_path = folder / "Engines" if (folder / "Engines").is_dir() else Path(af.root) / "engine"
-        systems_path = REPO_SYSTEMS
     order = {"propulsion": [folder, folder / "Engines", engine_path],
              "fcs": [folder, folder / "Systems", systems_path]}
     kind = {"engine": "propulsion", "thruster": "propulsion", "propulsion": "propulsion",

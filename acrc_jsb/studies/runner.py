@@ -131,13 +131,12 @@ def baseline_gains(scenario, dp: DesignPoint, source=None):
     if prof["design"] == "auto":
         from ..control.design import auto_gains
         from ..errors import AircraftError
-        from ..sim import airframe as AF
 
         try:
             gains = auto_gains(dp.airframe, dp.trim.airspeed_mps)
         except ValueError as exc:         # an airframe the loop-by-loop design cannot close: said, not a traceback
             d = scenario.design_point
-            raise AircraftError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: baseline.design "
+            raise AircraftError(f"{scenario.profile_source}: baseline.design "
                                 f"= 'auto': {exc}, for {scenario.aircraft} at its design point ({d.altitude_m:g} m, "
                                 f"{d.speed_kmh:g} km/h); give the gains by hand ([baseline] design = 'fixed' and "
                                 "[baseline.gains] in its profile.toml), or another design point") from None
@@ -205,9 +204,7 @@ def element_settings(scenario, controller):
         if (controller, "sigma") in scenario.origins or "sigma" in scenario.settings.get(controller, {}):
             where = scenario.named(controller, "sigma")
         else:
-            from ..sim import airframe as AF
-
-            where = f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: retrofit.{controller}.sigma"
+            where = f"{scenario.profile_source}: retrofit.{controller}.sigma"
         raise ScenarioError(f"{where} = {own['sigma']!r}: with the learning rate {name} = {rate:g} and the control "
                             f"step 1/control_hz = {1.0 / scenario.control_hz:g} s, the leakage's step dt*{name}*sigma "
                             f"is {h:.3g}, 1 or more: each step would flip the adapted parameters' sign, and past 2 "
@@ -669,9 +666,7 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         for where, tp in (("at the design point", dp.trim), ("where the flight starts", start_trim)):
             trim_deg = abs(tp.elevator_norm) * tp.full_scale_deg if tp is not None else 0.0
             if "elevator" in retro["channels"] and retro["freeze_when_saturated"] and trim_deg >= stop_deg:
-                from ..sim import airframe as AF
-
-                raise ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: "
+                raise ScenarioError(f"{scenario.profile_source}: "
                                     f"surfaces.limit_deg = {stop_deg:g}: the elevator's stop is within its trim "
                                     f"deflection {where} ({trim_deg:.3g} deg), so {c}'s elevator is held as "
                                     "saturated from the start (freeze_when_saturated) and never adapts; give the "
@@ -761,7 +756,7 @@ def warn_unused_chebyshev(scenario, retros):
                 break                                               # is not blamed for this one's choice
         if aside or any(iv == value for iv in own.values()):
             continue
-        psrc = AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source
+        psrc = scenario.profile_source
         if (psrc, key) in _CHEBYSHEV_WARNED:
             continue
         _CHEBYSHEV_WARNED.add((psrc, key))
@@ -777,10 +772,9 @@ def _default_refused(scenario, controller, envelope_key, field, why):
     would keep the element from ever acting: it names the envelope, which the user wrote, not the
     scenario's field, which nobody wrote."""
     from ..errors import ScenarioError
-    from ..sim import airframe as AF
 
     env = scenario.profile["envelope"][envelope_key]
-    return ScenarioError(f"{AF.find(scenario.aircraft, scenario.aircraft_dir).profile_source}: envelope.{envelope_key} "
+    return ScenarioError(f"{scenario.profile_source}: envelope.{envelope_key} "
                          f"= [{env[0]:g}, {env[1]:g}]: the default {why}, so the element would never act; widen the "
                          f"envelope, or give {controller}'s {field}")
 

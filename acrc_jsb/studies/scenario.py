@@ -74,6 +74,14 @@ class Scenario:
         return f"{src}: {prefix}{key}"
 
     @property
+    def profile_source(self):
+        """Where the airframe's profile comes from (its profile.toml, a built-in one, the defaults), as
+        a message names it."""
+        from ..sim import airframe as AF
+
+        return AF.find(self.aircraft, self.aircraft_dir).profile_source
+
+    @property
     def dt_s(self):
         return 1.0 / self.sim_hz
 

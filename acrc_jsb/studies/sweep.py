@@ -374,10 +374,10 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
     if out.exists() and spec_path.exists() and not spec_path.is_file():
         raise OutputError(f"{spec_path}: is not a file; give a new --out")
     kind = spec.get("kind", "study")
-    if (resume or force) and out.is_dir() and R.marker_not_a_file(out):
-        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: is {R.marker_not_a_file(out)}, not "
-                          "the marker file this tool writes, so nothing in the folder is used or removed; give a new "
-                          "--out")
+    odd = R.marker_not_a_file(out) if (resume or force) and out.is_dir() else None
+    if odd:
+        raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: is {odd}, not the marker file this "
+                          "tool writes, so nothing in the folder is used or removed; give a new --out")
     if (resume or force) and out.is_dir() and R.written_by_us(out) and R.marker_kind(out) != kind:
         found = R.marker_kind(out)
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
