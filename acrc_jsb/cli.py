@@ -712,6 +712,15 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"acrc-jsb: error: {self.prog}: {message} (see {self.prog} --help)\n")
 
+    def parse_args(self, args=None, namespace=None):
+        """As argparse's, but words left over are the chosen command's error (its own --help)."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            chosen = next((action.choices.get(getattr(parsed, action.dest, None))
+                           for action in self._actions if isinstance(action, argparse._SubParsersAction)), None)
+            (chosen or self).error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed
+
 
 class _Help(argparse.HelpFormatter):
     """Every option's real default in its help, where it has one and the help does not say it."""

@@ -49,6 +49,8 @@ GRID = ["--altitude-m", "200:200:1", "--speed-kmh", "120:120:1"]
     (["run", "--scenario", "case1", "--scenario", "case2"], "--scenario given twice"),
     (["run", "--scenario", "case1", "--duration-s", "abc"], "invalid float value: 'abc'"),
     (["run", "--scenario", "case1", "--bogus"], "unrecognized arguments: --bogus"),
+    (["regression", "extra"], "acrc-jsb regression: unrecognized arguments: extra (see acrc-jsb regression --help)"),
+    (["run", "--scenario", "case1", "--bogus", "1"], "acrc-jsb run: unrecognized arguments: --bogus 1 (see acrc-jsb run"),
     (["evaluate", "--set", "acrc.gamma=1", "--set", "acrc.gamma=2"], "acrc.gamma is set twice"),
     (["reproduce", "--out", "/"], "give a folder of its own"),
     (["sweep", "--scenario", "case1", *GRID, "--out", "/proc/acrc-jsb-sweep"], "cannot write there"),
@@ -2376,7 +2378,9 @@ def test_a_scheduler_scheme_this_tool_cannot_configure_is_bad_input(address, cap
     assert "tls, ucx and websockets need a configuration" in one_line(capsys, status)
 
 
-def test_a_server_that_is_not_dask_is_a_scheduler_that_did_not_answer(tmp_path, capsys):
+def test_a_server_that_is_not_dask_is_named_as_such(tmp_path, capsys):
+    """Noticed in pass 57: an HTTP server's reply was "no Dask scheduler answered within 2 s
+    (MemoryError)", Dask's reading of the reply as a frame length given as the reason."""
     import socket
     import threading
 
@@ -2398,7 +2402,8 @@ def test_a_server_that_is_not_dask_is_a_scheduler_that_did_not_answer(tmp_path, 
                            "--out", str(tmp_path / "sw")])
     finally:
         server.close()
-    assert "no Dask scheduler answered within 2 s" in one_line(capsys, status, 3)
+    line = one_line(capsys, status, 3)
+    assert "something answers at that address, but not as a Dask scheduler" in line and "Error" not in line
     assert not (tmp_path / "sw").exists()
 
 

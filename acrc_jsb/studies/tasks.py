@@ -292,11 +292,10 @@ def client_for(workers, scheduler=None, scheduler_timeout=5.0):
         try:
             _answers(scheduler, scheduler_timeout)
             return Client(scheduler, timeout=scheduler_timeout), None
-        except Exception as exc:           # noqa: BLE001 refused, silent, or not Dask at all (an HTTP server's
-            raise RuntimeFault(             # reply read as a frame length: a MemoryError)
-                f"--scheduler = {scheduler!r}: no Dask scheduler answered within {scheduler_timeout:g} s "
-                f"({type(exc).__name__}); start one with 'dask scheduler' or leave --scheduler out to use local "
-                "workers (nothing was run or written)") from None
+        except Exception as exc:           # noqa: BLE001 refused, silent, or not Dask at all
+            raise RuntimeFault(
+                f"--scheduler = {scheduler!r}: {_not_answered(exc, scheduler_timeout)}; start one with "
+                "'dask scheduler' or leave --scheduler out to use local workers (nothing was run or written)") from None
     # silence_logs 50 (critical only): a worker's heartbeat that races the scheduler's shutdown logs a
     # traceback at ERROR; a task's own failure is in its record, and a lost worker's tasks are retried.
     cluster = local_cluster(workers, silence_logs=50)
@@ -367,6 +366,15 @@ def local_cluster(workers, silence_logs):
     finally:
         if held:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
+def _not_answered(exc, timeout_s):
+    """Why ``--scheduler`` is no scheduler, in words: nothing answered in time, or something that is
+    not Dask did (its reply read as a Dask frame: a length of exabytes is a MemoryError, other bytes
+    other errors, none of them a connection's)."""
+    if isinstance(exc, OSError):            # refused, unreachable, or silent: distributed says TimeoutError
+        return f"no Dask scheduler answered within {timeout_s:g} s"
+    return "something answers at that address, but not as a Dask scheduler (its reply is no Dask message)"
 
 
 def _answers(scheduler, timeout_s):
