@@ -347,7 +347,7 @@ def cmd_sweep(args):
                         aircraft_dir=args.aircraft_dir)
     ok = sum(1 for r in records if r.get("status") == "ok")
     cells = len(altitudes) * len(speeds)     # a cell is a point of the grid; each flies every controller and seed
-    print(f"{cells} cell{'s' if cells > 1 else ''}, {len(records)} flights ({ok} ok) in {time.perf_counter() - t0:.1f} "
+    print(f"{cells} cell{'s' if cells != 1 else ''}, {len(records)} flight{'s' if len(records) != 1 else ''} ({ok} ok) in {time.perf_counter() - t0:.1f} "
           f"s; written to {out}: sweep.csv, heat maps, worst.md")
     return _model_fault_status(records, out) or 0
 

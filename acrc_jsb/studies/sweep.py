@@ -344,6 +344,15 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None, for
                           "(nothing was run)") from None
 
 
+def _spec_missing(R, out, spec_name, kind):
+    """Why a folder without its spec is no study to finish or replace, as its marker tells it: one
+    whose marker names this very kind of study lost its spec (deleted, or never written whole)."""
+    if R.written_by_us(out):
+        return (f"its {R.MARKER} says {kind!r}, but its {spec_name}, which says which study it holds, is missing "
+                "(removed, or never written)")
+    return f"this folder was not written by this command ({spec_name} is missing)"
+
+
 def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=()):
     spec_path = out / spec_name
     # the code it was begun with is part of it: another acrc-jsb version would finish it with other numbers
@@ -383,12 +392,12 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
                           f"{'it holds ' + repr(found) if isinstance(found, str) else 'nothing this tool wrote (it cannot be read)'}"
                           f", not {kind!r}, so nothing in it is used or removed; give a new --out")
-    if (resume or force) and out.is_dir():   # what the study would read, append to or remove: files only
-        for pattern in outputs:              # (a link to a file is replaced, never written through)
+    if (resume or force) and out.is_dir():   # what the study would read, append to or remove: its own files
+        for pattern in (*outputs, spec_name):  # only (a user's link there, symbolic or hard, is the user's)
             for p in sorted(out.glob(pattern)):
-                if not p.is_file():
-                    what = "a symbolic link to no file" if p.is_symlink() else "a folder" if p.is_dir() else \
-                        R._what_is(p)
+                what = ("a symbolic link to no file" if p.is_symlink() and not p.is_file() else R._linked(p)
+                        or ("" if p.is_file() else "a folder" if p.is_dir() else R._what_is(p)))
+                if what:
                     raise OutputError(f"{p}: --{'resume' if resume else 'force'}: is {what}, not a file this study "
                                       "writes, so nothing in the folder is used or removed; give a new --out")
     if resume and out.exists() and spec_path.exists() and not R.written_by_us(out):
@@ -411,17 +420,17 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
                                   f"in {', '.join(changed) or 'kind'}); give the same arguments and input files, "
                                   "or a new --out")
         elif any(out.iterdir()):
-            raise OutputError(f"{out}: --resume: this folder was not written by this command ({spec_name} is "
-                              "missing); give a new --out")
+            raise OutputError(f"{out}: --resume: {_spec_missing(R, out, spec_name, kind)}, so nothing in it is used or "
+                              "rewritten; give a new --out")
     if force and not resume:
         R.warn_force_changes_nothing(out, also=force_also)
     if force and out.exists() and not resume and any(out.iterdir()):
         if not (spec_path.is_file() and R.written_by_us(out)):
-            what = (f"it holds {R.MARKER} but no {spec_name}: another command's" if R.written_by_us(out) else
-                    f"it holds {spec_name} but no {R.MARKER}" if spec_path.is_file() else
-                    f"no {spec_name} and no {R.MARKER} in it")
-            raise OutputError(f"{out}: --force: this folder was not written by this command ({what}), so nothing in "
-                              "it is removed; give a new --out")
+            what = (_spec_missing(R, out, spec_name, kind) if R.written_by_us(out) else
+                    f"this folder was not written by this command (it holds {spec_name} but no {R.MARKER})"
+                    if spec_path.is_file() else
+                    f"this folder was not written by this command (no {spec_name} and no {R.MARKER} in it)")
+            raise OutputError(f"{out}: --force: {what}, so nothing in it is removed; give a new --out")
         why = R._why_not_removable(out)          # found before anything of the old study is removed
         if why:
             raise OutputError(f"{out}: --force: {why.replace('it is not replaced', 'nothing in it is removed')} "
