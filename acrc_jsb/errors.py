@@ -95,9 +95,17 @@ def field_error(source, field, value, allowed, cls=ScenarioError):
 
 
 def one_line_repr(value):
-    """``repr(value)`` on one line (a numpy array's spans several)."""
-    text = repr(value)
+    """``repr(value)`` on one line (a numpy array's spans several), with no memory address."""
+    text = without_address(repr(value))
     return " ".join(text.split()) if "\n" in text else text
+
+
+def without_address(text):
+    """``text`` less the memory addresses of default reprs (``<generator object f at 0x7f...>`` is
+    ``<generator object f>``): a message that reaches a result file is the same on every run."""
+    import re
+
+    return re.sub(r" at 0x[0-9a-fA-F]+(?=>)", "", text)
 
 
 def did_you_mean(name, known):
@@ -133,7 +141,7 @@ def text_of(exc):
 
 def described(exc):
     """``TypeName: message`` (``TypeName`` alone where the message is empty) of any exception."""
-    text = text_of(exc)
+    text = without_address(text_of(exc))
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 

@@ -961,6 +961,8 @@ def test_a_negative_value_that_argparse_would_take_for_an_option_is_named(argv, 
 # The sixth pass
 
 def test_a_resumed_study_never_writes_through_a_link_in_its_folder(tmp_path):
+    """A link at a name the study writes is the user's: refused (pass 58: it had been replaced),
+    never written through, and left where it stands."""
     scen = tmp_path / "s.toml"
     scen.write_text(BARE)
     sw = tmp_path / "sw"
@@ -972,10 +974,10 @@ def test_a_resumed_study_never_writes_through_a_link_in_its_folder(tmp_path):
         victims[name].write_text("VICTIM")
         (sw / name).unlink()
         (sw / name).symlink_to(victims[name])
-    assert cli.main(argv + ["--resume"]) == 0
+    assert cli.main(argv + ["--resume"]) == 2
     for name, victim in victims.items():
         assert victim.read_text() == "VICTIM", name
-        assert (sw / name).is_file() and not (sw / name).is_symlink(), name
+        assert (sw / name).is_symlink(), name
     assert not [p.name for p in sw.iterdir() if "acrc-part" in p.name]
     victim = tmp_path / "victim_marker"               # a marker that is a link to someone's file: not ours,
     victim.write_text("VICTIM")                       # so the folder is neither resumed nor written through
@@ -7018,24 +7020,61 @@ def test_a_tiny_gust_direction_is_a_direction(tmp_path, capsys):
     assert flown("[5e-324, 0.0, 0.0]", "tiny") == flown("[1.0, 0.0, 0.0]", "unit")
 
 
-def test_one_side_faulted_where_both_sides_log_one_property_is_refused(tmp_path, capsys):
-    """Pass 57 (a1): elevator_left logged from the right elevator's property, and the left side
-    stuck: the log showed the stuck surface moving, in silence."""
-    ac = _users_uav(tmp_path, lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"',
-                                                  'elevator_left = "fcs/elevator-right-pos-deg"'))
-    assert 'fcs/elevator-right-pos-deg"' in (Path(ac) / "bwb_uav" / "profile.toml").read_text()
+@pytest.mark.parametrize("left,right", [
+    ("fcs/elevator-left-pos-deg", "fcs/elevator-left-pos-deg"),       # pass 57 (a1): one property for both
+    ("fcs/elevator-left-pos-deg", "fcs/elevator-left-pos-rad"),       # pass 58 (a2): the same, in radians
+    ("fcs/elevator-right-pos-deg", "fcs/elevator-left-pos-deg"),      # the sides swapped
+])
+def test_a_stuck_side_the_log_could_not_show_is_refused(left, right, tmp_path, capsys):
+    """Pass 57 (a1), 58 (a1, a2): the left side stuck where the profile logs both sides from one
+    property showed the stuck surface moving, in silence; the refusal then advised "fault both",
+    which elevator_stuck does not take, and passed the left elevator named in radians as the right.
+    Judged now by what the log shows of the side stuck on a trimmed model."""
+    ac = _users_uav(tmp_path, lambda t: t.replace('elevator_left = "fcs/elevator-left-pos-deg"', f'elevator_left = "{left}"')
+                    .replace('elevator_right = "fcs/elevator-right-pos-deg"', f'elevator_right = "{right}"'))
     fault = '[[faults]]\nkind = "elevator_stuck"\ntime_s = 1.0\nside = "left"\n'
     line = one_line(capsys, _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE + fault))
-    assert "faults[0].side = 'left': the profile logs both elevator sides from one property" in line
+    assert "faults[0].side = 'left': the log could not show that side stuck apart from the other" in line
+    assert f"surfaces.elevator_left ('{left}')" in line and "fault both" not in line
 
 
-@pytest.mark.parametrize("system", ['<system file=""/>', "<system/>", '<system name="x"></system>'])
+def test_a_stuck_side_each_side_logs_is_flown_and_an_effectiveness_side_on_one_property_too(tmp_path, capsys):
+    """The check refuses only what the log could not show: the stock profile's stuck side flies, and
+    one side's effectiveness (a change of moments, not of positions) flies on a profile that logs
+    both sides from one property."""
+    only = '[controllers]\nrun = ["baseline"]\n'
+    (tmp_path / "a").mkdir()
+    fault = '[[faults]]\nkind = "elevator_stuck"\ntime_s = 1.0\nside = "right"\n'
+    assert _run_text(tmp_path / "a", BARE + fault + only) == 0
+    ac = _users_uav(tmp_path, lambda t: t.replace('elevator_right = "fcs/elevator-right-pos-deg"',
+                                                  'elevator_right = "fcs/elevator-left-pos-deg"'))
+    (tmp_path / "b").mkdir()
+    fault = '[[faults]]\nkind = "elevator_effectiveness"\ntime_s = 1.0\nside = "left"\nfactor = 0.5\n'
+    assert _run_text(tmp_path / "b", f'aircraft_dir = "{ac}"\n' + BARE + fault + only) == 0
+    assert "side" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("system", ['<system file=""/>', "<system/>", '<system name="x"></system>',
+                                    '<system name="d"><description>x</description></system>',     # pass 58 (a3)
+                                    '<system name="c"><channel name="c"></channel></system>',
+                                    '<system name="c"><channel name="c"><description>y</description></channel></system>'])
 def test_a_system_that_loads_nothing_is_refused(system, tmp_path, capsys):
     """Pass 57 (a2): an empty <system> (no file, no part of its own) trimmed byte-identically, in
     silence."""
     line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: t.replace(
         '<system file="split_surface_actuators"/>', '<system file="split_surface_actuators"/>' + system, 1)))
     assert "loads nothing" in line
+
+
+@pytest.mark.parametrize("system", ['<system name="p"><property value="2">x/declared</property></system>',
+                                    '<system name="g"><channel name="g"><pure_gain name="x/y"><input>fcs/elevator-cmd-norm'
+                                    '</input><gain>1</gain></pure_gain></channel></system>'])
+def test_an_inline_system_with_a_part_of_its_own_trims(system, tmp_path, capsys):
+    """The other side of pass 58 (a3): a system written inline that declares a property or holds a
+    component loads something, and is flown."""
+    xml = _edited_xml(tmp_path, lambda t: t.replace(
+        '<system file="split_surface_actuators"/>', '<system file="split_surface_actuators"/>' + system, 1))
+    assert cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", xml]) == 0
 
 
 def test_a_retrofit_flown_where_the_baseline_did_not_complete_has_no_nan_ratio(tmp_path, capsys):
@@ -7054,3 +7093,88 @@ def test_a_retrofit_flown_where_the_baseline_did_not_complete_has_no_nan_ratio(t
     suite = SU.load(_suite(tmp_path))
     text = evaluation.markdown(df, suite, ["baseline", "acrc"])
     assert "(nan)" not in text and "8.017 (no ratio: the baseline did not complete)" in text
+
+
+@pytest.mark.parametrize("wind,message", [
+    ("down_mps = 20.0", "it puts the alpha at -27.8 deg, outside bwb_uav's envelope alpha_deg [-15, 20]"),
+    ("north_mps = 50.0", "it puts the airspeed at 60.0 km/h, outside bwb_uav's envelope speed_kmh [75, 160]"),
+])
+def test_a_steady_wind_that_leaves_the_envelope_at_the_start_is_refused(wind, message, tmp_path, capsys):
+    """Pass 58 (a4): a steady wind set at t = 0 that put the start outside the envelope was flown,
+    exit 0, as 'diverged ... at t = 0.01 s' with every metric 0 (a start trimmed outside it is
+    refused). The -27.8 deg is what JSBSim's own first step gives."""
+    text = BARE + f"[disturbances]\nwind = {{ {wind} }}\n[controllers]\nrun = [\"baseline\"]\n"
+    line = one_line(capsys, _run_text(tmp_path, text))
+    assert "disturbances.wind = {" in line and message in line and "every flight would end at its first step" in line
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name,evaluate,shown", [
+    ("gives_generator", "return (v for v in (0.0, 0.0))",
+     "returned <generator object E.evaluate.<locals>.<genexpr>> at t"),
+    ("raises_object", "raise ValueError(object())", "ValueError: <object object>"),
+])
+def test_an_element_failure_reads_the_same_on_every_run(name, evaluate, shown, tmp_path, monkeypatch, capsys):
+    """Pass 58 (a5): a plug-in returning a generator failed with its repr, memory address and all,
+    in metrics.json's reason: the same inputs gave another metrics.json on every run."""
+    _plugin(tmp_path, monkeypatch, name, ELEMENT_HEAD + "    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n"
+            f"    def evaluate(self, x): {evaluate}\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    assert cli.main(["run", "--scenario", str(scen), "--controllers", f"baseline,{name}:E", "--out", str(out),
+                     "--no-plots"]) == 0
+    reason = json.loads((out / "metrics.json").read_text())["controllers"][f"{name}:E"]["reason"]
+    assert shown in reason and "0x" not in reason
+
+
+@pytest.mark.parametrize("radius,refused", [('1e-300', True), ('<radius unit="IN">0.01', True),
+                                            ('0.3', False), ('<radius unit="M">0.05', False)])
+def test_a_form_too_small_to_add_inertia_is_refused_as_one_of_no_radius(radius, refused, tmp_path, capsys):
+    """Pass 58 (a6): a ball of radius 1e-300 ft flew byte-identically to no form at all, where one of
+    radius 0 is refused as changing nothing. Judged as a size against the airframe's, in the unit
+    the radius is given in."""
+    tag = radius if radius.startswith("<") else f"<radius>{radius}"
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<weight unit="LBS">6.614</weight>',
+                                                   f'<weight unit="LBS">6.614</weight><form shape="ball">{tag}</radius></form>', 1))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    if refused:
+        line = one_line(capsys, status)
+        assert '<form shape="ball"><radius> = ' in line and "below 0.001 of the airframe's" in line
+        assert "changes nothing" in line
+    else:
+        assert status == 0
+
+
+@pytest.mark.parametrize("link", ["symbolic", "hard"])
+@pytest.mark.parametrize("name", ["cells.jsonl", "sweep.json", "worst.md"])
+def test_a_study_force_or_resume_refuses_a_users_link_at_a_name_it_writes(link, name, tmp_path, capsys):
+    """Pass 58 (b1): a study's --force removed a user's symbolic or hard link at the records' name
+    (its target kept), where run --force refuses one and the README says a study's does too."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    mine = tmp_path / f"mine-{name}"
+    (out / name).rename(mine)
+    (out / name).symlink_to(mine) if link == "symbolic" else os.link(mine, out / name)
+    before = mine.read_bytes()
+    for option in ("--force", "--resume"):
+        capsys.readouterr()
+        line = one_line(capsys, _sweep(tmp_path, out, option))
+        assert f"{name}: {option}: is a {link} link" in line and "nothing in the folder is used or removed" in line
+        assert os.path.lexists(out / name) and mine.read_bytes() == before
+        assert (out / name).is_symlink() == (link == "symbolic")
+        assert link == "symbolic" or os.stat(mine).st_nlink == 2
+
+
+def test_a_study_folder_whose_marker_names_it_but_has_lost_its_spec_is_not_called_anothers(tmp_path, capsys):
+    """Pass 58 (b2): a sweep's folder without its sweep.json, whose marker says 'acrc-jsb sweep', was
+    refused as "another command's"."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    (out / "sweep.json").unlink()
+    for option, done in (("--force", "removed"), ("--resume", "used or rewritten")):
+        capsys.readouterr()
+        line = one_line(capsys, _sweep(tmp_path, out, option))
+        assert f"{option}: its .acrc-jsb says 'acrc-jsb sweep', but its sweep.json" in line and "is missing" in line
+        assert "another command" not in line and f"so nothing in it is {done}" in line
+    assert (out / "cells.jsonl").exists()

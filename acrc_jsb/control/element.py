@@ -234,9 +234,9 @@ def checked_increment(u, t_s):
     a = np.asarray(u)
     if a.dtype.kind in "iuf" and a.shape == (2,) and bool(np.all(np.isfinite(a))):
         return a
-    from ..errors import ElementError
+    from ..errors import ElementError, shown
 
-    raise ElementError(f"the element's evaluate() returned {u!r} at t = {t_s:.3f} s: it must be two finite real "
+    raise ElementError(f"the element's evaluate() returned {shown(u)} at t = {t_s:.3f} s: it must be two finite real "
                        "numbers, [elevator, throttle] (a vector of shape (2,))")
 
 

@@ -43,7 +43,7 @@ from . import properties as P
 from .. import schema as S
 from ..control.signals import MEAS_INDEX
 from ..errors import AircraftError, did_you_mean, field_error
-from ..units import M_PER_FT
+from ..units import DEG_PER_RAD, M_PER_FT
 
 N = S.Number
 SEED = dict(lo=0, hi=2**31 - 1, integer=True)
@@ -250,6 +250,37 @@ def events(sim, cond: Conditions):
     return sorted(out, key=lambda e: e[0])
 
 
+def _check_stuck_sides_logged(sim, cond, where):
+    """A one-side ``elevator_stuck`` fault the log could not show is refused: on ``sim`` trimmed at
+    the profile's design point, that side stuck and the command stepped, the profile's logged
+    position of that side must move less than half as far as the other's. Both sides logged from
+    one property, the same surface in two units (``-pos-rad`` of the left as the right), or the
+    sides swapped would show the stuck surface moving. (An effectiveness fault changes the
+    surface's moments, not its position: any log shows it as it is.)"""
+    from ..errors import AcrcError
+
+    sides = sorted({f["side"] for f in cond.faults if f["kind"] == "elevator_stuck" and f.get("side", "both") != "both"})
+    for side in sides:
+        dp = sim.profile["design_point"]
+        try:
+            sim.trim(float(dp["altitude_m"]), float(dp["speed_kmh"]), 0.0)
+            moved = sim.elevator_moves_with_one_stuck(_prop(f"fcs/elevator-{side}-actuator/malfunction/fail_stuck",
+                                                            "stuck elevator"))
+        except AcrcError:                   # the design point's own trouble is named where it is designed
+            continue
+        this, other = (moved[0], moved[1]) if side == "left" else (moved[1], moved[0])
+        if abs(this) >= 0.5 * abs(other):
+            j = next(i for i, f in enumerate(cond.faults) if f["kind"] == "elevator_stuck" and f.get("side") == side)
+            names = {k: sim.positions[f"elevator_{k}"].name for k in ("left", "right")}
+            other_side = "right" if side == "left" else "left"
+            raise AircraftError(
+                f"{where}: faults[{cond.index(j)}].side = {side!r}: the log could not show that side stuck apart from "
+                f"the other: with it stuck at the design point and the command stepped, surfaces.elevator_{side} "
+                f"({names[side]!r}) moved {abs(this) * DEG_PER_RAD:.3g} deg and surfaces.elevator_{other_side} "
+                f"({names[other_side]!r}) {abs(other) * DEG_PER_RAD:.3g} deg (the stuck side should stay, the other "
+                "move); give each side the position its own actuator writes (its <output>)")
+
+
 def check(sim, cond: Conditions, source=None):
     """Bad input found before anything flies: every fault's properties exist on this aircraft (by
     building the actions), the payload can lose what the mass changes take off it, and a CG shift
@@ -262,13 +293,7 @@ def check(sim, cond: Conditions, source=None):
             raise AircraftError(f"{where}: faults[{cond.index(j)}].kind = {f['kind']!r}: needs the property "
                                 f"{need!r}, which {sim.xml_path.name} does not have; give a fault this aircraft "
                                 "models, or an aircraft that has the property")
-    shared = sim.positions["elevator_left"].name == sim.positions["elevator_right"].name
-    for j, f in enumerate(cond.faults):      # one side's fault where the log reads both sides from one property
-        if shared and f["kind"] in ("elevator_stuck", "elevator_effectiveness") and f.get("side", "both") != "both":
-            raise AircraftError(f"{where}: faults[{cond.index(j)}].side = {f['side']!r}: the profile logs both "
-                                f"elevator sides from one property ({sim.positions['elevator_left'].name!r}, its "
-                                "surfaces.elevator_left and elevator_right), so the log could not show one side "
-                                "apart from the other; give each side its own position property, or fault both")
+    _check_stuck_sides_logged(sim, cond, where)
     events(sim, cond)
     i, name = payload_of(sim.xml_path)
     weight = P.pointmass_weight(i)

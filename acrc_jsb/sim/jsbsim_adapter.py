@@ -753,6 +753,21 @@ class Simulator:
         self.set(cmd, base)
         return abs(seen[0] - seen[1]) / (2 * p) * DEG_PER_RAD
 
+    def elevator_moves_with_one_stuck(self, stuck):
+        """How far the profile's two logged elevator positions move [rad], ``(left, right)``, when
+        the property ``stuck`` is set (one side's actuator held) and the command is stepped as in
+        :meth:`elevator_scale_deg`, about the current (trimmed) state. What the log would show of
+        one side stuck. The model is flown on from there: a scratch model's job."""
+        left, right = self.positions["elevator_left"], self.positions["elevator_right"]
+        before = self.get(left), self.get(right)
+        self.set(stuck, 1.0)
+        cmd = self.commands["elevator"]
+        self.set(cmd, self.get(cmd) + min(0.5, 0.5 * float(self.profile["surfaces"]["limit_deg"]) / self.full_scale_deg))
+        with _quiet_stdout():
+            for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
+                self.step()
+        return self.get(left) - before[0], self.get(right) - before[1]
+
     def check_elevator_scale(self):
         """The profile's ``surfaces.full_scale_deg`` against the model (:meth:`elevator_scale_deg`):
         beyond :data:`SCALE_TOLERANCE` either way, every degree the harness converts (the logged

@@ -141,6 +141,7 @@ class PhysicalXml:
     metrics: str
     absent: frozenset
     point_masses: int = 0
+    least_radius: tuple | None = None     # a point-mass form's smallest radius: (m, "value UNIT", shape)
 
 
 def check_physical(xml_path, systems_dir=None):
@@ -173,7 +174,24 @@ def check_physical(xml_path, systems_dir=None):
     _check_tanks(section_of(xml_path, root, "propulsion"))
     masses = sections["mass_balance"].element
     return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent),
-                       len(masses.findall("pointmass")) if masses is not None else 0)
+                       len(masses.findall("pointmass")) if masses is not None else 0, _least_radius(masses))
+
+
+M_PER_LENGTH_UNIT = {"FT": 0.3048, "IN": 0.0254, "M": 1.0, "KM": 1000.0}   # JSBSim's lengths; FT where none
+
+
+def _least_radius(masses):
+    """The smallest ``<radius>`` of the point masses' forms in metres, as ``(m, "value UNIT",
+    shape)``, or None (no form, or a unit JSBSim is left to refuse)."""
+    least = None
+    for form in (masses.iterfind("pointmass/form") if masses is not None else ()):
+        el = form.find("radius")
+        value, unit = _number(el), (el.get("unit") or "FT").strip().upper() if el is not None else "FT"
+        if value is not None and unit in M_PER_LENGTH_UNIT:
+            m = value * M_PER_LENGTH_UNIT[unit]
+            if least is None or m < least[0]:
+                least = (m, f"{value:g} {unit}", form.get("shape"))
+    return least
 
 
 def _number(el):
@@ -190,6 +208,23 @@ def _named(el):
     return f' name="{el.get("name")}"' if el.get("name") is not None else ""
 
 
+WORDS_ONLY = ("description", "documentation")    # what a system or channel holds that JSBSim only reads as text
+
+
+def _holds_a_part(system):
+    """Whether a ``<system>`` written inline gives JSBSim something to load: a ``<property>`` or
+    ``<function>`` of its own, or a ``<channel>`` holding a component (a channel of no component,
+    or a description alone, loads nothing)."""
+    for c in system:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag in ("property", "function"):
+            return True
+        if c.tag == "channel" and any(isinstance(g.tag, str) and g.tag not in WORDS_ONLY for g in c):
+            return True
+    return False
+
+
 def _check_sections_and_systems(xml_path, tops, systems_dir):
     """The model's top-level elements ``tops``: a section JSBSim reads once (:data:`ONE_SECTION`)
     given twice; a ``<system>`` that names no file and holds no channel; one system file given twice
@@ -201,10 +236,11 @@ def _check_sections_and_systems(xml_path, tops, systems_dir):
             raise AircraftError(f"{xml_path}: <{name}> is given {n} times: JSBSim reads the first and ignores the "
                                 "rest, so all but one change nothing; give it once")
     for e in tops:                         # a system with no file and no part of its own loads nothing
-        if e.tag == "system" and not (e.get("file") or "").strip() and not any(isinstance(c.tag, str) for c in e):
+        if e.tag == "system" and not (e.get("file") or "").strip() and not _holds_a_part(e):
             given = f' file="{e.get("file")}"' if e.get("file") is not None else ""
-            raise AircraftError(f"{xml_path}: <system{given}{_named(e)}>: names no file and holds no channel, so it "
-                                "loads nothing and changes nothing; give its file, or leave it out")
+            raise AircraftError(f"{xml_path}: <system{given}{_named(e)}>: names no file and holds no channel with a "
+                                "component, nor a <property> or <function> of its own, so it loads nothing and changes "
+                                "nothing; give its file, or leave it out")
     systems = {}                           # each system file as found, by its file (an inode: links too)
     bases = [Path(xml_path).parent, Path(xml_path).parent / "Systems"] + ([Path(systems_dir)] if systems_dir else [])
     for e in tops:
@@ -323,6 +359,12 @@ def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
                             f"span x chord, outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
                             "models have 0.047 to 9.3): a slip of units or digits in <wingarea>, <wingspan> or "
                             "<chord>; give the model's own")
+    if found.least_radius is not None and found.least_radius[0] < LEAST_OF_REFERENCE * size_m:
+        radius_m, given, shape = found.least_radius
+        raise AircraftError(f"{found.mass_balance}: <mass_balance><pointmass><form shape=\"{shape}\"><radius> = {given}: "
+                            f"{radius_m:.3g} m, below {LEAST_OF_REFERENCE:g} of the airframe's {size_m:.3g} m: a form "
+                            "that small adds no inertia a flight could show (as one of no radius adds none), so it "
+                            "changes nothing; give its size, or leave the form out")
     for i, axis in enumerate("xyz"):
         value = float(J[i, i])
         key = f"i{axis}{axis}"

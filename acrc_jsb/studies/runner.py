@@ -52,6 +52,38 @@ def _trim_in_envelope(scenario, tp, where):
                             "t = 0; widen envelope.alpha_deg, or fly another condition")
 
 
+def _wind_in_envelope(scenario, tp, where):
+    """A steady wind is set at t = 0, on a start trimmed in still air: the air the aircraft then
+    meets is its trimmed velocity less the wind, in body axes. Where that puts the airspeed or alpha
+    outside the profile's envelope, every flight would end at its first step (as diverged): the
+    scenario is refused, as a start trimmed outside the envelope is."""
+    from ..errors import field_error
+
+    w = scenario.conditions.wind
+    if not w:
+        return
+    psi, th, ph = math.radians(scenario.initial.heading_deg), tp.theta_rad, tp.phi_rad
+    cp, sp, ct, st, cf, sf = math.cos(psi), math.sin(psi), math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+    ned_to_body = np.array([[ct * cp, ct * sp, -st],
+                            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+                            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct]])
+    wind_ned = np.array([float(w.get(k, 0.0)) for k in ("north_mps", "east_mps", "down_mps")])
+    air = (tp.airspeed_mps * np.array([math.cos(tp.alpha_rad), 0.0, math.sin(tp.alpha_rad)])
+           - ned_to_body @ wind_ned)
+    speed_mps, alpha_rad = float(np.linalg.norm(air)), math.atan2(air[2], air[0])
+    env = Envelope(scenario.profile)
+    for name, x, (lo, hi), unit, k, key in (
+            ("airspeed", speed_mps, env.v_mps, "km/h", KMH_PER_MPS, "speed_kmh"),
+            ("alpha", alpha_rad, env.alpha, "deg", DEG_PER_RAD, "alpha_deg")):
+        if not lo <= x <= hi:
+            raise field_error(where, "disturbances.wind", w,
+                              f"set at t = 0 on the start trimmed in still air ({tp.airspeed_kmh:.1f} km/h, alpha "
+                              f"{math.degrees(tp.alpha_rad):.2f} deg), it puts the {name} at {x * k:.1f} {unit}, "
+                              f"outside {scenario.aircraft}'s envelope {key} [{lo * k:g}, {hi * k:g}] (its profile's "
+                              "[envelope]), so every flight would end at its first step; give a wind the aircraft "
+                              "can meet, or another start")
+
+
 def design_point(scenario):
     """Trim and linearize at the scenario's design point (done once per scenario)."""
     from ..errors import TrimError
@@ -554,6 +586,7 @@ def trim_start(sim, scenario):
     except AcrcError as exc:
         raise type(exc)(f"{scenario.source}: initial: {exc}") from None
     _trim_in_envelope(scenario, tp, f"{scenario.source}: initial")
+    _wind_in_envelope(scenario, tp, scenario.source)
     return tp
 
 
