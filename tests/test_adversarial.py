@@ -7178,3 +7178,53 @@ def test_a_study_folder_whose_marker_names_it_but_has_lost_its_spec_is_not_calle
         assert f"{option}: its .acrc-jsb says 'acrc-jsb sweep', but its sweep.json" in line and "is missing" in line
         assert "another command" not in line and f"so nothing in it is {done}" in line
     assert (out / "cells.jsonl").exists()
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_an_elevator_side_the_model_never_drives_is_named_as_that_side(side, tmp_path, capsys):
+    """Pass 59 (a1, a2): one side named 'fcs/elevator-pos-deg' (declared, never driven) was refused as
+    full_scale_deg moving the *other* side 15 deg (the two sides' mean); halving full_scale_deg as
+    it said then flew with that side logged 0 and every degree doubled, in silence."""
+    ac = _users_uav(tmp_path, lambda t: t.replace(f'elevator_{side} = "fcs/elevator-{side}-pos-deg"',
+                                                  f'elevator_{side} = "fcs/elevator-pos-deg"'))
+    other = "right" if side == "left" else "left"
+    line = _trim_line(capsys, ac)
+    assert f"surfaces.elevator_{side} = 'fcs/elevator-pos-deg': does not move with the elevator command" in line
+    assert f"where fcs/elevator-{other}-pos-deg moves 30 deg per unit command" in line
+    halved = _users_uav(tmp_path / "h", lambda t: t.replace(f'elevator_{side} = "fcs/elevator-{side}-pos-deg"',
+                                                            f'elevator_{side} = "fcs/elevator-pos-deg"')
+                        .replace("full_scale_deg = 30.0", "full_scale_deg = 15.0").replace("limit_deg = 30.0",
+                                                                                          "limit_deg = 15.0"))
+    assert f"surfaces.elevator_{side} = 'fcs/elevator-pos-deg': does not move" in _trim_line(capsys, halved)
+
+
+def test_an_elevator_side_that_moves_otherwise_than_the_other_is_named(tmp_path, capsys):
+    """One side's position at half the other's deflection: that side's property, not full_scale_deg."""
+    half = ('<system name="h"><channel name="h"><pure_gain name="fcs/half-right-pos-deg"><input>'
+            'fcs/elevator-right-pos-deg</input><gain>0.5</gain></pure_gain></channel></system>')
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
+                                                   '<system file="split_surface_actuators"/>' + half, 1))
+    profile = Path(ac) / "bwb_uav" / "profile.toml"
+    profile.write_text(profile.read_text().replace('elevator_right = "fcs/elevator-right-pos-deg"',
+                                                   'elevator_right = "fcs/half-right-pos-deg"'))
+    line = _trim_line(capsys, ac)
+    assert "surfaces.elevator_right = 'fcs/half-right-pos-deg': moves 15 deg per unit elevator command" in line
+    assert "where surfaces.elevator_left (fcs/elevator-left-pos-deg) moves 30" in line
+
+
+@pytest.mark.parametrize("flag,name", [("+i", "sweep.csv"), ("+a", "cells.jsonl"), ("+i", "worst.md")])
+def test_a_resume_onto_a_file_that_cannot_be_renamed_over_is_refused_before_flying(flag, name, tmp_path, capsys):
+    """Pass 59 (b1): --resume flew every missing cell, then failed renaming the summaries into place
+    over an immutable sweep.csv (exit 3, 'Operation not permitted'); --force found it before flying."""
+    out = tmp_path / "sw"
+    assert _sweep(tmp_path, out) == 0
+    (out / "cells.jsonl").write_text("")              # every cell to fly again
+    if not _chattr(flag, out / name):
+        pytest.skip("chattr needs a file system with attributes and the right to set them")
+    try:
+        capsys.readouterr()
+        line = one_line(capsys, _sweep(tmp_path, out, "--resume"))
+        assert f"{name}: --resume: is {'immutable' if flag == '+i' else 'append-only'} (chattr)" in line
+        assert "(nothing was run)" in line and (out / "cells.jsonl").read_text() == ""
+    finally:
+        _chattr(flag.replace("+", "-"), out / name)

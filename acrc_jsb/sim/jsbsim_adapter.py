@@ -728,19 +728,17 @@ class Simulator:
     SCALE_PROBE_S = 2.0            # each side of the probe held this long: the actuators settle
     SCALE_TOLERANCE = 1.5          # a model's deflection per unit command within this factor of the profile's
 
-    def elevator_scale_deg(self):
-        """The elevator's deflection per unit command in the model [deg], measured about the current
-        (trimmed) state: the command stepped to +p and to -p about where it is, each held
-        :data:`SCALE_PROBE_S`, the position surfaces' change over 2 p, averaged over the elevator
-        positions the profile names in deg or rad (None where it names them in -norm, which cannot
-        say). ``p`` is 0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight
-        goes on from there, so it is the last thing done with this simulator."""
-        props = [self.positions[k] for k in ("elevator_left", "elevator_right")
-                 if self.positions[k].jsbsim_unit in ("deg", "rad")]
-        if not props:
-            return None
-        surf = self.profile["surfaces"]
-        p = min(0.5, 0.5 * float(surf["limit_deg"]) / self.full_scale_deg)
+    def elevator_scales_deg(self):
+        """Each logged elevator side's deflection per unit command in the model [deg], ``{key:
+        deg}`` for the sides the profile names in deg or rad (``-norm`` cannot say; empty where
+        neither is), measured about the current (trimmed) state: the command stepped to +p and to -p
+        about where it is, each held :data:`SCALE_PROBE_S`, the position's change over 2 p. ``p``
+        is 0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight goes on from
+        there, so it is the last thing done with this simulator."""
+        keys = [k for k in ("elevator_left", "elevator_right") if self.positions[k].jsbsim_unit in ("deg", "rad")]
+        if not keys:
+            return {}
+        p = min(0.5, 0.5 * float(self.profile["surfaces"]["limit_deg"]) / self.full_scale_deg)
         cmd = self.commands["elevator"]
         base = self.get(cmd)
         seen = []
@@ -749,9 +747,15 @@ class Simulator:
             with _quiet_stdout():          # a model that cannot run from here: step's one line says it
                 for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
                     self.step()
-            seen.append(np.mean([self.get(q) for q in props]))
+            seen.append({k: self.get(self.positions[k]) for k in keys})
         self.set(cmd, base)
-        return abs(seen[0] - seen[1]) / (2 * p) * DEG_PER_RAD
+        return {k: abs(seen[0][k] - seen[1][k]) / (2 * p) * DEG_PER_RAD for k in keys}
+
+    def elevator_scale_deg(self):
+        """The elevator's deflection per unit command [deg], :meth:`elevator_scales_deg` averaged over
+        the sides (None where the profile names neither in deg or rad)."""
+        scales = self.elevator_scales_deg()
+        return float(np.mean(list(scales.values()))) if scales else None
 
     def elevator_moves_with_one_stuck(self, stuck):
         """How far the profile's two logged elevator positions move [rad], ``(left, right)``, when
@@ -769,23 +773,40 @@ class Simulator:
         return self.get(left) - before[0], self.get(right) - before[1]
 
     def check_elevator_scale(self):
-        """The profile's ``surfaces.full_scale_deg`` against the model (:meth:`elevator_scale_deg`):
-        beyond :data:`SCALE_TOLERANCE` either way, every degree the harness converts (the logged
-        command, an element's ``authority_deg``, the design model's input) would be wrong by that
-        factor, so it is refused. The stock models' nonlinear maps (the c172x's -28/+23 deg, a
-        hysteresis) stay well inside."""
-        measured = self.elevator_scale_deg()
+        """The profile's elevator positions and ``surfaces.full_scale_deg`` against the model, side
+        by side (:meth:`elevator_scales_deg`): a side that does not move with the command is a
+        property the model has but never drives, named; beyond :data:`SCALE_TOLERANCE` either way,
+        every degree the harness converts (the logged command, an element's ``authority_deg``, the
+        design model's input) would be wrong by that factor, so it is refused. The stock models'
+        nonlinear maps (the c172x's -28/+23 deg, a hysteresis) stay well inside."""
+        scales = self.elevator_scales_deg()
         fs = self.full_scale_deg
-        if measured is not None and measured < 1e-3 * fs:      # a property the model has but never drives
-            names = sorted({self.positions[k].name for k in ("elevator_left", "elevator_right")})
-            raise AircraftError(f"{self.airframe.profile_source}: surfaces.elevator_left = {names[0]!r}"
-                                f"{', elevator_right = ' + repr(names[1]) if len(names) > 1 else ''}: does not move "
-                                f"with the elevator command in {self.xml_path.name} ({measured:.3g} deg per unit "
-                                "command, measured about a trim); name the positions the model's elevator actuators "
-                                "write (their <output>)")
-        if measured is not None and not fs / self.SCALE_TOLERANCE <= measured <= fs * self.SCALE_TOLERANCE:
+        still = [k for k, v in scales.items() if v < 1e-3 * fs]
+        if still:
+            named, shown = [], set()
+            for k in still:                 # one property for both sides named once
+                if self.positions[k].name not in shown:
+                    shown.add(self.positions[k].name)
+                    named.append(f"{k} = {self.positions[k].name!r}")
+            moved = [k for k in scales if k not in still]
+            other = (f", where {self.positions[moved[0]].name} moves {scales[moved[0]]:.3g} deg per unit command"
+                     if moved else "")
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{', '.join(named)}: does not move with the "
+                                f"elevator command in {self.xml_path.name} ({scales[still[0]]:.3g} deg per unit "
+                                f"command, measured about a trim{other}); name the positions the model's elevator "
+                                "actuators write (their <output>)")
+        off = [k for k, v in scales.items() if not fs / self.SCALE_TOLERANCE <= v <= fs * self.SCALE_TOLERANCE]
+        if off and len(off) < len(scales):  # one side off where the other agrees: that side's position
+            k, ok = off[0], next(k for k in scales if k not in off)
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: moves "
+                                f"{scales[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured about "
+                                f"a trim), where surfaces.{ok} ({self.positions[ok].name}) moves {scales[ok]:.3g} and "
+                                f"surfaces.full_scale_deg is {fs:g}; name the position the model's {k.split('_')[1]} "
+                                "elevator actuator writes (its <output>)")
+        if off:
+            k = off[0]
             raise AircraftError(f"{self.airframe.profile_source}: surfaces.full_scale_deg = {fs:g}: a unit elevator "
-                                f"command moves {self.positions['elevator_left'].name} by {measured:.3g} deg in "
+                                f"command moves {self.positions[k].name} by {scales[k]:.3g} deg in "
                                 f"{self.xml_path.name} (measured about a trim), not {fs:g}; give the model's "
                                 "deflection per unit command")
 

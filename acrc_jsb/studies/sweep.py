@@ -392,14 +392,21 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
         raise OutputError(f"{out / R.MARKER}: --{'resume' if resume else 'force'}: this folder's marker says "
                           f"{'it holds ' + repr(found) if isinstance(found, str) else 'nothing this tool wrote (it cannot be read)'}"
                           f", not {kind!r}, so nothing in it is used or removed; give a new --out")
-    if (resume or force) and out.is_dir():   # what the study would read, append to or remove: its own files
-        for pattern in (*outputs, spec_name):  # only (a user's link there, symbolic or hard, is the user's)
+    # what the study would read, append to, replace or remove: its own files only (a user's link there,
+    # symbolic or hard, is the user's; on --resume, a file that cannot be renamed over is found now)
+    if (resume or force) and out.is_dir():
+        for pattern in (*outputs, spec_name, R.MARKER):
             for p in sorted(out.glob(pattern)):
                 what = ("a symbolic link to no file" if p.is_symlink() and not p.is_file() else R._linked(p)
                         or ("" if p.is_file() else "a folder" if p.is_dir() else R._what_is(p)))
                 if what:
                     raise OutputError(f"{p}: --{'resume' if resume else 'force'}: is {what}, not a file this study "
                                       "writes, so nothing in the folder is used or removed; give a new --out")
+                flag = R.unchangeable(p) if resume else None   # (--force: the folder's removal says it)
+                if flag:
+                    raise OutputError(f"{p}: --resume: is {flag} (chattr), so what the resumed study writes cannot "
+                                      "be renamed into its place; clear the flag, or give a new --out (nothing was "
+                                      "run)")
     if resume and out.exists() and spec_path.exists() and not R.written_by_us(out):
         raise OutputError(f"{out}: --resume: this folder was not written by this command (it holds {spec_name} but "
                           f"no {R.MARKER}), so nothing in it is used or rewritten; give a new --out")
