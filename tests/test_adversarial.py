@@ -7228,3 +7228,68 @@ def test_a_resume_onto_a_file_that_cannot_be_renamed_over_is_refused_before_flyi
         assert "(nothing was run)" in line and (out / "cells.jsonl").read_text() == ""
     finally:
         _chattr(flag.replace("+", "-"), out / name)
+
+
+def test_an_elevator_side_logged_with_the_opposite_sign_is_named(tmp_path, capsys):
+    """Pass 60 (a4): a left side logged as the negative of its position flew, its log the mirror of
+    the right side's, in silence (the check compared sizes only)."""
+    neg = ('<system name="n"><channel name="n"><pure_gain name="fcs/elev-left-neg-deg"><input>'
+           'fcs/elevator-left-pos-deg</input><gain>-1.0</gain></pure_gain></channel></system>')
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
+                                                   '<system file="split_surface_actuators"/>' + neg, 1))
+    profile = Path(ac) / "bwb_uav" / "profile.toml"
+    profile.write_text(profile.read_text().replace('elevator_left = "fcs/elevator-left-pos-deg"',
+                                                   'elevator_left = "fcs/elev-left-neg-deg"'))
+    line = _trim_line(capsys, ac)
+    assert "surfaces.elevator_left = 'fcs/elev-left-neg-deg': moves -30 deg per unit elevator command" in line
+    assert "against +30 for surfaces.elevator_right" in line and "opposite ways" in line
+
+
+def test_an_elevator_side_whose_actuator_differs_names_the_actuator_too(tmp_path, capsys):
+    """Pass 60 (a1): a right actuator of half the travel was refused with 'name the position the
+    actuator writes', which the profile did: the cause may be the model's actuator."""
+    ac = _users_uav(tmp_path)
+    systems = Path(ac) / "bwb_uav" / "split_surface_actuators.xml"
+    text = (airframe.REPO_ROOT / "systems" / "split_surface_actuators.xml").read_text()
+    right = text.index('<actuator name="fcs/elevator-right-actuator">')
+    systems.write_text(text[:right] + text[right:].replace("<min>-30</min><max>30</max>", "<min>-3</min><max>3</max>", 1))
+    line = _trim_line(capsys, ac)
+    assert "surfaces.elevator_right = 'fcs/elevator-right-pos-deg': moves 6 deg per unit" in line
+    assert "or give the model's two elevator actuators the same gain, travel and rate" in line
+
+
+def test_mass_faults_act_on_the_payload_of_a_mass_balance_moved_out(tmp_path, capsys):
+    """Pass 60 (a2): with <mass_balance file="mb"/>, the faults' payload was looked for in the main
+    XML alone, so a mass change came off point mass 0 (ballast) and a CG shift moved it."""
+    ballast = ('<pointmass name="ballast"><weight unit="LBS">10.0</weight><location unit="IN"><x>41.34</x>'
+               '<y>0.00</y><z>0.00</z></location></pointmass>')
+
+    def move_out(t):
+        t = t.replace('<pointmass name="payload"', ballast + '<pointmass name="payload"', 1)
+        start, end = t.index("<mass_balance>"), t.index("</mass_balance>") + len("</mass_balance>")
+        (tmp_path / "mb.xml").write_text('<?xml version="1.0"?>\n' + t[start:end])
+        return t[:start] + '<mass_balance file="mb"/>' + t[end:]
+
+    ac = _edited_xml(tmp_path, move_out)
+    shutil.move(tmp_path / "mb.xml", Path(ac) / "bwb_uav" / "mb.xml")
+    from acrc_jsb.sim.disturbances import payload_of
+
+    assert payload_of(Path(ac) / "bwb_uav" / "bwb_uav.xml") == (1, ", 'payload'")
+    fault = '[[faults]]\ntime_s = 1.0\nkind = "mass_change"\ndelta_kg = -3.4\n[controllers]\nrun = ["baseline"]\n'
+    line = one_line(capsys, _run_text(tmp_path, f'aircraft_dir = "{ac}"\n' + BARE + fault))
+    assert "takes off more than the payload (3.000059935 kg, point mass 1, 'payload')" in line
+
+
+def test_list_reads_a_propulsion_moved_out_to_its_own_file():
+    """Pass 60 (a3): `list --all` said 'F450: no engine'; its engines are in Propulsion.xml."""
+    assert airframe.why_not_flyable("F450") == ""
+
+
+def test_a_system_file_that_loads_nothing_is_refused(tmp_path, capsys):
+    """Pass 60 (a5): <system file="empty_sys"/> whose file is <system name="e"/> flew byte-identically,
+    where the same system written inline is refused."""
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
+                                                   '<system file="split_surface_actuators"/><system file="empty_sys"/>', 1))
+    (Path(ac) / "bwb_uav" / "empty_sys.xml").write_text('<?xml version="1.0"?>\n<system name="e"/>\n')
+    line = _trim_line(capsys, ac)
+    assert 'empty_sys.xml: <system name="e"> (the model\'s <system file="empty_sys">) holds no channel' in line

@@ -672,15 +672,16 @@ def why_not_flyable(name, aircraft_dir=None):
         return "its XML does not parse"
     if root.tag != "fdm_config":
         return "not a JSBSim aircraft (no <fdm_config>)"
-    if not root.findall("propulsion/engine"):
+    from .model_checks import section_of            # each section where JSBSim reads it (file= too)
+
+    propulsion = section_of(xml, root, "propulsion")
+    if propulsion.element is None and (root.find("propulsion") is not None):
+        return f"its propulsion file {root.find('propulsion').get('file')} cannot be read"
+    if propulsion.element is None or not propulsion.element.findall("engine"):
         return "no engine"
-    aero = root.find("aerodynamics")
-    if aero is not None and aero.get("file"):           # the aerodynamics in a file of their own
-        f = xml.parent / aero.get("file")
-        named = aero.get("file")
-        aero = xml_root(f if f.suffix == ".xml" else f.with_name(f.name + ".xml"))
-        if aero is None:
-            return f"its aerodynamics file {named} cannot be read"
+    aero = section_of(xml, root, "aerodynamics").element
+    if aero is None and root.find("aerodynamics") is not None:
+        return f"its aerodynamics file {root.find('aerodynamics').get('file')} cannot be read"
     axes = {a.get("name", "").upper() for a in (aero.findall("axis") if aero is not None else [])}
     missing = [a for a in NEEDED_AXES if a not in axes]
     return f"no {', '.join(missing)} axis" if missing else ""

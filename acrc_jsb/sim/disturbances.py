@@ -317,13 +317,16 @@ def check(sim, cond: Conditions, source=None):
 def payload_of(xml_path):
     """(index, ", 'NAME'") of the point mass the mass and CG faults act on: the one named "payload"
     (any case) in the aircraft's mass balance, else the first (index 0, as JSBSim numbers them in
-    the XML's order: the c172x's PILOT)."""
+    the XML's order: the c172x's PILOT). The mass balance is read where JSBSim reads it (moved out
+    with ``file=``, its own file, after any point masses written inline)."""
     from .airframe import xml_root
+    from .model_checks import section_of
 
     root = xml_root(xml_path)
     if root is None:
         return 0, ""
-    masses = root.findall("./mass_balance/pointmass")
+    section = section_of(xml_path, root, "mass_balance").element
+    masses = section.findall("pointmass") if section is not None else []
     names = [m.get("name", "") for m in masses]
     i = next((k for k, n in enumerate(names) if n.strip().lower() == "payload"), 0)
     return i, (f", {names[i]!r}" if i < len(names) and names[i] else "")

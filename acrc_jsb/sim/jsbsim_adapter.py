@@ -729,8 +729,8 @@ class Simulator:
     SCALE_TOLERANCE = 1.5          # a model's deflection per unit command within this factor of the profile's
 
     def elevator_scales_deg(self):
-        """Each logged elevator side's deflection per unit command in the model [deg], ``{key:
-        deg}`` for the sides the profile names in deg or rad (``-norm`` cannot say; empty where
+        """Each logged elevator side's deflection per unit command in the model [deg, signed: the
+        position's change with the command's], ``{key: deg}`` for the sides the profile names in deg or rad (``-norm`` cannot say; empty where
         neither is), measured about the current (trimmed) state: the command stepped to +p and to -p
         about where it is, each held :data:`SCALE_PROBE_S`, the position's change over 2 p. ``p``
         is 0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight goes on from
@@ -749,13 +749,13 @@ class Simulator:
                     self.step()
             seen.append({k: self.get(self.positions[k]) for k in keys})
         self.set(cmd, base)
-        return {k: abs(seen[0][k] - seen[1][k]) / (2 * p) * DEG_PER_RAD for k in keys}
+        return {k: (seen[0][k] - seen[1][k]) / (2 * p) * DEG_PER_RAD for k in keys}
 
     def elevator_scale_deg(self):
         """The elevator's deflection per unit command [deg], :meth:`elevator_scales_deg` averaged over
         the sides (None where the profile names neither in deg or rad)."""
         scales = self.elevator_scales_deg()
-        return float(np.mean(list(scales.values()))) if scales else None
+        return float(np.mean(np.abs(list(scales.values())))) if scales else None
 
     def elevator_moves_with_one_stuck(self, stuck):
         """How far the profile's two logged elevator positions move [rad], ``(left, right)``, when
@@ -779,7 +779,8 @@ class Simulator:
         every degree the harness converts (the logged command, an element's ``authority_deg``, the
         design model's input) would be wrong by that factor, so it is refused. The stock models'
         nonlinear maps (the c172x's -28/+23 deg, a hysteresis) stay well inside."""
-        scales = self.elevator_scales_deg()
+        signed = self.elevator_scales_deg()
+        scales = {k: abs(v) for k, v in signed.items()}
         fs = self.full_scale_deg
         still = [k for k, v in scales.items() if v < 1e-3 * fs]
         if still:
@@ -795,14 +796,25 @@ class Simulator:
                                 f"elevator command in {self.xml_path.name} ({scales[still[0]]:.3g} deg per unit "
                                 f"command, measured about a trim{other}); name the positions the model's elevator "
                                 "actuators write (their <output>)")
+        if len(signed) == 2 and signed["elevator_left"] * signed["elevator_right"] < 0:
+            k = "elevator_left" if signed["elevator_left"] < 0 else "elevator_right"
+            ok = "elevator_right" if k == "elevator_left" else "elevator_left"
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: moves "
+                                f"{signed[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured "
+                                f"about a trim), against {signed[ok]:+.3g} for surfaces.{ok} "
+                                f"({self.positions[ok].name}): the two sides of the one elevator command would be "
+                                "logged moving opposite ways; name the position each side's actuator writes (its "
+                                "<output>), with the sign of the deflection")
         off = [k for k, v in scales.items() if not fs / self.SCALE_TOLERANCE <= v <= fs * self.SCALE_TOLERANCE]
-        if off and len(off) < len(scales):  # one side off where the other agrees: that side's position
+        if off and len(off) < len(scales):  # one side off where the other agrees: that side's position or actuator
             k, ok = off[0], next(k for k in scales if k not in off)
             raise AircraftError(f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: moves "
                                 f"{scales[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured about "
                                 f"a trim), where surfaces.{ok} ({self.positions[ok].name}) moves {scales[ok]:.3g} and "
-                                f"surfaces.full_scale_deg is {fs:g}; name the position the model's {k.split('_')[1]} "
-                                "elevator actuator writes (its <output>)")
+                                f"surfaces.full_scale_deg is {fs:g}: the harness flies both sides on one command, "
+                                "its degrees the same on each; name the position each side's actuator writes (its "
+                                "<output>), or give the model's two elevator actuators the same gain, travel and "
+                                "rate")
         if off:
             k = off[0]
             raise AircraftError(f"{self.airframe.profile_source}: surfaces.full_scale_deg = {fs:g}: a unit elevator "

@@ -250,6 +250,11 @@ def _check_sections_and_systems(xml_path, tops, systems_dir):
             found = next((b / name for b in bases if (b / name).is_file()), None)
             key = (found.stat().st_dev, found.stat().st_ino) if found is not None else name
             systems.setdefault(key, []).append(ref)
+            loaded = AF.xml_root(found) if found is not None else None     # (one that cannot be read: JSBSim's)
+            if loaded is not None and loaded.tag == "system" and not (_holds_a_part(loaded) or _holds_a_part(e)):
+                raise AircraftError(f"{found}: <system{_named(loaded)}> (the model's <system file=\"{ref}\">) holds no "
+                                    "channel with a component, nor a <property> or <function> of its own, so it loads "
+                                    "nothing and changes nothing; give it its parts, or leave it out")
     twice = next((refs for refs in systems.values() if len(refs) > 1), None)
     if twice:
         spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
