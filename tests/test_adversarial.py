@@ -7293,3 +7293,44 @@ def test_a_system_file_that_loads_nothing_is_refused(tmp_path, capsys):
     (Path(ac) / "bwb_uav" / "empty_sys.xml").write_text('<?xml version="1.0"?>\n<system name="e"/>\n')
     line = _trim_line(capsys, ac)
     assert 'empty_sys.xml: <system name="e"> (the model\'s <system file="empty_sys">) holds no channel' in line
+
+
+def test_a_model_edited_between_flights_in_one_process_is_read_as_it_is_now(tmp_path):
+    """Pass 61 (a1): the payload's point mass was cached by the XML's path, so after the mass balance
+    was reordered in the same process a mass change came off the ballast (or was refused as taking
+    off more than 'the payload', the ballast's 0.907 kg)."""
+    from acrc_jsb import api
+
+    ballast = ('<pointmass name="ballast"><weight unit="LBS">2.0</weight><location unit="IN"><x>46.0</x>'
+               '<y>0</y><z>0</z></location></pointmass>')
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<pointmass name="payload"', ballast + '<pointmass name="payload"', 1))
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    scen = tmp_path / "m.toml"
+    scen.write_text(BARE + '[[faults]]\ntime_s = 1.0\nkind = "mass_change"\ndelta_kg = -2.5\n')
+
+    def fly():
+        return api.Flight(str(scen), controllers=["baseline"], aircraft_dir=ac).fly().metrics["baseline"]
+
+    assert fly()["status"] == "ok"
+    text = xml.read_text()
+    xml.write_text(text.replace(ballast, "", 1).replace("</mass_balance>", ballast + "</mass_balance>", 1))
+    from acrc_jsb.sim.disturbances import payload_of
+
+    assert payload_of(xml) == (0, ", 'payload'")
+    assert fly()["status"] == "ok"                  # 2.5 kg off the 3 kg payload, not off the 0.9 kg ballast
+
+
+def test_a_studys_design_cache_is_keyed_on_the_files_bytes(tmp_path):
+    """The other caches of pass 61 (a1): a suite's or sweep's design point and start, kept per
+    process (a Dask worker lives across studies), are read again once the scenario's or the
+    aircraft's files change."""
+    from acrc_jsb.studies import suite as SU
+
+    ac = _users_uav(tmp_path)
+    scen = tmp_path / "k.toml"
+    scen.write_text(f'aircraft_dir = "{ac}"\n' + BARE)
+    before = SU.files_key(str(scen))
+    assert SU.files_key(str(scen)) == before
+    profile = Path(ac) / "bwb_uav" / "profile.toml"
+    profile.write_text(profile.read_text() + "\n")
+    assert SU.files_key(str(scen)) != before

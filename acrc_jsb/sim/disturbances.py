@@ -34,7 +34,6 @@ airframe without them is told so when the run starts.
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -313,12 +312,12 @@ def check(sim, cond: Conditions, source=None):
     _check_payload_moves(sim, cond, where)
 
 
-@functools.lru_cache(maxsize=32)
 def payload_of(xml_path):
     """(index, ", 'NAME'") of the point mass the mass and CG faults act on: the one named "payload"
     (any case) in the aircraft's mass balance, else the first (index 0, as JSBSim numbers them in
     the XML's order: the c172x's PILOT). The mass balance is read where JSBSim reads it (moved out
-    with ``file=``, its own file, after any point masses written inline)."""
+    with ``file=``, its own file, after any point masses written inline), and read each time: a
+    file edited in a long-lived process is read as it is now."""
     from .airframe import xml_root
     from .model_checks import section_of
 

@@ -548,14 +548,18 @@ def not_flown(controller, why):
     return RunResult(controller=controller, timeseries=empty_timeseries(), status=status, reason=why)
 
 
-_AIRFRAMES_CHECKED = set()     # (aircraft, folder, dt) this process has loaded once
+_AIRFRAMES_CHECKED = set()     # (aircraft, folder, dt, its files' digest) this process has loaded once
 
 
 def check_airframe(scenario):
-    """Load the scenario's aircraft once (per aircraft, folder and rate in this process): a model
-    JSBSim cannot load or evaluate, or a profile property it lacks, is the one-line error here,
-    before a study claims its folder or hands a flight to a worker."""
-    key = (scenario.aircraft, str(scenario.aircraft_dir), scenario.dt_s)
+    """Load the scenario's aircraft once (per aircraft, folder, rate and files' bytes in this
+    process): a model JSBSim cannot load or evaluate, or a profile property it lacks, is the
+    one-line error here, before a study claims its folder or hands a flight to a worker."""
+    from ..sim import airframe as AF
+    from . import tasks
+
+    key = (scenario.aircraft, str(scenario.aircraft_dir), scenario.dt_s,
+           tasks.digest(AF.model_files(AF.find(scenario.aircraft, scenario.aircraft_dir))))
     if key not in _AIRFRAMES_CHECKED:
         Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
         _AIRFRAMES_CHECKED.add(key)

@@ -176,18 +176,38 @@ def tasks_of(suite, controllers, parts=PARTS, settings=None, tag=""):
     return out
 
 
-@functools.lru_cache(maxsize=32)
+def files_key(source, **load):
+    """A fingerprint of what a scenario's design and start rest on: its file and its aircraft's
+    (:func:`acrc_jsb.sim.airframe.model_files`), as they are now. The key of the caches below, so
+    that a file edited in a long-lived process (a notebook's, a Dask worker's between studies) is
+    read again rather than its first reading reused. ``load``: :func:`scenario.load`'s options."""
+    from . import scenario, tasks
+    from ..sim import airframe as AF
+
+    sc = scenario.load(source, **load)
+    return tasks.digest([source, *AF.model_files(AF.find(sc.aircraft, sc.aircraft_dir))])
+
+
 def _design(source):
+    return _design_of(source, files_key(source))
+
+
+@functools.lru_cache(maxsize=32)
+def _design_of(source, key):
     from . import runner, scenario
 
     return runner.design_point(scenario.load(source))
 
 
-@functools.lru_cache(maxsize=None)
 def _start_checked(source):
     """What ``acrc-jsb run`` checks with JSBSim before anything flies, for a suite's scenario: its
     start trims (an untrimmable one is bad input here as there), and its faults fit this aircraft
     (their properties, the payload a mass change takes off). Returns the start's trim point."""
+    return _start_checked_of(source, files_key(source))
+
+
+@functools.lru_cache(maxsize=32)
+def _start_checked_of(source, key):
     from . import runner, scenario
     from ..sim import disturbances as DS
 

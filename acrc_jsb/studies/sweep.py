@@ -95,8 +95,17 @@ def _seeded(sc, seed, controller):
     return runner.with_settings(sc, {controller: {"seed": own["seed"] + seed}}) if acts(cls, own, "seed") else sc
 
 
-@lru_cache(maxsize=8)
 def _design(source, aircraft, aircraft_dir, controllers):
+    from .suite import files_key
+
+    key = files_key(source, controllers=controllers, aircraft=aircraft, start_moved=True, aircraft_dir=aircraft_dir)
+    return _design_of(source, aircraft, aircraft_dir, controllers, key)
+
+
+@lru_cache(maxsize=8)
+def _design_of(source, aircraft, aircraft_dir, controllers, key):
+    """The design point of a sweep's scenario, once per ``key`` (:func:`acrc_jsb.studies.suite.files_key`:
+    its files' bytes)."""
     from . import runner, scenario
 
     return runner.design_point(scenario.load(source, controllers=controllers, aircraft=aircraft, start_moved=True,
