@@ -7306,10 +7306,11 @@ def test_a_model_edited_between_flights_in_one_process_is_read_as_it_is_now(tmp_
     ac = _edited_xml(tmp_path, lambda t: t.replace('<pointmass name="payload"', ballast + '<pointmass name="payload"', 1))
     xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
     scen = tmp_path / "m.toml"
-    scen.write_text(BARE + '[[faults]]\ntime_s = 1.0\nkind = "mass_change"\ndelta_kg = -2.5\n')
+    scen.write_text(BARE + '[[faults]]\ntime_s = 1.0\nkind = "mass_change"\ndelta_kg = -2.5\n'
+                    '[controllers]\nrun = ["baseline"]\n')
 
     def fly():
-        return api.Flight(str(scen), controllers=["baseline"], aircraft_dir=ac).fly().metrics["baseline"]
+        return api.Flight(str(scen), aircraft_dir=ac).fly().metrics["baseline"]
 
     assert fly()["status"] == "ok"
     text = xml.read_text()
@@ -7334,3 +7335,11 @@ def test_a_studys_design_cache_is_keyed_on_the_files_bytes(tmp_path):
     profile = Path(ac) / "bwb_uav" / "profile.toml"
     profile.write_text(profile.read_text() + "\n")
     assert SU.files_key(str(scen)) != before
+
+
+def test_a_trim_of_a_model_without_what_the_harness_flies_with_names_what_it_lacks(capsys):
+    """Noticed in pass 61: `trim --aircraft J246` (or ah1s) blamed stall or the engine's power, where
+    `list --all` gives the cause: the model has no roll axis (J246: no pitch, roll or yaw axis)."""
+    line = one_line(capsys, cli.main(["trim", "--aircraft", "ah1s", "--altitude-m", "300", "--speed-kmh", "150"]))
+    assert "the model has not what the harness flies with (no ROLL axis" in line
+    assert "too slow" not in line

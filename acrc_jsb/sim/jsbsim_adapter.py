@@ -591,6 +591,12 @@ class Simulator:
                                 "flight after a spin-up at this throttle, though it finds one after a spin-up at "
                                 f"{AF.DEFAULTS['engine']['spin_up_throttle']:g}: the spin-up is the cause (the "
                                 "propeller must be turning when JSBSim's trimmer starts); give more") from None
+            lacks = AF.why_not_flyable(self.aircraft, self.airframe.aircraft_dir)
+            if lacks:                       # a model without what the harness flies with: that is the cause
+                raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
+                                f"{airspeed_kmh:g}: JSBSim finds no steady level flight there, and the model has "
+                                f"not what the harness flies with ({lacks}: an engine, lift and the three moments "
+                                "are needed; 'acrc-jsb list --all' names the models that have them)") from None
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             + ("(too slow to stay below stall, or beyond the engine's power, for the model as its "
