@@ -6,6 +6,7 @@ import os
 import re
 import shutil
 import signal
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -6015,15 +6016,18 @@ def test_a_record_with_a_negative_zero_or_a_zero_rms_is_dropped_or_summed_withou
     cells = out / "cells.jsonl"
     lines = [json.loads(x) for x in cells.read_text().splitlines()]
     base = next(i for i, r in enumerate(lines) if r["controller"] == "baseline")
-    for value, dropped in (("-0.0", True), ("0.0", False)):
+    for value, dropped in (("-0.0", True), ("0.0", False), ("1e-320", False), ("1e-307", False)):   # pass 62 (b1):
         lines[base]["altitude_error_rms_m"] = 0.0
         cells.write_text("".join(json.dumps(r).replace('"altitude_error_rms_m": 0.0,', f'"altitude_error_rms_m": {value},')
                                  + "\n" for r in lines))
         capsys.readouterr()
-        assert _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume") == 0
+        with warnings.catch_warnings(record=True) as caught:      # numpy's, in process: not on stderr here
+            warnings.simplefilter("always")
+            assert _sweep(tmp_path, out, "--controllers", "baseline,acrc", "--resume") == 0
+        assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
         err = capsys.readouterr().err
-        assert "RuntimeWarning" not in err and "divide" not in err, err
-        assert ("1 line(s) dropped" in err) == dropped, err
+        assert "RuntimeWarning" not in err and "divide" not in err and "overflow" not in err, err   # (a tiny
+        assert ("1 line(s) dropped" in err) == dropped, err          # RMS overflowed the percentage, in numpy's words)
         assert ",-0," not in (out / "sweep.csv").read_text()
         lines = [json.loads(x) for x in cells.read_text().splitlines()]
         base = next(i for i, r in enumerate(lines) if r["controller"] == "baseline")
@@ -7343,3 +7347,33 @@ def test_a_trim_of_a_model_without_what_the_harness_flies_with_names_what_it_lac
     line = one_line(capsys, cli.main(["trim", "--aircraft", "ah1s", "--altitude-m", "300", "--speed-kmh", "150"]))
     assert "the model has not what the harness flies with (no ROLL axis" in line
     assert "too slow" not in line
+
+
+def test_both_elevator_sides_logged_against_the_command_are_refused(tmp_path, capsys):
+    """Pass 62 (a1): both sides logged as the negatives of their positions flew, the log's elevator
+    columns against the command's sign and the deflection's (only one side so was refused)."""
+    neg = ('<system name="n"><channel name="n">' + "".join(
+        f'<pure_gain name="fcs/elevator-{s}-neg-deg"><input>fcs/elevator-{s}-pos-deg</input><gain>-1</gain></pure_gain>'
+        for s in ("left", "right")) + '</channel></system>')
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
+                                                   '<system file="split_surface_actuators"/>' + neg, 1))
+    profile = Path(ac) / "bwb_uav" / "profile.toml"
+    profile.write_text(profile.read_text().replace('-left-pos-deg"', '-left-neg-deg"', 1)
+                       .replace('elevator_right = "fcs/elevator-right-pos-deg"', 'elevator_right = "fcs/elevator-right-neg-deg"'))
+    line = _trim_line(capsys, ac)
+    assert ("surfaces.elevator_left = 'fcs/elevator-left-neg-deg', elevator_right = 'fcs/elevator-right-neg-deg': "
+            "moves -30 deg per unit elevator command") in line and "against the command" in line
+
+
+def test_an_evaluation_ratio_over_a_tiny_baseline_rms_is_no_ratio_and_no_warning():
+    """Pass 62 (b1) in evaluate's table: a baseline RMS so small (a hand-edited record's) that the
+    ratio overflows gave numpy's overflow warning; it is no ratio."""
+    from acrc_jsb.studies import evaluation
+
+    rec = {"scenario": "s", "part": "held_out", "variant": "calm", "seed": 0, "status": "ok", "reason": None}
+    records = [{**rec, "controller": "baseline", "altitude_error_rms_m": np.float64(1e-320)},
+               {**rec, "controller": "acrc", "altitude_error_rms_m": np.float64(8.0)}]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        df = evaluation.table(records)
+    assert math.isnan(df.set_index("controller").loc["acrc", "ratio_to_baseline"])

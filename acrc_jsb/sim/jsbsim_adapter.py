@@ -811,6 +811,15 @@ class Simulator:
                                 f"({self.positions[ok].name}): the two sides of the one elevator command would be "
                                 "logged moving opposite ways; name the position each side's actuator writes (its "
                                 "<output>), with the sign of the deflection")
+        backwards = [k for k, v in signed.items() if v < 0]
+        if backwards:                       # both sides (one alone is said above): the log's sign is the command's
+            k = backwards[0]
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}"
+                                f"{', elevator_right = ' + repr(self.positions['elevator_right'].name) if len(backwards) > 1 and self.positions['elevator_right'].name != self.positions[k].name else ''}: "
+                                f"moves {signed[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured "
+                                "about a trim), against the command: the log's elevator columns are trailing edge down "
+                                "positive, as the command is (JSBSim's convention); name the positions the model's "
+                                "elevator actuators write (their <output>), not their negatives")
         off = [k for k, v in scales.items() if not fs / self.SCALE_TOLERANCE <= v <= fs * self.SCALE_TOLERANCE]
         if off and len(off) < len(scales):  # one side off where the other agrees: that side's position or actuator
             k, ok = off[0], next(k for k in scales if k not in off)

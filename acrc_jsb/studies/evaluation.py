@@ -39,7 +39,9 @@ def table(records):
         k = (row.scenario, row.variant, row.seed)
         if row.status != "ok" or k not in ok_base.index or not ok_base.loc[k] > 0:   # (an RMS of 0: no flight's)
             return np.nan
-        return row.altitude_error_rms_m / ok_base.loc[k]
+        with np.errstate(over="ignore"):         # an RMS so small (a record's) that no ratio is finite: none
+            r = float(row.altitude_error_rms_m) / float(ok_base.loc[k])
+        return r if math.isfinite(r) else np.nan
     df["ratio_to_baseline"] = df.apply(ratio, axis=1)
     return df[list(COLUMNS)].sort_values(["scenario", "variant", "seed", "controller"]).reset_index(drop=True)
 

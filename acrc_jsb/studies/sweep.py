@@ -528,8 +528,9 @@ def heatmaps(out, df, altitudes, speeds, controllers):
             maps.append((stem, grids[c], f"{c}: altitude-error RMS [m]", "viridis"))
         else:
             other = stem[len("heatmap_acrc_vs_"):]
-            with np.errstate(divide="ignore", invalid="ignore"):     # an RMS of 0 (a record's): no percentage
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # an RMS of 0, or so small
                 imp = np.where(grids[other] > 0, 100.0 * (grids[other] - grids["acrc"]) / grids[other], np.nan)
+            imp = np.where(np.isfinite(imp), imp, np.nan)   # (a record's) that no percentage is finite: none
             maps.append((stem, imp, f"ACRC improvement over {other} [% of its RMS]", "RdBu"))
     for stem, g, title, cmap in maps:
         fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=110)
