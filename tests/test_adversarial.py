@@ -7377,3 +7377,48 @@ def test_an_evaluation_ratio_over_a_tiny_baseline_rms_is_no_ratio_and_no_warning
         warnings.simplefilter("error")
         df = evaluation.table(records)
     assert math.isnan(df.set_index("controller").loc["acrc", "ratio_to_baseline"])
+
+
+def _users_systems(tmp_path, edit):
+    """The user's aircraft folder with its own copy of the actuators' system file beside the XML (JSBSim
+    loads that first), edited."""
+    ac = _users_uav(tmp_path)
+    text = (airframe.REPO_ROOT / "systems" / "split_surface_actuators.xml").read_text()
+    (Path(ac) / "bwb_uav" / "split_surface_actuators.xml").write_text(edit(text))
+    return ac
+
+
+@pytest.mark.parametrize("rate,refused", [("6.0", False), ("0.5", True)])
+def test_a_slow_elevator_is_measured_settled_or_named_too_slow(rate, refused, tmp_path, capsys):
+    """Pass 63 (a2): elevators rate-limited to 6 deg/s were measured at 11.9 deg per unit command (the
+    probe's 2 s cut the swing short) and full_scale_deg = 30 refused; following the advice flew every
+    converted degree 2.5 times off. The probe now waits for the surfaces to settle (to 10 s)."""
+    ac = _users_systems(tmp_path, lambda t: t.replace("<rate_limit>60.0</rate_limit>", f"<rate_limit>{rate}</rate_limit>"))
+    status = cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"])
+    if refused:
+        line = one_line(capsys, status)
+        assert "surfaces.elevator_left = 'fcs/elevator-left-pos-deg': still moving 0.5 deg/s" in line
+        assert "too slow for its deflection per unit command to be measured" in line
+    else:
+        assert status == 0
+
+
+def test_an_elevator_the_model_reverses_names_the_models_systems(tmp_path, capsys):
+    """Pass 63 (a1): the elevator command's gain made -30 in the model's systems was refused with
+    'name the actuators' <output>s, not their negatives', which the profile already did."""
+    def reverse(t):
+        i = t.index('<pure_gain name="fcs/elevator-cmd-deg">')
+        return t[:i] + t[i:].replace("<gain>30.0</gain>", "<gain>-30.0</gain>", 1)
+
+    line = _trim_line(capsys, _users_systems(tmp_path, reverse))
+    assert "moves -30 deg per unit elevator command" in line and "against the command" in line
+    assert "the model reverses the command between fcs/elevator-cmd-norm and its actuators" in line
+
+
+def test_a_failed_trim_names_the_defaults_envelope_and_an_envelope_refusal_the_value_given(capsys):
+    """Pass 63 (a3, a4): a stock model with no profile file was said to fail 'though the profile's
+    [envelope]' holds the condition; --speed-kmh 160.00001 was refused as '160: outside ... 75 to 160'."""
+    line = one_line(capsys, cli.main(["trim", "--aircraft", "737", "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "though the [envelope] of the defaults (no " in line and "the profile's [envelope]" not in line
+    line = one_line(capsys, cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "160.00001"]))
+    assert "--speed-kmh = 160.00001: outside bwb_uav's envelope, speed_kmh from 75 to 160 km/h" in line

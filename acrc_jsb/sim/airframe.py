@@ -315,7 +315,7 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
         lo, hi = profile["envelope"][key]
         if not lo <= value <= hi or (strict and value in (lo, hi)):
             where = f"{source}: " if source else ""
-            raise AircraftError(f"{where}{field} = {value:g}: outside {aircraft}'s envelope, {key} from {lo:g} "
+            raise AircraftError(f"{where}{field} = {value:.12g}: outside {aircraft}'s envelope, {key} from {lo:g} "
                                 f"to {hi:g} {unit} ({whose}"
                                 f"{'; a flight starts inside its edges, not on them' if strict else ''})")
 

@@ -600,7 +600,7 @@ class Simulator:
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             + ("(too slow to stay below stall, or beyond the engine's power, for the model as its "
-                               "files give it, though the profile's [envelope] holds this condition: near the "
+                               f"files give it, though {self._envelope_words()} holds this condition: near the "
                                "envelope's edge, or the model's weight, inertia, geometry, aerodynamics or engine "
                                "are not those of the airframe the envelope was written for)" if inside else
                                "(outside the flight envelope: too slow to stay below stall, or beyond the engine's "
@@ -731,7 +731,15 @@ class Simulator:
             self.set(cmd, self.get(cmd) + self.get(trim))
             self.set(trim, 0.0)
 
-    SCALE_PROBE_S = 2.0            # each side of the probe held this long: the actuators settle
+    def _envelope_words(self):
+        """Whose [envelope] a trim judged: the profile file's, or a stock model's built-in profile or
+        the defaults, named as such (there is no file)."""
+        src = self.airframe.profile_source
+        builtin = str(src).startswith(("the built-in profile", "the defaults"))
+        return f"the [envelope] of {src}" if builtin else "the profile's [envelope]"
+
+    SCALE_PROBE_S = 2.0            # each side of the probe held at least this long: the actuators settle
+    SCALE_SETTLE_MAX_S = 10.0      # and longer, to this, while a slow actuator (a rate limit, a lag) still moves
     SCALE_TOLERANCE = 1.5          # a model's deflection per unit command within this factor of the profile's
 
     def elevator_scales_deg(self):
@@ -750,10 +758,31 @@ class Simulator:
         seen = []
         for value in (base + p, base - p):
             self.set(cmd, value)
+            start = {k: self.get(self.positions[k]) for k in keys}
             with _quiet_stdout():          # a model that cannot run from here: step's one line says it
                 for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
                     self.step()
-            seen.append({k: self.get(self.positions[k]) for k in keys})
+                held_s, chunk = self.SCALE_PROBE_S, max(1, int(round(0.1 / self.dt_s)))
+                while True:                # settled: its last 0.1 s moved it by a ten-thousandth of its step
+                    before = {k: self.get(self.positions[k]) for k in keys}
+                    for _ in range(chunk):
+                        self.step()
+                    now = {k: self.get(self.positions[k]) for k in keys}
+                    moving = {k: abs(now[k] - before[k]) for k in keys
+                              if abs(now[k] - before[k]) > 1e-4 * abs(now[k] - start[k]) + 1e-12}
+                    held_s += chunk * self.dt_s
+                    if not moving:
+                        break
+                    if held_s >= self.SCALE_SETTLE_MAX_S:
+                        k = next(iter(moving))
+                        raise AircraftError(
+                            f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: still "
+                            f"moving {moving[k] * DEG_PER_RAD / (chunk * self.dt_s):.3g} deg/s {held_s:.3g} s after a "
+                            f"step of the elevator command in {self.xml_path.name} (measured about a trim): its "
+                            "actuator (a rate limit or lag) is too slow for its deflection per unit command to be "
+                            "measured, or for the autopilot to fly; give the model an elevator that settles within "
+                            f"{self.SCALE_SETTLE_MAX_S:g} s")
+            seen.append(now)
         self.set(cmd, base)
         return {k: (seen[0][k] - seen[1][k]) / (2 * p) * DEG_PER_RAD for k in keys}
 
@@ -819,7 +848,9 @@ class Simulator:
                                 f"moves {signed[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured "
                                 "about a trim), against the command: the log's elevator columns are trailing edge down "
                                 "positive, as the command is (JSBSim's convention); name the positions the model's "
-                                "elevator actuators write (their <output>), not their negatives")
+                                "elevator actuators write (their <output>), not their negatives, or, where these are "
+                                "those, the model reverses the command between fcs/elevator-cmd-norm and its "
+                                "actuators (a negative gain in its systems): give it the sign JSBSim's convention has")
         off = [k for k, v in scales.items() if not fs / self.SCALE_TOLERANCE <= v <= fs * self.SCALE_TOLERANCE]
         if off and len(off) < len(scales):  # one side off where the other agrees: that side's position or actuator
             k, ok = off[0], next(k for k in scales if k not in off)
