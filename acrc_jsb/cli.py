@@ -714,11 +714,14 @@ class _Parser(argparse.ArgumentParser):
 
     def parse_args(self, args=None, namespace=None):
         """As argparse's, but words left over are the chosen command's error (its own --help)."""
-        parsed, extras = self.parse_known_args(args, namespace)
+        words = list(sys.argv[1:] if args is None else args)
+        parsed, extras = self.parse_known_args(words, namespace)
         if extras:
-            chosen = next((action.choices.get(getattr(parsed, action.dest, None))
-                           for action in self._actions if isinstance(action, argparse._SubParsersAction)), None)
-            (chosen or self).error(f"unrecognized arguments: {' '.join(extras)}")
+            command = getattr(parsed, "command", None)
+            chosen = next((action.choices.get(command) for action in self._actions
+                           if isinstance(action, argparse._SubParsersAction)), None)
+            before = command in words and any(w in words[:words.index(command)] for w in extras)
+            (self if before or chosen is None else chosen).error(f"unrecognized arguments: {' '.join(extras)}")
         return parsed
 
 

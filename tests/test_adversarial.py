@@ -51,6 +51,7 @@ GRID = ["--altitude-m", "200:200:1", "--speed-kmh", "120:120:1"]
     (["run", "--scenario", "case1", "--duration-s", "abc"], "invalid float value: 'abc'"),
     (["run", "--scenario", "case1", "--bogus"], "unrecognized arguments: --bogus"),
     (["regression", "extra"], "acrc-jsb regression: unrecognized arguments: extra (see acrc-jsb regression --help)"),
+    (["--frob", "run", "--scenario", "case1"], "acrc-jsb: unrecognized arguments: --frob (see acrc-jsb --help)"),
     (["run", "--scenario", "case1", "--bogus", "1"], "acrc-jsb run: unrecognized arguments: --bogus 1 (see acrc-jsb run"),
     (["evaluate", "--set", "acrc.gamma=1", "--set", "acrc.gamma=2"], "acrc.gamma is set twice"),
     (["reproduce", "--out", "/"], "give a folder of its own"),
@@ -564,8 +565,8 @@ def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
 
     with pytest.raises(AcrcError, match="scenario = None"):
         api.Flight(None)
-    with pytest.warns(UserWarning, match=r"not flown, being later than two control steps before its end "
-                      r"\(0\.98 s\): commands at 10 s"):    # named, not dropped silently
+    with pytest.warns(UserWarning, match=r"commands at 10 s not flown, being later than two control steps before "
+                      r"its end \(0\.98 s\)"):    # named, not dropped silently
         f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline", "acrc"],
                        duration_s=np.float64(1.0))
     result = f.fly()
@@ -623,8 +624,8 @@ def test_a_duration_that_is_not_whole_steps_is_refused_and_one_that_drops_events
     status = cli.main(["run", "--scenario", "fault_cg_shift", "--duration-s", "2", "--out", str(tmp_path / "o"),
                        "--no-plots", "--controllers", "baseline"])
     err = capsys.readouterr().err
-    assert status == 0 and "duration 2 s: not flown, being later than two control steps before its end (1.98 s): " \
-        in err and "faults[0] (cg_shift) at 10 s" in err
+    assert status == 0 and "duration 2 s: " in err and "faults[0] (cg_shift) at 10 s" in err and \
+        "not flown, being later than two control steps before its end (1.98 s)" in err
 
 
 def test_sweep_seeds_where_nothing_is_random_are_refused(tmp_path, capsys):
@@ -5196,7 +5197,7 @@ def test_a_step_dropped_by_a_duration_is_said_to_fall_too_near_the_end(tmp_path,
     """'not flown, being later: commands at 5 s' for --duration-s 5.01: 5 is not later than 5.01."""
     text = BARE.replace("duration_s = 2.0", "duration_s = 8.0") + "[[commands]]\ntime_s = 5.0\naltitude_change_m = 5.0\n"
     assert _run_text(tmp_path, text, "--duration-s", "5.01") == 0
-    assert "not flown, being later than two control steps before its end (4.99 s): commands at 5 s" in \
+    assert "commands at 5 s not flown, being later than two control steps before its end (4.99 s)" in \
         capsys.readouterr().err
 
 

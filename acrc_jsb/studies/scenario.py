@@ -234,8 +234,8 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
                 for k, f in enumerate(sc.conditions.faults) if f["time_s"] > last]
     if sc.conditions.gust and gust is None:
         dropped.append(f"the gust at {sc.conditions.gust['time_s']:g} s")
-    warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: not flown, being later than two control "
-                               f"steps before its end ({last - 1e-9:g} s): " + ", ".join(dropped),) if dropped else ())
+    warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: " + ", ".join(dropped) + " not flown, being "
+                               f"later than two control steps before its end ({last - 1e-9:g} s)",) if dropped else ())
     warnings += tuple(w for w in gust_beyond_end(sc.source, gust, float(duration_s)) if w not in warnings)
     if abs(float(duration_s) - sc.duration_s) <= 1e-9:     # given, and the scenario's own: it changes nothing
         warnings += (f"{sc.source}: duration {duration_s:g} s: {SAME_DURATION} (its duration_s), so giving it changes "
