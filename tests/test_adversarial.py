@@ -565,8 +565,8 @@ def test_the_api_takes_numpy_numbers_and_refuses_bad_write_arguments(tmp_path):
 
     with pytest.raises(AcrcError, match="scenario = None"):
         api.Flight(None)
-    with pytest.warns(UserWarning, match=r"commands at 10 s not flown, being later than two control steps before "
-                      r"its end \(0\.98 s\)"):    # named, not dropped silently
+    with pytest.warns(UserWarning, match=r"commands at 10 s, commands at 60 s not flown, being later than two "
+                      r"control steps before its end \(0\.98 s\)"):    # named, not dropped silently
         f = api.Flight("nominal", settings={"acrc": {"order": np.int64(4)}}, controllers=["baseline", "acrc"],
                        duration_s=np.float64(1.0))
     result = f.fly()
