@@ -117,11 +117,19 @@ def _settings_overrides(items):
     return out
 
 
+def _blank(option, value, what):
+    """The one line for an output path that is empty or blanks alone (a slip, never a name meant)."""
+    n = len(value or "")
+    return ScenarioError(f"{option} = {value!r}: give {what}"
+                         + (f" ({n} blank character{'s' if n > 1 else ''} alone {'are' if n > 1 else 'is'} no name)"
+                            if n else ""))
+
+
 def _run_folder(sc, args):
     """Where a run writes: ``--out``, or a folder of its own under ``runs/<scenario>/`` named by the
     UTC time (``runs/<scenario>/latest`` points at the newest)."""
     if args.out is not None and not args.out.strip():
-        raise ScenarioError("--out = '': give a folder")
+        raise _blank("--out", args.out, "a folder")
     if args.out:
         return Path(args.out), None
     import datetime
@@ -254,7 +262,7 @@ def cmd_reproduce(args):
     from .studies import reproduce
 
     if args.out is not None and not args.out.strip():
-        raise ScenarioError("--out = '': give a folder")
+        raise _blank("--out", args.out, "a folder")
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
     args.resolved_out = out              # where an interrupt's message points
     found = reproduce.run(out, quick=args.quick, plots=not args.no_plots, force=args.force)
@@ -788,7 +796,9 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
     from .outputs.results import check_name
 
     check_name(p, "--json")
-    if not path.strip() or p.is_dir() or path.endswith(("/", os.sep)):
+    if not path.strip():
+        raise _blank("--json", path, "a file name")
+    if p.is_dir() or path.endswith(("/", os.sep)):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
@@ -923,7 +933,7 @@ def _study_args(args):
         raise ScenarioError("--resume, --force: give one of them (--resume finishes the study in the folder, "
                             "--force starts it again)")
     if args.out is not None and not args.out.strip():
-        raise ScenarioError("--out = '': give a folder")
+        raise _blank("--out", args.out, "a folder")
     args.workers = 2 if args.workers is None else args.workers
     args.scheduler_timeout = 5.0 if args.scheduler_timeout is None else args.scheduler_timeout
     return args

@@ -144,6 +144,10 @@ class ProcessState:
     def restore(self, who):
         changed, lost, kept_low = self.changed, [], []
         import builtins
+        import faulthandler
+
+        faulthandler.cancel_dump_traceback_later()   # a watchdog it armed: no query says so, and the harness
+        # arms none (one left armed dumped stack traces onto stderr through the writing of the results)
 
         names = vars(builtins)
         moved = sorted(k for k in set(names) | set(self.builtins)

@@ -7423,3 +7423,50 @@ def test_a_failed_trim_names_the_defaults_envelope_and_an_envelope_refusal_the_v
     assert "though the [envelope] of the defaults (no " in line and "the profile's [envelope]" not in line
     line = one_line(capsys, cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "160.00001"]))
     assert "--speed-kmh = 160.00001: outside bwb_uav's envelope, speed_kmh from 75 to 160 km/h" in line
+
+
+def test_a_faulthandler_watchdog_an_element_arms_is_cancelled_after_it(tmp_path, monkeypatch, capsys):
+    """Pass 64 (a1): a plug-in that armed faulthandler.dump_traceback_later(0.05, repeat=True) in its
+    __init__ had stack traces dumped onto stderr all through the writing of the results. No query
+    says whether one is armed, so the harness cancels one after each element's code; here the
+    cancel is watched, with the real one run."""
+    import faulthandler
+
+    calls = []
+    real = faulthandler.cancel_dump_traceback_later
+    monkeypatch.setattr(faulthandler, "cancel_dump_traceback_later", lambda: (calls.append(1), real())[1])
+    _plugin(tmp_path, monkeypatch, "arms_watchdog", ELEMENT_HEAD.replace("from acrc_jsb.schema", "import faulthandler\nfrom acrc_jsb.schema")
+            + "    SETTINGS = {'gain': Number(1.0, lo=0.0, hi=10.0)}\n    def __init__(self, *a, **k):\n"
+            "        super().__init__(*a, **k)\n        faulthandler.dump_traceback_later(600.0)\n"
+            "    def evaluate(self, x): return self.u\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    try:
+        assert cli.main(["run", "--scenario", str(scen), "--controllers", "baseline,arms_watchdog:E", "--out",
+                         str(tmp_path / "o"), "--no-plots"]) == 0
+        assert calls
+    finally:
+        real()
+
+
+@pytest.mark.parametrize("argv", [["run", "--scenario", "case1", "--out", " "], ["design", "--json", "\t", "--no-check"],
+                                  ["sweep", "--scenario", "case1", *GRID, "--out", "   "]])
+def test_an_output_path_of_blanks_alone_is_shown_as_given(argv, capsys, tmp_path, monkeypatch):
+    """Pass 64 (b1, b2): --out ' ' was refused as "--out = ''", and --json ' ' as a folder, with an
+    empty file name in front."""
+    monkeypatch.chdir(tmp_path)
+    value = argv[argv.index("--out") + 1] if "--out" in argv else argv[argv.index("--json") + 1]
+    line = one_line(capsys, cli.main(argv))        # (the one line's runs of blanks are one: the count says them)
+    n = len(value)
+    assert f"({n} blank character{'s' if n > 1 else ''} alone" in line and "is no name" in line or "are no name" in line
+    assert ("give a folder" in line) == ("--out" in argv) and not line.startswith("acrc-jsb: error: :")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_controller_in_the_apis_settings_is_named_as_a_settings_key():
+    """Pass 64 (a2): settings={'ACRC': ...} was blamed on 'controllers', another argument of api.Flight."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    with pytest.raises(AcrcError, match=r"api.Flight settings: controller = 'ACRC': unknown controller; did you mean"):
+        api.Flight("nominal", settings={"ACRC": {"order": 4}})

@@ -279,7 +279,7 @@ def check_overrides(overrides, origin):
                 checked[name] = {"gains": GAIN_SCHEMA.validate(origin, "baseline.gains.", table["gains"], fill=False,
                                                                cls=ScenarioError)}
             continue
-        cls = EL.element_class(name, origin, "controllers")
+        cls = EL.element_class(name, origin, "controller")      # a key of the settings or --set, not a list
         checked[name] = EL.schema_for(cls).validate(origin, f"{name}.", table, fill=False)
     return checked
 
