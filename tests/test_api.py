@@ -37,7 +37,7 @@ def test_settings_of_a_controller_that_is_not_known_are_refused():
     from acrc_jsb import api
     from acrc_jsb.errors import AcrcError
 
-    with pytest.raises(AcrcError, match=r"controllers = 'acrcc': unknown controller; did you mean 'acrc'"):
+    with pytest.raises(AcrcError, match=r"settings: controller = 'acrcc': unknown controller; did you mean 'acrc'"):
         api.Flight("case2", settings={"acrcc": {"order": 5}})
     with pytest.raises(AcrcError, match=r"baseline.gain = .*unknown key; did you mean 'gains'"):
         api.Flight("case2", settings={"baseline": {"gain": {"k_theta": 3.0}}})
