@@ -1296,7 +1296,9 @@ def main(argv=None, _ending=False):
             import traceback
 
             traceback.print_exc()
-        one_line = " ".join(str(exc).split())      # JSBSim's own messages may span lines
+        from .errors import one_line as joined
+
+        one_line = joined(exc)           # JSBSim's own messages may span lines
         if isinstance(sys.stderr, _Diagnostics) and not isinstance(exc, RuntimeFault):
             sys.stderr.drop_held()       # bad input is one line: the warnings held before it are moot
         print(f"acrc-jsb: error: {one_line}", file=sys.stderr)

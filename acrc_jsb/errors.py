@@ -123,6 +123,12 @@ def unknown_key(source, field, value, known, what="unknown key", allowed="allowe
     return field_error(source, field, value, f"{what}; {hint}", cls)
 
 
+def one_line(text):
+    """``text`` on one line: its lines (JSBSim's own messages may span several) joined by a space,
+    each stripped, the blanks within a line kept (a value or path of two blanks is not another's)."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 MESSAGE_MAX_CHARS = 2000        # of a message from code that is not ours, in a reason, a record, a line
 
 
@@ -131,7 +137,7 @@ def text_of(exc):
     has none to give: its ``__str__`` may itself raise, and the message must still be one line, and
     a short one (at most :data:`MESSAGE_MAX_CHARS` of it are kept)."""
     try:
-        text = " ".join(str(exc).split())
+        text = one_line(str(exc))
     except BaseException:          # noqa: B036 a __str__ that raises anything, even SystemExit
         return "(its message cannot be shown: its __str__ raises)"
     if len(text) > MESSAGE_MAX_CHARS:

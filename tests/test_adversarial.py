@@ -7470,3 +7470,17 @@ def test_an_unknown_controller_in_the_apis_settings_is_named_as_a_settings_key()
 
     with pytest.raises(AcrcError, match=r"api.Flight settings: controller = 'ACRC': unknown controller; did you mean"):
         api.Flight("nominal", settings={"ACRC": {"order": 4}})
+
+
+def test_the_one_line_keeps_the_blanks_within_a_value_and_a_path(tmp_path, capsys):
+    """Pass 65 (a1): the one line squeezed every run of blanks, so '--out = "   "' read ' ', a
+    scenario 'x  y.toml' was named 'x y.toml' (another file), and a name "a  b" read 'a b'."""
+    line = one_line(capsys, cli.main(["run", "--scenario", "case1", "--out", "   "]))
+    assert "--out = '   ': give a folder (3 blank characters alone are no name)" in line
+    scen = tmp_path / "x  y.toml"
+    scen.write_text('name = "a  b"\n' + BARE)
+    line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o")]))
+    assert line.startswith(f"acrc-jsb: error: {scen}: name = 'a  b': ")
+    from acrc_jsb.errors import one_line as joined
+
+    assert joined("JSBSim says:\n   In file x.xml: line 3\n") == "JSBSim says: In file x.xml: line 3"

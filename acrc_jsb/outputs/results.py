@@ -924,7 +924,9 @@ def _secondary(dest, what, make):
     except OSError:
         raise
     except Exception as exc:
-        why = " ".join(f"{type(exc).__name__}: {exc}".split())
+        from ..errors import one_line
+
+        why = one_line(f"{type(exc).__name__}: {exc}")
         print(f"acrc-jsb: warning: {dest.out}: {what}: {why[:200]}{'...' if len(why) > 200 else ''}", file=sys.stderr)
         return None
 

@@ -540,13 +540,13 @@ def failure_of(exc, controller, untrimmable=True):
     KeyboardInterrupt, any other exception of an element (its sys.exit() too); a signal, even one
     that arrived wrapped, is raised again."""
     from ..control.element import stray_interrupt
-    from ..errors import AcrcError, ModelFault, described
+    from ..errors import AcrcError, ModelFault, described, one_line
     from ..interrupts import reraise_signal
 
     if isinstance(exc, ModelFault):      # the model's, whatever its text says (a path holding "trim")
-        return "failed", " ".join(str(exc).split())
+        return "failed", one_line(exc)
     if isinstance(exc, AcrcError):
-        return ("untrimmable" if untrimmable and "trim" in str(exc) else "failed"), " ".join(str(exc).split())
+        return ("untrimmable" if untrimmable and "trim" in str(exc) else "failed"), one_line(exc)
     reraise_signal(exc)
     if isinstance(exc, KeyboardInterrupt):
         return "failed", str(stray_interrupt(f"{controller}: the element", exc))
