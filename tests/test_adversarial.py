@@ -7203,16 +7203,25 @@ def test_an_elevator_side_the_model_never_drives_is_named_as_that_side(side, tmp
     assert f"surfaces.elevator_{side} = 'fcs/elevator-pos-deg': does not move" in _trim_line(capsys, halved)
 
 
+def _uav_with_system(tmp_path, system, **positions):
+    """The user's aircraft with ``system`` written inline after its actuators' system file, and the
+    profile's surfaces named as ``positions`` gives them (``elevator_left="fcs/x-deg"``)."""
+    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
+                                                   '<system file="split_surface_actuators"/>' + system, 1))
+    profile = Path(ac) / "bwb_uav" / "profile.toml"
+    text = profile.read_text()
+    for key, name in positions.items():
+        side = key.split("_")[1]
+        text = text.replace(f'{key} = "fcs/elevator-{side}-pos-deg"', f'{key} = "{name}"')
+    profile.write_text(text)
+    return ac
+
+
 def test_an_elevator_side_that_moves_otherwise_than_the_other_is_named(tmp_path, capsys):
     """One side's position at half the other's deflection: that side's property, not full_scale_deg."""
     half = ('<system name="h"><channel name="h"><pure_gain name="fcs/half-right-pos-deg"><input>'
             'fcs/elevator-right-pos-deg</input><gain>0.5</gain></pure_gain></channel></system>')
-    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
-                                                   '<system file="split_surface_actuators"/>' + half, 1))
-    profile = Path(ac) / "bwb_uav" / "profile.toml"
-    profile.write_text(profile.read_text().replace('elevator_right = "fcs/elevator-right-pos-deg"',
-                                                   'elevator_right = "fcs/half-right-pos-deg"'))
-    line = _trim_line(capsys, ac)
+    line = _trim_line(capsys, _uav_with_system(tmp_path, half, elevator_right="fcs/half-right-pos-deg"))
     assert "surfaces.elevator_right = 'fcs/half-right-pos-deg': moves 15 deg per unit elevator command" in line
     assert "where surfaces.elevator_left (fcs/elevator-left-pos-deg) moves 30" in line
 
@@ -7240,12 +7249,7 @@ def test_an_elevator_side_logged_with_the_opposite_sign_is_named(tmp_path, capsy
     the right side's, in silence (the check compared sizes only)."""
     neg = ('<system name="n"><channel name="n"><pure_gain name="fcs/elev-left-neg-deg"><input>'
            'fcs/elevator-left-pos-deg</input><gain>-1.0</gain></pure_gain></channel></system>')
-    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
-                                                   '<system file="split_surface_actuators"/>' + neg, 1))
-    profile = Path(ac) / "bwb_uav" / "profile.toml"
-    profile.write_text(profile.read_text().replace('elevator_left = "fcs/elevator-left-pos-deg"',
-                                                   'elevator_left = "fcs/elev-left-neg-deg"'))
-    line = _trim_line(capsys, ac)
+    line = _trim_line(capsys, _uav_with_system(tmp_path, neg, elevator_left="fcs/elev-left-neg-deg"))
     assert "surfaces.elevator_left = 'fcs/elev-left-neg-deg': moves -30 deg per unit elevator command" in line
     assert "against +30 for surfaces.elevator_right" in line and "opposite ways" in line
 
@@ -7356,12 +7360,8 @@ def test_both_elevator_sides_logged_against_the_command_are_refused(tmp_path, ca
     neg = ('<system name="n"><channel name="n">' + "".join(
         f'<pure_gain name="fcs/elevator-{s}-neg-deg"><input>fcs/elevator-{s}-pos-deg</input><gain>-1</gain></pure_gain>'
         for s in ("left", "right")) + '</channel></system>')
-    ac = _edited_xml(tmp_path, lambda t: t.replace('<system file="split_surface_actuators"/>',
-                                                   '<system file="split_surface_actuators"/>' + neg, 1))
-    profile = Path(ac) / "bwb_uav" / "profile.toml"
-    profile.write_text(profile.read_text().replace('-left-pos-deg"', '-left-neg-deg"', 1)
-                       .replace('elevator_right = "fcs/elevator-right-pos-deg"', 'elevator_right = "fcs/elevator-right-neg-deg"'))
-    line = _trim_line(capsys, ac)
+    line = _trim_line(capsys, _uav_with_system(tmp_path, neg, elevator_left="fcs/elevator-left-neg-deg",
+                                               elevator_right="fcs/elevator-right-neg-deg"))
     assert ("surfaces.elevator_left = 'fcs/elevator-left-neg-deg', elevator_right = 'fcs/elevator-right-neg-deg': "
             "moves -30 deg per unit elevator command") in line and "against the command" in line
 
