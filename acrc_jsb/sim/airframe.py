@@ -307,8 +307,7 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
     ``profile_source``, a built-in profile or the defaults as such: a stock model has no profile
     file). ``strict`` (where a flight starts): its edges are refused too, since a run that leaves
     the envelope ends as diverged, and one trimmed on its edge leaves it in the first step."""
-    builtin = profile_source is not None and profile_source.startswith(("the built-in profile", "the defaults"))
-    whose = f"the [envelope] of {profile_source}" if builtin else "its profile's [envelope]"
+    whose = envelope_words(profile_source, "its profile's [envelope]")
     for key, value, unit in (("altitude_m", altitude_m, "m"), ("speed_kmh", speed_kmh, "km/h")):
         if value is None:
             continue
@@ -318,6 +317,13 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
             raise AircraftError(f"{where}{field} = {value:.12g}: outside {aircraft}'s envelope, {key} from {lo:g} "
                                 f"to {hi:g} {unit} ({whose}"
                                 f"{'; a flight starts inside its edges, not on them' if strict else ''})")
+
+
+def envelope_words(profile_source, of_a_file="the profile's [envelope]"):
+    """Whose [envelope] a condition is judged by, in a message: a stock model's built-in profile or
+    the defaults named as such (there is no file), else ``of_a_file``."""
+    builtin = profile_source is not None and str(profile_source).startswith(("the built-in profile", "the defaults"))
+    return f"the [envelope] of {profile_source}" if builtin else of_a_file
 
 
 def load_profile(name, folder, builtin=None):

@@ -600,7 +600,7 @@ class Simulator:
             raise TrimError(f"{self.xml_path}: trim at altitude_m = {altitude_m:g}, airspeed_kmh = "
                             f"{airspeed_kmh:g}: JSBSim finds no steady level flight there "
                             + ("(too slow to stay below stall, or beyond the engine's power, for the model as its "
-                               f"files give it, though {self._envelope_words()} holds this condition: near the "
+                               f"files give it, though {AF.envelope_words(self.airframe.profile_source)} holds this condition: near the "
                                "envelope's edge, or the model's weight, inertia, geometry, aerodynamics or engine "
                                "are not those of the airframe the envelope was written for)" if inside else
                                "(outside the flight envelope: too slow to stay below stall, or beyond the engine's "
@@ -731,23 +731,18 @@ class Simulator:
             self.set(cmd, self.get(cmd) + self.get(trim))
             self.set(trim, 0.0)
 
-    def _envelope_words(self):
-        """Whose [envelope] a trim judged: the profile file's, or a stock model's built-in profile or
-        the defaults, named as such (there is no file)."""
-        src = self.airframe.profile_source
-        builtin = str(src).startswith(("the built-in profile", "the defaults"))
-        return f"the [envelope] of {src}" if builtin else "the profile's [envelope]"
-
     SCALE_PROBE_S = 2.0            # each side of the probe held at least this long: the actuators settle
     SCALE_SETTLE_MAX_S = 10.0      # and longer, to this, while a slow actuator (a rate limit, a lag) still moves
     SCALE_TOLERANCE = 1.5          # a model's deflection per unit command within this factor of the profile's
 
     def elevator_scales_deg(self):
         """Each logged elevator side's deflection per unit command in the model [deg, signed: the
-        position's change with the command's], ``{key: deg}`` for the sides the profile names in deg or rad (``-norm`` cannot say; empty where
-        neither is), measured about the current (trimmed) state: the command stepped to +p and to -p
-        about where it is, each held :data:`SCALE_PROBE_S`, the position's change over 2 p. ``p``
-        is 0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight goes on from
+        position's change with the command's], ``{key: deg}`` for the sides the profile names in deg
+        or rad (``-norm`` cannot say; empty where neither is), measured about the current (trimmed)
+        state: the command stepped to +p and to -p about where it is, each held
+        :data:`SCALE_PROBE_S` and then until the positions settle (to :data:`SCALE_SETTLE_MAX_S`;
+        a side still moving then is refused as too slow), the position's change over 2 p. ``p`` is
+        0.5, or less so the probe stays inside ``surfaces.limit_deg``. The flight goes on from
         there, so it is the last thing done with this simulator."""
         keys = [k for k in ("elevator_left", "elevator_right") if self.positions[k].jsbsim_unit in ("deg", "rad")]
         if not keys:
