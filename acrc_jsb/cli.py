@@ -69,15 +69,7 @@ def _controllers(text, example="baseline,acrc", elements=None):
         if c == "baseline" and elements:
             _elements_only(items, elements[1])
         if c != "baseline":
-            try:
-                EL.element_class(c, "the command line", "--controllers")
-            except ScenarioError as exc:
-                if not elements or ": unknown controller;" not in str(exc):
-                    raise
-                from .errors import did_you_mean
-
-                raise ScenarioError(f"the command line: --controllers = {c!r}: unknown controller; "
-                                    f"{did_you_mean(c, elements[0])}allowed: {elements[1]}") from None
+            EL.element_class(c, "the command line", "--controllers", unknown=elements)
     return items
 
 
@@ -117,19 +109,20 @@ def _settings_overrides(items):
     return out
 
 
-def _blank(option, value, what):
-    """The one line for an output path that is empty or blanks alone (a slip, never a name meant)."""
-    n = len(value or "")
-    return ScenarioError(f"{option} = {value!r}: give {what}"
-                         + (f" ({n} blank character{'s' if n > 1 else ''} alone {'are' if n > 1 else 'is'} no name)"
-                            if n else ""))
+def _refuse_blank(option, value, what):
+    """An output path given empty or of blanks alone (a slip, never a name meant) is the one line;
+    one not given (None) is no matter here."""
+    if value is not None and not value.strip():
+        n = len(value)
+        raise ScenarioError(f"{option} = {value!r}: give {what}"
+                            + (f" ({n} blank character{'s' if n > 1 else ''} alone {'are' if n > 1 else 'is'} no name)"
+                               if n else ""))
 
 
 def _run_folder(sc, args):
     """Where a run writes: ``--out``, or a folder of its own under ``runs/<scenario>/`` named by the
     UTC time (``runs/<scenario>/latest`` points at the newest)."""
-    if args.out is not None and not args.out.strip():
-        raise _blank("--out", args.out, "a folder")
+    _refuse_blank("--out", args.out, "a folder")
     if args.out:
         return Path(args.out), None
     import datetime
@@ -261,8 +254,7 @@ def cmd_run(args):
 def cmd_reproduce(args):
     from .studies import reproduce
 
-    if args.out is not None and not args.out.strip():
-        raise _blank("--out", args.out, "a folder")
+    _refuse_blank("--out", args.out, "a folder")
     out = Path(args.out) if args.out else Path("runs") / "reproduce"
     args.resolved_out = out              # where an interrupt's message points
     found = reproduce.run(out, quick=args.quick, plots=not args.no_plots, force=args.force)
@@ -796,8 +788,7 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
     from .outputs.results import check_name
 
     check_name(p, "--json")
-    if not path.strip():
-        raise _blank("--json", path, "a file name")
+    _refuse_blank("--json", path, "a file name")
     if p.is_dir() or path.endswith(("/", os.sep)):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
@@ -932,8 +923,7 @@ def _study_args(args):
     if getattr(args, "resume", False) and getattr(args, "force", False):
         raise ScenarioError("--resume, --force: give one of them (--resume finishes the study in the folder, "
                             "--force starts it again)")
-    if args.out is not None and not args.out.strip():
-        raise _blank("--out", args.out, "a folder")
+    _refuse_blank("--out", args.out, "a folder")
     args.workers = 2 if args.workers is None else args.workers
     args.scheduler_timeout = 5.0 if args.scheduler_timeout is None else args.scheduler_timeout
     return args

@@ -347,9 +347,11 @@ ENTRY_POINT_GROUP = "acrc_jsb.elements"
 NAME_MAX_BYTES = 200   # a controller's name in a file name: .heatmap_rms_NAME.png.XXXXXXXX.acrc-part within 255
 
 
-def element_class(name, source="<controllers>", field="controllers.run"):
+def element_class(name, source="<controllers>", field="controllers.run", unknown=None):
     """The element class a controller name stands for: ``acrc``, ``nn``, an element registered by an
-    installed package under the entry-point group ``acrc_jsb.elements``, or ``module:Class``."""
+    installed package under the entry-point group ``acrc_jsb.elements``, or ``module:Class``.
+    ``unknown``: ``(names, words)``, what an unknown name is told is near and allowed (margins and
+    tune: the adaptive elements alone), instead of every controller."""
     import importlib
     from importlib import metadata
 
@@ -397,8 +399,8 @@ def element_class(name, source="<controllers>", field="controllers.run"):
             raise field_error(source, field, name, f"module {module!r} has no {attr!r}")
     else:
         known = ["baseline", *BUILTIN, *registered]
-        raise field_error(source, field, name, f"unknown controller; {did_you_mean(name, known)}allowed: "
-                                               f"{', '.join(known)}, or module:Class of an adaptive element")
+        near, words = unknown or (known, f"{', '.join(known)}, or module:Class of an adaptive element")
+        raise field_error(source, field, name, f"unknown controller; {did_you_mean(name, near)}allowed: {words}")
     if not (isinstance(cls, type) and issubclass(cls, AdaptiveElement)):
         raise field_error(source, field, name, "is not a subclass of acrc_jsb.control.element.AdaptiveElement")
     import inspect

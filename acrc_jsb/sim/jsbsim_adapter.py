@@ -747,39 +747,48 @@ class Simulator:
         keys = [k for k in ("elevator_left", "elevator_right") if self.positions[k].jsbsim_unit in ("deg", "rad")]
         if not keys:
             return {}
-        p = min(0.5, 0.5 * float(self.profile["surfaces"]["limit_deg"]) / self.full_scale_deg)
+        p = self._probe_step()
         cmd = self.commands["elevator"]
         base = self.get(cmd)
         seen = []
         for value in (base + p, base - p):
             self.set(cmd, value)
             start = {k: self.get(self.positions[k]) for k in keys}
-            with _quiet_stdout():          # a model that cannot run from here: step's one line says it
-                for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
-                    self.step()
-                held_s, chunk = self.SCALE_PROBE_S, max(1, int(round(0.1 / self.dt_s)))
-                while True:                # settled: its last 0.1 s moved it by a ten-thousandth of its step
-                    before = {k: self.get(self.positions[k]) for k in keys}
-                    for _ in range(chunk):
-                        self.step()
-                    now = {k: self.get(self.positions[k]) for k in keys}
-                    moving = {k: abs(now[k] - before[k]) for k in keys
-                              if abs(now[k] - before[k]) > 1e-4 * abs(now[k] - start[k]) + 1e-12}
-                    held_s += chunk * self.dt_s
-                    if not moving:
-                        break
-                    if held_s >= self.SCALE_SETTLE_MAX_S:
-                        k = next(iter(moving))
-                        raise AircraftError(
-                            f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: still "
-                            f"moving {moving[k] * DEG_PER_RAD / (chunk * self.dt_s):.3g} deg/s {held_s:.3g} s after a "
-                            f"step of the elevator command in {self.xml_path.name} (measured about a trim): its "
-                            "actuator (a rate limit or lag) is too slow for its deflection per unit command to be "
-                            "measured, or for the autopilot to fly; give the model an elevator that settles within "
-                            f"{self.SCALE_SETTLE_MAX_S:g} s")
+            self._hold(self.SCALE_PROBE_S)
+            held_s, chunk = self.SCALE_PROBE_S, max(1, int(round(0.1 / self.dt_s)))
+            while True:                # settled: its last 0.1 s moved it by a ten-thousandth of its step
+                before = {k: self.get(self.positions[k]) for k in keys}
+                self._hold(chunk * self.dt_s)
+                now = {k: self.get(self.positions[k]) for k in keys}
+                moving = {k: abs(now[k] - before[k]) for k in keys
+                          if abs(now[k] - before[k]) > 1e-4 * abs(now[k] - start[k]) + 1e-12}
+                held_s += chunk * self.dt_s
+                if not moving:
+                    break
+                if held_s >= self.SCALE_SETTLE_MAX_S:
+                    k = next(iter(moving))
+                    raise AircraftError(
+                        f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}: still "
+                        f"moving {moving[k] * DEG_PER_RAD / (chunk * self.dt_s):.3g} deg/s {held_s:.3g} s after a "
+                        f"step of the elevator command in {self.xml_path.name} (measured about a trim): its "
+                        "actuator (a rate limit or lag) is too slow for its deflection per unit command to be "
+                        "measured, or for the autopilot to fly; give the model an elevator that settles within "
+                        f"{self.SCALE_SETTLE_MAX_S:g} s")
             seen.append(now)
         self.set(cmd, base)
         return {k: (seen[0][k] - seen[1][k]) / (2 * p) * DEG_PER_RAD for k in keys}
+
+    def _probe_step(self):
+        """The elevator probe's command step: 0.5, or less so the probe stays inside
+        ``surfaces.limit_deg``."""
+        return min(0.5, 0.5 * float(self.profile["surfaces"]["limit_deg"]) / self.full_scale_deg)
+
+    def _hold(self, seconds):
+        """Fly on ``seconds`` with the commands as they are (JSBSim's own lines hidden: a model that
+        cannot run from here is step's one line)."""
+        with _quiet_stdout():
+            for _ in range(int(round(seconds / self.dt_s))):
+                self.step()
 
     def elevator_scale_deg(self):
         """The elevator's deflection per unit command [deg], :meth:`elevator_scales_deg` averaged over
@@ -796,11 +805,19 @@ class Simulator:
         before = self.get(left), self.get(right)
         self.set(stuck, 1.0)
         cmd = self.commands["elevator"]
-        self.set(cmd, self.get(cmd) + min(0.5, 0.5 * float(self.profile["surfaces"]["limit_deg"]) / self.full_scale_deg))
-        with _quiet_stdout():
-            for _ in range(int(round(self.SCALE_PROBE_S / self.dt_s))):
-                self.step()
+        self.set(cmd, self.get(cmd) + self._probe_step())
+        self._hold(self.SCALE_PROBE_S)
         return self.get(left) - before[0], self.get(right) - before[1]
+
+    def _sides_named(self, keys):
+        """``elevator_left = 'x', elevator_right = 'y'`` of the sides ``keys``, one property for both
+        sides named once."""
+        named, shown = [], set()
+        for k in keys:
+            if self.positions[k].name not in shown:
+                shown.add(self.positions[k].name)
+                named.append(f"{k} = {self.positions[k].name!r}")
+        return ", ".join(named)
 
     def check_elevator_scale(self):
         """The profile's elevator positions and ``surfaces.full_scale_deg`` against the model, side
@@ -814,15 +831,10 @@ class Simulator:
         fs = self.full_scale_deg
         still = [k for k, v in scales.items() if v < 1e-3 * fs]
         if still:
-            named, shown = [], set()
-            for k in still:                 # one property for both sides named once
-                if self.positions[k].name not in shown:
-                    shown.add(self.positions[k].name)
-                    named.append(f"{k} = {self.positions[k].name!r}")
             moved = [k for k in scales if k not in still]
             other = (f", where {self.positions[moved[0]].name} moves {scales[moved[0]]:.3g} deg per unit command"
                      if moved else "")
-            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{', '.join(named)}: does not move with the "
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{self._sides_named(still)}: does not move with the "
                                 f"elevator command in {self.xml_path.name} ({scales[still[0]]:.3g} deg per unit "
                                 f"command, measured about a trim{other}); name the positions the model's elevator "
                                 "actuators write (their <output>)")
@@ -838,8 +850,7 @@ class Simulator:
         backwards = [k for k, v in signed.items() if v < 0]
         if backwards:                       # both sides (one alone is said above): the log's sign is the command's
             k = backwards[0]
-            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{k} = {self.positions[k].name!r}"
-                                f"{', elevator_right = ' + repr(self.positions['elevator_right'].name) if len(backwards) > 1 and self.positions['elevator_right'].name != self.positions[k].name else ''}: "
+            raise AircraftError(f"{self.airframe.profile_source}: surfaces.{self._sides_named(backwards)}: "
                                 f"moves {signed[k]:.3g} deg per unit elevator command in {self.xml_path.name} (measured "
                                 "about a trim), against the command: the log's elevator columns are trailing edge down "
                                 "positive, as the command is (JSBSim's convention); name the positions the model's "

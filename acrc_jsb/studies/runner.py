@@ -555,11 +555,10 @@ def check_airframe(scenario):
     """Load the scenario's aircraft once (per aircraft, folder, rate and files' bytes in this
     process): a model JSBSim cannot load or evaluate, or a profile property it lacks, is the
     one-line error here, before a study claims its folder or hands a flight to a worker."""
-    from ..sim import airframe as AF
     from . import tasks
 
     key = (scenario.aircraft, str(scenario.aircraft_dir), scenario.dt_s,
-           tasks.digest(AF.model_files(AF.find(scenario.aircraft, scenario.aircraft_dir))))
+           tasks.model_digest(scenario.aircraft, scenario.aircraft_dir))
     if key not in _AIRFRAMES_CHECKED:
         Simulator(scenario.aircraft, scenario.aircraft_dir, scenario.dt_s)
         _AIRFRAMES_CHECKED.add(key)

@@ -182,10 +182,9 @@ def files_key(source, **load):
     that a file edited in a long-lived process (a notebook's, a Dask worker's between studies) is
     read again rather than its first reading reused. ``load``: :func:`scenario.load`'s options."""
     from . import scenario, tasks
-    from ..sim import airframe as AF
 
     sc = scenario.load(source, **load)
-    return tasks.digest([source, *AF.model_files(AF.find(sc.aircraft, sc.aircraft_dir))])
+    return tasks.model_digest(sc.aircraft, sc.aircraft_dir, source)
 
 
 def _design(source):

@@ -407,6 +407,15 @@ def digest(paths):
     return h.hexdigest()[:16]
 
 
+def model_digest(aircraft, aircraft_dir=None, *also):
+    """:func:`digest` of the files that define how an aircraft flies
+    (:func:`acrc_jsb.sim.airframe.model_files`), and of ``also`` (a scenario's file): what a
+    process keeps of a model (its check, its design point) is keyed on it, not on the paths."""
+    from ..sim import airframe as AF
+
+    return digest([*also, *AF.model_files(AF.find(aircraft, aircraft_dir))])
+
+
 def file_digests(paths):
     """{absolute path: the SHA-256 of its bytes, or "(absent)"} of input files."""
     import hashlib
