@@ -352,10 +352,11 @@ def cmd_sweep(args):
     return _model_fault_status(records, out) or 0
 
 
-def _model_fault_status(records, out):
+def _model_fault_status(records, out, what="the study is written to", unit="flight"):
     """Exit status 3, said in one line, where a study's flights met the aircraft model failing in
     mid-flight (recorded ``failed`` with :class:`~acrc_jsb.errors.ModelFault`'s reason, here or in a
-    worker): the model's fault, not the controllers', as ``run`` says it; None where none did."""
+    worker): the model's fault, not the controllers', as ``run`` says it; None where none did.
+    ``out`` None: nothing was written (a single scenario's margins, printed)."""
     from .errors import EXIT_RUNTIME_FAULT, MODEL_FAULT_WORDS
 
     faulted = [r for r in records if r.get("status") == "failed" and MODEL_FAULT_WORDS in str(r.get("reason") or "")]
@@ -363,8 +364,8 @@ def _model_fault_status(records, out):
         return None
     names = ", ".join(dict.fromkeys(str(r.get("controller")) for r in faulted))
     print(f"acrc-jsb: error: {' '.join(str(faulted[0]['reason']).split())} (a fault of the aircraft model, not of the "
-          f"controllers: {len(faulted)} flight{'s' if len(faulted) > 1 else ''} of {names} failed so; the study is "
-          f"written to {out})", file=sys.stderr)
+          f"controllers: {len(faulted)} {unit}{('es' if unit.endswith('h') else 's') if len(faulted) > 1 else ''} of {names} failed so"
+          f"{f'; {what} {out}' if out is not None else ''})", file=sys.stderr)
     return EXIT_RUNTIME_FAULT
 
 
@@ -451,7 +452,7 @@ def cmd_margins(args):
     if args.suite:
         args.resolved_out = out          # where an interrupt's message points
         _not_reproduce_part(out, args.force)
-        per, verdict = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
+        per, verdict, recs = margins.run(args.suite, out, controllers, workers=args.workers, scheduler=args.scheduler,
                                    scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force,
                                    force_also=[(args.json, "file")] if args.json else ())
         print(f"written to {out}: margins.md, margins.json, margins.csv")
@@ -483,7 +484,9 @@ def cmd_margins(args):
     if args.json and args.suite:
         _write_json_output(args.json, {"suite": args.suite, "out": os.path.abspath(out), "margins": per,
                                        "verdict": verdict}, args)   # its folder: what a --resume of it replaces
-    return 0
+    if out is not None:                  # (a search is its one "flight": its record, as the others' are)
+        return _model_fault_status(recs, out, unit="search") or 0
+    return _model_fault_status(recs, args.json, "its margins are written to", unit="search") or 0
 
 
 def cmd_tune(args):
@@ -497,13 +500,13 @@ def cmd_tune(args):
     args.resolved_out = out          # where an interrupt's message points
     _not_reproduce_part(out, args.force)
     t0 = time.perf_counter()
-    result = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
+    result, records = tuning.run(args.suite, out, elements, workers=args.workers, scheduler=args.scheduler,
                         scheduler_timeout=args.scheduler_timeout, resume=args.resume, force=args.force)
     for e, (df, best, how) in result.items():
         print(f"  {e}: {best['candidate']} ({how}; {int(df.feasible.sum())} of {len(df)} feasible; mean ratio "
               f"{best['mean_ratio']:.3f}, worst {best['worst_ratio']:.3f})")
     print(f"({time.perf_counter() - t0:.0f} s) written to {out}: tuning.md, candidates.csv, tuned.toml")
-    return 0
+    return _model_fault_status(records, out) or 0
 
 
 def cmd_trim(args):

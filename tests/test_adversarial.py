@@ -7484,3 +7484,29 @@ def test_the_one_line_keeps_the_blanks_within_a_value_and_a_path(tmp_path, capsy
     from acrc_jsb.errors import one_line as joined
 
     assert joined("JSBSim says:\n   In file x.xml: line 3\n") == "JSBSim says: In file x.xml: line 3"
+
+
+# --- the sixty-seventh sitting ------------------------------------------------------------------
+def test_margins_whose_model_fails_in_mid_flight_exit_3_saying_it_is_the_models(tmp_path, capsys):
+    """Left open since pass 50: margins (and tune) met the aircraft model failing in mid-flight,
+    recorded each search "failed" with JSBSim's reason and exited 0; a fault in an element's flight
+    alone read as an instability (the margin's reason "failed: ..."). They exit 3 as run and the
+    studies do, and a flight the model failed in says nothing of the loop's stability."""
+    from acrc_jsb.errors import ModelFault
+    from acrc_jsb.studies import margins, runner
+
+    ac = _gated_uav(tmp_path, 6)
+    scen = tmp_path / "s.toml"
+    scen.write_text(f'aircraft_dir = "{ac}"\n' + BARE.replace("duration_s = 2.0", "duration_s = 8.0"))
+    status = cli.main(["margins", "--scenario", str(scen), "--controllers", "acrc"])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
+    assert status == 3 and len(err) == 1, err
+    assert "JSBSim cannot evaluate this model as it runs" in err[0]
+    assert err[0].endswith("(a fault of the aircraft model, not of the controllers: 2 searches of acrc failed so)")
+    faulted = runner.RunResult(controller="acrc", timeseries=runner.empty_timeseries(), status="failed",
+                               reason="m.xml: JSBSim cannot evaluate this model as it runs (at t = 1 s)", model_fault=True)
+    with pytest.raises(ModelFault, match="cannot evaluate this model"):
+        margins.unstable(faulted, 1.0)
+    import dataclasses
+
+    assert margins.unstable(dataclasses.replace(faulted, model_fault=False), 1.0)[0] is True   # the element's own

@@ -17,7 +17,7 @@ def test_learning_rates_are_scaled_by_the_element_s_declaration():
 
 class Run:
     def __init__(self, status, q):
-        self.status, self.reason = status, "why"
+        self.status, self.reason, self.model_fault = status, "why", False
         self.timeseries = pd.DataFrame({"pitch_rate_degps": q})
 
 

@@ -74,7 +74,9 @@ def _last_quarter_q_rms(df):
 
 
 def unstable(run, baseline_q_rms):
-    """(is it unstable, why)."""
+    """(is it unstable, why). A flight the aircraft model failed in (JSBSim could not evaluate a
+    part of it) says nothing of the loop's stability: it is raised as the model's fault."""
+    model_fault(run)
     if run.status != "ok":
         return True, f"{run.status}: {run.reason}"
     qr = _last_quarter_q_rms(run.timeseries)
@@ -82,6 +84,16 @@ def unstable(run, baseline_q_rms):
     if qr > limit:
         return True, f"limit cycle: pitch-rate RMS {qr:.1f} deg/s over the last quarter (limit {limit:.1f})"
     return False, ""
+
+
+def model_fault(run):
+    """``run`` as flown, unless the aircraft model failed in it (:class:`~acrc_jsb.errors.ModelFault`):
+    raised, so that the search or check records it as the model's, which its command exits 3 on."""
+    from ..errors import ModelFault
+
+    if run.model_fault:
+        raise ModelFault(run.reason)
+    return run
 
 
 def search(task):
@@ -95,7 +107,7 @@ def search(task):
     try:
         sc = SU.scenario_of(task)
         dp = SU._design(task["source"])
-        base = runner.fly(sc, "baseline", dp=dp)
+        base = model_fault(runner.fly(sc, "baseline", dp=dp))
         if base.status != "ok":
             rec.update(status="baseline_did_not_complete", reason=base.reason)
             return rec
@@ -323,7 +335,7 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)
     tasks.write_whole(lambda: write_outputs(out, records, s, per, verdict))
-    return per, verdict
+    return per, verdict, records
 
 
 def write_outputs(out, records, suite, per, verdict):

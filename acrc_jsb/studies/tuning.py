@@ -118,7 +118,7 @@ def fly(task):
         try:
             sc = SU.scenario_of(task)
             dp = SU._design(task["source"])
-            base = runner.fly(sc, "baseline", dp=dp)
+            base = MG.model_fault(runner.fly(sc, "baseline", dp=dp))
             name = task["controller"]
             st = {k: dict(v) for k, v in sc.settings.items()}
             if task["check"] == "gain":
@@ -212,7 +212,8 @@ def choose(records, element):
 
 def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None, scheduler_timeout=5.0,
         resume=False, force=False, progress=True):
-    """Tune every element by the protocol; return {element: (table, chosen row, how it was chosen)}."""
+    """Tune every element by the protocol; return {element: (table, chosen row, how it was chosen)}
+    and the flights' records."""
     from .sweep import prepare_folder
 
     from ..errors import ScenarioError, did_you_mean
@@ -271,7 +272,7 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
         replace_text(out / "tuning.md", markdown(result, s))
         replace_text(out / "tuned.toml", tuned_toml(result, s))
     tasks.write_whole(write)
-    return result
+    return result, records
 
 
 def shipped_settings(element, best, suite):
