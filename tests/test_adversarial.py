@@ -7510,3 +7510,22 @@ def test_margins_whose_model_fails_in_mid_flight_exit_3_saying_it_is_the_models(
     import dataclasses
 
     assert margins.unstable(dataclasses.replace(faulted, model_fault=False), 1.0)[0] is True   # the element's own
+
+
+def test_a_resume_says_what_it_keeps_and_what_it_flies(tmp_path, capsys):
+    """Left open: a --resume of a whole study printed its count of flights and a time as if it had
+    flown them. It says how many it found recorded and how many it flies, before it flies."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), "--altitude-m", "200:300:2", "--speed-kmh", "120:120:1",
+            "--controllers", "baseline", "--workers", "0", "--out", str(out)]
+    assert cli.main(argv) == 0 and "recorded already" not in capsys.readouterr().err
+    assert cli.main(argv + ["--resume"]) == 0
+    assert f"acrc-jsb: {out / 'cells.jsonl'}: 2 of 2 flights recorded already, kept; none to fly: the summaries " \
+           "are written from the records" in capsys.readouterr().err
+    lines = (out / "cells.jsonl").read_text().splitlines(keepends=True)
+    (out / "cells.jsonl").write_text("".join(lines[:1]))
+    assert cli.main(argv + ["--resume"]) == 0
+    assert "1 of 2 flights recorded already, kept; 1 to fly" in capsys.readouterr().err
+    assert len((out / "cells.jsonl").read_text().splitlines()) == 2

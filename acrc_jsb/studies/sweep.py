@@ -296,7 +296,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
                                                                              needed=METRIC_KEYS, fields=RECORD_KEYS,
                                                                              required=CELL_FIELDS + tasks.RECORD_FIELDS),
-                     progress=progress, what="cells")
+                     progress=progress, what="flights")     # (a cell flies each controller and seed)
     records = [done[c["key"]] for c in todo_all]
     tasks.write_whole(lambda: write_outputs(out, records, altitudes, speeds, controllers))
     return records

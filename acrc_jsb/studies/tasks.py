@@ -648,6 +648,10 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
         print(f"acrc-jsb: warning: {record.path}: {record.dropped} line(s) dropped (torn, not strict JSON, or not "
               "a record of this study's tasks); their tasks are flown again", file=sys.stderr)
     todo = [t for t in tasks if t["key"] not in done]
+    if done:                             # a resume: what it keeps and what it flies, before it flies
+        print(f"acrc-jsb: {record.path}: {len(done)} of {len(tasks)} {what} recorded already, kept; "
+              f"{len(todo) or 'none'} to {'fly' if todo else 'fly: the summaries are written from the records'}",
+              file=sys.stderr)
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
     if todo:
         task_fn = Checked(fn, inputs, controllers) if inputs or controllers else fn
