@@ -832,14 +832,12 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
     if is_mount_point(p):
         raise OutputError(f"{p}: --json = {path!r}: is a mount point, so it cannot be replaced; give a new file name "
                           "(nothing was run)")
-    try:                                        # --force replaces a file this tool wrote, not any file
-        import json
+    from .outputs.results import read_json
 
-        old = json.loads(p.read_text(encoding="utf-8"))
-        ours = str(old.get("written_by", "")).startswith("acrc-jsb")
-        this_study = old.get("written_by") == "acrc-jsb margins" and old.get("out") == resumed
-    except (OSError, ValueError, AttributeError):
-        ours = this_study = False
+    old = read_json(p)                          # --force replaces a file this tool wrote, not any file
+    old = old if isinstance(old, dict) else {}
+    ours = str(old.get("written_by", "")).startswith("acrc-jsb")
+    this_study = old.get("written_by") == "acrc-jsb margins" and old.get("out") == resumed
     if resumed is not None and not force:
         if this_study:
             return

@@ -1839,7 +1839,7 @@ def test_a_marker_without_its_list_of_files_is_not_taken_as_license(tmp_path, ca
     marker.write_text(json.dumps(doc))
     (out / "overview.png").write_text("the user's")
     status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
-    assert "lists no files" in one_line(capsys, status)
+    assert "does not list the files the run wrote" in one_line(capsys, status)
     assert (out / "overview.png").read_text() == "the user's"
 
 
@@ -1998,7 +1998,7 @@ def test_a_run_folder_whose_marker_lists_nothing_says_so(tmp_path, capsys):
     capsys.readouterr()
     (out / ".acrc-jsb").write_text('{"tool": "acrc-jsb", "kind": "run"}')
     status = cli.main(["run", "--scenario", str(_short(tmp_path)), "--out", str(out), "--no-plots", "--force"])
-    assert "lists no files" in one_line(capsys, status)
+    assert "does not list the files the run wrote" in one_line(capsys, status)
 
 
 def test_a_study_claim_that_cannot_write_its_marker_leaves_no_folder(tmp_path, monkeypatch, capsys):
@@ -7529,3 +7529,32 @@ def test_a_resume_says_what_it_keeps_and_what_it_flies(tmp_path, capsys):
     assert cli.main(argv + ["--resume"]) == 0
     assert "1 of 2 flights recorded already, kept; 1 to fly" in capsys.readouterr().err
     assert len((out / "cells.jsonl").read_text().splitlines()) == 2
+
+
+def _deep(path, head='{"tool": "acrc-jsb", "kind": "run", "files": ', depth=200000):
+    path.write_text(head + "[" * depth + "]" * depth + "}")
+
+
+def test_a_marker_or_json_file_nested_past_the_decoder_is_one_line(tmp_path, capsys):
+    """Found this sitting: a folder's marker nested 200 000 lists deep gave run --force a
+    RecursionError traceback (the marker's files were read without the guard its kind had); so did
+    a --json file given to --force, and a sweep.json that --force reads for its heat maps."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+    out.mkdir()
+    _deep(out / ".acrc-jsb")
+    line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(out), "--force"]))
+    assert f"{out}: --force: its .acrc-jsb does not list the files the run wrote" in line
+    assert sorted(p.name for p in out.iterdir()) == [".acrc-jsb"]
+    js = tmp_path / "b.json"
+    _deep(js, head='{"written_by": ')
+    line = one_line(capsys, cli.main(["bench", "--quick", "--json", str(js), "--force"]))
+    assert f"{js}: --json = {str(js)!r}: --force: is no --json result of acrc-jsb" in line
+    sw = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0", "--out", str(sw)]
+    assert cli.main(argv) == 0
+    _deep(sw / "sweep.json", head='{"controllers": ')
+    capsys.readouterr()
+    assert cli.main(argv + ["--force"]) == 0, capsys.readouterr().err
+    assert (sw / "cells.jsonl").is_file()

@@ -226,21 +226,35 @@ def mark(folder, kind, digests=()):
     replace_text(Path(folder) / MARKER, json.dumps(doc) + "\n")
 
 
+def read_json(path):
+    """The JSON document in the file ``path``, or None where there is none to read: no such file,
+    one that cannot be read, not UTF-8, not JSON, or nested beyond what Python's decoder recurses
+    into (a marker or a --json file someone edited is never a traceback)."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):     # (UnicodeDecodeError is a ValueError)
+        return None
+
+
+def _marker(folder):
+    """The folder's marker as a table, or an empty one where it cannot be read as one."""
+    doc = read_json(Path(folder) / MARKER)
+    return doc if isinstance(doc, dict) else {}
+
+
 def written_as_marked(folder, name):
     """Whether file ``name`` in ``folder`` is, byte for byte, the one the folder's marker recorded."""
+    sha = _marker(folder).get("sha256")
+    recorded = sha.get(name) if isinstance(sha, dict) else None
     try:
-        recorded = json.loads((Path(folder) / MARKER).read_text()).get("sha256", {}).get(name)
-        return recorded is not None and recorded == _digest(Path(folder) / name)
-    except (OSError, ValueError, AttributeError):
+        return isinstance(recorded, str) and recorded == _digest(Path(folder) / name)
+    except OSError:
         return False
 
 
 def marker_files(folder):
     """The names the marker says this tool wrote, or None (a marker from before it said)."""
-    try:
-        files = json.loads((Path(folder) / MARKER).read_text()).get("files")
-    except (OSError, ValueError, AttributeError):
-        return None
+    files = _marker(folder).get("files")
     return set(files) if isinstance(files, list) and all(isinstance(f, str) for f in files) else None
 
 
@@ -249,11 +263,8 @@ def marker_kind(folder):
     that is not this tool's (unreadable, torn, another tool's)."""
     if marker_not_a_file(folder):
         return None
-    try:
-        doc = json.loads((Path(folder) / MARKER).read_text())
-    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
-        return None
-    return doc.get("kind") if isinstance(doc, dict) and doc.get("tool") == "acrc-jsb" else None
+    doc = _marker(folder)
+    return doc.get("kind") if doc.get("tool") == "acrc-jsb" else None
 
 
 def check_not_reproduce_part(out, force):
@@ -434,7 +445,8 @@ def _why_force_may_not_replace(folder):
         return (f"this folder holds an acrc-jsb {str(kind).replace('acrc-jsb ', '')}, not a run, so it is not "
                 "replaced; give another --out")
     if not marker_files(folder):
-        return (f"its {MARKER} lists no files (edited, or from a version before it listed them), so what the folder "
+        return (f"its {MARKER} does not list the files the run wrote (its \"files\" as a list of names: edited, or "
+                "from a version before it listed them), so what the folder "
                 "holds cannot be told from what the user put there; it is not replaced; give another --out")
     foreign = _not_run_outputs(folder)
     if foreign:

@@ -104,6 +104,8 @@ def load_reference(case):
         refuse("no such reference file")
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         refuse(f"cannot be read as strict JSON: {' '.join(str(exc).split())}")
+    except RecursionError:
+        refuse("cannot be read as strict JSON: nested deeper than its decoder reaches")
     if not isinstance(doc, dict):
         refuse("must be a table")
     extra = sorted(set(doc) - {"scenario", "tolerance", "controllers"})

@@ -319,10 +319,10 @@ def old_outputs(out):
     controllers its sweep.json names, exactly (a user's heatmap_holiday.png beside them was
     removed by a heatmap_*.png); where sweep.json cannot be read, any heat map a sweep's names
     could be."""
-    try:
-        old = json.loads((Path(out) / "sweep.json").read_text(encoding="utf-8")).get("controllers")
-    except (OSError, ValueError, UnicodeDecodeError, RecursionError, AttributeError):
-        old = None
+    from ..outputs.results import read_json
+
+    old = read_json(Path(out) / "sweep.json")
+    old = old.get("controllers") if isinstance(old, dict) else None
     if isinstance(old, list) and all(isinstance(c, str) for c in old):
         return OUTPUTS + tuple(glob.escape(f"{s}.png") for s in heatmap_stems(old))
     return OUTPUTS + ("heatmap_rms_*.png", "heatmap_acrc_vs_baseline.png", "heatmap_acrc_vs_nn.png")
