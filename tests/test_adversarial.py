@@ -7558,3 +7558,18 @@ def test_a_marker_or_json_file_nested_past_the_decoder_is_one_line(tmp_path, cap
     capsys.readouterr()
     assert cli.main(argv + ["--force"]) == 0, capsys.readouterr().err
     assert (sw / "cells.jsonl").is_file()
+
+
+@pytest.mark.parametrize("tag, hint", [("junk", ""), ("sytem", "did you mean 'system'? "),
+                                       ("Aerodynamics", "did you mean 'aerodynamics'? ")])
+def test_an_element_jsbsim_does_not_read_at_the_top_of_a_model_is_refused(tmp_path, capsys, tag, hint):
+    """Found this sitting: an element FGFDMExec::LoadModel does not read at the top of a model
+    (a misspelt <sytem file="..."/>, a section in capitals) flew as if it were not there, in silence."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("</fdm_config>", f'<{tag} file="x"/>\n</fdm_config>'))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert line == (f"acrc-jsb: error: {xml}: <{tag}>: JSBSim reads no such element at the top of a model, so it "
+                    f"changes nothing; {hint}it reads metrics, mass_balance, aerodynamics, propulsion, ground_reactions, "
+                    "flight_control, autopilot, external_reactions, buoyant_forces, fileheader, planet, system, input, "
+                    "output, child")

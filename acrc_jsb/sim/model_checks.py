@@ -79,8 +79,13 @@ SECTIONS = ("mass_balance", "metrics")
 REPEATABLE = ("pointmass", "documentation", "description", "property", "function")
 # the sections of a model's XML that JSBSim reads once (the first; a second was silently ignored);
 # a <system> may stand many times, but one file twice runs the same parts again, changing nothing
+WORDS_ONLY = ("description", "documentation")    # what a system or channel holds that JSBSim only reads as text
 ONE_SECTION = ("metrics", "mass_balance", "aerodynamics", "propulsion", "ground_reactions", "flight_control",
                "autopilot", "external_reactions", "buoyant_forces")
+# what FGFDMExec::LoadModel reads at the top of a model's XML (JSBSim 1.3.3, as its source and its
+# messages, "Aircraft <name> element has problems", say): the sections above, a header, the planet,
+# any number of systems, inputs and outputs, and a child; a description is words only
+TOP_LEVEL_READS = ONE_SECTION + ("fileheader", "planet", "system", "input", "output", "child") + WORDS_ONLY
 
 
 @dataclass(frozen=True)
@@ -208,7 +213,6 @@ def _named(el):
     return f' name="{el.get("name")}"' if el.get("name") is not None else ""
 
 
-WORDS_ONLY = ("description", "documentation")    # what a system or channel holds that JSBSim only reads as text
 
 
 def _holds_a_part(system):
@@ -226,10 +230,17 @@ def _holds_a_part(system):
 
 
 def _check_sections_and_systems(xml_path, tops, systems_dir):
-    """The model's top-level elements ``tops``: a section JSBSim reads once (:data:`ONE_SECTION`)
-    given twice; a ``<system>`` that names no file and holds no channel; one system file given twice
+    """The model's top-level elements ``tops``: one JSBSim does not read there (:data:`TOP_LEVEL_READS`);
+    a section JSBSim reads once (:data:`ONE_SECTION`) given twice; a ``<system>`` that names no file and holds no channel; one system file given twice
     (found as JSBSim finds it: beside the XML, in its Systems folder, then in ``systems_dir``; one
     file by any path or link, by its inode, is one)."""
+    from ..errors import did_you_mean
+
+    for e in tops:                         # (a misspelt section is no section: JSBSim passes over it in silence)
+        if e.tag not in TOP_LEVEL_READS:
+            raise AircraftError(f"{xml_path}: <{e.tag}>: JSBSim reads no such element at the top of a model, so it "
+                                f"changes nothing; {did_you_mean(e.tag, TOP_LEVEL_READS)}it reads "
+                                f"{', '.join(t for t in TOP_LEVEL_READS if t not in WORDS_ONLY)}")
     for name in ONE_SECTION:
         n = sum(1 for e in tops if e.tag == name)
         if n > 1:
