@@ -6648,10 +6648,15 @@ def test_no_stock_model_is_refused_for_an_element_given_twice_or_a_size():
 
     from acrc_jsb.sim.model_checks import check_physical
 
+    from acrc_jsb.errors import AircraftError
+
     folder = Path(jsbsim.get_default_root_dir()) / "aircraft"
-    lacking = [n for n in sorted(p.name for p in folder.iterdir())
-               if (folder / n / f"{n}.xml").is_file() and "emptywt" in check_physical(folder / n / f"{n}.xml").absent]
-    assert lacking == ["J246", "blank"]         # (blank, JSBSim's empty template, does not load)
+    names = [n for n in sorted(p.name for p in folder.iterdir()) if n != "blank" and (folder / n / f"{n}.xml").is_file()]
+    lacking = [n for n in names if "emptywt" in check_physical(folder / n / f"{n}.xml").absent]
+    assert lacking == ["J246"] and len(names) > 50
+    # blank, JSBSim's template in its first format (<METRICS>, <UNDERCARRIAGE>, ...), does not load
+    with pytest.raises(AircraftError, match=r"<METRICS>: JSBSim reads no such element at the top of a model"):
+        check_physical(folder / "blank" / "blank.xml")
 
 
 def test_an_empty_weight_left_out_is_warned_about_with_the_weight_flown(tmp_path, capsys):
@@ -7573,3 +7578,57 @@ def test_an_element_jsbsim_does_not_read_at_the_top_of_a_model_is_refused(tmp_pa
                     f"changes nothing; {hint}it reads metrics, mass_balance, aerodynamics, propulsion, ground_reactions, "
                     "flight_control, autopilot, external_reactions, buoyant_forces, fileheader, planet, system, input, "
                     "output, child")
+
+
+def test_a_resumed_record_whose_reason_is_null_is_dropped(tmp_path, capsys):
+    """Pass 67 (b1): a record with "reason": null, which the tool never writes (it writes ""), was
+    kept by --resume, while "reason": 5 was dropped and flown again."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), "--altitude-m", "200:300:2", "--speed-kmh", "120:120:1",
+            "--controllers", "baseline", "--workers", "0", "--out", str(out)]
+    assert cli.main(argv) == 0
+    cells = out / "cells.jsonl"
+    recs = [json.loads(x) for x in cells.read_text().splitlines()]
+    assert all(r["reason"] == "" for r in recs)
+    recs[0]["reason"], recs[1]["reason"] = None, 5
+    cells.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    capsys.readouterr()
+    assert cli.main(argv + ["--resume"]) == 0
+    assert f"{cells}: 2 line(s) dropped" in capsys.readouterr().err
+    assert [json.loads(x)["reason"] for x in cells.read_text().splitlines()] == ["", ""]
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ('<emptywt unit="LBS">110.231</emptywt>', '<emptywt unit="LBS">1e8</emptywt>',
+     "or in the 4.54e+07 kg it turns on: <mass_balance><emptywt> 4.54e+07 kg, the point masses' <weight> 3 kg, "
+     "the tanks' <contents> 2 kg (or a point mass's <form>); give the model's own"),
+    ('<weight unit="LBS">6.614</weight>', '<weight unit="LBS">1e9</weight>',
+     "or in the 4.54e+08 kg it turns on: the point masses' <weight> 4.54e+08 kg, <mass_balance><emptywt> 50 kg, "
+     "the tanks' <contents> 2 kg (or a point mass's <form>)"),
+])
+def test_a_radius_of_gyration_out_of_proportion_names_what_the_mass_is_made_of(tmp_path, capsys, old, new, said):
+    """Pass 67 (a1): an empty weight of 1e8 lb was refused as a radius of gyration out of
+    proportion, naming <ixx>, <wingspan> and the point masses but not <emptywt>, the one value
+    changed; a point mass of 1e9 lb gave the same words. The mass's parts are named, largest first."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    assert old in xml.read_text()
+    xml.write_text(xml.read_text().replace(old, new))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert "<mass_balance><ixx>: the roll moment of inertia" in line and said in line, line
+
+
+@pytest.mark.parametrize("value", ["nan", " 5.7046 7 ", "0x10", "5.7046e"])
+def test_text_jsbsim_takes_for_no_number_is_found_in_the_models_files(tmp_path, capsys, value):
+    """Pass 67 (a2): <ixx>nan</ixx> was refused in JSBSim's words alone ("Expecting a numeric
+    attribute value, but got: nan"), naming neither the element nor the line."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    line_no = text[:text.index("<ixx")].count("\n") + 1
+    xml.write_text(re.sub(r"<ixx unit=\"SLUG\*FT2\">[^<]*</ixx>", f'<ixx unit="SLUG*FT2">{value}</ixx>', text))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert line.endswith(f"but got: {value.strip()} (<ixx> in {xml}, line {line_no}; a number is written in "
+                         "decimal, as 5.7 or 5.7e-1)"), line

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 import threading
 from dataclasses import dataclass
@@ -204,6 +205,35 @@ def _set_paths(fdm, af, aircraft, dt_s):
 
 _LOADS_SAFELY = set()           # the models (by their files' contents) a child process has loaded
 
+NOT_A_NUMBER = re.compile(r"Expecting a numeric attribute value, but got: (.+)$", re.S)   # JSBSim's words
+
+
+def _where_not_a_number(af, said):
+    """Where the text JSBSim took for no number (``said``: "Expecting a numeric attribute value,
+    but got: X", which names neither the element nor the file) stands in the model's files, as
+    ``" (<ixx> in FILE, line N)"``: an element's text or an attribute's value that is X, its blanks
+    aside; "" where JSBSim said otherwise or no file holds it."""
+    m = NOT_A_NUMBER.search(said.strip())
+    if m is None or af.source == "jsbsim":
+        return ""
+    value = m.group(1).strip()
+    own = sorted(p for p in (af.aircraft_dir / af.name).rglob("*.xml") if p.is_file())
+    pattern = re.compile(rf"<([A-Za-z_][\w.-]*)[^<>]*>\s*{re.escape(value)}\s*</\1\s*>|"
+                         rf"<([A-Za-z_][\w.-]*)[^<>]*\s([\w.-]+)\s*=\s*(\"|')\s*{re.escape(value)}\s*\4")
+    found = []
+    for path in own:
+        try:
+            text = path.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        for hit in pattern.finditer(text):
+            tag = f"<{hit.group(1)}>" if hit.group(1) else f"<{hit.group(2)} {hit.group(3)}=...>"
+            found.append(f"{tag} in {path}, line {text.count(chr(10), 0, hit.start()) + 1}")
+    if not found:
+        return ""
+    more = f", and {len(found) - 1} more place{'s' if len(found) > 2 else ''}" if len(found) > 1 else ""
+    return f" ({found[0]}{more}; a number is written in decimal, as 5.7 or 5.7e-1)"
+
 
 def check_loads_safely(af, aircraft, dt_s):
     """JSBSim 1.3 crashes the process (a segmentation fault, exit 139, often with nothing said) on
@@ -326,7 +356,8 @@ class Simulator:
                 ok = self.fdm.load_model(aircraft)
         except Exception as exc:  # JSBSim raises on malformed XML (a signal inside it arrives wrapped)
             reraise_signal(exc)
-            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: cannot be loaded: {exc}") from None
+            raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: cannot be loaded: {exc}"
+                                f"{_where_not_a_number(af, str(exc))}") from None
         if not ok:
             why = _jsbsim_says("".join(said))
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it: "
@@ -384,6 +415,7 @@ class Simulator:
                     raise AircraftError(f"{af.profile_source}: engine.set.{name!r} = {value!r}: {self.xml_path.name} "
                                         f"holds {held:g} there as it loads, so the setting changes nothing; leave "
                                         "it out, or give another value")
+        points_kg = 0.0
         for i in range(64):                # masses JSBSim takes as written: a negative one is no aircraft
             mass = P.pointmass_weight(i)
             if not self.has(mass):
@@ -391,6 +423,7 @@ class Simulator:
             if not self.get(mass) >= 0.0:
                 raise AircraftError(f"{self.xml_path}: point mass {i} weighs {self.get(mass):g} kg; a mass must not "
                                     "be negative")
+            points_kg += self.get(mass)
         if self.has(P.TOTAL_WEIGHT) and not self.get(P.TOTAL_WEIGHT) > 0.0:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
@@ -401,8 +434,10 @@ class Simulator:
         with warnings.catch_warnings():    # JSBSim's module hands J over as numpy's deprecated matrix class
             warnings.simplefilter("ignore", PendingDeprecationWarning)
             inertia = np.array(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2
+        empty_kg = self.get(P.EMPTY_WEIGHT) if self.has(P.EMPTY_WEIGHT) else 0.0
+        total_kg = self.get(P.TOTAL_WEIGHT) if self.has(P.TOTAL_WEIGHT) else empty_kg + points_kg
         MC.check_loaded(found, self.get(P.MASS), inertia, self.get(P.WING_AREA), self.get(P.WINGSPAN),
-                        self.get(P.CHORD))
+                        self.get(P.CHORD), mass_parts_kg=(empty_kg, points_kg, max(total_kg - empty_kg - points_kg, 0.0)))
         # what the controllers measure, in the order of acrc_jsb.control.signals.MEASUREMENTS, with
         # this airframe's surface positions
         self.measured = tuple(self.positions[P.POSITION_KEYS[name]] if name in P.POSITION_KEYS else P.MEASURED[name]

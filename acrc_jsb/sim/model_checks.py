@@ -343,7 +343,21 @@ _TRIANGLE_WARNED = set()
 _EMPTY_WEIGHT_WARNED = set()
 
 
-def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
+def _mass_named(mass_kg, parts_kg, point_masses):
+    """Where a mass of ``mass_kg`` comes from, as a message names it: its empty weight, its point
+    masses and its fuel (``parts_kg``, in kg), the largest first, those that weigh nothing left out;
+    without the parts, the point masses alone where there are any."""
+    if parts_kg is None:
+        return ", or in a point mass (its <weight> or <form>)" if point_masses else ""
+    named = [(kg, what) for kg, what in zip(parts_kg, ("<mass_balance><emptywt>", "the point masses' <weight>",
+                                                         "the tanks' <contents>")) if kg > 0.0]
+    named.sort(key=lambda p: -p[0])
+    form = " (or a point mass's <form>)" if point_masses else ""
+    return (f", or in the {mass_kg:.3g} kg it turns on: " + ", ".join(f"{what} {kg:.3g} kg" for kg, what in named)
+            + form) if named else ""
+
+
+def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m, mass_parts_kg=None):
     """Refuse a model as JSBSim loaded it (point masses included) whose moments of inertia, wing area,
     span or chord are 0 (the element left out: JSBSim reads 0) or outside :data:`LEAST_OF_REFERENCE`
     to :data:`MOST_OF_REFERENCE` of the airframe's size, or whose inertia tensor is not positive
@@ -351,7 +365,9 @@ def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
     where its principal moments break the triangle inequality (no rigid body has them; some of
     JSBSim's own models do). ``found``: :func:`check_physical`'s :class:`PhysicalXml` (where each
     section is written, and what it leaves out), or the one file all are written in;
-    ``inertia_kgm2`` is JSBSim's tensor J (3 x 3, the products with its signs)."""
+    ``inertia_kgm2`` is JSBSim's tensor J (3 x 3, the products with its signs); ``mass_parts_kg``,
+    (empty weight, point masses, fuel) in kg, names what the mass a radius of gyration divides by is
+    made of."""
     if isinstance(found, (str, Path)):
         found = PhysicalXml(str(found), str(found), frozenset())
     J = np.asarray(inertia_kgm2, dtype=float)
@@ -403,7 +419,7 @@ def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m):
                                 f"{mass_kg:.3g} kg, {radius_m / size_m:.3g} of the airframe's {size_m:.3g} m (its "
                                 f"{longer}), outside {LEAST_OF_REFERENCE:g} to {MOST_OF_REFERENCE:g} (JSBSim's stock "
                                 f"models have 0.016 to 7.1 of theirs): a slip of units or digits in <{key}>, in "
-                                f"<metrics>{longer}{', or in a point mass (its <weight> or <form>)' if found.point_masses else ''}"
+                                f"<metrics>{longer}{_mass_named(mass_kg, mass_parts_kg, found.point_masses)}"
                                 "; give the model's own")
     principal = np.linalg.eigvalsh(0.5 * (J + J.T))
     moments = f"Ixx, Iyy, Izz = {J[0, 0]:.4g}, {J[1, 1]:.4g}, {J[2, 2]:.4g} kg m2"

@@ -88,6 +88,7 @@ IC_R = _p("ic/r-rad_sec", "rad/s", "rad/s", 1.0, "initial yaw rate")
 IC_TERRAIN = _p("ic/terrain-elevation-ft", "ft", "m", M_PER_FT, "terrain elevation")
 ENGINE_SET_RUNNING = _p("propulsion/set-running", "flag", "flag", 1.0, "-1 starts every engine")
 TOTAL_WEIGHT = _p("inertia/weight-lbs", "lbs", "kg", KG_PER_LB, "the aircraft's weight")
+EMPTY_WEIGHT = _p("inertia/empty-weight-lbs", "lbs", "kg", KG_PER_LB, "the empty weight (<mass_balance><emptywt>)")
 
 
 CG_X = _p("inertia/cg-x-in", "in", "m", M_PER_IN, "the centre of gravity's x (structural frame, aft positive)")

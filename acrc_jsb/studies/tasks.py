@@ -77,7 +77,7 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None, 
     """A study's check of its record: each of ``keys`` (metrics, all non-negative) absent, null or a
     finite number at least 0, and each of ``needed`` present where the status is "ok" (a flight
     flown whole has them all); the status one of ``statuses``, those this study writes; the
-    reason, if any, a text, and one that says something wherever the status is not "ok" (the
+    reason, if any, a text (never null: the writer writes "" where it has nothing to say), and one that says something wherever the status is not "ok" (the
     writer always says why); given ``fields`` (every key the study's records hold), no other key;
     each of ``required`` (its task's own fields and :data:`RECORD_FIELDS`, which the writer always
     writes) present: a record without its altitude or its controller matched its task by key alone.
@@ -88,7 +88,7 @@ def finite_or_none(rec, keys, needed=(), statuses=FLIGHT_STATUSES, fields=None, 
     flight = tuple(statuses) == FLIGHT_STATUSES
     return (status != "ok" or all(rec.get(k) is not None for k in needed)) \
         and all(rec.get(k) is None or _metric(rec[k], k) for k in keys) \
-        and status in statuses and isinstance(reason, (str, type(None))) \
+        and status in statuses and ("reason" not in rec or isinstance(reason, str)) \
         and len(reason or "") <= REASON_MAX_CHARS and (status == "ok" or bool((reason or "").strip())) \
         and not (flight and status == "ok" and reason) \
         and not (flight and status == "untrimmable" and any(rec.get(k) is not None for k in keys if k != "wall_s")) \
