@@ -69,6 +69,9 @@ def _check_arguments(scenario, settings, controllers, duration_s, aircraft, airc
             bad(name, value, "must not be empty (None: the scenario's own)")
 
 
+MAX_SETTINGS_DEPTH = 16     # a settings table, a controller's, a list of intervals, a pair: 4 deep; far below Python's recursion
+
+
 def _refuse_uncopyable(settings):
     """The first value of ``settings`` that cannot be copied (a generator, an open file), in the
     project's one-line error, naming where it is."""
@@ -76,13 +79,17 @@ def _refuse_uncopyable(settings):
 
     from .errors import ScenarioError
 
-    def walk(value, where):
+    def walk(value, where, depth=0):
+        if isinstance(value, (dict, list, tuple)) and depth > MAX_SETTINGS_DEPTH:
+            raise ScenarioError(f"api.Flight settings: {where}: is nested more than {MAX_SETTINGS_DEPTH} deep (or holds "
+                                "itself), where a setting is a number, a text, or a list of them or of lists (the "
+                                "intervals); give the value itself")
         if isinstance(value, dict):
             for k, v in value.items():
-                walk(v, f"{where}.{k}" if where else str(k))
+                walk(v, f"{where}.{k}" if where else str(k), depth + 1)
         elif isinstance(value, (list, tuple)):
             for i, v in enumerate(value):
-                walk(v, f"{where}[{i}]")
+                walk(v, f"{where}[{i}]", depth + 1)
         else:
             try:
                 copy.deepcopy(value)

@@ -7632,3 +7632,32 @@ def test_text_jsbsim_takes_for_no_number_is_found_in_the_models_files(tmp_path, 
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert line.endswith(f"but got: {value.strip()} (<ixx> in {xml}, line {line_no}; a number is written in "
                          "decimal, as 5.7 or 5.7e-1)"), line
+
+
+def test_xml_and_settings_nested_thousands_deep_are_walked_or_refused_in_one_line(tmp_path, capsys):
+    """Found this sitting: a <documentation> in <metrics> holding 5000 nested elements gave trim a
+    RecursionError traceback (the check for an element given twice recursed), and so did a system
+    file's channel holding them (the walk for the property names the model reads); the API's
+    settings nested 100 000 lists deep raised RecursionError, not the project's error."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    deep = "<a>" * 5000 + "</a>" * 5000
+    xml.write_text(xml.read_text().replace("</metrics>", f"<documentation>{deep}</documentation>\n</metrics>", 1))
+    argv = ["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]
+    assert cli.main(argv) == 0, capsys.readouterr().err
+    from acrc_jsb.sim import airframe as AF
+
+    system = Path(ac) / "bwb_uav" / "deep.xml"
+    system.write_text(f'<?xml version="1.0"?>\n<system name="deep"><channel name="c"><documentation>x</documentation>'
+                      f'<fcs_function name="fcs/deep"><function><value>1</value></function></fcs_function></channel>'
+                      f'<documentation>{deep}</documentation><b>{deep}</b></system>\n')
+    texts = AF.names_in_model(system)
+    assert "1" in texts and len(texts) == 1
+    x = []
+    for _ in range(100000):
+        x = [x]
+    with pytest.raises(AcrcError, match=r"api.Flight settings: acrc.gamma(\[0\]){15}: is nested more than 16 deep"):
+        api.Flight("nominal", settings={"acrc": {"gamma": x}})

@@ -542,20 +542,25 @@ def names_in_model(path):
     if root is None:
         return []
     out = []
-
-    def walk(e, in_function=False):
+    stack = [(root, False)]               # walked without recursion: an element nested thousands deep too
+    while stack:
+        e, in_function = stack.pop()
+        if isinstance(e, str):            # a child's tail, in its place after the child
+            out.append(e)
+            continue
         if not isinstance(e.tag, str) or e.tag in DESCRIPTIVE_TAGS:
-            return
+            continue
         out.extend(e.get(a) for a in READ_ATTRIBUTES if e.get(a))    # a distributor case's value= too
         if e.tag == "property" and not in_function:     # its text: a declaration or an output, no reading
-            return
+            continue
         if e.text and e.text.strip():
             out.append(e.text)
+        later = []
         for c in e:
-            walk(c, in_function or e.tag in READING_TAGS)
+            later.append((c, in_function or e.tag in READING_TAGS))
             if c.tail and c.tail.strip():
-                out.append(c.tail)
-    walk(root)
+                later.append((c.tail, in_function))
+        stack.extend(reversed(later))
     return out
 
 

@@ -120,20 +120,24 @@ def section_of(xml_path, root, name):
 
 def _given_twice(el, where):
     """(the element's path, how many times) of the first element given more than once within ``el``
-    (a named <location> by its name too), outside :data:`REPEATABLE`; None where there is none."""
-    seen = {}
-    for c in el:
-        if isinstance(c.tag, str) and c.tag not in REPEATABLE:
-            key = c.tag + (f' name="{c.get("name")}"' if c.tag == "location" and c.get("name") else "")
-            seen[key] = seen.get(key, 0) + 1
-    twice = next(((k, n) for k, n in seen.items() if n > 1), None)
-    if twice:
-        return f"{where}<{twice[0]}>", twice[1]
-    for c in el:
-        if isinstance(c.tag, str):
-            found = _given_twice(c, f"{where}<{c.tag}{f' name=' + chr(34) + c.get('name') + chr(34) if c.get('name') else ''}>")
-            if found:
-                return found
+    (a named <location> by its name too), outside :data:`REPEATABLE`; None where there is none.
+    Walked without recursion: an element nested thousands deep (in a <documentation>) is walked
+    as any other."""
+    def named(c):
+        return f"<{c.tag}{f' name=' + chr(34) + c.get('name') + chr(34) if c.get('name') else ''}>"
+
+    stack = [(el, where)]
+    while stack:
+        node, at = stack.pop()
+        seen = {}
+        for c in node:
+            if isinstance(c.tag, str) and c.tag not in REPEATABLE:
+                key = c.tag + (f' name="{c.get("name")}"' if c.tag == "location" and c.get("name") else "")
+                seen[key] = seen.get(key, 0) + 1
+        twice = next(((k, n) for k, n in seen.items() if n > 1), None)
+        if twice:
+            return f"{at}<{twice[0]}>", twice[1]
+        stack.extend(reversed([(c, at + named(c)) for c in node if isinstance(c.tag, str)]))
     return None
 
 
