@@ -7661,3 +7661,42 @@ def test_xml_and_settings_nested_thousands_deep_are_walked_or_refused_in_one_lin
         x = [x]
     with pytest.raises(AcrcError, match=r"api.Flight settings: acrc.gamma(\[0\]){15}: is nested more than 16 deep"):
         api.Flight("nominal", settings={"acrc": {"gamma": x}})
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ('<axis name="LIFT">', '<axsi name="LIFT">', "<aerodynamics><axsi name=\"LIFT\">: JSBSim reads no such element "
+     "there, so it changes nothing; did you mean 'axis'? it reads alphalimits, hysteresis_limits, aero_ref_pt_shift_x, "
+     "axis, and <property> and <function> as every section does"),
+    ('<alphalimits unit="DEG">', '<alphalimit unit="DEG">', "<aerodynamics><alphalimit>: JSBSim reads no such element "
+     "there, so it changes nothing; did you mean 'alphalimits'? "),
+    ('<tank type="FUEL">', '<tanks type="FUEL">', "<propulsion><tanks>: JSBSim reads no such element there, so it "
+     "changes nothing; did you mean 'tank'? it reads engine, tank, dump-rate, refuel-rate, and <property>"),
+    ('<contact type="BOGEY"', '<contacts type="BOGEY"', "<ground_reactions><contacts"),
+])
+def test_an_element_jsbsim_does_not_read_in_a_section_is_refused(tmp_path, capsys, old, new, said):
+    """Found this sitting: an element FGAerodynamics, FGPropulsion or FGGroundReactions does not
+    read in its section (a misspelt <axsi name="LIFT">, <alphalimit>, <tanks>) was passed over in
+    silence; words alone (a stock model's <limitation>) are still words."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    text = xml.read_text()
+    assert old in text, old
+    close = {"<axis": ("</axis>", "</axsi>"), "<alphalimits": ("</alphalimits>", "</alphalimit>"),
+             "<tank ": ("</tank>", "</tanks>"), "<contact ": ("</contact>", "</contacts>")}
+    i = text.index(old)
+    end = next(v for k, v in close.items() if old.startswith(k))
+    j = text.index(end[0], i)
+    xml.write_text(text[:i] + new + text[i + len(old):j] + end[1] + text[j + len(end[0]):])
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert f"{xml}: {said}" in line, line
+
+
+def test_words_alone_in_a_section_are_words(tmp_path, capsys):
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace("<aerodynamics>", "<aerodynamics>\n<limitation>no stall model</limitation>",
+                                           1).replace('<axis name="LIFT">', '<axis name="LIFT"><note>CL</note>', 1))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    xml.write_text(xml.read_text().replace("<limitation>no stall model</limitation>", "<stall>0.5</stall>"))
+    assert "<aerodynamics><stall>: JSBSim reads no such element there" in one_line(
+        capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))

@@ -38,6 +38,14 @@ READ_IN = {"metrics": ("wingarea", "wingspan", "chord", "wing_incidence", "htail
                        "vtailarm", "location") + _EVERY_SECTION,
            "mass_balance": ("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "emptywt", "location", "pointmass")
            + _EVERY_SECTION}
+# what FGAerodynamics, FGPropulsion and FGGroundReactions::Load read in their sections (JSBSim 1.3.3;
+# FGModel::Upload reads <property> and <function> in each), and an <axis> its functions; an element
+# of words alone (no attribute, no element inside, no number: a stock model's <limitation>, <note>)
+# is left to be the words it is
+SECTION_READS = {"aerodynamics": ("alphalimits", "hysteresis_limits", "aero_ref_pt_shift_x", "axis") + _EVERY_SECTION,
+                 "propulsion": ("engine", "tank", "dump-rate", "refuel-rate") + _EVERY_SECTION,
+                 "ground_reactions": ("contact",) + _EVERY_SECTION}
+AXIS_READS = ("function", "documentation", "description")
 METRICS_LOCATIONS = ("AERORP", "EYEPOINT", "VRP")     # the aerodynamic reference point, the pilot's eye, the VRP
 POINTMASS_READS = ("weight", "location", "form", "documentation", "description")     # FGMassBalance::AddPointMass
 POINTMASS_SHAPES = {"tube": ("radius", "length"), "cylinder": ("radius", "length"),     # its <form shape=...>
@@ -180,6 +188,8 @@ def check_physical(xml_path, systems_dir=None):
             raise AircraftError(f"{sec.where}: <{where.replace('/', '><')}> = {value:g}: {what} must be "
                                 f"{'above' if positive else 'at least'} 0 (no airframe has "
                                 f"{'a negative or zero' if positive else 'a negative'} one); give the model's own")
+    for name in SECTION_READS:
+        _check_read(name, section_of(xml_path, root, name))
     _check_tanks(section_of(xml_path, root, "propulsion"))
     masses = sections["mass_balance"].element
     return PhysicalXml(sections["mass_balance"].where, sections["metrics"].where, frozenset(absent),
@@ -275,6 +285,45 @@ def _check_sections_and_systems(xml_path, tops, systems_dir):
         spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
         raise AircraftError(f"{xml_path}: <system file=\"{twice[0]}\"> is given {len(twice)} times{spelt}: JSBSim "
                             "loads the file once for each and runs its parts that many times over; give it once")
+
+
+def _words_only(el):
+    """Whether an element is words alone: no attribute, no element inside, and a text that is no
+    number (a stock model's ``<limitation>`` or ``<note>``), which JSBSim passes over as it would a
+    description."""
+    if el.attrib or any(isinstance(c.tag, str) for c in el):
+        return False
+    text = (el.text or "").strip()
+    try:
+        float(text)
+    except ValueError:
+        return True
+    return False
+
+
+def _check_read(name, sec):
+    """An element of ``<aerodynamics>``, ``<propulsion>`` or ``<ground_reactions>``, or of an
+    ``<axis>``, that JSBSim does not read there (:data:`SECTION_READS`, :data:`AXIS_READS`) and that
+    is more than words (a misspelt ``<alphalimit>``, an ``<axsi name="LIFT">``): refused, as JSBSim
+    passes over it in silence."""
+    from ..errors import did_you_mean
+
+    if sec.element is None:
+        return
+    for c in sec.element:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag not in SECTION_READS[name] and not _words_only(c):
+            raise AircraftError(f"{sec.where}: <{name}><{c.tag}{_named(c)}>: JSBSim reads no such element there, so it "
+                                f"changes nothing; {did_you_mean(c.tag, SECTION_READS[name])}it reads "
+                                f"{', '.join(t for t in SECTION_READS[name] if t not in _EVERY_SECTION)}, and "
+                                "<property> and <function> as every section does")
+        if name == "aerodynamics" and c.tag == "axis":
+            for g in c:
+                if isinstance(g.tag, str) and g.tag not in AXIS_READS and not _words_only(g):
+                    raise AircraftError(f"{sec.where}: <aerodynamics><axis{_named(c)}><{g.tag}{_named(g)}>: JSBSim reads "
+                                        "only <function> in an axis, so it changes nothing; "
+                                        f"{did_you_mean(g.tag, AXIS_READS)}make it a <function>, or leave it out")
 
 
 def _check_section(name, sec):
