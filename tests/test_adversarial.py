@@ -7700,3 +7700,15 @@ def test_words_alone_in_a_section_are_words(tmp_path, capsys):
     xml.write_text(xml.read_text().replace("<limitation>no stall model</limitation>", "<stall>0.5</stall>"))
     assert "<aerodynamics><stall>: JSBSim reads no such element there" in one_line(
         capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+
+
+def test_an_empty_weight_of_0_is_warned_about_as_one_left_out_is(tmp_path, capsys):
+    """Left open: an explicit <emptywt> of 0 flew the airframe at its point masses and fuel alone,
+    in silence, where one left out was warned about."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    xml = Path(ac) / "bwb_uav" / "bwb_uav.xml"
+    xml.write_text(xml.read_text().replace('<emptywt unit="LBS">110.231</emptywt>', '<emptywt unit="KG"> 0.0 </emptywt>'))
+    assert cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("<mass_balance> gives an <emptywt> of 0: the aircraft weighs its point masses and fuel alone "
+                     "(5 kg)") == 1, err

@@ -428,13 +428,13 @@ class Simulator:
             raise AircraftError(f"{self.xml_path}: the aircraft weighs {self.get(P.TOTAL_WEIGHT):g} kg; it must "
                                 "weigh something")
         found = MC.check_physical(af.xml_path, AF.systems_folder(af))
-        MC.warn_no_empty_weight(found, self.get(P.TOTAL_WEIGHT))
+        empty_kg = self.get(P.EMPTY_WEIGHT) if self.has(P.EMPTY_WEIGHT) else 0.0
+        MC.warn_no_empty_weight(found, self.get(P.TOTAL_WEIGHT), empty_kg)
         import warnings
 
         with warnings.catch_warnings():    # JSBSim's module hands J over as numpy's deprecated matrix class
             warnings.simplefilter("ignore", PendingDeprecationWarning)
             inertia = np.array(self.fdm.get_mass_balance().get_J(), dtype=float) * KG_M2_PER_SLUG_FT2
-        empty_kg = self.get(P.EMPTY_WEIGHT) if self.has(P.EMPTY_WEIGHT) else 0.0
         total_kg = self.get(P.TOTAL_WEIGHT) if self.has(P.TOTAL_WEIGHT) else empty_kg + points_kg
         MC.check_loaded(found, self.get(P.MASS), inertia, self.get(P.WING_AREA), self.get(P.WINGSPAN),
                         self.get(P.CHORD), mass_parts_kg=(empty_kg, points_kg, max(total_kg - empty_kg - points_kg, 0.0)))

@@ -491,11 +491,13 @@ def check_loaded(found, mass_kg, inertia_kgm2, area_m2, span_m, chord_m, mass_pa
               "of JSBSim's own models do so, its 787-8 by 19%)", file=sys.stderr)
 
 
-def warn_no_empty_weight(found, weight_kg):
-    """Once per model and process: a mass balance with no ``<emptywt>`` (JSBSim reads 0), with the
-    weight flown (its point masses and fuel alone)."""
-    if "emptywt" in found.absent and found.mass_balance not in _EMPTY_WEIGHT_WARNED:
+def warn_no_empty_weight(found, weight_kg, empty_kg=None):
+    """Once per model and process: a mass balance with no ``<emptywt>`` (JSBSim reads 0), or one of
+    0 (``empty_kg``, as loaded), with the weight flown (its point masses and fuel alone)."""
+    absent = "emptywt" in found.absent
+    if (absent or empty_kg == 0.0) and found.mass_balance not in _EMPTY_WEIGHT_WARNED:
         _EMPTY_WEIGHT_WARNED.add(found.mass_balance)
-        print(f"acrc-jsb: warning: {found.mass_balance}: <mass_balance> gives no <emptywt>, which JSBSim reads as 0: "
+        said = "gives no <emptywt>, which JSBSim reads as 0" if absent else "gives an <emptywt> of 0"
+        print(f"acrc-jsb: warning: {found.mass_balance}: <mass_balance> {said}: "
               f"the aircraft weighs its point masses and fuel alone ({weight_kg:.4g} kg); give <emptywt> where it "
               "has an airframe of its own", file=sys.stderr)
