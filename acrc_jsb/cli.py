@@ -232,10 +232,14 @@ def cmd_run(args):
             interrupt = interrupt or exc  # signals back
             flying = False
             doc = getattr(exc, "written", None) or dest.written
-    if base is not None and doc.get("complete"):
-        _point_latest(base, Path(doc["written_to"]))
-    print(results.comparison_table(doc))
-    print(f"written to {doc['written_to']}")
+    args.written_run = doc               # the folder is in place: a signal from here on says so
+    try:
+        if base is not None and doc.get("complete"):
+            _point_latest(base, Path(doc["written_to"]))
+        print(results.comparison_table(doc))
+        print(f"written to {doc['written_to']}")
+    except KeyboardInterrupt as exc:
+        interrupt = interrupt or exc
     if interrupt is not None:
         what = "every flight had ended: the whole run" if doc.get("complete") else "what was flown"
         print(f"acrc-jsb: interrupted; {what} is in {doc['written_to']}", file=sys.stderr)
@@ -1346,7 +1350,11 @@ def _interrupted(args, exc):
     there = out is not None and Path(out).is_dir()
     # a resumed study had its records before it began (its record may be being repaired right now)
     recorded = there and (any(Path(out).glob("*.jsonl")) or bool(getattr(args, "resume", False)))
-    if getattr(exc, "outputs_written", False):     # held back while a study wrote its outputs: all are new
+    written = getattr(args, "written_run", None)    # a run whose folder was in place when the signal came
+    if written is not None:
+        what = "every flight had ended: the whole run" if written.get("complete") else "what was flown"
+        tail = f"; {what} is in {written['written_to']}"
+    elif getattr(exc, "outputs_written", False):     # held back while a study wrote its outputs: all are new
         tail = f"; every flight had ended, and the study's outputs are all written in {out}"
     elif args.command == "reproduce":
         tail = (f"; the finished cases are kept in {out} (a case in flight as CASE.partial); rerun with --force to "

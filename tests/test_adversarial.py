@@ -7712,3 +7712,27 @@ def test_an_empty_weight_of_0_is_warned_about_as_one_left_out_is(tmp_path, capsy
     err = capsys.readouterr().err
     assert err.count("<mass_balance> gives an <emptywt> of 0: the aircraft weighs its point masses and fuel alone "
                      "(5 kg)") == 1, err
+
+
+def test_a_signal_once_the_runs_folder_is_in_place_says_the_whole_run_is_there(tmp_path, capsys, monkeypatch):
+    """Left open (pass 64 b): a signal in the milliseconds after the folder was in place, as the
+    result was printed, exited 130 saying "interrupted" alone, the folder whole. It says where the
+    whole run is, from the printing to the command's return."""
+    import argparse
+
+    from acrc_jsb.outputs import results
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    out = tmp_path / "o"
+
+    def signalled(doc):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(results, "comparison_table", signalled)
+    status = cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 130 and f"acrc-jsb: interrupted; every flight had ended: the whole run is in {out}" in err, err
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    args = argparse.Namespace(command="run", written_run={"complete": True, "written_to": str(out)})
+    assert cli._interrupted(args, KeyboardInterrupt()) == 130
+    assert capsys.readouterr().err.strip() == f"acrc-jsb: interrupted; every flight had ended: the whole run is in {out}"
