@@ -5441,7 +5441,8 @@ def test_an_xml_the_model_does_not_load_is_no_reading_of_an_engine_setting(tmp_p
     xml.write_text(xml.read_text().replace("<fdm_config ", '<fdm_config note="fcs/flap-cmd-norm" ', 1))
     assert 'note="fcs/flap-cmd-norm"' in xml.read_text()
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+    # (and the element itself is refused: JSBSim reads no <note> there, and one with an attribute is no words)
+    assert "<aerodynamics><note>: JSBSim reads no such element there, so it changes nothing" in line
 
 
 @pytest.mark.parametrize("a,b", [("propulsion/tank/contents-lbs", "propulsion/tank[0]/contents-lbs"),
@@ -5721,7 +5722,8 @@ def test_a_file_an_element_jsbsim_ignores_names_is_not_loaded(tmp_path, capsys):
     xml.write_text(xml.read_text().replace("<aerodynamics>", '<aerodynamics>\n    <note file="notes"/>', 1))
     assert folder / "notes.xml" not in airframe.loaded_files(airframe.find("bwb_uav", ac))
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
+    # (and the element itself is refused: JSBSim reads no <note> there, and one with an attribute is no words)
+    assert "<aerodynamics><note>: JSBSim reads no such element there, so it changes nothing" in line
 
 
 def test_a_command_outside_the_envelope_is_warned_about_without_promising_a_divergence(tmp_path, capsys):
@@ -6971,8 +6973,8 @@ def test_a_radius_of_gyration_a_point_mass_spoils_names_the_point_masses(tmp_pat
     """Pass 56 (a3): a payload of 1e9 lbs was blamed on <ixx> and <wingspan> alone."""
     line = _trim_line(capsys, _edited_xml(tmp_path, lambda t: re.sub(
         r'<weight unit="LBS">[^<]*</weight>', '<weight unit="LBS">1e9</weight>', t, count=1)))
-    assert "a slip of units or digits in <ixx>, in <metrics><wingspan>, or in a point mass (its <weight> or <form>)" \
-        in line
+    assert "a slip of units or digits in <ixx>, in <metrics><wingspan>, or in the 4.54e+08 kg it turns on: the point " \
+        "masses' <weight> 4.54e+08 kg" in line
 
 
 def test_two_system_files_a_link_tells_apart_are_two(tmp_path, capsys):
