@@ -361,9 +361,9 @@ def _model_fault_status(records, out, what="the study is written to", unit="flig
     mid-flight (recorded ``failed`` with :class:`~acrc_jsb.errors.ModelFault`'s reason, here or in a
     worker): the model's fault, not the controllers', as ``run`` says it; None where none did.
     ``out`` None: nothing was written (a single scenario's margins, printed)."""
-    from .errors import EXIT_RUNTIME_FAULT, MODEL_FAULT_WORDS
+    from .errors import EXIT_RUNTIME_FAULT, is_model_fault_reason
 
-    faulted = [r for r in records if r.get("status") == "failed" and MODEL_FAULT_WORDS in str(r.get("reason") or "")]
+    faulted = [r for r in records if r.get("status") == "failed" and is_model_fault_reason(r.get("reason"))]
     if not faulted:
         return None
     names = ", ".join(dict.fromkeys(str(r.get("controller")) for r in faulted))
@@ -473,9 +473,12 @@ def cmd_margins(args):
         for r in recs:
             if r.get("status") != "ok":
                 print(f"  {r['controller']} {r['margin']}: {r['status']}: {r.get('reason', '')}")
-        if args.json:
+        if args.json:                    # each search's record too: one that failed is there with its reason
+            searches = [{k: r.get(k) for k in ("controller", "margin", "status", "margin_value", "bounded", "flights",
+                                               "reason")} for r in recs]
             _write_json_output(args.json, {"scenario": s.name, "margins": per, "verdict": verdict,
-                                   "aims": {"gain": margins.TARGET_GAIN, "delay_s": margins.TARGET_DELAY_S}}, args)
+                                   "aims": {"gain": margins.TARGET_GAIN, "delay_s": margins.TARGET_DELAY_S},
+                                   "searches": searches}, args)
     for c, per_c in per.items():
         for scen, m in per_c.items():
             g = m.get("gain", float("nan"))
@@ -490,7 +493,7 @@ def cmd_margins(args):
                                        "verdict": verdict}, args)   # its folder: what a --resume of it replaces
     if out is not None:                  # (a search is its one "flight": its record, as the others' are)
         return _model_fault_status(recs, out, unit="search") or 0
-    return _model_fault_status(recs, args.json, "its margins are written to", unit="search") or 0
+    return _model_fault_status(recs, args.json, "each search's record, its reason too, is written to", unit="search") or 0
 
 
 def cmd_tune(args):
@@ -838,8 +841,8 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
                           "(nothing was run)")
     from .outputs.results import read_json
 
-    old = read_json(p)                          # --force replaces a file this tool wrote, not any file
-    old = old if isinstance(old, dict) else {}
+    read = read_json(p)                         # --force replaces a file this tool wrote, not any file
+    old = read if isinstance(read, dict) else {}
     ours = str(old.get("written_by", "")).startswith("acrc-jsb")
     this_study = old.get("written_by") == "acrc-jsb margins" and old.get("out") == resumed
     if resumed is not None and not force:
@@ -851,8 +854,10 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
     if not force:
         raise OutputError(f"{p}: --json = {path!r}: already exists; pass --force to replace it (nothing was run)")
     if not ours:
-        raise OutputError(f"{p}: --json = {path!r}: --force: is no --json result of acrc-jsb (it has no \"written_by\": "
-                          "another command's own output, such as a study's spec, or not this tool's), so it is not "
+        why = ("it has no \"written_by\": another command's own output, such as a study's spec, or not this tool's"
+               if read is not None else "it cannot be read as JSON: not UTF-8, not JSON, or nested deeper than a "
+               "decoder reaches, where this tool writes a plain table")
+        raise OutputError(f"{p}: --json = {path!r}: --force: is no --json result of acrc-jsb ({why}), so it is not "
                           "replaced; give a new file name (nothing was run)")
 
 

@@ -34,10 +34,20 @@ class ModelFault(AircraftError):
     """The aircraft model failed as it ran: JSBSim could not evaluate a part of it in mid-flight (a
     part switched on reads a property nothing defines). The model's fault, not a controller's: a
     run, an evaluation or a sweep that meets it exits 3 with its flights written (a study finds it
-    in its records' reasons by :data:`MODEL_FAULT_WORDS`)."""
+    in its records' reasons by :func:`is_model_fault_reason`)."""
 
 
 MODEL_FAULT_WORDS = "JSBSim cannot evaluate this model as it runs"     # in every ModelFault's text
+
+
+def is_model_fault_reason(reason):
+    """Whether a study's record's reason is a :class:`ModelFault`'s, as the harness writes it: the
+    model's XML, then :data:`MODEL_FAULT_WORDS` and where. An element's own exception that says the
+    words is recorded as "an exception while flying: ...", and stays the element's failure."""
+    import re
+
+    return re.match(r"(?!an exception while flying: ).*?\.xml: " + re.escape(MODEL_FAULT_WORDS) + r" \(",
+                    str(reason or ""), re.S) is not None
 
 
 def name_too_long(path, strerror):

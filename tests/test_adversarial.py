@@ -7557,7 +7557,8 @@ def test_a_marker_or_json_file_nested_past_the_decoder_is_one_line(tmp_path, cap
     js = tmp_path / "b.json"
     _deep(js, head='{"written_by": ')
     line = one_line(capsys, cli.main(["bench", "--quick", "--json", str(js), "--force"]))
-    assert f"{js}: --json = {str(js)!r}: --force: is no --json result of acrc-jsb" in line
+    assert f"{js}: --json = {str(js)!r}: --force: is no --json result of acrc-jsb (it cannot be read as JSON: not " \
+           "UTF-8, not JSON, or nested deeper than a decoder reaches" in line
     sw = tmp_path / "sw"
     argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0", "--out", str(sw)]
     assert cli.main(argv) == 0
@@ -7738,3 +7739,98 @@ def test_a_signal_once_the_runs_folder_is_in_place_says_the_whole_run_is_there(t
     args = argparse.Namespace(command="run", written_run={"complete": True, "written_to": str(out)})
     assert cli._interrupted(args, KeyboardInterrupt()) == 130
     assert capsys.readouterr().err.strip() == f"acrc-jsb: interrupted; every flight had ended: the whole run is in {out}"
+
+
+# --- the sixty-eighth pass -----------------------------------------------------------------------
+def test_an_elements_own_exception_saying_the_model_fault_words_is_the_elements_failure(tmp_path, monkeypatch, capsys):
+    """Pass 68 (a1): a plug-in whose evaluate() raised RuntimeError("...xml: JSBSim cannot evaluate
+    this model as it runs ...") made margins and evaluate exit 3, "a fault of the aircraft model":
+    the records' reasons were matched by the words alone. The element's failure stays its own."""
+    from acrc_jsb.errors import is_model_fault_reason
+
+    _plugin(tmp_path, monkeypatch, "mimic", PLUGIN_HEAD.replace("    def evaluate(self, x): return self.u\n", "") +
+            "    n_params = 1\n    def param_norm(self): return 0.0\n    def evaluate(self, x):\n"
+            "        raise RuntimeError('/m/x.xml: JSBSim cannot evaluate this model as it runs (t = 1 s): no fcs/x')\n")
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    status = cli.main(["margins", "--scenario", str(scen), "--controllers", "mimic:E"])
+    err = capsys.readouterr().err
+    assert status == 0 and "a fault of the aircraft model" not in err, err
+    assert is_model_fault_reason("/a b/m.xml: JSBSim cannot evaluate this model as it runs (at t = 1 s; s.xml, line 3)")
+    assert not is_model_fault_reason("an exception while flying: RuntimeError: /m/x.xml: JSBSim cannot evaluate this "
+                                     "model as it runs (t = 1 s)")
+
+
+@pytest.mark.parametrize("old, new, file, said", [
+    ("<roll>0.0</roll>", "<roll>5.7 7</roll>", "bwb_uav.xml", "JSBSim crashes loading it (SIGSEGV): <roll> in {f}, "
+     "line {n} holds '5.7 7'; a number is written in decimal, as 5.7 or 5.7e-1; correct it"),
+    ("<sense>1</sense>", "<sense>0x1</sense>", "bwb_uav.xml", "<sense> in {f}, line {n} holds '0x1'"),
+    ('<ixx unit="KG*M2"> 0.04 </ixx>', '<ixx unit="KG*M2"> nan </ixx>', "Engines/bwb_uav_prop.xml",
+     "<ixx> in {f}, line {n} holds 'nan'"),
+    ("0.05   0.09028", "0.05   nan", "Engines/bwb_uav_prop.xml", "<tableData> in {f}, line {n} holds 'nan'"),
+    ("13970.0", "nan", "Engines/bwb_uav_engine.xml", "Expecting a numeric attribute value, but got: nan; Cannot "
+     "load Propulsion Model:"),
+    ("13970.0", "nan", "Engines/bwb_uav_engine.xml", "(<power> in {f}, line {n} holds 'nan'; a number is written"),
+    ('<ixx unit="SLUG*FT2">5.7046</ixx>', '<ixx unit="SLUG*FT2"/>', "bwb_uav.xml",
+     "cannot be loaded: Expected numeric value, but got no data (<ixx> in {f}, line {n} holds no number; give it its "
+     "number)"),
+    ("<static_friction>0.8</static_friction>", "<static_friction></static_friction>", "bwb_uav.xml",
+     "(<static_friction> in {f}, line {n} holds no number"),
+])
+def test_a_number_jsbsim_cannot_read_is_named_where_it_stands_in_every_file(tmp_path, capsys, old, new, file, said):
+    """Pass 68 (a2, a3): a number JSBSim cannot read in a thruster's place or orientation, in the
+    propeller's or the engine's file, crashed JSBSim ("one of its files (an engine, a propeller, a
+    system)...") or named the model's XML at the line of its <propulsion>; an empty number was
+    JSBSim's "got no data" alone. Each is named: the element, its file and its line."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    f = Path(ac) / "bwb_uav" / file
+    text = f.read_text()
+    assert old in text, old
+    n = text[:text.index(old)].count("\n") + 1
+    f.write_text(text.replace(old, new, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said.format(f=f, n=n) in line, line
+
+
+def test_no_number_of_jsbsims_own_files_is_taken_for_one_it_cannot_read():
+    import glob
+
+    import jsbsim
+
+    from acrc_jsb.sim import model_checks as MC
+
+    root = jsbsim.get_default_root_dir()
+    files = [f for d in ("aircraft/**", "engine", "systems") for f in glob.glob(os.path.join(root, d, "*.xml"),
+                                                                               recursive=True)]
+    assert len(files) > 300 and MC.numbers_jsbsim_cannot_read(files, empty=True) == []
+
+
+def test_margins_json_of_a_scenario_holds_each_searchs_record(tmp_path, capsys):
+    """Pass 68 (a4): margins --scenario --json after a model fault said "its margins are written
+    to" a file holding no entry for the failed searches."""
+    ac = _gated_uav(tmp_path, 6)
+    scen = tmp_path / "s.toml"
+    scen.write_text(f'aircraft_dir = "{ac}"\n' + BARE.replace("duration_s = 2.0", "duration_s = 8.0"))
+    js = tmp_path / "m.json"
+    status = cli.main(["margins", "--scenario", str(scen), "--controllers", "acrc", "--json", str(js)])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.startswith("acrc-jsb: error: ")]
+    assert status == 3 and err[0].endswith(f"2 searches of acrc failed so; each search's record, its reason too, is "
+                                           f"written to {js})"), err
+    doc = json.loads(js.read_text())
+    assert [(r["controller"], r["margin"], r["status"]) for r in doc["searches"]] == [("acrc", "gain", "failed"),
+                                                                                      ("acrc", "delay", "failed")]
+    assert all("JSBSim cannot evaluate this model as it runs" in r["reason"] for r in doc["searches"])
+
+
+def test_a_study_spec_that_cannot_be_read_says_why_in_words(tmp_path, capsys):
+    """Pass 68 (b, noted): a sweep.json nested 100 000 deep was "cannot be read (RecursionError)"."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    sw = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), *GRID, "--workers", "0", "--out", str(sw)]
+    assert cli.main(argv) == 0
+    for text, why in (("[" * 100000 + "]" * 100000, "nested deeper than a decoder reaches"), ('{"kind": ', "not JSON")):
+        (sw / "sweep.json").write_text(text)
+        capsys.readouterr()
+        line = one_line(capsys, cli.main(argv + ["--resume"]))
+        assert f"{sw / 'sweep.json'}: --resume: cannot be read as JSON ({why}" in line, line

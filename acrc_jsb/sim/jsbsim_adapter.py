@@ -205,34 +205,21 @@ def _set_paths(fdm, af, aircraft, dt_s):
 
 _LOADS_SAFELY = set()           # the models (by their files' contents) a child process has loaded
 
-NOT_A_NUMBER = re.compile(r"Expecting a numeric attribute value, but got: (.+)$", re.S)   # JSBSim's words
+NOT_A_NUMBER = re.compile(r"Expecting a numeric attribute value, but got: ([^\n]*)")    # JSBSim's words for
+NO_NUMBER = "Expected numeric value, but got no data"                                       # a number it lacks
 
 
 def _where_not_a_number(af, said):
-    """Where the text JSBSim took for no number (``said``: "Expecting a numeric attribute value,
-    but got: X", which names neither the element nor the file) stands in the model's files, as
-    ``" (<ixx> in FILE, line N)"``: an element's text or an attribute's value that is X, its blanks
-    aside; "" where JSBSim said otherwise or no file holds it."""
-    m = NOT_A_NUMBER.search(said.strip())
-    if m is None or af.source == "jsbsim":
+    """Where the text JSBSim took for no number stands in the model's files (``said``: JSBSim's
+    "Expecting a numeric attribute value, but got: X", or "Expected numeric value, but got no
+    data", which name neither the element nor the file), as ``" (<ixx> in FILE, line N holds
+    'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
+    m = NOT_A_NUMBER.search(said)
+    if (m is None and NO_NUMBER not in said) or af.source == "jsbsim":
         return ""
-    value = m.group(1).strip()
-    own = sorted(p for p in (af.aircraft_dir / af.name).rglob("*.xml") if p.is_file())
-    pattern = re.compile(rf"<([A-Za-z_][\w.-]*)[^<>]*>\s*{re.escape(value)}\s*</\1\s*>|"
-                         rf"<([A-Za-z_][\w.-]*)[^<>]*\s([\w.-]+)\s*=\s*(\"|')\s*{re.escape(value)}\s*\4")
-    found = []
-    for path in own:
-        try:
-            text = path.read_text(encoding="utf-8", errors="replace")
-        except OSError:
-            continue
-        for hit in pattern.finditer(text):
-            tag = f"<{hit.group(1)}>" if hit.group(1) else f"<{hit.group(2)} {hit.group(3)}=...>"
-            found.append(f"{tag} in {path}, line {text.count(chr(10), 0, hit.start()) + 1}")
-    if not found:
-        return ""
-    more = f", and {len(found) - 1} more place{'s' if len(found) > 2 else ''}" if len(found) > 1 else ""
-    return f" ({found[0]}{more}; a number is written in decimal, as 5.7 or 5.7e-1)"
+    xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
+    found = MC.numbers_jsbsim_cannot_read(xml, value=m.group(1) if m else None, empty=m is None)
+    return f" ({MC.number_words(found)})" if found else ""
 
 
 def check_loads_safely(af, aircraft, dt_s):
@@ -277,6 +264,10 @@ def check_loads_safely(af, aircraft, dt_s):
         except ValueError:
             name = f"signal {-p.returncode}"
         said = _jsbsim_says(p.stderr.decode(errors="replace"))
+        found = MC.numbers_jsbsim_cannot_read([p for p in AF.model_files(af) if Path(p).suffix == ".xml"], empty=True)
+        if found:                        # what it could not read, where it stands
+            raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): {MC.number_words(found)}"
+                                f"{': ' + said if said else ''}; correct it")
         raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): one of its files (an engine, a "
                             "propeller, a system) holds something JSBSim cannot read, such as a unit it does not "
                             "know (unit=\"XX\") or a value that is no number"
@@ -361,7 +352,8 @@ class Simulator:
         if not ok:
             why = _jsbsim_says("".join(said))
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it: "
-                                f"{why or 'it gave no reason (a missing engine, propeller or system file?)'}")
+                                f"{why or 'it gave no reason (a missing engine, propeller or system file?)'}"
+                                f"{_where_not_a_number(af, ''.join(said))}")
         self._silence_outputs()            # before anything runs: a stock model's own output files
         try:                               # a property the model reads and nothing defines: JSBSim finds it
             with _quiet_stdout():          # only when it first evaluates the model

@@ -9,6 +9,7 @@ stops")."""
 from __future__ import annotations
 
 import math
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -285,6 +286,102 @@ def _check_sections_and_systems(xml_path, tops, systems_dir):
         spelt = f" (as {', '.join(repr(r) for r in twice)})" if len(set(twice)) > 1 else ""
         raise AircraftError(f"{xml_path}: <system file=\"{twice[0]}\"> is given {len(twice)} times{spelt}: JSBSim "
                             "loads the file once for each and runs its parts that many times over; give it once")
+
+
+NUMBER_LIKE = re.compile(r"[\s0-9.eE+\-xX_,]*[0-9][\s0-9.eE+\-xX_,]*|\s*[+-]?nan\s*", re.I)   # meant as a number
+
+
+TABLE_NUMBER = re.compile(r"[+-]?(\d|\.\d)")          # how a table's entry that is a number begins
+# elements JSBSim reads as a number, which an empty one (<static_friction></static_friction>) is not
+# (an empty one with a unit="..." is taken for one too): its mass balance, metrics, locations and
+# orientations, tanks, contacts, thrusters
+NUMBER_TAGS = frozenset("ixx iyy izz ixy ixz iyz emptywt weight wingarea wingspan chord wing_incidence htailarea "
+                        "htailarm vtailarea vtailarm x y z roll pitch yaw capacity contents radius length "
+                        "temperature standpipe static_friction dynamic_friction rolling_friction spring_coeff "
+                        "damping_coeff damping_coeff_rebound max_steer sense feed diameter numblades gearratio "
+                        "ixx minpitch maxpitch minrpm maxrpm".split())
+
+
+def _reads_as_number(text):
+    """Whether JSBSim reads ``text`` as the one number it is (decimal: 5.7, -5.7e-1, 1e999), not a
+    NaN, a hexadecimal, a number with a blank, a comma or an underscore inside (Python's float()
+    takes 1_10)."""
+    t = text.strip()
+    if "_" in t:
+        return False
+    try:
+        return not math.isnan(float(t))
+    except ValueError:
+        return False
+
+
+def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
+    """Where the XML files ``paths`` hold text meant as a number that JSBSim cannot read as one
+    (:data:`NUMBER_LIKE` but not :func:`_reads_as_number`: ``nan``, ``0x10``, ``5.7 7``), or, with
+    ``empty``, an element with nothing in it but a unit (``<ixx unit="SLUG*FT2"/>``), where JSBSim's
+    own words ("Expecting a numeric attribute value, but got: nan", "Expected numeric value, but got
+    no data") name neither the element nor the file: ``[(tag, path, line, text)]``, in the files'
+    order. ``value``: only text that is it, its blanks aside. A table's rows are read number by
+    number; a description, a header and the like are words. Read with expat, line by line, without
+    recursion (a file nested thousands deep too); a file it cannot read is passed over."""
+    import xml.parsers.expat
+
+    words = set(AF.DESCRIPTIVE_TAGS) | set(WORDS_ONLY) | {"limitation", "note"}
+    want = value.strip() if value is not None else None
+    found, seen = [], set()
+    for path in paths:
+        if Path(path).resolve() in seen:
+            continue
+        seen.add(Path(path).resolve())
+        stack, hits = [], []
+        parser = xml.parsers.expat.ParserCreate()
+
+        def start(tag, attrs, stack=stack, parser=parser):
+            if stack:
+                stack[-1][3] = True
+            stack.append([tag, attrs, [], False, parser.CurrentLineNumber,
+                          tag in words or bool(stack and stack[-1][5])])
+
+        def text(data, stack=stack):
+            if stack:
+                stack[-1][2].append(data)
+
+        def end(tag, stack=stack, hits=hits, path=path):
+            tag, attrs, parts, has_child, line, in_words = stack.pop()
+            if has_child or in_words:
+                return
+            raw = "".join(parts)
+            t = raw.strip()
+            if tag == "tableData":           # read number by number (a stock table's "0.0," reads as 0.0)
+                for m in re.finditer(r"\S+", raw):     # the row's own line
+                    tok = m.group(0)
+                    if (not TABLE_NUMBER.match(tok) or tok.lstrip("+-").lower() == "nan") and want in (None, tok):
+                        hits.append((tag, path, line + raw.count("\n", 0, m.start()), tok))
+                        break
+            elif not t:
+                if empty and (set(attrs) == {"unit"} or not attrs and tag in NUMBER_TAGS):
+                    hits.append((tag, path, line, ""))
+            elif NUMBER_LIKE.fullmatch(t) and not _reads_as_number(t) and (want is None or t == want):
+                hits.append((tag, path, line, t))
+        parser.StartElementHandler, parser.CharacterDataHandler, parser.EndElementHandler = start, text, end
+        try:
+            with open(path, "rb") as f:
+                parser.ParseFile(f)
+        except (OSError, xml.parsers.expat.ExpatError, ValueError):
+            pass
+        found += hits
+    return found
+
+
+def number_words(found):
+    """:func:`numbers_jsbsim_cannot_read`'s first place, as a message says it, or ""."""
+    if not found:
+        return ""
+    tag, path, line, text = found[0]
+    more = f", and {len(found) - 1} more place{'s' if len(found) > 2 else ''}" if len(found) > 1 else ""
+    if not text:
+        return f"<{tag}> in {path}, line {line} holds no number{more}; give it its number"
+    return f"<{tag}> in {path}, line {line} holds {text!r}{more}; a number is written in decimal, as 5.7 or 5.7e-1"
 
 
 def _words_only(el):

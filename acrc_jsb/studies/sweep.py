@@ -423,8 +423,10 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
         if spec_path.exists():
             try:
                 old = json.loads(spec_path.read_text(encoding="utf-8"))
-            except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-                raise OutputError(f"{spec_path}: --resume: cannot be read ({type(exc).__name__}); give a new --out, "
+            except (ValueError, RecursionError) as exc:     # (UnicodeDecodeError is a ValueError)
+                why = ("not UTF-8" if isinstance(exc, UnicodeDecodeError) else "not JSON" if isinstance(exc, ValueError)
+                       else "nested deeper than a decoder reaches, where this tool writes a plain table")
+                raise OutputError(f"{spec_path}: --resume: cannot be read as JSON ({why}); give a new --out, "
                                   "or --force to start again") from None
             def same(a, b):                  # as written: true is no 1, 1 is no "1"
                 return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
