@@ -5441,8 +5441,7 @@ def test_an_xml_the_model_does_not_load_is_no_reading_of_an_engine_setting(tmp_p
     xml.write_text(xml.read_text().replace("<fdm_config ", '<fdm_config note="fcs/flap-cmd-norm" ', 1))
     assert 'note="fcs/flap-cmd-norm"' in xml.read_text()
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    # (and the element itself is refused: JSBSim reads no <note> there, and one with an attribute is no words)
-    assert "<aerodynamics><note>: JSBSim reads no such element there, so it changes nothing" in line
+    assert "engine.set.'fcs/flap-cmd-norm' = 1.0: nothing in bwb_uav.xml or its files reads" in line
 
 
 @pytest.mark.parametrize("a,b", [("propulsion/tank/contents-lbs", "propulsion/tank[0]/contents-lbs"),
@@ -7633,8 +7632,8 @@ def test_text_jsbsim_takes_for_no_number_is_found_in_the_models_files(tmp_path, 
     line_no = text[:text.index("<ixx")].count("\n") + 1
     xml.write_text(re.sub(r"<ixx unit=\"SLUG\*FT2\">[^<]*</ixx>", f'<ixx unit="SLUG*FT2">{value}</ixx>', text))
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert line.endswith(f"but got: {value.strip()} (<ixx> in {xml}, line {line_no}; a number is written in "
-                         "decimal, as 5.7 or 5.7e-1)"), line
+    assert line.endswith(f"but got: {value.strip()} (<ixx> in {xml}, line {line_no} holds {value.strip()!r}; a "
+                         "number is written in decimal, as 5.7 or 5.7e-1)"), line
 
 
 def test_xml_and_settings_nested_thousands_deep_are_walked_or_refused_in_one_line(tmp_path, capsys):
