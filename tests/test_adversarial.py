@@ -7833,3 +7833,26 @@ def test_a_study_spec_that_cannot_be_read_says_why_in_words(tmp_path, capsys):
         capsys.readouterr()
         line = one_line(capsys, cli.main(argv + ["--resume"]))
         assert f"{sw / 'sweep.json'}: --resume: cannot be read as JSON ({why}" in line, line
+
+
+@pytest.mark.parametrize("extra, said", [
+    ('<fcs_functoin name="fcs/zzz"><function><value>1</value></function></fcs_functoin>',
+     "<fcs_functoin> in a <channel>: JSBSim makes no component of it (\"Unknown FCS component\") and loads the model "
+     "without it, so it changes nothing; did you mean 'fcs_function'?"),
+    ("<property>fcs/qq</property>", "<property> in a <channel>: JSBSim makes no component of it (\"Unknown FCS "
+     "component\") and loads the model without it, so it changes nothing; a <property> is declared at the top of its "
+     "<system>, outside the channels"),
+])
+def test_a_channels_element_jsbsim_makes_no_component_of_is_refused(tmp_path, capsys, extra, said):
+    """Found this sitting: a misspelt <fcs_functoin> in a system's channel, or a <property> declared
+    inside one, was passed over by JSBSim with a line on its log ("Unknown FCS component"), which
+    the harness hid, and the model flew without it; a <documentation> there is words."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    system = Path(ac) / "bwb_uav" / "normally_aspirated_engine.xml"
+    text = (airframe.REPO_SYSTEMS / "normally_aspirated_engine.xml").read_text()
+    assert '<channel name="Fuel">' in text
+    n = text[:text.index('<channel name="Fuel">')].count("\n") + 2      # the line after it, where the element is
+    system.write_text(text.replace('<channel name="Fuel">', '<channel name="Fuel">\n<documentation>x</documentation>'
+                                   + extra, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert line == f"acrc-jsb: error: {system}, line {n}: {said}", line

@@ -222,6 +222,32 @@ def _where_not_a_number(af, said):
     return f" ({MC.number_words(found)})" if found else ""
 
 
+# the components FGFCS::Load makes of a channel's elements (JSBSim 1.3.3); it passes over any other
+# with "Unknown FCS component: NAME" on its log, and loads the model without it
+FCS_COMPONENTS = ("lag_filter", "lead_lag_filter", "washout_filter", "second_order_filter", "integrator", "summer",
+                  "pure_gain", "scheduled_gain", "aerosurface_scale", "switch", "kinematic", "deadband",
+                  "fcs_function", "pid", "sensor", "accelerometer", "magnetometer", "gyro", "actuator",
+                  "waypoint_heading", "waypoint_distance", "angle", "distributor", "linear_actuator")
+UNKNOWN_COMPONENT = re.compile(r"In file (.+?): line (\d+)\s*\n\s*Unknown FCS component: (\S+)")
+
+
+def _check_components_known(said):
+    """Refuse a channel's element that JSBSim made no component of (``said``: what it printed as it
+    loaded the model, "In file F: line N" then "Unknown FCS component: NAME"): it loads the model
+    without it, so a misspelt ``<fcs_functoin>`` or a ``<property>`` declared inside a channel
+    changes nothing, in silence. A description in a channel is the words it is (JSBSim says the
+    same of it)."""
+    from ..errors import did_you_mean
+
+    for path, line, name in UNKNOWN_COMPONENT.findall(said):
+        if name in ("documentation", "description"):
+            continue
+        where = ("; a <property> is declared at the top of its <system>, outside the channels" if name == "property"
+                 else f"; {did_you_mean(name, FCS_COMPONENTS).strip() or 'it makes ' + ', '.join(FCS_COMPONENTS)}")
+        raise AircraftError(f"{path}, line {line}: <{name}> in a <channel>: JSBSim makes no component of it (\"Unknown "
+                            f"FCS component\") and loads the model without it, so it changes nothing{where}")
+
+
 def check_loads_safely(af, aircraft, dt_s):
     """JSBSim 1.3 crashes the process (a segmentation fault, exit 139, often with nothing said) on
     some model files it cannot read, such as a propeller's ``<diameter unit="XX">``: the first load
@@ -354,6 +380,8 @@ class Simulator:
             raise AircraftError(f"{folder / aircraft / (aircraft + '.xml')}: JSBSim could not load it: "
                                 f"{why or 'it gave no reason (a missing engine, propeller or system file?)'}"
                                 f"{_where_not_a_number(af, ''.join(said))}")
+        if af.source != "jsbsim":
+            _check_components_known("".join(said))
         self._silence_outputs()            # before anything runs: a stock model's own output files
         try:                               # a property the model reads and nothing defines: JSBSim finds it
             with _quiet_stdout():          # only when it first evaluates the model
