@@ -7856,3 +7856,20 @@ def test_a_channels_element_jsbsim_makes_no_component_of_is_refused(tmp_path, ca
                                    + extra, 1))
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert line == f"acrc-jsb: error: {system}, line {n}: {said}", line
+
+
+def test_what_jsbsim_passes_over_as_it_loads_a_users_model_is_warned_about(tmp_path, capsys):
+    """Found this sitting: a <clipto> without its <max> ("Element <max> is missing, <clipto> is
+    ignored."), and the like, flew without the clip: JSBSim's words went to a log the harness
+    hides. They are a warning, with JSBSim's file and line, once."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    system = Path(ac) / "bwb_uav" / "normally_aspirated_engine.xml"
+    text = (airframe.REPO_SYSTEMS / "normally_aspirated_engine.xml").read_text()
+    clip = "<clipto><min>0</min><max>1</max></clipto>"
+    n = text[:text.index(clip)].count("\n") + 1
+    system.write_text(text.replace(clip, "<clipto><min>0</min></clipto>", 1))
+    argv = ["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]
+    assert cli.main(argv) == 0 and cli.main(argv) == 0
+    err = capsys.readouterr().err
+    assert err.count(f"acrc-jsb: warning: {system}, line {n}: JSBSim, loading the model, says \"Element <max> is "
+                     "missing, <clipto> is ignored.\": what it passes over changes nothing in the flight") == 1, err

@@ -248,6 +248,30 @@ def _check_components_known(said):
                             f"FCS component\") and loads the model without it, so it changes nothing{where}")
 
 
+PASSED_OVER = re.compile(r"ignor|unknown|unrecogni|invalid|not supported|deprecated|missing", re.I)
+_PASSED_OVER_WARNED = set()
+
+
+def _warn_passed_over(af, said):
+    """Warn, once per model's text and process, of what JSBSim said, as it loaded a model of the
+    user's, that it passes over ("<clipto> is ignored", "Test IGNORED", "Engine location
+    ignored", "unrecognized LOGIC token"): the model flies without it. JSBSim's own words, with
+    the file and the line it names."""
+    plain = re.sub(r"\x1b\[[0-9;]*m", "", said)
+    for block in re.split(r"\n\s*\n", plain):
+        m = re.match(r"\s*In file (.+?): line (\d+)\s*\n(.*)", block, re.S)
+        where, text = (f"{m.group(1)}, line {m.group(2)}", m.group(3)) if m else (str(af.xml_path), block)
+        words = " ".join(text.split())
+        if not words or not PASSED_OVER.search(words) or "Unknown FCS component" in words:
+            continue
+        key = (where, words)
+        if key in _PASSED_OVER_WARNED:
+            continue
+        _PASSED_OVER_WARNED.add(key)
+        print(f"acrc-jsb: warning: {where}: JSBSim, loading the model, says \"{words}\": what it passes over "
+              "changes nothing in the flight; correct it, or leave it out", file=sys.stderr)
+
+
 def check_loads_safely(af, aircraft, dt_s):
     """JSBSim 1.3 crashes the process (a segmentation fault, exit 139, often with nothing said) on
     some model files it cannot read, such as a propeller's ``<diameter unit="XX">``: the first load
@@ -382,6 +406,7 @@ class Simulator:
                                 f"{_where_not_a_number(af, ''.join(said))}")
         if af.source != "jsbsim":
             _check_components_known("".join(said))
+            _warn_passed_over(af, "".join(said))
         self._silence_outputs()            # before anything runs: a stock model's own output files
         try:                               # a property the model reads and nothing defines: JSBSim finds it
             with _quiet_stdout():          # only when it first evaluates the model
