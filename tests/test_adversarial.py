@@ -4521,7 +4521,7 @@ def test_a_profiles_chebyshev_interval_no_flown_controller_uses_is_warned_about(
     (lambda t: t.replace("spin_up_throttle = 0.3", "spin_up_throttle = 0.0"),
      "profile.toml: engine.spin_up_throttle = 0.0: allowed above 0 up to 1"),
     (lambda t: t.replace("[engine]", '[engine]\nset = {"fcs/mixture-cmd-norm" = nan}'),
-     "profile.toml: engine.set.fcs/mixture-cmd-norm = nan: must be finite"),
+     "profile.toml: engine.set.'fcs/mixture-cmd-norm' = nan: must be finite"),
 ])
 def test_a_profiles_error_names_the_profile_not_a_command_line_that_never_named_the_aircraft(edit, message, tmp_path,
                                                                                               capsys):
@@ -7775,6 +7775,18 @@ def test_an_elements_own_exception_saying_the_model_fault_words_is_the_elements_
      "number)"),
     ("<static_friction>0.8</static_friction>", "<static_friction></static_friction>", "bwb_uav.xml",
      "(<static_friction> in {f}, line {n} holds no number"),
+    # pass 69 (a1, a2): text with letters in it, an infinity and a number beyond the largest float
+    ('<diameter unit="IN"> 28 </diameter>', '<diameter unit="IN"> 0x1C </diameter>', "Engines/bwb_uav_prop.xml",
+     "JSBSim crashes loading it (SIGSEGV): <diameter> in {f}, line {n} holds '0x1C'"),
+    ("<sense>1</sense>", "<sense>one</sense>", "bwb_uav.xml", "<sense> in {f}, line {n} holds 'one'"),
+    ("<x>96.46</x>", "<x>+inf</x>", "bwb_uav.xml", "<x> in {f}, line {n} holds '+inf'"),
+    ("13970.0", "inf", "Engines/bwb_uav_engine.xml", "(<power> in {f}, line {n} holds 'inf'"),
+    ("13970.0", "1e400", "Engines/bwb_uav_engine.xml", "This number is too large: 1e400; Cannot load Propulsion"),
+    ("13970.0", "1e400", "Engines/bwb_uav_engine.xml", "(<power> in {f}, line {n} holds '1e400'; a number JSBSim "
+     "reads is below the largest float, about 1.8e+308)"),
+    ('<ixx unit="SLUG*FT2">5.7046</ixx>', '<ixx unit="SLUG*FT2">5.7abc</ixx>', "bwb_uav.xml",
+     "but got: 5.7abc (<ixx> in {f}, line {n} holds '5.7abc'"),
+    ("0.05   0.09028", "0.05   1e400", "Engines/bwb_uav_prop.xml", "<tableData> in {f}, line {n} holds '1e400'"),
 ])
 def test_a_number_jsbsim_cannot_read_is_named_where_it_stands_in_every_file(tmp_path, capsys, old, new, file, said):
     """Pass 68 (a2, a3): a number JSBSim cannot read in a thruster's place or orientation, in the
@@ -7873,3 +7885,12 @@ def test_what_jsbsim_passes_over_as_it_loads_a_users_model_is_warned_about(tmp_p
     err = capsys.readouterr().err
     assert err.count(f"acrc-jsb: warning: {system}, line {n}: JSBSim, loading the model, says \"Element <max> is "
                      "missing, <clipto> is ignored.\": what it passes over changes nothing in the flight") == 1, err
+
+
+def test_an_engine_set_value_beyond_the_largest_float_says_it_reads_as_inf(tmp_path, capsys):
+    """Pass 69 (a3): engine.set = 1e400 was "engine.set.fault/pitch-damping-factor = inf: must be
+    finite", without the reason every other field gives, and its key unquoted."""
+    ac = _users_uav(tmp_path, lambda t: t + '\n[engine.set]\n"fault/pitch-damping-factor" = 1e400\n')
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert line.endswith("profile.toml: engine.set.'fault/pitch-damping-factor' = inf: must be finite (inf, or a "
+                         "number beyond the largest float, about 1.8e+308, which reads as inf)"), line

@@ -132,7 +132,7 @@ def test_profile_values_are_checked_against_the_schema(tmp_path):
         '[design_point]\naltitude_m = "200"\n': r"design_point.altitude_m = '200': must be a number",
         '[surfaces]\nrate_limit_degps = 60.0\n': r"surfaces.rate_limit_degps = 60.0: unknown key",
         '[surfaces]\nrudder = "fcs/rudder"\n': r"surfaces.rudder = 'fcs/rudder': a JSBSim property name ending -deg",
-        '[engine.set]\n"fcs/mixture" = "rich"\n': r"engine.set.fcs/mixture = 'rich': must be a number",
+        '[engine.set]\n"fcs/mixture" = "rich"\n': r"engine.set.'fcs/mixture' = 'rich': must be a number",
         '[design_point]\naltitude_m = 9000.0\n': r"design_point.altitude_m = 9000.0: must lie in envelope.altitude_m",
         '[retrofit.acrc]\norder = 300\n': r"retrofit.acrc.order = 300: allowed 1 to 16",
         '[retrofit.nnn]\nhidden = 3\n': r"retrofit.nnn = 'nnn': unknown controller; did you mean 'nn'",

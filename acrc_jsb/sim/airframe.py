@@ -27,6 +27,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -211,8 +212,11 @@ def _checked(doc, source):
             except OverflowError:      # beyond every float: no number JSBSim can take
                 finite = number = False
             if not finite:             # nan and inf are TOML numbers: not finite ones
-                raise field_error(source, f"{table}.{name}", val, f"must be {what}" if not number or
-                                  isinstance(val, bool) else "must be finite", AircraftError)
+                beyond = "" if not number or isinstance(val, bool) or math.isnan(float(val)) else \
+                    f" (inf, or a number beyond the largest float, about {sys.float_info.max:.1e}, which reads as inf)"
+                raise field_error(source, f"{table}.{name!r}" if table == "engine.set" else f"{table}.{name}", val,
+                                  f"must be {what}" if not number or isinstance(val, bool) else
+                                  "must be finite" + beyond, AircraftError)
             if table == "engine.set" and re.search(r"(contents|weight|mass)[^/]*$", name) and float(val) < 0:
                 raise field_error(source, f"{table}.{name!r}", val, "is a quantity of matter (a tank's contents, a "
                                   "weight), which cannot be negative; give 0 or more", AircraftError)

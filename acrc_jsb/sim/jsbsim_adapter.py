@@ -205,14 +205,14 @@ def _set_paths(fdm, af, aircraft, dt_s):
 
 _LOADS_SAFELY = set()           # the models (by their files' contents) a child process has loaded
 
-NOT_A_NUMBER = re.compile(r"Expecting a numeric attribute value, but got: ([^\n]*)")    # JSBSim's words for
-NO_NUMBER = "Expected numeric value, but got no data"                                       # a number it lacks
+NOT_A_NUMBER = re.compile(r"(?:Expecting a numeric attribute value, but got|This number is too large): ([^\n]*)")
+NO_NUMBER = "Expected numeric value, but got no data"          # JSBSim's words for a number it cannot read, or lacks
 
 
 def _where_not_a_number(af, said):
     """Where the text JSBSim took for no number stands in the model's files (``said``: JSBSim's
-    "Expecting a numeric attribute value, but got: X", or "Expected numeric value, but got no
-    data", which name neither the element nor the file), as ``" (<ixx> in FILE, line N holds
+    "Expecting a numeric attribute value, but got: X", "This number is too large: X", or
+    "Expected numeric value, but got no data", which name neither the element nor the file), as ``" (<ixx> in FILE, line N holds
     'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
     m = NOT_A_NUMBER.search(said)
     if (m is None and NO_NUMBER not in said) or af.source == "jsbsim":

@@ -288,40 +288,67 @@ def _check_sections_and_systems(xml_path, tops, systems_dir):
                             "loads the file once for each and runs its parts that many times over; give it once")
 
 
-NUMBER_LIKE = re.compile(r"[\s0-9.eE+\-xX_,]*[0-9][\s0-9.eE+\-xX_,]*|\s*[+-]?nan\s*", re.I)   # meant as a number
-
-
-TABLE_NUMBER = re.compile(r"[+-]?(\d|\.\d)")          # how a table's entry that is a number begins
-# elements JSBSim reads as a number, which an empty one (<static_friction></static_friction>) is not
-# (an empty one with a unit="..." is taken for one too): its mass balance, metrics, locations and
-# orientations, tanks, contacts, thrusters
-NUMBER_TAGS = frozenset("ixx iyy izz ixy ixz iyz emptywt weight wingarea wingspan chord wing_incidence htailarea "
-                        "htailarm vtailarea vtailarm x y z roll pitch yaw capacity contents radius length "
-                        "temperature standpipe static_friction dynamic_friction rolling_friction spring_coeff "
-                        "damping_coeff damping_coeff_rebound max_steer sense feed diameter numblades gearratio "
-                        "ixx minpitch maxpitch minrpm maxrpm".split())
+BEGINS_AS_NUMBER = re.compile(r"[+-]?\.?\d")          # text meant as a number (no property name begins so)
+NOT_FINITE_WORDS = re.compile(r"[+-]?(nan|inf|infinity)", re.I)
+TABLE_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")   # a table's entry, as its reader takes it
+# elements whose text is a number in every one of JSBSim 1.3.3's own files that has one (its
+# aircraft, engines and systems; those that may name a property elsewhere, a rate limit, a lag,
+# left out): one holding other text ("one", "28abc") or nothing (<static_friction></static_friction>)
+# is no number JSBSim reads; an empty one with a unit="..." is taken for one too
+NUMBER_TAGS = frozenset(
+    "area atsfc betarangeend bleed bore bore_diameter bsfc builduptime bypassratio cantangle capacity "
+    "chord compression-ratio contents cp_factor ct_factor cycles cylinders damping_coeff "
+    "damping_coeff_rebound density diameter displacement dynamic_friction emptywt feed flappingmoment "
+    "fullness gearratio groundeffectshift hingeoffset htailarea htailarm hysteresis_width idlen1 "
+    "idlen2 idlerpm ielumaxtorque inflowlag isp itt_delay ixx ixy ixz iyy iyz izz length "
+    "liftcurveslope man-press-lag massmoment max_overpressure max_steer maxhp maxmp maxn1 maxn2 "
+    "maxpitch maxpower maxrpm maxstartingtime maxthrottle maxthrust milthrust minmp minpitch minrpm "
+    "minthrottle n1idle_max_delay nominalrpm numblades numboostspeeds p_factor pe pitch polarmoment "
+    "power psfc radius ram-air-factor ratedaltitude1 ratedaltitude2 ratedboost1 ratedboost2 "
+    "ratedpower1 ratedpower2 ratedrpm1 ratedrpm2 reversemaxpower roll rolling_friction sense "
+    "slfuelflowmax sloxiflowmax sparkfaildrop spring_coeff starter-rpm starter-torque startern1 "
+    "static-friction static_friction stroke takeoffboost temperature tiplossfactor tsfc twist v value "
+    "valve_coefficient volumetric-efficiency vtailarea vtailarm weight wing_incidence wingarea "
+    "wingspan x_radius xhub y_radius yaw yhub z_radius zhub".split())
 
 
 def _reads_as_number(text):
-    """Whether JSBSim reads ``text`` as the one number it is (decimal: 5.7, -5.7e-1, 1e999), not a
-    NaN, a hexadecimal, a number with a blank, a comma or an underscore inside (Python's float()
+    """Whether JSBSim reads ``text`` as the one number it is (decimal: 5.7, -5.7e-1), not a NaN,
+    an infinity or one beyond the largest float (1e400: "This number is too large"), a
+    hexadecimal, a number with a blank, a comma, a letter or an underscore inside (Python's float()
     takes 1_10)."""
     t = text.strip()
     if "_" in t:
         return False
     try:
-        return not math.isnan(float(t))
+        return math.isfinite(float(t))
     except ValueError:
         return False
 
 
+def _no_number(tag, text):
+    """Whether a leaf element's text is meant as a number JSBSim cannot read: a NaN or an infinity
+    by name, text that begins as a number and is none (``28abc``, ``0x1C``, ``5.7 7``, ``1e400``),
+    or any text but a number in an element that holds one (:data:`NUMBER_TAGS`: ``<sense>one``)."""
+    if _reads_as_number(text):
+        return False
+    return bool(NOT_FINITE_WORDS.fullmatch(text) or BEGINS_AS_NUMBER.match(text) or tag in NUMBER_TAGS)
+
+
+def _table_no_number(tok):
+    """Whether a table's entry is no number its reader takes: none begins it (``abc``), or the one
+    that does is no finite number (``nan``, ``1e400``); a stock table's ``0.0,`` reads as 0.0."""
+    m = TABLE_NUMBER.match(tok)
+    return NOT_FINITE_WORDS.fullmatch(tok) is not None or m is None or not math.isfinite(float(m.group(0)))
+
+
 def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
     """Where the XML files ``paths`` hold text meant as a number that JSBSim cannot read as one
-    (:data:`NUMBER_LIKE` but not :func:`_reads_as_number`: ``nan``, ``0x10``, ``5.7 7``), or, with
+    (:func:`_no_number`: ``nan``, ``inf``, ``0x1C``, ``5.7 7``, ``1e400``, ``<sense>one``), or, with
     ``empty``, an element with nothing in it but a unit (``<ixx unit="SLUG*FT2"/>``), where JSBSim's
     own words ("Expecting a numeric attribute value, but got: nan", "Expected numeric value, but got
     no data") name neither the element nor the file: ``[(tag, path, line, text)]``, in the files'
-    order. ``value``: only text that is it, its blanks aside. A table's rows are read number by
+    order. ``value``: the text JSBSim named, wherever an element holds it alone. A table's rows are read number by
     number; a description, a header and the like are words. Read with expat, line by line, without
     recursion (a file nested thousands deep too); a file it cannot read is passed over."""
     import xml.parsers.expat
@@ -355,13 +382,13 @@ def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
             if tag == "tableData":           # read number by number (a stock table's "0.0," reads as 0.0)
                 for m in re.finditer(r"\S+", raw):     # the row's own line
                     tok = m.group(0)
-                    if (not TABLE_NUMBER.match(tok) or tok.lstrip("+-").lower() == "nan") and want in (None, tok):
+                    if _table_no_number(tok) and want in (None, tok):
                         hits.append((tag, path, line + raw.count("\n", 0, m.start()), tok))
                         break
             elif not t:
                 if empty and (set(attrs) == {"unit"} or not attrs and tag in NUMBER_TAGS):
                     hits.append((tag, path, line, ""))
-            elif NUMBER_LIKE.fullmatch(t) and not _reads_as_number(t) and (want is None or t == want):
+            elif (want is None and _no_number(tag, t)) or (want is not None and t == want):
                 hits.append((tag, path, line, t))
         parser.StartElementHandler, parser.CharacterDataHandler, parser.EndElementHandler = start, text, end
         try:
@@ -381,7 +408,13 @@ def number_words(found):
     more = f", and {len(found) - 1} more place{'s' if len(found) > 2 else ''}" if len(found) > 1 else ""
     if not text:
         return f"<{tag}> in {path}, line {line} holds no number{more}; give it its number"
-    return f"<{tag}> in {path}, line {line} holds {text!r}{more}; a number is written in decimal, as 5.7 or 5.7e-1"
+    try:
+        huge = math.isinf(float(text)) and BEGINS_AS_NUMBER.match(text) is not None and "_" not in text
+    except ValueError:
+        huge = False
+    advice = (f"a number JSBSim reads is below the largest float, about {sys.float_info.max:.1e}" if huge else
+              "a number is written in decimal, as 5.7 or 5.7e-1")
+    return f"<{tag}> in {path}, line {line} holds {text!r}{more}; {advice}"
 
 
 def _words_only(el):
