@@ -7894,3 +7894,29 @@ def test_an_engine_set_value_beyond_the_largest_float_says_it_reads_as_inf(tmp_p
     line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
     assert line.endswith("profile.toml: engine.set.'fault/pitch-damping-factor' = inf: must be finite (inf, or a "
                          "number beyond the largest float, about 1.8e+308, which reads as inf)"), line
+
+
+def test_an_option_said_to_change_nothing_is_the_same_study_on_resume(tmp_path, capsys):
+    """Pass 69 (b1): --aircraft naming the scenario's own aircraft, and a --set equal to the value
+    in force, were warned to change nothing, yet the spec kept them as typed, so a --resume with the
+    option left out (or added) was refused as "a different study"."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + '[controllers]\nrun = ["baseline", "acrc"]\n')
+    sw = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), *GRID, "--controllers", "baseline", "--workers", "0", "--out", str(sw)]
+    assert cli.main(argv + ["--aircraft", "bwb_uav"]) == 0
+    assert "is the scenario's own aircraft" in capsys.readouterr().err
+    assert cli.main(argv + ["--resume"]) == 0, capsys.readouterr().err
+    assert json.loads((sw / "sweep.json").read_text())["aircraft"] is None
+    (tmp_path / "g.toml").write_text(f'name = "g"\n[[scenarios]]\nscenario = "{scen}"\nvariants = ["calm"]\n')
+    ev = tmp_path / "ev"
+    argv = ["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline,acrc", "--workers", "0",
+            "--out", str(ev)]
+    from acrc_jsb.studies import scenario as SC, runner
+
+    order = runner.element_settings(SC.load(str(scen)), "acrc")[1]["order"]     # the order in force
+    capsys.readouterr()
+    assert cli.main(argv + ["--set", f"acrc.order={order}"]) in (0, 1)
+    assert f"--set acrc.order = {order}: is the value in force in every flight" in capsys.readouterr().err
+    assert cli.main(argv + ["--resume"]) in (0, 1), capsys.readouterr().err
+    assert json.loads((ev / "suite.json").read_text())["settings"] == {}

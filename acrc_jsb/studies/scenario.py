@@ -63,6 +63,7 @@ class Scenario:
     # (controller, key) -> (source, prefix) of a setting given elsewhere than the scenario's own
     # [controllers.NAME] table (the profile's [retrofit.NAME], --set, the API): errors name it
     origins: dict = field(default_factory=dict)
+    own_aircraft: str = ""      # the file's aircraft key (or the default), which a --aircraft may override
 
     def origin_of(self, controller, key):
         """(source, prefix) where a controller's setting was given."""
@@ -639,7 +640,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         aircraft=ac_name, aircraft_dir=str(ac_dir) if ac_dir is not None else None, profile=af.profile,
         sim_hz=sim_hz, control_hz=control_hz, duration_s=duration, design_point=design, initial=initial,
         commands=tuple(steps), controllers=tuple(run), settings=settings, conditions=conditions,
-        warnings=tuple(warnings), origins={
+        warnings=tuple(warnings), own_aircraft=d["aircraft"], origins={
             (name, k): (af.profile_source, f"retrofit.{name}.") for name, t in af.profile["retrofit"].items()
             for k in t if name in settings and k not in tables.get(name, {})})
 

@@ -323,7 +323,8 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
     the suite (its own settings with ``settings`` over them, as each task flies them); an unknown
     controller or key, a value out of range, or settings for a controller not flown, is the
     project's one-line error. Only the ``variants`` a study flies are checked (``margins``: calm).
-    Returns ``settings`` as validated (:func:`runner.check_overrides`)."""
+    Returns ``settings`` as validated (:func:`runner.check_overrides`), without those in force in
+    every flight already (said in a warning)."""
     not_flown = [c for c in settings or {} if c not in controllers and c != "baseline"]   # the baseline flies under all
     if not_flown:
         raise ScenarioError(f"{suite.source}: --set {not_flown[0]}.KEY: {not_flown[0]!r} is not flown; "
@@ -376,7 +377,8 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
             else:
                 print(f"acrc-jsb: warning: {suite.source}: turbulence: its turbulent variant flies nearly or wholly "
                       f"calm for {task['scenario']}: {low}", file=sys.stderr)
-    for (name, key), value in _set_in_force(suite, controllers, settings, variants).items():
+    in_force = _set_in_force(suite, controllers, settings, variants) if settings else {}
+    for (name, key), value in in_force.items():
         print(f"acrc-jsb: warning: --set {name}.{key} = {value!r}: is the value in force in every flight of "
               f"{suite.source} already, so it changes nothing", file=sys.stderr)
     for gain in (g for g, a in acts.items() if not a):
@@ -389,7 +391,28 @@ def check(suite, controllers, settings=None, variants=VARIANTS):
         print(f"acrc-jsb: warning: {suite.source}: turbulence.severity changes nothing where "
               f"{', '.join(severity_inert)} fly (below 1000 ft, 305 m, JSBSim's MIL-F-8785C model takes the intensity "
               "from windspeed_20ft_mps alone)", file=sys.stderr)
-    return settings
+    return _without(settings, in_force)
+
+
+def _without(settings, in_force):
+    """``settings`` without the ``--set`` values that are in force already (:func:`_set_in_force`):
+    a study given them is the study not given them (its spec, which a ``--resume`` compares, and its
+    flights), as the warning says."""
+    if not in_force or not settings:
+        return settings
+    import copy
+
+    out = copy.deepcopy(settings)
+    for name, key in in_force:
+        if name == "baseline" and key.startswith("gains."):
+            out.get("baseline", {}).get("gains", {}).pop(key.split(".", 1)[1], None)
+            if "baseline" in out and not out["baseline"].get("gains"):
+                out["baseline"].pop("gains", None)
+        else:
+            out.get(name, {}).pop(key, None)
+        if name in out and not out[name]:
+            del out[name]
+    return out
 
 
 MIN_PASS_S = 1.0          # the shortest pass window: 100 samples at 100 Hz

@@ -273,7 +273,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
     # absolute paths: the same file however it was named, and one a worker elsewhere reads
     source = os.path.abspath(sc.source)
     aircraft_dir = None if aircraft_dir is None else os.path.abspath(aircraft_dir)
-    spec = {"kind": "acrc-jsb sweep", "scenario": source, "aircraft": aircraft,
+    spec = {"kind": "acrc-jsb sweep", "scenario": source, "aircraft": None if aircraft == sc.own_aircraft else aircraft,   # (its own: as not given)
             "aircraft_dir": os.path.abspath(af.aircraft_dir), "altitudes_m": altitudes, "speeds_kmh": speeds,
             "controllers": list(controllers), "seeds": seeds, "inputs_sha256": tasks.digest(inputs)}
     check_before_flying(sc, altitudes, speeds, controllers, _design(source, aircraft, aircraft_dir, tuple(controllers)),
