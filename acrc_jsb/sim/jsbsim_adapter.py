@@ -212,8 +212,8 @@ NO_NUMBER = "Expected numeric value, but got no data"          # JSBSim's words 
 def _where_not_a_number(af, said):
     """Where the text JSBSim took for no number stands in the model's files (``said``: JSBSim's
     "Expecting a numeric attribute value, but got: X", "This number is too large: X", or
-    "Expected numeric value, but got no data", which name neither the element nor the file), as ``" (<ixx> in FILE, line N holds
-    'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
+    "Expected numeric value, but got no data", which name neither the element nor the file), as
+    ``" (<ixx> in FILE, line N holds 'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
     m = NOT_A_NUMBER.search(said)
     if (m is None and NO_NUMBER not in said) or af.source == "jsbsim":
         return ""
@@ -314,7 +314,7 @@ def check_loads_safely(af, aircraft, dt_s):
         except ValueError:
             name = f"signal {-p.returncode}"
         said = _jsbsim_says(p.stderr.decode(errors="replace"))
-        found = MC.numbers_jsbsim_cannot_read([p for p in AF.model_files(af) if Path(p).suffix == ".xml"], empty=True)
+        found = MC.numbers_jsbsim_cannot_read([f for f in AF.model_files(af) if Path(f).suffix == ".xml"], empty=True)
         if found:                        # what it could not read, where it stands
             raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): {MC.number_words(found)}"
                                 f"{': ' + said if said else ''}; correct it")

@@ -245,10 +245,11 @@ def _holds_a_part(system):
 
 
 def _check_sections_and_systems(xml_path, tops, systems_dir):
-    """The model's top-level elements ``tops``: one JSBSim does not read there (:data:`TOP_LEVEL_READS`);
-    a section JSBSim reads once (:data:`ONE_SECTION`) given twice; a ``<system>`` that names no file and holds no channel; one system file given twice
-    (found as JSBSim finds it: beside the XML, in its Systems folder, then in ``systems_dir``; one
-    file by any path or link, by its inode, is one)."""
+    """The model's top-level elements ``tops``: one JSBSim does not read there
+    (:data:`TOP_LEVEL_READS`); a section JSBSim reads once (:data:`ONE_SECTION`) given twice; a
+    ``<system>`` that names no file and holds no channel; one system file given twice (found as
+    JSBSim finds it: beside the XML, in its Systems folder, then in ``systems_dir``; one file by any
+    path or link, by its inode, is one)."""
     from ..errors import did_you_mean
 
     for e in tops:                         # (a misspelt section is no section: JSBSim passes over it in silence)
