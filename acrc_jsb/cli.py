@@ -40,6 +40,10 @@ def _check_options(args):
     if args.command == "run" and getattr(args, "force", False) and getattr(args, "out", None) is None:
         raise ScenarioError("--force: without --out every run writes a new folder (runs/<scenario>/<time>), so "
                             "there is nothing to replace; give --out DIR with it, or leave --force out")
+    for key, what in (("aircraft", "an aircraft's name"), ("aircraft_dir", "a folder, or leave it out")):
+        value = getattr(args, key, None)            # the option's name, not the field it stands in for
+        if isinstance(value, str) and not value.strip():
+            raise ScenarioError(f"--{key.replace('_', '-')} = {value!r}: is empty; give {what}")
     for key, f in OPTIONS.items():
         value = getattr(args, key, None)
         if value is None or isinstance(value, str):          # absent, or a grid (sweep parses those)

@@ -742,10 +742,10 @@ def test_a_scenarios_relative_aircraft_dir_is_beside_it(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("argv,message", [
     (["sweep", "--scenario", "nominal", "--altitude-m", "200:300:1", "--speed-kmh", "120:120:1"], "n = 1 flies lo only"),
-    (["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", ""], "aircraft_dir = '': is empty"),
+    (["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", ""], "--aircraft-dir = '': is empty"),
     (["design", "--no-check", "--json", "/proc/x.json"], "its folder cannot be written"),
     (["reproduce", "--out", ""], "--out = '': give a folder"),
-    (["run", "--scenario", "nominal", "--aircraft", ""], "aircraft = '': is empty"),
+    (["run", "--scenario", "nominal", "--aircraft", ""], "--aircraft = '': is empty"),
 ])
 def test_fourth_pass_command_lines(argv, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
@@ -1876,7 +1876,7 @@ def test_a_write_that_fails_names_the_file_given_not_its_temporary(tmp_path):
 @pytest.mark.parametrize("argv,message", [
     (["run", "--scenario", "case1", "--controllers", "BASELINE", "--duration-s", "2"],
      "the command line: --controllers = 'BASELINE': unknown controller"),
-    (["run", "--scenario", "case1", "--aircraft", "", "--duration-s", "2"], "the command line: --aircraft = '': is empty"),
+    (["run", "--scenario", "case1", "--aircraft", "", "--duration-s", "2"], "error: --aircraft = '': is empty"),
 ])
 def test_command_line_values_are_blamed_on_the_command_line(argv, message, capsys):
     assert message in one_line(capsys, cli.main(argv))
@@ -4392,7 +4392,7 @@ def test_a_model_file_jsbsim_crashes_on_is_one_line_not_a_segmentation_fault(tmp
     p = subprocess.run(trim, capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and p.stderr.strip().splitlines() == [
         f"acrc-jsb: error: {ac / 'bwb_uav' / 'bwb_uav.xml'}: JSBSim crashes loading it (SIGSEGV): one of its files "
-        "(an engine, a propeller, a system) holds something JSBSim cannot read, such as a unit it does not know "
+        "(this XML, an engine, a propeller, a system) holds something JSBSim cannot read, such as a unit it does not know "
         '(unit="XX") or a value that is no number; correct it']
     shutil.copy(airframe.REPO_AIRCRAFT / "bwb_uav" / "Engines" / "bwb_uav_prop.xml", prop)
     engine = engines / "bwb_uav_engine.xml"
@@ -7920,3 +7920,56 @@ def test_an_option_said_to_change_nothing_is_the_same_study_on_resume(tmp_path, 
     assert f"--set acrc.order = {order}: is the value in force in every flight" in capsys.readouterr().err
     assert cli.main(argv + ["--resume"]) in (0, 1), capsys.readouterr().err
     assert json.loads((ev / "suite.json").read_text())["settings"] == {}
+
+
+# --- the seventieth pass -------------------------------------------------------------------------
+@pytest.mark.parametrize("old, new, file, said", [
+    ("<sense>1</sense>", "<sense>\u0661</sense>", "bwb_uav.xml", "<sense> in {f}, line {n} holds '\u0661'"),
+    ('<diameter unit="IN"> 28 </diameter>', '<diameter unit="IN"> \uff128 </diameter>', "Engines/bwb_uav_prop.xml",
+     "<diameter> in {f}, line {n} holds '\uff128'"),
+    ("0.05   0.09028", "0.05   \u0660.09028", "Engines/bwb_uav_prop.xml", "<tableData> in {f}, line {n} holds "
+     "'\u0660.09028'"),
+    ('<property value="1">fault/pitch-damping-factor</property>',
+     '<property value="1e400">fault/pitch-damping-factor</property>', "split_surface_actuators.xml",
+     "This number is too large: 1e400 (<property value=\"...\"> in {f}, line {n} holds '1e400'"),
+    ('<property value="1">fault/pitch-damping-factor</property>',
+     '<property value="abc">fault/pitch-damping-factor</property>', "split_surface_actuators.xml",
+     "but got: abc (<property value=\"...\"> in {f}, line {n} holds 'abc'"),
+    ('<property value="4.91e-4">propulsion/bsfc-lb_hp_s</property>',
+     '<property value="0x1C">propulsion/bsfc-lb_hp_s</property>', "normally_aspirated_engine.xml",
+     "(<property value=\"...\"> in {f}, line {n} holds '0x1C'"),
+])
+def test_digits_of_other_scripts_and_numbers_in_attributes_are_named_where_they_stand(tmp_path, capsys, old, new,
+                                                                                     file, said):
+    """Pass 70 (a1): a digit of another script (Python's float() reads '\u0661', JSBSim does not) crashed
+    JSBSim with the generic line, and a number JSBSim cannot read in a value="..." attribute was
+    named in JSBSim's words alone, with the model's XML, which holds none."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    f = Path(ac) / "bwb_uav" / file
+    if not f.is_file():                      # a system file, copied beside the XML (JSBSim reads it first)
+        f.write_text((airframe.REPO_SYSTEMS / file).read_text())
+    text = f.read_text()
+    assert old in text, old
+    n = text[:text.index(old)].count("\n") + 1
+    f.write_text(text.replace(old, new, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said.format(f=f, n=n) in line, line
+
+
+def test_a_scenarios_own_controller_list_is_judged_under_controllers(tmp_path, capsys):
+    """Pass 70 (a2): with --controllers (or the API's controllers=), a scenario's own run =
+    ["baseline", "bogus"], [] or a name twice flew, exit 0, in silence."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    for run, said in (('["baseline", "bogus"]', "controllers.run = 'bogus': unknown controller"),
+                      ("[]", "controllers.run = []: name at least one controller"),
+                      ('["baseline", "baseline"]', "controllers.run = ['baseline', 'baseline']: names a controller twice")):
+        scen = tmp_path / "s.toml"
+        scen.write_text(BARE + f"[controllers]\nrun = {run}\n")
+        line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--controllers", "baseline", "--no-plots",
+                                          "--out", str(tmp_path / "o")]))
+        assert f"{scen}: {said}" in line, line
+        with pytest.raises(AcrcError, match=re.escape(said)):
+            api.Flight(str(scen), controllers=["baseline"])
+    assert not (tmp_path / "o").exists()

@@ -318,8 +318,8 @@ def check_loads_safely(af, aircraft, dt_s):
         if found:                        # what it could not read, where it stands
             raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): {MC.number_words(found)}"
                                 f"{': ' + said if said else ''}; correct it")
-        raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): one of its files (an engine, a "
-                            "propeller, a system) holds something JSBSim cannot read, such as a unit it does not "
+        raise AircraftError(f"{af.xml_path}: JSBSim crashes loading it ({name}): one of its files (this XML, an "
+                            "engine, a propeller, a system) holds something JSBSim cannot read, such as a unit it does not "
                             "know (unit=\"XX\") or a value that is no number"
                             f"{': ' + said if said else ''}; correct it")
     if p.returncode == 0:

@@ -319,7 +319,7 @@ def _reads_as_number(text):
     hexadecimal, a number with a blank, a comma, a letter or an underscore inside (Python's float()
     takes 1_10)."""
     t = text.strip()
-    if "_" in t:
+    if "_" in t or not t.isascii():     # (Python's float() takes other scripts' digits: '١', '１')
         return False
     try:
         return math.isfinite(float(t))
@@ -336,11 +336,25 @@ def _no_number(tag, text):
     return bool(NOT_FINITE_WORDS.fullmatch(text) or BEGINS_AS_NUMBER.match(text) or tag in NUMBER_TAGS)
 
 
+NOT_NUMBER_ATTRIBUTES = ("name", "file", "unit", "type", "logic", "lookup", "axis", "frame", "execute", "action")
+
+
+def _no_number_attribute(tag, key, text):
+    """Whether an attribute is meant as a number JSBSim cannot read: ``value=`` of a
+    ``<property>`` (its initial value, a number only), or any attribute whose text is a NaN or an
+    infinity by name or begins as a number and is none (``value="0x1C"``, ``value="1e400"``); a
+    switch's ``<default value="fcs/x"/>`` may name a property."""
+    if not text or _reads_as_number(text):
+        return False
+    return bool(NOT_FINITE_WORDS.fullmatch(text) or BEGINS_AS_NUMBER.match(text) or (tag, key) == ("property", "value"))
+
+
 def _table_no_number(tok):
     """Whether a table's entry is no number its reader takes: none begins it (``abc``), or the one
     that does is no finite number (``nan``, ``1e400``); a stock table's ``0.0,`` reads as 0.0."""
     m = TABLE_NUMBER.match(tok)
-    return NOT_FINITE_WORDS.fullmatch(tok) is not None or m is None or not math.isfinite(float(m.group(0)))
+    return NOT_FINITE_WORDS.fullmatch(tok) is not None or m is None or not m.group(0).isascii() or \
+        not math.isfinite(float(m.group(0)))
 
 
 def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
@@ -364,11 +378,18 @@ def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
         stack, hits = [], []
         parser = xml.parsers.expat.ParserCreate()
 
-        def start(tag, attrs, stack=stack, parser=parser):
+        def start(tag, attrs, stack=stack, parser=parser, hits=hits, path=path):
             if stack:
                 stack[-1][3] = True
             stack.append([tag, attrs, [], False, parser.CurrentLineNumber,
                           tag in words or bool(stack and stack[-1][5])])
+            if stack[-1][5]:
+                return
+            for k, v in attrs.items():       # a value="..." JSBSim reads as a number (a property's, a test's)
+                if k in NOT_NUMBER_ATTRIBUTES:
+                    continue
+                if (want is not None and v.strip() == want) or (want is None and _no_number_attribute(tag, k, v.strip())):
+                    hits.append((f'{tag} {k}="..."', path, parser.CurrentLineNumber, v.strip()))
 
         def text(data, stack=stack):
             if stack:

@@ -565,13 +565,16 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     ctl = d["controllers"]
     run, src_field = (list(controllers), "--controllers") if controllers is not None else (ctl["run"], "controllers.run")
     run_source = "the command line" if controllers is not None else source     # where the list was given
-    if not run:
-        raise field_error(run_source, src_field, run, "name at least one controller (baseline, acrc, nn, ...)")
-    if len(set(run)) != len(run):
-        raise field_error(run_source, src_field, run, "names a controller twice")
-    for c in run:
-        if c != "baseline":
-            EL.element_class(c, run_source, src_field)          # a known element, or one that can be imported
+    # the file's own list is judged whether or not --controllers stands in for it (a bad one is bad input)
+    for lst, where, fld in ([(ctl["run"], source, "controllers.run")] if controllers is not None else []) + \
+            [(run, run_source, src_field)]:
+        if not lst:
+            raise field_error(where, fld, lst, "name at least one controller (baseline, acrc, nn, ...)")
+        if len(set(lst)) != len(lst):
+            raise field_error(where, fld, lst, "names a controller twice")
+        for c in lst:
+            if c != "baseline":
+                EL.element_class(c, where, fld)          # a known element, or one that can be imported
     tables = {k: v for k, v in ctl.items() if k != "run"}
     for k, v in tables.items():
         if not isinstance(v, dict):
