@@ -7973,3 +7973,22 @@ def test_a_scenarios_own_controller_list_is_judged_under_controllers(tmp_path, c
         with pytest.raises(AcrcError, match=re.escape(said)):
             api.Flight(str(scen), controllers=["baseline"])
     assert not (tmp_path / "o").exists()
+
+
+def test_a_process_that_met_a_model_jsbsim_cannot_tear_down_exits_whole(tmp_path):
+    """Found this sitting (CI): a model whose load failed part-way in this process (an engine
+    file's <power>nan</power>: JSBSim returns False) was kept undestroyed only while the module's
+    list lived; the interpreter's exit cleared it and JSBSim's destructor crashed the process
+    (SIGSEGV, status 139) after every test had passed. A script using the API that caught the
+    error exits as it means to."""
+    import subprocess
+    import sys
+
+    ac = _users_uav(tmp_path, lambda t: t)
+    engine = Path(ac) / "bwb_uav" / "Engines" / "bwb_uav_engine.xml"
+    engine.write_text(engine.read_text().replace("13970.0", "nan", 1))
+    code = ("import sys\nfrom acrc_jsb.errors import AcrcError\nfrom acrc_jsb.sim.jsbsim_adapter import Simulator\n"
+            f"try:\n    Simulator('bwb_uav', {str(ac)!r}, 0.01)\nexcept AcrcError as exc:\n"
+            "    print('refused:', str(exc)[:60])\nsys.exit(0)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and "refused: " in p.stdout, (p.returncode, p.stdout, p.stderr[-500:])

@@ -34,6 +34,18 @@ SYSTEMS_DIR = AF.REPO_SYSTEMS
 UNSAFE_TO_DESTROY = []     # FGFDMExec objects of models that failed to load: never destroyed in this process
 
 
+def keep_undestroyed(fdm):
+    """Keep ``fdm`` from ever being destroyed in this process: JSBSim 1.3 does not survive tearing
+    down a model whose load failed part-way (an engine file it could not read: a segmentation
+    fault) or one whose destructor throws. Listed, and given one reference more than anything
+    holds, so that not even the interpreter's exit, which clears this module's list (a test
+    session, a script using the API), destroys it; the console script leaves by ``os._exit``."""
+    import ctypes
+
+    UNSAFE_TO_DESTROY.append(fdm)
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(fdm))
+
+
 _THREAD = threading.local()
 
 
@@ -386,7 +398,7 @@ class Simulator:
             # property a function reads and nothing defines (its destructor throws, and the process
             # aborts): such a model is kept, never destroyed, and the console script leaves without
             # finalising it
-            UNSAFE_TO_DESTROY.append(self.fdm)
+            keep_undestroyed(self.fdm)
             raise
 
     def _load(self, jsbsim, af, folder, aircraft):
@@ -581,7 +593,7 @@ class Simulator:
         it runs (a channel an engine.set or the flight switches on) that nothing defines. The
         model's fault, raised as one line (:class:`ModelFault`); a signal inside the call, as it is."""
         reraise_signal(exc)
-        UNSAFE_TO_DESTROY.append(self.fdm)      # its destructor would throw, and the process abort
+        keep_undestroyed(self.fdm)      # its destructor would throw, and the process abort
         import re
 
         said = " ".join(str(exc).split())
