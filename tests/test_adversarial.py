@@ -7760,6 +7760,22 @@ def test_an_elements_own_exception_saying_the_model_fault_words_is_the_elements_
                                      "model as it runs (t = 1 s)")
 
 
+def _edit_and_trim(tmp_path, capsys, old, new, file, said):
+    """The UAV with one text of one of its files (a system file copied beside the XML first, which
+    JSBSim then reads) replaced, trimmed: its one line holds ``said`` (``{f}`` the file, ``{n}`` the
+    line of the text)."""
+    ac = _users_uav(tmp_path, lambda t: t)
+    f = Path(ac) / "bwb_uav" / file
+    if not f.is_file():
+        f.write_text((airframe.REPO_SYSTEMS / file).read_text())
+    text = f.read_text()
+    assert old in text, old
+    n = text[:text.index(old)].count("\n") + 1
+    f.write_text(text.replace(old, new, 1))
+    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+    assert said.format(f=f, n=n) in line, line
+
+
 @pytest.mark.parametrize("old, new, file, said", [
     ("<roll>0.0</roll>", "<roll>5.7 7</roll>", "bwb_uav.xml", "JSBSim crashes loading it (SIGSEGV): <roll> in {f}, "
      "line {n} holds '5.7 7'; a number is written in decimal, as 5.7 or 5.7e-1; correct it"),
@@ -7793,14 +7809,7 @@ def test_a_number_jsbsim_cannot_read_is_named_where_it_stands_in_every_file(tmp_
     propeller's or the engine's file, crashed JSBSim ("one of its files (an engine, a propeller, a
     system)...") or named the model's XML at the line of its <propulsion>; an empty number was
     JSBSim's "got no data" alone. Each is named: the element, its file and its line."""
-    ac = _users_uav(tmp_path, lambda t: t)
-    f = Path(ac) / "bwb_uav" / file
-    text = f.read_text()
-    assert old in text, old
-    n = text[:text.index(old)].count("\n") + 1
-    f.write_text(text.replace(old, new, 1))
-    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert said.format(f=f, n=n) in line, line
+    _edit_and_trim(tmp_path, capsys, old, new, file, said)
 
 
 def test_no_number_of_jsbsims_own_files_is_taken_for_one_it_cannot_read():
@@ -7944,16 +7953,7 @@ def test_digits_of_other_scripts_and_numbers_in_attributes_are_named_where_they_
     """Pass 70 (a1): a digit of another script (Python's float() reads '\u0661', JSBSim does not) crashed
     JSBSim with the generic line, and a number JSBSim cannot read in a value="..." attribute was
     named in JSBSim's words alone, with the model's XML, which holds none."""
-    ac = _users_uav(tmp_path, lambda t: t)
-    f = Path(ac) / "bwb_uav" / file
-    if not f.is_file():                      # a system file, copied beside the XML (JSBSim reads it first)
-        f.write_text((airframe.REPO_SYSTEMS / file).read_text())
-    text = f.read_text()
-    assert old in text, old
-    n = text[:text.index(old)].count("\n") + 1
-    f.write_text(text.replace(old, new, 1))
-    line = one_line(capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
-    assert said.format(f=f, n=n) in line, line
+    _edit_and_trim(tmp_path, capsys, old, new, file, said)
 
 
 def test_a_scenarios_own_controller_list_is_judged_under_controllers(tmp_path, capsys):
