@@ -7992,3 +7992,27 @@ def test_a_process_that_met_a_model_jsbsim_cannot_tear_down_exits_whole(tmp_path
             "    print('refused:', str(exc)[:60])\nsys.exit(0)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and "refused: " in p.stdout, (p.returncode, p.stdout, p.stderr[-500:])
+
+
+# --- the seventy-first pass ----------------------------------------------------------------------
+DAMPING = '<property value="1">fault/pitch-damping-factor</property>'
+
+
+@pytest.mark.parametrize("new, said", [
+    ('<property value="">fault/pitch-damping-factor</property>', "{f}, line {n}: <property value=\"\">: an empty "
+     "value, which JSBSim reads as 0, in silence; give the property's number, or leave value out for 0"),
+    ('<property Value="1">fault/pitch-damping-factor</property>', "{f}, line {n}: <property Value=\"1\">: JSBSim reads "
+     "no such attribute of a <property> (it reads value, persistent), so the property starts at 0"),
+    ('<property value="1e-400">fault/pitch-damping-factor</property>', "{f}, line {n}: <property value=\"1e-400\">: a "
+     "number so small that it reads as 0"),
+    ('<property value="1\u00a0">fault/pitch-damping-factor</property>', "but got: 1 (<property value=\"...\"> in {f}, "
+     "line {n} holds '1\\xa0'"),
+    ('<property value=" ">fault/pitch-damping-factor</property>', "but only got spaces (<property value=\"...\"> in "
+     "{f}, line {n} holds ' '"),
+])
+def test_what_jsbsim_reads_in_silence_as_other_than_written_is_named(tmp_path, capsys, new, said):
+    """Pass 71 (a1-a3): a <property value=""> flew as 0 (the pitch damping lost), exit 0, in silence,
+    as did a misspelt Value="1" and a value="1e-400"; a value with a no-break space was blamed on
+    every "1" of the model ('<sense> in bwb_uav.xml, line 122'), since Python's strip() drops it and
+    JSBSim's does not; a value of blanks was JSBSim's "only got spaces" alone."""
+    _edit_and_trim(tmp_path, capsys, DAMPING, new, "split_surface_actuators.xml", said)

@@ -219,6 +219,7 @@ _LOADS_SAFELY = set()           # the models (by their files' contents) a child 
 
 NOT_A_NUMBER = re.compile(r"(?:Expecting a numeric attribute value, but got|This number is too large): ([^\n]*)")
 NO_NUMBER = "Expected numeric value, but got no data"          # JSBSim's words for a number it cannot read, or lacks
+ONLY_SPACES = "but only got spaces"
 
 
 def _where_not_a_number(af, said):
@@ -227,10 +228,12 @@ def _where_not_a_number(af, said):
     "Expected numeric value, but got no data", which name neither the element nor the file), as
     ``" (<ixx> in FILE, line N holds 'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
     m = NOT_A_NUMBER.search(said)
-    if (m is None and NO_NUMBER not in said) or af.source == "jsbsim":
+    blank = ONLY_SPACES in said
+    if (m is None and NO_NUMBER not in said and not blank) or af.source == "jsbsim":
         return ""
     xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
-    found = MC.numbers_jsbsim_cannot_read(xml, value=m.group(1) if m else None, empty=m is None)
+    found = MC.numbers_jsbsim_cannot_read(xml, value=m.group(1) if m else None, empty=m is None and not blank,
+                                          blank=blank)
     return f" ({MC.number_words(found)})" if found else ""
 
 
@@ -282,6 +285,28 @@ def _warn_passed_over(af, said):
         _PASSED_OVER_WARNED.add(key)
         print(f"acrc-jsb: warning: {where}: JSBSim, loading the model, says \"{words}\": what it passes over "
               "changes nothing in the flight; correct it, or leave it out", file=sys.stderr)
+
+
+_WRITTEN_CHECKED = set()          # the models (by their files' contents) whose numbers were read as written
+
+
+def _check_numbers_as_written(af):
+    """:func:`model_checks.check_numbers_as_written` over a model of the user's, once per its files'
+    contents in this process."""
+    if af.source == "jsbsim":
+        return
+    import hashlib
+
+    xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
+    h = hashlib.sha256()
+    for path in xml:
+        try:
+            h.update(hashlib.sha256(Path(path).read_bytes()).digest())
+        except OSError:
+            h.update(b"(unreadable)")
+    if h.digest() not in _WRITTEN_CHECKED:
+        MC.check_numbers_as_written(xml)
+        _WRITTEN_CHECKED.add(h.digest())
 
 
 def check_loads_safely(af, aircraft, dt_s):
@@ -378,6 +403,7 @@ class Simulator:
         jsbsim = _jsbsim()
         af = AF.find(aircraft, aircraft_dir)
         AF.check_openable(af)           # a pipe where JSBSim reads a file would block it for ever
+        _check_numbers_as_written(af)   # what JSBSim would read as 0, in silence
         check_loads_safely(af, aircraft, dt_s)   # a file JSBSim crashes on: one line, not a segmentation fault
         folder = af.aircraft_dir
         self.airframe = af

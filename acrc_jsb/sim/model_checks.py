@@ -318,7 +318,7 @@ def _reads_as_number(text):
     an infinity or one beyond the largest float (1e400: "This number is too large"), a
     hexadecimal, a number with a blank, a comma, a letter or an underscore inside (Python's float()
     takes 1_10)."""
-    t = text.strip()
+    t = text.strip(" \t\n\r")
     if "_" in t or not t.isascii():     # (Python's float() takes other scripts' digits: '١', '１')
         return False
     try:
@@ -357,69 +357,114 @@ def _table_no_number(tok):
         not math.isfinite(float(m.group(0)))
 
 
-def numbers_jsbsim_cannot_read(paths, value=None, empty=False):
-    """Where the XML files ``paths`` hold text meant as a number that JSBSim cannot read as one
-    (:func:`_no_number`: ``nan``, ``inf``, ``0x1C``, ``5.7 7``, ``1e400``, ``<sense>one``), or, with
-    ``empty``, an element with nothing in it but a unit (``<ixx unit="SLUG*FT2"/>``), where JSBSim's
-    own words ("Expecting a numeric attribute value, but got: nan", "Expected numeric value, but got
-    no data") name neither the element nor the file: ``[(tag, path, line, text)]``, in the files'
-    order. ``value``: the text JSBSim named, wherever an element holds it alone. A table's rows are read number by
-    number; a description, a header and the like are words. Read with expat, line by line, without
-    recursion (a file nested thousands deep too); a file it cannot read is passed over."""
+XML_BLANKS = " \t\n\r"         # what XML calls white space, and JSBSim strips (a no-break space is none)
+
+
+def _xml_strip(text):
+    return text.strip(XML_BLANKS)
+
+
+def _model_texts(paths):
+    """Each leaf element's text and each attribute of the XML files ``paths`` outside their words
+    (a description, a header, a note), as ``("text", tag, attrs, path, line, raw)`` and
+    ``("attr", tag, key, path, line, value)``, each file once, in order. Read with expat, without
+    recursion (a file nested thousands deep too); a file it cannot read is passed over (JSBSim's
+    to say)."""
     import xml.parsers.expat
 
     words = set(AF.DESCRIPTIVE_TAGS) | set(WORDS_ONLY) | {"limitation", "note"}
-    want = value.strip() if value is not None else None
-    found, seen = [], set()
+    seen = set()
     for path in paths:
         if Path(path).resolve() in seen:
             continue
         seen.add(Path(path).resolve())
-        stack, hits = [], []
+        stack, out = [], []
         parser = xml.parsers.expat.ParserCreate()
 
-        def start(tag, attrs, stack=stack, parser=parser, hits=hits, path=path):
+        def start(tag, attrs, stack=stack, parser=parser, out=out, path=path):
             if stack:
                 stack[-1][3] = True
             stack.append([tag, attrs, [], False, parser.CurrentLineNumber,
                           tag in words or bool(stack and stack[-1][5])])
-            if stack[-1][5]:
-                return
-            for k, v in attrs.items():       # a value="..." JSBSim reads as a number (a property's, a test's)
-                if k in NOT_NUMBER_ATTRIBUTES:
-                    continue
-                if (want is not None and v.strip() == want) or (want is None and _no_number_attribute(tag, k, v.strip())):
-                    hits.append((f'{tag} {k}="..."', path, parser.CurrentLineNumber, v.strip()))
+            if not stack[-1][5]:
+                out.extend(("attr", tag, k, path, parser.CurrentLineNumber, v) for k, v in attrs.items())
 
         def text(data, stack=stack):
             if stack:
                 stack[-1][2].append(data)
 
-        def end(tag, stack=stack, hits=hits, path=path):
+        def end(tag, stack=stack, out=out, path=path):
             tag, attrs, parts, has_child, line, in_words = stack.pop()
-            if has_child or in_words:
-                return
-            raw = "".join(parts)
-            t = raw.strip()
-            if tag == "tableData":           # read number by number (a stock table's "0.0," reads as 0.0)
-                for m in re.finditer(r"\S+", raw):     # the row's own line
-                    tok = m.group(0)
-                    if _table_no_number(tok) and want in (None, tok):
-                        hits.append((tag, path, line + raw.count("\n", 0, m.start()), tok))
-                        break
-            elif not t:
-                if empty and (set(attrs) == {"unit"} or not attrs and tag in NUMBER_TAGS):
-                    hits.append((tag, path, line, ""))
-            elif (want is None and _no_number(tag, t)) or (want is not None and t == want):
-                hits.append((tag, path, line, t))
+            if not (has_child or in_words):
+                out.append(("text", tag, attrs, path, line, "".join(parts)))
         parser.StartElementHandler, parser.CharacterDataHandler, parser.EndElementHandler = start, text, end
         try:
             with open(path, "rb") as f:
                 parser.ParseFile(f)
         except (OSError, xml.parsers.expat.ExpatError, ValueError):
             pass
-        found += hits
+        yield from out
+
+
+def numbers_jsbsim_cannot_read(paths, value=None, empty=False, blank=False):
+    """Where the XML files ``paths`` hold text meant as a number that JSBSim cannot read as one
+    (:func:`_no_number`: ``nan``, ``inf``, ``0x1C``, ``5.7 7``, ``1e400``, ``<sense>one``), or, with
+    ``empty``, an element with nothing in it but a unit (``<ixx unit="SLUG*FT2"/>``), or, with
+    ``blank``, an attribute of blanks alone (``value=" "``), where JSBSim's own words ("Expecting a
+    numeric attribute value, but got: nan", "Expected numeric value, but got no data", "but only
+    got spaces") name neither the element nor the file: ``[(tag, path, line, text)]``, in the files'
+    order. ``value``: the text JSBSim named, wherever an element or an attribute holds it alone (its
+    XML blanks aside: a no-break space is part of it). A table's rows are read number by number."""
+    want = _xml_strip(value) if value is not None else None
+    found = []
+    for kind, tag, a, path, line, raw in _model_texts(paths):
+        t = _xml_strip(raw)
+        if kind == "attr":                   # a value="..." JSBSim reads as a number (a property's, a test's)
+            if a in NOT_NUMBER_ATTRIBUTES:
+                continue
+            if (want is not None and t == want and t) or (want is None and _no_number_attribute(tag, a, t)) or \
+                    (blank and raw and not t):
+                found.append((f'{tag} {a}="..."', path, line, raw if not t else t))
+        elif tag == "tableData":             # read number by number (a stock table's "0.0," reads as 0.0)
+            for m in re.finditer(r"[^ \t\n\r]+", raw):     # the row's own line
+                tok = m.group(0)
+                if _table_no_number(tok) and want in (None, tok):
+                    found.append((tag, path, line + raw.count("\n", 0, m.start()), tok))
+                    break
+        elif not t:
+            if empty and (set(a) == {"unit"} or not a and tag in NUMBER_TAGS):
+                found.append((tag, path, line, ""))
+        elif (want is None and _no_number(tag, t)) or (want is not None and t == want):
+            found.append((tag, path, line, t))
     return found
+
+
+# the attributes JSBSim reads of a <property> declaration: its initial value, and whether a reset keeps it
+PROPERTY_ATTRIBUTES = ("value", "persistent")
+
+
+def check_numbers_as_written(paths):
+    """Refuse, in a model of the user's, what JSBSim reads in silence as other than it is written:
+    a ``<property>`` declaration's empty ``value=""`` (read as 0), an attribute it does not read
+    (``Value="1"``: the property starts at 0), and a number so small it reads as 0 (``1e-400``, in
+    an element or a ``value=``), each named with its file and line."""
+    for kind, tag, a, path, line, raw in _model_texts(paths):
+        t = _xml_strip(raw)
+        if kind == "attr" and tag == "property":
+            if a not in PROPERTY_ATTRIBUTES:
+                raise AircraftError(f"{path}, line {line}: <property {a}=\"{raw}\">: JSBSim reads no such attribute of a "
+                                    f"<property> (it reads {', '.join(PROPERTY_ATTRIBUTES)}), so the property starts at 0 "
+                                    "as if it were not there; name one it reads, or leave it out")
+            if a == "value" and not raw:
+                raise AircraftError(f"{path}, line {line}: <property value=\"\">: an empty value, which JSBSim reads as "
+                                    "0, in silence; give the property's number, or leave value out for 0")
+        if (kind == "attr" and a in NOT_NUMBER_ATTRIBUTES) or (kind == "text" and tag == "tableData"):
+            continue
+        if _reads_as_number(t) and float(t) == 0.0 and re.search(r"[1-9]", t.lower().split("e")[0]):
+            where = f'<{tag} {a}="{raw}">' if kind == "attr" else f"<{tag}>{t}</{tag}>"
+            raise AircraftError(f"{path}, line {line}: {where}: a number so small that it reads as 0 (below the "
+                                f"smallest float, about {sys.float_info.min * sys.float_info.epsilon:.1e}); give it "
+                                "as 0, or the number meant")
 
 
 def number_words(found):
