@@ -807,7 +807,7 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
         raise OutputError(f"{p}: --json = {path!r}: give a file name, not a folder")
     if not p.parent.is_dir():
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder does not exist (nothing was run)")
-    from .outputs.results import check_parent, unchangeable
+    from .outputs.results import cannot_write_words, check_parent, unchangeable
 
     check_parent(p.parent, path, "--json")    # before the probe: one written there could not be removed
     try:                                   # written to, not asked (os.access says yes to root, /proc, ...)
@@ -817,7 +817,7 @@ def _json_destination(path, force, resumed=None, again=False, force_also=()):
             pass
     except OSError as exc:
         raise OutputError(f"{p.parent}: --json = {path!r}: its folder cannot be written: "
-                          f"{exc.strerror or exc} (nothing was run)") from None
+                          f"{cannot_write_words(p.parent, exc)} (nothing was run)") from None
     import stat
 
     try:

@@ -8016,3 +8016,17 @@ def test_what_jsbsim_reads_in_silence_as_other_than_written_is_named(tmp_path, c
     every "1" of the model ('<sense> in bwb_uav.xml, line 122'), since Python's strip() drops it and
     JSBSim's does not; a value of blanks was JSBSim's "only got spaces" alone."""
     _edit_and_trim(tmp_path, capsys, DAMPING, new, "split_surface_actuators.xml", said)
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["design", "--json", "/proc/version", "--force", "--no-check"], "/proc: --json = '/proc/version': its folder "
+     "cannot be written: no file can be made in this folder (a virtual file system, such as /proc;"),
+    (["run", "--scenario", "case1", "--duration-s", "2", "--out", "/proc/self/x"], "/proc/self: --out = "
+     "'/proc/self/x': cannot write there: no file can be made in this folder (a virtual file system, such as /proc;"),
+])
+def test_a_folder_no_file_can_be_made_in_is_not_said_to_be_missing(argv, said, capsys):
+    """Pass 71 (b1): /proc and /proc/self were refused as "No such file or directory" (the kernel's
+    ENOENT, passed on as it is), though both are there."""
+    if not Path("/proc/self").is_dir():
+        pytest.skip("no /proc here")
+    assert said in one_line(capsys, cli.main(argv))

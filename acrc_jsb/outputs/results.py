@@ -559,7 +559,7 @@ def take_lock(lock, out, hold_for_process=False):
                 created = False          # there already, as the open below finds it
             else:
                 raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
-                                  f"{exc.strerror or exc} (nothing was run)") from None
+                                  f"{cannot_write_words(lock.parent, exc)} (nothing was run)") from None
         try:
             fd = os.open(lock, os.O_RDWR | os.O_NOFOLLOW)
         except FileNotFoundError:        # removed by its holder as it let go, between the two: again
@@ -569,7 +569,7 @@ def take_lock(lock, out, hold_for_process=False):
                                                                                        lock.exists()):
                 raise in_the_way from None
             raise OutputError(f"{lock.parent}: --out = {str(out)!r}: cannot write there: "
-                              f"{exc.strerror or exc} (nothing was run)") from None
+                              f"{cannot_write_words(lock.parent, exc)} (nothing was run)") from None
         import stat
 
         if not stat.S_ISREG(os.fstat(fd).st_mode):
@@ -754,6 +754,18 @@ def _missing_parents(folder):
     return out
 
 
+def cannot_write_words(folder, exc):
+    """Why a file could not be made in ``folder``, in words: the system's, but where it says "No
+    such file or directory" of a folder that is there (a virtual file system, /proc, which lets no
+    file be made), that."""
+    import errno
+
+    if getattr(exc, "errno", None) == errno.ENOENT and Path(folder).is_dir():
+        return ("no file can be made in this folder (a virtual file system, such as /proc; the system says \"No such "
+                "file or directory\")")
+    return str(getattr(exc, "strerror", None) or exc)
+
+
 def check_parent(parent, given, field="--out"):
     """A folder whose entries cannot be renamed or removed (chattr +a, +i) cannot take a folder or
     file renamed into place, nor give back the lock and temporary files written there: refused
@@ -811,8 +823,8 @@ class Destination:
         except OSError as exc:
             self.release()
             self._remove_created()
-            raise OutputError(f"{parent}: --out = {str(out_dir)!r}: cannot write there: {exc.strerror or exc} "
-                              "(nothing was run)") from None
+            raise OutputError(f"{parent}: --out = {str(out_dir)!r}: cannot write there: "
+                              f"{cannot_write_words(parent, exc)} (nothing was run)") from None
 
     def _clean_dead(self):
         self.cleaned += clean_dead(self.out)
