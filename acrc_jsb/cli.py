@@ -99,11 +99,15 @@ def _settings_overrides(items):
         ctl, dot, key = (name[:cut], ".", name[cut + 1:]) if cut >= 0 else (name, "", "")
         if not eq or not dot or not ctl or not key:
             raise ScenarioError(f"--set = {item!r}: give CONTROLLER.KEY=VALUE, for example acrc.gamma=[1.0, 1.0]")
+        from .errors import ReadsAsZero, reads_as_zero_words, toml_float
+
         try:
-            doc = tomllib.loads(f"v = {value.strip()}")
+            doc = tomllib.loads(f"v = {value.strip()}", parse_float=toml_float)
             if list(doc) != ["v"]:            # "4\nx = 5": more than one value, the rest would be dropped
                 raise tomllib.TOMLDecodeError("more than one value")
             v = doc["v"]
+        except ReadsAsZero as exc:
+            raise ScenarioError(f"--set = {item!r}: {reads_as_zero_words(exc)}") from None
         except (tomllib.TOMLDecodeError, RecursionError):
             raise ScenarioError(f"--set = {item!r}: the value {value.strip()!r} is not a TOML value "
                                 "(a number, true/false, a quoted string or a [list])") from None
@@ -763,6 +767,9 @@ def _study_options(parser, out_default, what, condition=""):
     parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
 
 
+from .errors import SMALLEST_FLOAT, reads_as_zero  # noqa: E402 (the number options' reader below)
+
+
 def _plain(kind):
     """A number option read by ``kind`` (int or float), without the digit-group underscores and the
     non-ASCII digits Python would take: ``--duration-s 3_0`` is 30, a typo of 3.0 more often than a plan."""
@@ -773,6 +780,9 @@ def _plain(kind):
             raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r} (plain ASCII digits, no "
                                              "underscores)")
         value = kind(text)
+        if kind is float and reads_as_zero(text):       # 1e-400: said as given, not flown as 0
+            raise argparse.ArgumentTypeError(f"invalid float value: {text!r} (so small that it reads as 0: below "
+                                             f"the smallest float, about {SMALLEST_FLOAT:.1e})")
         if kind is float and value in (float("inf"), float("-inf")) and "inf" not in text.lower():     # 1e400: said as given,
             raise argparse.ArgumentTypeError(f"invalid float value: {text!r} (beyond the largest float "  # not as inf
                                              f"in magnitude, about {sys.float_info.max:.1e})")

@@ -168,3 +168,34 @@ def shown(value):
         return one_line_repr(value)
     except Exception:              # noqa: BLE001
         return f"a {type(value).__name__}"
+
+
+SMALLEST_FLOAT = 5e-324      # the smallest positive float (a subnormal); a number written below it reads as 0
+
+
+def reads_as_zero(literal):
+    """Whether a number as written (``1e-400``, ``0.000...1``) reads as 0 though it is not: below
+    the smallest float. ``0``, ``-0.0`` and ``0e5`` are 0 as written."""
+    text = str(literal).replace("_", "").strip()
+    try:
+        value = float(text)
+    except ValueError:
+        return False
+    return value == 0.0 and any(c in "123456789" for c in text.lower().split("e")[0])
+
+
+class ReadsAsZero(ValueError):
+    """A TOML float literal below the smallest float (raised from :func:`toml_floats`)."""
+
+
+def toml_float(literal):
+    """``tomllib``'s ``parse_float``: the float, refusing one that reads as 0 though written
+    otherwise (TOML reads ``1e-400`` as 0.0, and a gain switched off in silence)."""
+    if reads_as_zero(literal):
+        raise ReadsAsZero(literal)
+    return float(literal)
+
+
+def reads_as_zero_words(literal):
+    return (f"{literal}: a number so small that it reads as 0 (below the smallest float, about {SMALLEST_FLOAT:.1e}); "
+            "give it as 0, or the number meant")

@@ -8002,7 +8002,7 @@ DAMPING = '<property value="1">fault/pitch-damping-factor</property>'
     ('<property value="">fault/pitch-damping-factor</property>', "{f}, line {n}: <property value=\"\">: an empty "
      "value, which JSBSim reads as 0, in silence; give the property's number, or leave value out for 0"),
     ('<property Value="1">fault/pitch-damping-factor</property>', "{f}, line {n}: <property Value=\"1\">: JSBSim reads "
-     "no such attribute of a <property> (it reads value, persistent), so the property starts at 0"),
+     "no such attribute of a <property> (it reads value, persistent), so it changes nothing, as if it were not there"),
     ('<property value="1e-400">fault/pitch-damping-factor</property>', "{f}, line {n}: <property value=\"1e-400\">: a "
      "number so small that it reads as 0"),
     ('<property value="1\u00a0">fault/pitch-damping-factor</property>', "but got: 1 (<property value=\"...\"> in {f}, "
@@ -8030,3 +8030,96 @@ def test_a_folder_no_file_can_be_made_in_is_not_said_to_be_missing(argv, said, c
     if not Path("/proc/self").is_dir():
         pytest.skip("no /proc here")
     assert said in one_line(capsys, cli.main(argv))
+
+
+# --- the seventy-second pass ---------------------------------------------------------------------
+@pytest.mark.parametrize("where, argv, said", [
+    ("scenario", None, "{s}, line 6: 1e-400: a number so small that it reads as 0 (below the smallest float, about "
+     "4.9e-324); give it as 0, or the number meant"),
+    ("trim", ["trim", "--altitude-m", "1e-400", "--speed-kmh", "120"], "argument --altitude-m: invalid float value: "
+     "'1e-400' (so small that it reads as 0: below the smallest float, about 4.9e-324)"),
+    ("duration", ["run", "--scenario", "case1", "--duration-s", "1e-400"], "argument --duration-s: invalid float value: "
+     "'1e-400' (so small that it reads as 0"),
+])
+def test_a_number_below_the_smallest_float_is_refused_as_written(tmp_path, capsys, where, argv, said):
+    """Pass 72 (a1): k_theta = 1e-400 in a scenario flew as 0 (the pitch loop switched off) in
+    silence, where 1e-300 was refused; so did --set's and trim's 1e-400 (trim "at 0 m"), and the
+    refusals that came named the value as read (--duration-s = 0.0)."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + "[controllers.baseline.gains]\nk_theta = 1e-400\n")
+    if argv:                                     # argparse's own error: status 2 by SystemExit
+        with pytest.raises(SystemExit) as exit_:
+            cli.main(argv)
+        assert exit_.value.code == 2 and said in capsys.readouterr().err
+        return
+    line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots", "--out", str(tmp_path / "o")]))
+    assert said.format(s=scen) in line, line
+    if where == "scenario":
+        (tmp_path / "g.toml").write_text(f'name = "g"\n[[scenarios]]\nscenario = "{scen}"\nvariants = ["calm"]\n')
+        scen.write_text(BARE)
+        line = one_line(capsys, cli.main(["evaluate", "--suite", str(tmp_path / "g.toml"), "--controllers", "baseline",
+                                          "--set", "baseline.gains={k_theta = 1e-400}", "--out", str(tmp_path / "e")]))
+        assert "--set = 'baseline.gains={k_theta = 1e-400}': 1e-400: a number so small that it reads as 0" in line
+    from acrc_jsb.errors import reads_as_zero
+
+    assert reads_as_zero("1e-400") and reads_as_zero("-0.1e-330") and not reads_as_zero("0e5")
+    assert not reads_as_zero("-0.0") and not reads_as_zero("5e-324")
+
+
+GAIN = "<gain>30.0</gain>"
+
+
+@pytest.mark.parametrize("old, new, said", [
+    (GAIN, "<gain></gain>", "The element <gain> must either contain a value number or a property name. (<gain> in {f}, "
+     "line {n} holds no number; give it its number)"),
+    (GAIN, "<gain>28abc</gain>", "name must begin with alpha or '_' in '28abc'"),
+    (GAIN, "<gain>28abc</gain>", "(<gain> in {f}, line {n} holds '28abc'"),
+    (GAIN, "<gain>\u00a030.0</gain>", "(<gain> in {f}, line {n} holds '\\xa030.0'"),
+    ('<property value="1">fault/engine-power-factor</property>',
+     '<property value="1" value2="3">fault/engine-power-factor</property>', "{f}, line {n}: <property value2=\"3\">: "
+     "JSBSim reads no such attribute of a <property> (it reads value, persistent), so it changes nothing"),
+])
+def test_a_components_empty_or_unreadable_number_is_named_where_it_stands(tmp_path, capsys, old, new, said):
+    """Pass 72 (a2-a4): an empty <gain> of a component was JSBSim's words alone, naming the model's
+    XML; a <gain>28abc</gain> or one with a no-break space was JSBSim's "name must begin with alpha"
+    at the component's line; a <property value="1" value2="3"> was said to start at 0."""
+    _edit_and_trim(tmp_path, capsys, old, new, "split_surface_actuators.xml", said)
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["reproduce", "--quick", "--out", "/proc/rr"], "/proc/rr: --out = '/proc/rr': cannot be created: no folder can be "
+     "made in /proc (a virtual file system"),
+    (["run", "--scenario", "case1", "--duration-s", "2", "--out", "/proc/a/b/c"], "/proc/a/b: --out = '/proc/a/b/c': "
+     "its folder cannot be created: no folder can be made in /proc (a virtual file system"),
+])
+def test_a_folder_under_a_virtual_file_system_is_not_said_to_be_missing(argv, said, capsys):
+    """Pass 72 (b1): reproduce --out /proc/rr, and run --out /proc/a/b/c, were "No such file or
+    directory"."""
+    if not Path("/proc/self").is_dir():
+        pytest.skip("no /proc here")
+    assert said in one_line(capsys, cli.main(argv))
+
+
+def test_an_out_link_to_no_folder_is_not_advised_as_a_folder(tmp_path, capsys):
+    """Pass 72 (b2): run --out at a link to a file (or to nothing) said "give the folder it names"."""
+    (tmp_path / "afile").write_text("hi\n")
+    for target, what in ((tmp_path / "afile", "a file"), (tmp_path / "gone", "nothing")):
+        link = tmp_path / f"ln_{target.name}"
+        link.symlink_to(target)
+        line = one_line(capsys, cli.main(["run", "--scenario", "case1", "--duration-s", "2", "--out", str(link)]))
+        assert f"is a symbolic link; it names {str(target)!r}, which is {what}, no folder; give another --out" in line
+    assert (tmp_path / "afile").read_text() == "hi\n"
+
+
+@pytest.mark.parametrize("name", ["ACRC_JSB_CACHE_DIR", "NUMBA_CACHE_DIR"])
+def test_a_cache_folder_of_blanks_alone_is_refused_before_it_is_made(tmp_path, name):
+    """Pass 72 (b3): ACRC_JSB_CACHE_DIR='  ' made a folder named '  ' in the working folder."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, name: "  ", "HOME": str(tmp_path)}
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "list"], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 2 and p.stderr.strip() == (f"acrc-jsb: error: environment: {name} = '  ': blanks alone are "
+                                                      "no folder's name; give a folder, or unset it"), p.stderr
+    assert list(tmp_path.iterdir()) == []

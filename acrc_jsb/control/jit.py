@@ -41,6 +41,10 @@ def _environment_problem():
         except ValueError:
             return (f"environment: NUMBA_DISABLE_JIT = {flag!r}: allowed an integer (0: compile; 1: the laws "
                     "as plain Python, as ACRC_JSB_KERNEL=python)")
+    for name in ("ACRC_JSB_CACHE_DIR", "NUMBA_CACHE_DIR"):     # blanks alone: a folder named so, where it runs
+        value = os.environ.get(name)
+        if value and not value.strip():
+            return f"environment: {name} = {value!r}: blanks alone are no folder's name; give a folder, or unset it"
     return None
 
 

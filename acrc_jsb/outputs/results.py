@@ -411,8 +411,12 @@ def check_destination(out_dir, force):
     if out_dir.is_symlink():
         # replaced, the link would go and a folder stand in its place; written through, the outputs
         # would land elsewhere: neither is what --out names
-        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a symbolic link; give the folder it names, "
-                          f"{os.path.realpath(out_dir)!r}, or another --out (nothing was run or written)")
+        target = os.path.realpath(out_dir)
+        advice = (f"give the folder it names, {target!r}, or another --out" if Path(target).is_dir() else
+                  f"it names {target!r}, which is {_what_is(Path(target)) if Path(target).exists() else 'nothing'}, "
+                  "no folder; give another --out")
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a symbolic link; {advice} (nothing was run or "
+                          "written)")
     if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():
@@ -755,14 +759,17 @@ def _missing_parents(folder):
 
 
 def cannot_write_words(folder, exc):
-    """Why a file could not be made in ``folder``, in words: the system's, but where it says "No
-    such file or directory" of a folder that is there (a virtual file system, /proc, which lets no
-    file be made), that."""
+    """Why a file could not be made in ``folder`` (or ``folder`` itself), in words: the system's, but
+    where it says "No such file or directory" of a folder that is there, or below one that is there
+    (a virtual file system, /proc, which lets no file or folder be made), that."""
     import errno
 
-    if getattr(exc, "errno", None) == errno.ENOENT and Path(folder).is_dir():
-        return ("no file can be made in this folder (a virtual file system, such as /proc; the system says \"No such "
-                "file or directory\")")
+    if getattr(exc, "errno", None) == errno.ENOENT:
+        there = next((p for p in [Path(folder), *Path(folder).parents] if p.exists()), None)
+        if there is not None and there.is_dir():      # there, yet nothing can be made in it
+            what = "no file can be made in this folder" if there == Path(folder) else \
+                f"no folder can be made in {there}"
+            return f"{what} (a virtual file system, such as /proc; the system says \"No such file or directory\")"
     return str(getattr(exc, "strerror", None) or exc)
 
 
@@ -806,7 +813,7 @@ class Destination:
                 raise OutputError(f"{in_way}: --out = {str(out_dir)!r}: is {_what_is(in_way)}, not a folder, so no "
                                   "folder can be made in it (nothing was run)") from None
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
-                              f"{exc.strerror or exc} (nothing was run)") from None
+                              f"{cannot_write_words(parent, exc)} (nothing was run)") from None
         if not parent.is_dir():
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its parent is not a folder (nothing was run)")
         check_parent(parent, out_dir)

@@ -220,6 +220,8 @@ _LOADS_SAFELY = set()           # the models (by their files' contents) a child 
 NOT_A_NUMBER = re.compile(r"(?:Expecting a numeric attribute value, but got|This number is too large): ([^\n]*)")
 NO_NUMBER = "Expected numeric value, but got no data"          # JSBSim's words for a number it cannot read, or lacks
 ONLY_SPACES = "but only got spaces"
+EMPTY_ELEMENT = re.compile(r"The element <([\w.-]+)> must either contain a value number or a property name")
+NOT_A_NAME = "name must begin with alpha or '_'"     # a component's number JSBSim took for a property's name
 
 
 def _where_not_a_number(af, said):
@@ -229,11 +231,16 @@ def _where_not_a_number(af, said):
     ``" (<ixx> in FILE, line N holds 'X'; ...)"``; "" where JSBSim said otherwise or no file holds it."""
     m = NOT_A_NUMBER.search(said)
     blank = ONLY_SPACES in said
-    if (m is None and NO_NUMBER not in said and not blank) or af.source == "jsbsim":
+    tag = EMPTY_ELEMENT.search(said)
+    if (m is None and NO_NUMBER not in said and not blank and tag is None and NOT_A_NAME not in said) or \
+            af.source == "jsbsim":
         return ""
     xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
-    found = MC.numbers_jsbsim_cannot_read(xml, value=m.group(1) if m else None, empty=m is None and not blank,
-                                          blank=blank)
+    if tag is not None:                  # an empty <gain>, <min>: that element, with nothing in it
+        found = MC.numbers_jsbsim_cannot_read(xml, empty_tag=tag.group(1))
+    else:
+        found = MC.numbers_jsbsim_cannot_read(xml, value=m.group(1) if m else None,
+                                              empty=m is None and not blank, blank=blank)
     return f" ({MC.number_words(found)})" if found else ""
 
 

@@ -333,7 +333,7 @@ def _no_number(tag, text):
     or any text but a number in an element that holds one (:data:`NUMBER_TAGS`: ``<sense>one``)."""
     if _reads_as_number(text):
         return False
-    return bool(NOT_FINITE_WORDS.fullmatch(text) or BEGINS_AS_NUMBER.match(text) or tag in NUMBER_TAGS)
+    return bool(NOT_FINITE_WORDS.fullmatch(text) or BEGINS_AS_NUMBER.match(text.strip()) or tag in NUMBER_TAGS)
 
 
 NOT_NUMBER_ATTRIBUTES = ("name", "file", "unit", "type", "logic", "lookup", "axis", "frame", "execute", "action")
@@ -406,7 +406,7 @@ def _model_texts(paths):
         yield from out
 
 
-def numbers_jsbsim_cannot_read(paths, value=None, empty=False, blank=False):
+def numbers_jsbsim_cannot_read(paths, value=None, empty=False, blank=False, empty_tag=None):
     """Where the XML files ``paths`` hold text meant as a number that JSBSim cannot read as one
     (:func:`_no_number`: ``nan``, ``inf``, ``0x1C``, ``5.7 7``, ``1e400``, ``<sense>one``), or, with
     ``empty``, an element with nothing in it but a unit (``<ixx unit="SLUG*FT2"/>``), or, with
@@ -414,11 +414,17 @@ def numbers_jsbsim_cannot_read(paths, value=None, empty=False, blank=False):
     numeric attribute value, but got: nan", "Expected numeric value, but got no data", "but only
     got spaces") name neither the element nor the file: ``[(tag, path, line, text)]``, in the files'
     order. ``value``: the text JSBSim named, wherever an element or an attribute holds it alone (its
-    XML blanks aside: a no-break space is part of it). A table's rows are read number by number."""
+    XML blanks aside: a no-break space is part of it). ``empty_tag``: the elements of that name with
+    nothing in them (JSBSim's "The element <gain> must either contain a value number or a property
+    name"). A table's rows are read number by number."""
     want = _xml_strip(value) if value is not None else None
     found = []
     for kind, tag, a, path, line, raw in _model_texts(paths):
         t = _xml_strip(raw)
+        if empty_tag is not None:
+            if kind == "text" and tag == empty_tag and not t:
+                found.append((tag, path, line, ""))
+            continue
         if kind == "attr":                   # a value="..." JSBSim reads as a number (a property's, a test's)
             if a in NOT_NUMBER_ATTRIBUTES:
                 continue
@@ -453,8 +459,8 @@ def check_numbers_as_written(paths):
         if kind == "attr" and tag == "property":
             if a not in PROPERTY_ATTRIBUTES:
                 raise AircraftError(f"{path}, line {line}: <property {a}=\"{raw}\">: JSBSim reads no such attribute of a "
-                                    f"<property> (it reads {', '.join(PROPERTY_ATTRIBUTES)}), so the property starts at 0 "
-                                    "as if it were not there; name one it reads, or leave it out")
+                                    f"<property> (it reads {', '.join(PROPERTY_ATTRIBUTES)}), so it changes nothing, as "
+                                    "if it were not there; name one it reads, or leave it out")
             if a == "value" and not raw:
                 raise AircraftError(f"{path}, line {line}: <property value=\"\">: an empty value, which JSBSim reads as "
                                     "0, in silence; give the property's number, or leave value out for 0")

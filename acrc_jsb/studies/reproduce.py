@@ -115,8 +115,8 @@ def run(out_dir, quick=False, plots=True, force=False, echo=print, workers=2):
             results.mark(out, "reproduce")     # a folder of its own: a later --force may replace its claims.md
     except OSError as exc:                     # a full disk: the folders made here do not stay behind
         _undo(out, fresh, created)
-        raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {exc.strerror or exc} (nothing was run)") \
-            from None
+        raise OutputError(f"{out}: --out = {str(out)!r}: cannot be created: {results.cannot_write_words(out, exc)} "
+                          "(nothing was run)") from None
     try:
         return _run(out, quick, plots, force, echo, workers, suite_name, fresh)
     except BaseException:

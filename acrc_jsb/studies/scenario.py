@@ -398,8 +398,16 @@ def load(name_or_path, controllers=None, aircraft=None, aircraft_dir=None, start
 
 def read_toml(path, cls=ScenarioError):
     """A TOML file as a dict; every problem reading or parsing it is one line of ``cls``."""
+    from ..errors import ReadsAsZero, reads_as_zero_words, toml_float
+
+    text = None
     try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))    # -sig: a byte-order mark is read past
+        text = Path(path).read_text(encoding="utf-8-sig")       # -sig: a byte-order mark is read past
+        return tomllib.loads(text, parse_float=toml_float)
+    except ReadsAsZero as exc:                        # 1e-400: named with its line, as written
+        lit = str(exc)
+        at = text.find(lit)
+        raise cls(f"{path}, line {text.count(chr(10), 0, at) + 1}: {reads_as_zero_words(lit)}") from None
     except tomllib.TOMLDecodeError as exc:
         raise cls(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:

@@ -349,8 +349,8 @@ def prepare_folder(out, spec, spec_name, resume, force, outputs, parts=None, for
         return _prepare(R, R.out_path(out), spec, spec_name, resume, force, outputs,
                         outputs if parts is None else parts, force_also)
     except OSError as exc:                   # the path that failed (a parent that could not be made, ...)
-        raise OutputError(f"{exc.filename or out}: --out = {str(out)!r}: cannot be written: {exc.strerror or exc} "
-                          "(nothing was run)") from None
+        raise OutputError(f"{exc.filename or out}: --out = {str(out)!r}: cannot be written: "
+                          f"{R.cannot_write_words(exc.filename or out, exc)} (nothing was run)") from None
 
 
 def _spec_missing(R, out, spec_name, kind):
