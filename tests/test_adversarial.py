@@ -8123,3 +8123,33 @@ def test_a_cache_folder_of_blanks_alone_is_refused_before_it_is_made(tmp_path, n
     assert p.returncode == 2 and p.stderr.strip() == (f"acrc-jsb: error: environment: {name} = '  ': blanks alone are "
                                                       "no folder's name; give a folder, or unset it"), p.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+# --- the seventy-third pass ----------------------------------------------------------------------
+def test_an_aircraft_folder_that_cannot_be_read_is_bad_input(tmp_path, capsys):
+    """Pass 73 (a1): --aircraft-dir /proc/1 (a subfolder this user may not enter) ended in exit 3, "a
+    runtime fault" (Path.is_file raised PermissionError), and the API in a bare PermissionError."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    locked = next((p for p in (Path("/proc/1/fdinfo"), Path("/proc/1/fd")) if p.is_dir() and not os.access(p, os.R_OK)
+                   or _unreadable(p)), None)
+    if locked is None:
+        pytest.skip("no folder here this user cannot read")
+    line = one_line(capsys, cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir",
+                                      str(locked)]))
+    assert f"{locked}: aircraft_dir = {str(locked)!r}: cannot be read (Permission denied)" in line
+    assert "holds no bwb_uav/bwb_uav.xml" in one_line(capsys, cli.main(
+        ["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", str(locked.parent)]))
+    with pytest.raises(AcrcError):
+        api.Flight("nominal", aircraft_dir=str(locked.parent))
+
+
+def _unreadable(path):
+    try:
+        list(path.iterdir())
+        return False
+    except PermissionError:
+        return True
+    except OSError:
+        return False

@@ -147,7 +147,10 @@ def _writable_cache():
                         None)
         where = os.environ[variable] if variable else "~/.cache/acrc-jsb"
         where = where if len(where) <= 200 else f"{where[:120]}...({len(where)} characters)"
-        why = str(getattr(exc, "strerror", None) or exc)
+        from ..outputs.results import cannot_write_words
+
+        why = cannot_write_words(os.environ[variable] if variable else where, exc) if isinstance(exc, OSError) \
+            else str(exc)
         fix = f"set {variable} to a folder you can write" + (
             ", or unset it" if variable == "NUMBA_CACHE_DIR" else "") if variable else \
             "set ACRC_JSB_CACHE_DIR to a folder you can write"

@@ -606,6 +606,15 @@ def rated_power_w(af):
     return total if engines else None
 
 
+def _is_file(path):
+    """Whether ``path`` is a file, False where it cannot even be looked at (a folder under /proc
+    this user may not enter: Path.is_file raises PermissionError there)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def find(name, aircraft_dir=None):
     """Locate an aircraft and its profile; raise :class:`AircraftError` naming what was searched."""
     searched = []
@@ -620,12 +629,17 @@ def find(name, aircraft_dir=None):
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: "
                                 f"{'is not a folder' if user.exists() else 'does not exist'}; give the folder "
                                 "that holds NAME/NAME.xml")
-        if (user / f"{name}.xml").is_file() and not (user / name / f"{name}.xml").is_file():
+        try:
+            entries = sorted(user.iterdir())
+        except OSError as exc:           # a folder that cannot be read is no folder of aircraft: bad input
+            raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: cannot be read ({exc.strerror or exc}); "
+                                "give a folder you can read that holds NAME/NAME.xml") from None
+        if _is_file(user / f"{name}.xml") and not _is_file(user / name / f"{name}.xml"):
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: is the aircraft's own folder; give "
                                 f"the folder that holds it, {str(user.resolve().parent)!r} (it holds NAME/NAME.xml)")
-        if not (user / name / f"{name}.xml").is_file() and not (user / name).is_dir():
+        if not _is_file(user / name / f"{name}.xml") and not (user / name).is_dir():
             # a folder given to find the aircraft in that does not hold it would change nothing
-            held = sorted(p.name for p in user.iterdir() if (p / f"{p.name}.xml").is_file())
+            held = sorted(p.name for p in entries if _is_file(p / f"{p.name}.xml"))
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: holds no {name}/{name}.xml"
                                 f" ({'it holds ' + ', '.join(held) if held else 'it holds no aircraft'}); give the "
                                 "folder that holds the aircraft, or leave aircraft_dir out to fly the "
@@ -638,12 +652,12 @@ def find(name, aircraft_dir=None):
     for source, folder, root in candidates:
         xml = folder / name / f"{name}.xml"
         searched.append(str(folder))
-        if source == "user" and (folder / name).is_dir() and not xml.is_file():
+        if source == "user" and (folder / name).is_dir() and not _is_file(xml):
             # the user's folder has this aircraft but not its model: never fly another of the same name
             raise AircraftError(f"{xml}: aircraft_dir = {str(aircraft_dir)!r}: {folder / name} has no model file "
                                 f"{name}.xml ({'not a file' if xml.exists() else 'missing'}); a folder NAME/ in "
                                 "aircraft_dir must hold NAME/NAME.xml")
-        if xml.is_file():
+        if _is_file(xml):
             builtin = BUILTIN.get(name) if source == "jsbsim" else None
             try:
                 profile, psrc = load_profile(name, folder, builtin)
@@ -664,8 +678,10 @@ def list_aircraft(aircraft_dir=None, repo_only=False):
         folders.insert(0, Path(aircraft_dir))
     names = set()
     for f in folders:
-        if f.is_dir():
-            names.update(p.name for p in f.iterdir() if (p / f"{p.name}.xml").is_file())
+        try:
+            names.update(p.name for p in f.iterdir() if _is_file(p / f"{p.name}.xml"))
+        except OSError:                  # not a folder, or one this user cannot read: it holds none
+            pass
     return sorted(names)
 
 
