@@ -8153,3 +8153,43 @@ def _unreadable(path):
         return True
     except OSError:
         return False
+
+
+def test_study_and_reproduce_outs_through_links_to_nothing_are_said_so(tmp_path, capsys):
+    """Pass 73 (b2-b4): sweep, evaluate and reproduce told a user to "give the folder itself" of a
+    link to a file or to nothing; an --out under a link to nothing was "File exists"; reproduce
+    --out /proc/self/x gave no reason."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    dang = tmp_path / "dang"
+    dang.symlink_to(tmp_path / "nothing")
+    sweep = ["sweep", "--scenario", str(scen), *GRID, "--workers", "0", "--out"]
+    for argv in (sweep + [str(dang)], ["reproduce", "--quick", "--no-plots", "--out", str(dang)]):
+        assert f"is a symbolic link; it names {str(tmp_path / 'nothing')!r}, which is nothing, no folder; give another " \
+               "--out" in one_line(capsys, cli.main(argv))
+    for argv in (sweep + [str(dang / "x")], ["reproduce", "--quick", "--out", str(dang / "x")],
+                 ["run", "--scenario", str(scen), "--no-plots", "--out", str(dang / "x" / "y")]):
+        line = one_line(capsys, cli.main(argv))
+        assert f"{dang}: --out = " in line and "is a symbolic link to nothing" in line, line
+    assert not (tmp_path / "nothing").exists()
+    if Path("/proc/self").is_dir():
+        assert "/proc/self: --out = '/proc/self/x': cannot be written: no file can be made in this folder" in one_line(
+            capsys, cli.main(["reproduce", "--quick", "--no-plots", "--out", "/proc/self/x"]))
+
+
+def test_a_sweep_grid_below_the_smallest_float_and_a_resume_with_no_records_are_said(tmp_path, capsys):
+    """Pass 73 (b1, b5): --altitude-m 1e-400:200:2 was flown, or refused, as 0; a --resume whose
+    records were gone flew every flight again saying nothing of it."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE)
+    line = one_line(capsys, cli.main(["sweep", "--scenario", str(scen), "--altitude-m", "1e-400:200:2", "--speed-kmh",
+                                      "120:120:1", "--out", str(tmp_path / "z")]))
+    assert "--altitude-m = '1e-400:200:2': 1e-400 is so small that it reads as 0" in line
+    sw = tmp_path / "sw"
+    argv = ["sweep", "--scenario", str(scen), "--altitude-m", "200:300:2", "--speed-kmh", "120:120:1", "--workers", "0",
+            "--out", str(sw)]
+    assert cli.main(argv) == 0
+    (sw / "cells.jsonl").unlink()
+    capsys.readouterr()
+    assert cli.main(argv + ["--resume"]) == 0
+    assert f"acrc-jsb: {sw / 'cells.jsonl'}: no flights recorded (no such file); all 2 to fly" in capsys.readouterr().err

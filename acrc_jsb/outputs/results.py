@@ -186,6 +186,23 @@ def _what_is(path):
             "a pipe" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "not a folder")
 
 
+def link_words(link, option="--out"):
+    """What to say of an output path that is a symbolic link: give the folder it names, where it
+    names one; say what it names otherwise (a file, nothing), which no advice to follow it would
+    mend."""
+    target = os.path.realpath(link)
+    if Path(target).is_dir():
+        return f"is a symbolic link; give the folder it names, {target!r}, or another {option}"
+    what = _what_is(Path(target)) if Path(target).exists() else "nothing"
+    return f"is a symbolic link; it names {target!r}, which is {what}, no folder; give another {option}"
+
+
+def dangling_parent(path):
+    """The first of ``path``'s parents (or itself) that is a symbolic link to nothing, or None: a
+    folder cannot be made through it, and the system says only "File exists"."""
+    return next((p for p in [Path(path), *Path(path).parents] if p.is_symlink() and not p.exists()), None)
+
+
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation): a file, as the
     tool writes it, never a link to one (:func:`marker_not_a_file`)."""
@@ -411,12 +428,7 @@ def check_destination(out_dir, force):
     if out_dir.is_symlink():
         # replaced, the link would go and a folder stand in its place; written through, the outputs
         # would land elsewhere: neither is what --out names
-        target = os.path.realpath(out_dir)
-        advice = (f"give the folder it names, {target!r}, or another --out" if Path(target).is_dir() else
-                  f"it names {target!r}, which is {_what_is(Path(target)) if Path(target).exists() else 'nothing'}, "
-                  "no folder; give another --out")
-        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: is a symbolic link; {advice} (nothing was run or "
-                          "written)")
+        raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: {link_words(out_dir)} (nothing was run or written)")
     if str(out_dir) in ("", ".", "/") or out_dir.name in ("", ".", ".."):
         raise OutputError(f"{out_dir}: --out = {str(out_dir)!r}: give a folder of its own (not '.', '..' or '/')")
     if out_dir.exists() and not out_dir.is_dir():
@@ -812,6 +824,11 @@ class Destination:
             if in_way is not None:         # /dev/null/x: "File exists" said nothing of what is in the way
                 raise OutputError(f"{in_way}: --out = {str(out_dir)!r}: is {_what_is(in_way)}, not a folder, so no "
                                   "folder can be made in it (nothing was run)") from None
+            dangling = dangling_parent(parent)
+            if dangling is not None:
+                raise OutputError(f"{dangling}: --out = {str(out_dir)!r}: is a symbolic link to nothing "
+                                  f"({os.readlink(dangling)!r}), so no folder can be made through it (nothing was "
+                                  "run)") from None
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
                               f"{cannot_write_words(parent, exc)} (nothing was run)") from None
         if not parent.is_dir():

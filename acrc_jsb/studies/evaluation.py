@@ -179,7 +179,7 @@ def run(suite_name, out_dir, controllers=("baseline", "acrc", "nn"), workers=2, 
                      valid=lambda r: "status" in r and tasks.finite_or_none(
                          r, SU.METRICS + ("second_pass_over_first_pass", "wall_s"), needed=SU.METRICS,
                          fields=SU.RECORD_KEYS, required=SU.TASK_FIELDS + tasks.RECORD_FIELDS),
-                     scheduler_timeout=scheduler_timeout, progress=progress, what="flights")
+                     scheduler_timeout=scheduler_timeout, progress=progress, what="flights", resume=resume)
     records = [done[t["key"]] for t in todo]
     df = tasks.write_whole(lambda: write_outputs(out, records, s, controllers, plots))
     return df, verdicts(df, [c for c in controllers if c != "baseline"])

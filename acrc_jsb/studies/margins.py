@@ -331,7 +331,8 @@ def run(suite_name, out_dir, controllers=("acrc", "nn"), workers=2, scheduler=No
     todo = tasks_of(s, controllers)
     done = tasks.run(todo, search, tasks.Record(out / "tasks.jsonl"), workers=workers, scheduler=scheduler,
                      inputs=inputs, controllers=controllers,
-                     valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches")
+                     valid=valid_record, scheduler_timeout=scheduler_timeout, progress=progress, what="margin searches",
+                     resume=resume)
     records = [done[t["key"]] for t in todo]
     per, verdict = summary(records)
     tasks.write_whole(lambda: write_outputs(out, records, s, per, verdict))

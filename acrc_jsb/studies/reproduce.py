@@ -50,7 +50,11 @@ def _check_folders(out, cases, suite_folder, force):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
     results.check_name(out)
     if out.is_symlink():
-        raise OutputError(f"{out}: --out = {str(out)!r}: is a symbolic link; give the folder itself (nothing was run)")
+        raise OutputError(f"{out}: --out = {str(out)!r}: {results.link_words(out)} (nothing was run)")
+    dangling = results.dangling_parent(out)
+    if dangling is not None:
+        raise OutputError(f"{dangling}: --out = {str(out)!r}: is a symbolic link to nothing ({os.readlink(dangling)!r}), "
+                          "so no folder can be made through it (nothing was run)")
     if out.is_dir() and any(out.iterdir()) and results.marker_kind(out) != "reproduce":
         # a folder of the user's, or another command's: reproduce writes into a folder of its own only
         raise OutputError(f"{out}: --out = {str(out)!r}: already holds what acrc-jsb reproduce did not write "
@@ -60,8 +64,13 @@ def _check_folders(out, cases, suite_folder, force):
             if not p.is_dir():
                 raise OutputError(f"{p}: --out = {str(out)!r}: is {results._what_is(p)}, not a folder (nothing was "
                                   "run)")
-            if not os.access(p, os.W_OK):
-                raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written (nothing was run)")
+            try:                             # made and removed, not asked (os.access says yes to root)
+                import tempfile
+
+                os.rmdir(tempfile.mkdtemp(prefix=f".{out.name}.probe-", dir=p))
+            except OSError as exc:
+                raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written: "
+                                  f"{results.cannot_write_words(p, exc)} (nothing was run)") from None
             results.check_parent(p, out)       # where its folders and files are renamed into place
             break
     if force:

@@ -51,6 +51,12 @@ def parse_grid(text, field):
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise ScenarioError(f"{field} = {text!r}: give lo:hi:n, for example 200:3500:8") from None
+    from ..errors import SMALLEST_FLOAT, reads_as_zero
+
+    tiny = next((p for p in parts[:2] if reads_as_zero(p)), None)
+    if tiny is not None:                 # 1e-400: said as given, not flown as 0
+        raise ScenarioError(f"{field} = {text!r}: {tiny} is so small that it reads as 0 (below the smallest float, "
+                            f"about {SMALLEST_FLOAT:.1e}); give it as 0, or the number meant")
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ScenarioError(f"{field} = {text!r}: lo and hi must be finite")
     if n < 1 or n > 200 or hi < lo:
@@ -296,7 +302,7 @@ def run(source, out_dir, altitudes, speeds, controllers, seeds=1, workers=2, sch
                      valid=lambda r: "status" in r and tasks.finite_or_none(r, METRIC_KEYS + ("wall_s",),
                                                                              needed=METRIC_KEYS, fields=RECORD_KEYS,
                                                                              required=CELL_FIELDS + tasks.RECORD_FIELDS),
-                     progress=progress, what="flights")     # (a cell flies each controller and seed)
+                     progress=progress, what="flights", resume=resume)     # (a cell flies each controller and seed)
     records = [done[c["key"]] for c in todo_all]
     tasks.write_whole(lambda: write_outputs(out, records, altitudes, speeds, controllers))
     return records
@@ -370,8 +376,11 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
     if str(out) in ("", ".", "/") or out.name in ("", ".", ".."):
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
     if out.is_symlink():                     # never written, resumed or cleared through a link
-        raise OutputError(f"{out}: --out = {str(out)!r}: is a symbolic link; give the folder itself (nothing was "
-                          "run)")
+        raise OutputError(f"{out}: --out = {str(out)!r}: {R.link_words(out)} (nothing was run)")
+    dangling = R.dangling_parent(out)
+    if dangling is not None:
+        raise OutputError(f"{dangling}: --out = {str(out)!r}: is a symbolic link to nothing ({os.readlink(dangling)!r}), "
+                          "so no folder can be made through it (nothing was run)")
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out = {str(out)!r}: is {R._what_is(out)}; give a folder")
     if out.is_dir():                         # its records, marker and tables are renamed into place there

@@ -632,7 +632,7 @@ POLL_S = 1.0                   # how often a study with nothing finished looks a
 
 
 def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, progress=True, what="tasks",
-        client=None, valid=None, inputs=(), controllers=()):
+        client=None, valid=None, inputs=(), controllers=(), resume=False):
     """Run every task whose key ``record`` does not hold yet (as a valid record of that task);
     return {key: record} of all tasks.
 
@@ -652,6 +652,9 @@ def run(tasks, fn, record, workers=2, scheduler=None, scheduler_timeout=5.0, pro
         print(f"acrc-jsb: {record.path}: {len(done)} of {len(tasks)} {what} recorded already, kept; "
               f"{len(todo) or 'none'} to {'fly' if todo else 'fly: the summaries are written from the records'}",
               file=sys.stderr)
+    elif resume and tasks:               # resumed, and nothing to keep: said, as the count is said otherwise
+        print(f"acrc-jsb: {record.path}: no {what} recorded{' (no such file)' if not record.path.exists() else ''}; "
+              f"all {len(tasks)} to fly", file=sys.stderr)
     bar = Progress(len(tasks), len(tasks) - len(todo), what) if progress else None
     if todo:
         task_fn = Checked(fn, inputs, controllers) if inputs or controllers else fn

@@ -253,7 +253,8 @@ def run(suite_name, out_dir, elements=("acrc", "nn"), workers=2, scheduler=None,
                          required=SU.TASK_FIELDS + ("candidate", "check", "status", "reason") +
                          (("wall_s",) if r.get("check") is None else ())) and (      # (a check times nothing)
                          r.get("check") is None or valid_check(r)),
-                     scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights")
+                     scheduler_timeout=scheduler_timeout, progress=progress, what="tuning flights",
+                     resume=resume)
     records = [done[t["key"]] for t in todo]
     result, frames = {}, []
     for e in elements:
