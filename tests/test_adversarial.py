@@ -8193,3 +8193,40 @@ def test_a_sweep_grid_below_the_smallest_float_and_a_resume_with_no_records_are_
     capsys.readouterr()
     assert cli.main(argv + ["--resume"]) == 0
     assert f"acrc-jsb: {sw / 'cells.jsonl'}: no flights recorded (no such file); all 2 to fly" in capsys.readouterr().err
+
+
+# --- the seventy-fourth pass ---------------------------------------------------------------------
+def test_an_aircraft_folder_or_model_file_that_cannot_be_looked_at_is_bad_input(tmp_path, capsys):
+    """Pass 74 (a1, a2): --aircraft-dir /proc/1/root (os.stat refused), a scenario's aircraft_dir
+    there, a link to it as the aircraft's folder, and an Engines folder linked there were exit 3,
+    "a runtime fault" (a bare PermissionError in the API)."""
+    from acrc_jsb import api
+    from acrc_jsb.errors import AcrcError
+
+    locked = Path("/proc/1/root")
+    try:
+        locked.is_dir()
+        pytest.skip("nothing here this user may not look at")
+    except PermissionError:
+        pass
+    trim = ["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir"]
+    assert "/proc/1/root: aircraft_dir = '/proc/1/root': cannot be read (Permission denied)" in one_line(
+        capsys, cli.main(trim + [str(locked)]))
+    (tmp_path / "pd").mkdir()
+    (tmp_path / "pd" / "bwb_uav").symlink_to(locked)
+    assert "its bwb_uav cannot be read (Permission denied)" in one_line(capsys, cli.main(trim + [str(tmp_path / "pd")]))
+    ac = tmp_path / "pd2" / "bwb_uav"
+    ac.mkdir(parents=True)
+    for name in ("bwb_uav.xml", "profile.toml"):
+        shutil.copy(airframe.REPO_AIRCRAFT / "bwb_uav" / name, ac / name)
+    (ac / "Engines").symlink_to(locked)
+    line = one_line(capsys, cli.main(trim + [str(tmp_path / "pd2")]))
+    assert f"{ac / 'Engines' / 'bwb_uav_engine'}: cannot be looked at (Permission denied), where JSBSim would look " \
+           f"for a file {ac / 'bwb_uav.xml'} refers to" in line, line
+    scen = tmp_path / "s.toml"
+    scen.write_text(f'aircraft_dir = "{locked}"\n' + BARE)
+    assert one_line(capsys, cli.main(["run", "--scenario", str(scen), "--no-plots", "--out",
+                                      str(tmp_path / "o")])).startswith(f"acrc-jsb: error: {scen}: ")
+    with pytest.raises(AcrcError, match="cannot be read"):
+        api.Flight("nominal", aircraft_dir=str(locked))
+

@@ -446,7 +446,12 @@ def check_openable(af):
     """Before JSBSim loads ``af``: a file its XML refers to (an engine, a propeller, a system, a
     section moved out with ``file=``) that is there but is no regular file (a named pipe, a device)
     would have JSBSim wait on it for ever; refused, naming it and the XML that refers to it."""
-    specials = _walk(af)[1]
+    _, specials, unreadable = _walk(af)
+    if unreadable:                         # bad input, as an unreadable file is: not a fault while running
+        path, xml, exc = unreadable[0]
+        raise AircraftError(f"{path}: cannot be looked at ({getattr(exc, 'strerror', None) or exc}), where JSBSim "
+                            f"would look for a file {xml} refers to; give a file this user can read there, or move "
+                            "what is in the way")
     if specials:
         path, xml = specials[0]
         raise AircraftError(f"{path}: is {'a named pipe' if path.is_fifo() else 'not a regular file'}, which "
@@ -454,8 +459,9 @@ def check_openable(af):
 
 
 def _walk(af):
-    """(files, specials): :func:`model_files`, and (path, the XML that refers to it) for each path
-    JSBSim would look at for a reference that exists but is neither a regular file nor a folder."""
+    """(files, specials, unreadable): :func:`model_files`; (path, the XML that refers to it) for each
+    path JSBSim would look at for a reference that exists but is neither a regular file nor a
+    folder; and (path, XML, the error) for each that cannot even be looked at."""
     folder = af.xml_path.parent
     files = [af.xml_path, folder / "profile.toml", *sorted(p for p in folder.rglob("*.xml") if p.is_file())]
     systems = Path(af.root) / "systems"
@@ -464,12 +470,17 @@ def _walk(af):
     seen = {p.resolve() for p in files}
     todo = [p for p in files if p.suffix == ".xml" and p.is_file()]     # a pipe named *.xml would block
     bases = [folder, folder / "Engines", folder / "Systems", Path(af.root) / "engine", systems]
-    specials = []
+    specials, unreadable = [], []
     while todo and len(seen) < 1000:       # the files JSBSim would look in for each reference
         xml = todo.pop()
         for ref in _file_references(xml):
             for base in bases:
                 for cand in (base / ref, base / f"{ref}.xml"):
+                    try:
+                        cand.exists()
+                    except OSError as exc:     # a folder it lies in this user may not enter (/proc/1/root)
+                        unreadable.append((cand, xml, exc))
+                        continue
                     if cand.exists() and not (cand.is_file() or cand.is_dir()):
                         specials.append((cand, xml))
                     if cand.is_file() and cand.resolve() not in seen:
@@ -477,7 +488,7 @@ def _walk(af):
                         files.append(cand)
                         if cand.suffix == ".xml":
                             todo.append(cand)
-    return files, specials
+    return files, specials, unreadable
 
 
 def xml_root(path):
@@ -615,6 +626,14 @@ def _is_file(path):
         return False
 
 
+def _is_dir(path):
+    """Whether ``path`` is a folder, False where it cannot even be looked at."""
+    try:
+        return path.is_dir()
+    except OSError:
+        return False
+
+
 def find(name, aircraft_dir=None):
     """Locate an aircraft and its profile; raise :class:`AircraftError` naming what was searched."""
     searched = []
@@ -625,6 +644,12 @@ def find(name, aircraft_dir=None):
         raise AircraftError(f"aircraft_dir = {str(aircraft_dir)!r}: is empty; give a folder, or leave it out")
     if aircraft_dir is not None:
         user = Path(aircraft_dir).expanduser()
+        try:
+            user.is_dir()
+        except OSError as exc:           # not even looked at (/proc/1/root): bad input, as one not there
+            raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: cannot be read "
+                                f"({exc.strerror or exc}); give a folder you can read that holds NAME/NAME.xml") \
+                from None
         if not user.is_dir():
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: "
                                 f"{'is not a folder' if user.exists() else 'does not exist'}; give the folder "
@@ -637,7 +662,13 @@ def find(name, aircraft_dir=None):
         if _is_file(user / f"{name}.xml") and not _is_file(user / name / f"{name}.xml"):
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: is the aircraft's own folder; give "
                                 f"the folder that holds it, {str(user.resolve().parent)!r} (it holds NAME/NAME.xml)")
-        if not _is_file(user / name / f"{name}.xml") and not (user / name).is_dir():
+        try:
+            (user / name).is_dir()
+        except OSError as exc:           # a link to a folder this user may not enter
+            raise AircraftError(f"{user / name}: aircraft_dir = {str(aircraft_dir)!r}: its {name} cannot be read "
+                                f"({exc.strerror or exc}); give a folder you can read that holds {name}/{name}.xml") \
+                from None
+        if not _is_file(user / name / f"{name}.xml") and not _is_dir(user / name):
             # a folder given to find the aircraft in that does not hold it would change nothing
             held = sorted(p.name for p in entries if _is_file(p / f"{p.name}.xml"))
             raise AircraftError(f"{user}: aircraft_dir = {str(aircraft_dir)!r}: holds no {name}/{name}.xml"
@@ -652,7 +683,7 @@ def find(name, aircraft_dir=None):
     for source, folder, root in candidates:
         xml = folder / name / f"{name}.xml"
         searched.append(str(folder))
-        if source == "user" and (folder / name).is_dir() and not _is_file(xml):
+        if source == "user" and _is_dir(folder / name) and not _is_file(xml):
             # the user's folder has this aircraft but not its model: never fly another of the same name
             raise AircraftError(f"{xml}: aircraft_dir = {str(aircraft_dir)!r}: {folder / name} has no model file "
                                 f"{name}.xml ({'not a file' if xml.exists() else 'missing'}); a folder NAME/ in "
