@@ -5540,7 +5540,10 @@ def test_a_full_disk_while_a_study_writes_its_summaries_leaves_them_as_they_were
         raise OSError(errno.ENOSPC, "No space left on device", str(out / "heatmap_rms_baseline.png"))
     monkeypatch.setattr(results, "replace_figure", full)
     capsys.readouterr()
-    assert "No space left on device" in one_line(capsys, _sweep(tmp_path, out, "--resume"), 3)
+    status = _sweep(tmp_path, out, "--resume")
+    err = capsys.readouterr().err.splitlines()      # (the resume's count of what it flies, then the one error)
+    assert status == 3 and err[0].endswith("no flights recorded; all 1 to fly"), err
+    assert len(err) == 2 and err[1].startswith("acrc-jsb: error: ") and "No space left on device" in err[1], err
     assert {n: (out / n).read_bytes() for n in names} == before
     assert not [p.name for p in out.iterdir() if p.name.endswith(".acrc-part")]
 
@@ -8087,8 +8090,8 @@ def test_a_components_empty_or_unreadable_number_is_named_where_it_stands(tmp_pa
 
 
 @pytest.mark.parametrize("argv, said", [
-    (["reproduce", "--quick", "--out", "/proc/rr"], "/proc/rr: --out = '/proc/rr': cannot be created: no folder can be "
-     "made in /proc (a virtual file system"),
+    (["reproduce", "--quick", "--out", "/proc/rr"], "/proc: --out = '/proc/rr': cannot be written: no file can be made "
+     "in this folder (a virtual file system"),
     (["run", "--scenario", "case1", "--duration-s", "2", "--out", "/proc/a/b/c"], "/proc/a/b: --out = '/proc/a/b/c': "
      "its folder cannot be created: no folder can be made in /proc (a virtual file system"),
 ])
@@ -8230,3 +8233,20 @@ def test_an_aircraft_folder_or_model_file_that_cannot_be_looked_at_is_bad_input(
     with pytest.raises(AcrcError, match="cannot be read"):
         api.Flight("nominal", aircraft_dir=str(locked))
 
+
+
+def test_a_compile_cache_through_a_link_to_nothing_is_said_so(tmp_path):
+    """Pass 74 (b1): ACRC_JSB_CACHE_DIR under a link to nothing warned "the compile cache cannot be
+    written (File exists)"."""
+    import subprocess
+    import sys
+
+    dang = tmp_path / "dang"
+    dang.symlink_to(tmp_path / "nothing")
+    env = {**os.environ, "ACRC_JSB_CACHE_DIR": str(dang / "sub"), "HOME": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    p = subprocess.run([sys.executable, "-m", "acrc_jsb.launch", "list"], env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0 and f"the compile cache cannot be written ({dang} is a symbolic link to nothing " \
+        f"({str(tmp_path / 'nothing')!r})" in p.stderr and "File exists" not in p.stderr, p.stderr
+    assert not (tmp_path / "nothing").exists()

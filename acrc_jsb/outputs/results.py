@@ -776,6 +776,9 @@ def cannot_write_words(folder, exc):
     (a virtual file system, /proc, which lets no file or folder be made), that."""
     import errno
 
+    dangling = dangling_parent(folder) if getattr(exc, "errno", None) in (errno.EEXIST, errno.ENOENT) else None
+    if dangling is not None:             # mkdir -p through a link to nothing: "File exists"
+        return f"{dangling} is a symbolic link to nothing ({os.readlink(dangling)!r}), so no folder can be made through it"
     if getattr(exc, "errno", None) == errno.ENOENT:
         there = next((p for p in [Path(folder), *Path(folder).parents] if p.exists()), None)
         if there is not None and there.is_dir():      # there, yet nothing can be made in it

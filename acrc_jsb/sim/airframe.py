@@ -622,7 +622,7 @@ def _is_file(path):
     this user may not enter: Path.is_file raises PermissionError there)."""
     try:
         return path.is_file()
-    except OSError:
+    except PermissionError:              # (a name too long is said as such, by whoever opens it)
         return False
 
 
@@ -630,7 +630,7 @@ def _is_dir(path):
     """Whether ``path`` is a folder, False where it cannot even be looked at."""
     try:
         return path.is_dir()
-    except OSError:
+    except PermissionError:
         return False
 
 

@@ -64,6 +64,7 @@ def _check_folders(out, cases, suite_folder, force):
             if not p.is_dir():
                 raise OutputError(f"{p}: --out = {str(out)!r}: is {results._what_is(p)}, not a folder (nothing was "
                                   "run)")
+            results.check_parent(p, out)       # where its folders and files are renamed into place
             try:                             # made and removed, not asked (os.access says yes to root)
                 import tempfile
 
@@ -71,7 +72,6 @@ def _check_folders(out, cases, suite_folder, force):
             except OSError as exc:
                 raise OutputError(f"{p}: --out = {str(out)!r}: cannot be written: "
                                   f"{results.cannot_write_words(p, exc)} (nothing was run)") from None
-            results.check_parent(p, out)       # where its folders and files are renamed into place
             break
     if force:
         results.warn_force_changes_nothing(out)
