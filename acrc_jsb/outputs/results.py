@@ -203,6 +203,15 @@ def dangling_parent(path):
     return next((p for p in [Path(path), *Path(path).parents] if p.is_symlink() and not p.exists()), None)
 
 
+def refuse_dangling_parent(path, out):
+    """The one-line refusal of an ``--out`` (``out``) whose folder ``path`` would be made through a
+    symbolic link to nothing (:func:`dangling_parent`); nothing where there is none."""
+    dangling = dangling_parent(path)
+    if dangling is not None:
+        raise OutputError(f"{dangling}: --out = {str(out)!r}: is a symbolic link to nothing ({os.readlink(dangling)!r}), "
+                          "so no folder can be made through it (nothing was run)")
+
+
 def written_by_us(folder):
     """True where ``folder`` holds this tool's marker (a run, a sweep, an evaluation): a file, as the
     tool writes it, never a link to one (:func:`marker_not_a_file`)."""
@@ -827,11 +836,7 @@ class Destination:
             if in_way is not None:         # /dev/null/x: "File exists" said nothing of what is in the way
                 raise OutputError(f"{in_way}: --out = {str(out_dir)!r}: is {_what_is(in_way)}, not a folder, so no "
                                   "folder can be made in it (nothing was run)") from None
-            dangling = dangling_parent(parent)
-            if dangling is not None:
-                raise OutputError(f"{dangling}: --out = {str(out_dir)!r}: is a symbolic link to nothing "
-                                  f"({os.readlink(dangling)!r}), so no folder can be made through it (nothing was "
-                                  "run)") from None
+            refuse_dangling_parent(parent, out_dir)
             raise OutputError(f"{parent}: --out = {str(out_dir)!r}: its folder cannot be created: "
                               f"{cannot_write_words(parent, exc)} (nothing was run)") from None
         if not parent.is_dir():

@@ -302,18 +302,24 @@ def _check_numbers_as_written(af):
     contents in this process."""
     if af.source == "jsbsim":
         return
+    xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
+    key = _files_digest(xml)
+    if key not in _WRITTEN_CHECKED:
+        MC.check_numbers_as_written(xml)
+        _WRITTEN_CHECKED.add(key)
+
+
+def _files_digest(paths, head=b""):
+    """SHA-256 (hex) of ``head`` and of each file's bytes, in order (an unreadable one as such)."""
     import hashlib
 
-    xml = [p for p in AF.model_files(af) if Path(p).suffix == ".xml"]
-    h = hashlib.sha256()
-    for path in xml:
+    h = hashlib.sha256(head)
+    for path in paths:
         try:
             h.update(hashlib.sha256(Path(path).read_bytes()).digest())
         except OSError:
             h.update(b"(unreadable)")
-    if h.digest() not in _WRITTEN_CHECKED:
-        MC.check_numbers_as_written(xml)
-        _WRITTEN_CHECKED.add(h.digest())
+    return h.hexdigest()
 
 
 def check_loads_safely(af, aircraft, dt_s):
@@ -324,18 +330,11 @@ def check_loads_safely(af, aircraft, dt_s):
     and the rate), in this process and in the per-user cache, so it is tried once."""
     if af.source == "jsbsim":
         return
-    import hashlib
     import subprocess
 
     import jsbsim
 
-    h = hashlib.sha256(f"{jsbsim.__version__}|{aircraft}|{dt_s!r}".encode())
-    for path in AF.model_files(af):
-        try:
-            h.update(hashlib.sha256(Path(path).read_bytes()).digest())
-        except OSError:
-            h.update(b"(unreadable)")
-    key = h.hexdigest()[:32]
+    key = _files_digest(AF.model_files(af), f"{jsbsim.__version__}|{aircraft}|{dt_s!r}".encode())[:32]
     from ..control.jit import cache_dir
 
     marker = cache_dir() / "models-loaded" / key

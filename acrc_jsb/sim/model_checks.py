@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import airframe as AF
-from ..errors import AircraftError
+from ..errors import SMALLEST_FLOAT, AircraftError, reads_as_zero
 
 
 # What a model's XML gives that no airframe can have at or below 0 (JSBSim takes each as written: a
@@ -466,11 +466,10 @@ def check_numbers_as_written(paths):
                                     "0, in silence; give the property's number, or leave value out for 0")
         if (kind == "attr" and a in NOT_NUMBER_ATTRIBUTES) or (kind == "text" and tag == "tableData"):
             continue
-        if _reads_as_number(t) and float(t) == 0.0 and re.search(r"[1-9]", t.lower().split("e")[0]):
+        if _reads_as_number(t) and reads_as_zero(t):
             where = f'<{tag} {a}="{raw}">' if kind == "attr" else f"<{tag}>{t}</{tag}>"
             raise AircraftError(f"{path}, line {line}: {where}: a number so small that it reads as 0 (below the "
-                                f"smallest float, about {sys.float_info.min * sys.float_info.epsilon:.1e}); give it "
-                                "as 0, or the number meant")
+                                f"smallest float, about {SMALLEST_FLOAT:.1e}); give it as 0, or the number meant")
 
 
 def number_words(found):

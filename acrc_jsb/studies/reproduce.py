@@ -51,10 +51,7 @@ def _check_folders(out, cases, suite_folder, force):
     results.check_name(out)
     if out.is_symlink():
         raise OutputError(f"{out}: --out = {str(out)!r}: {results.link_words(out)} (nothing was run)")
-    dangling = results.dangling_parent(out)
-    if dangling is not None:
-        raise OutputError(f"{dangling}: --out = {str(out)!r}: is a symbolic link to nothing ({os.readlink(dangling)!r}), "
-                          "so no folder can be made through it (nothing was run)")
+    results.refuse_dangling_parent(out, out)
     if out.is_dir() and any(out.iterdir()) and results.marker_kind(out) != "reproduce":
         # a folder of the user's, or another command's: reproduce writes into a folder of its own only
         raise OutputError(f"{out}: --out = {str(out)!r}: already holds what acrc-jsb reproduce did not write "

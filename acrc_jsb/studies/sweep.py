@@ -377,10 +377,7 @@ def _prepare(R, out, spec, spec_name, resume, force, outputs, parts, force_also=
         raise OutputError(f"{out}: --out = {str(out)!r}: give a folder of its own (not '.', '..' or '/')")
     if out.is_symlink():                     # never written, resumed or cleared through a link
         raise OutputError(f"{out}: --out = {str(out)!r}: {R.link_words(out)} (nothing was run)")
-    dangling = R.dangling_parent(out)
-    if dangling is not None:
-        raise OutputError(f"{dangling}: --out = {str(out)!r}: is a symbolic link to nothing ({os.readlink(dangling)!r}), "
-                          "so no folder can be made through it (nothing was run)")
+    R.refuse_dangling_parent(out, out)
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out = {str(out)!r}: is {R._what_is(out)}; give a folder")
     if out.is_dir():                         # its records, marker and tables are renamed into place there
