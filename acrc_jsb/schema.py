@@ -328,12 +328,26 @@ def toml_text(v):
     return repr(float(v)) if isinstance(v, float) else str(v)
 
 
+STEP_ULPS = 16    # how far (in units of a float's last place) a time may be from a step and still be it
+
+
+def whole_steps(t_s, rate_hz):
+    """The whole number of steps at ``rate_hz`` that the time ``t_s`` is, or None where it is none.
+    A time within a float's own rounding of a step is that step (0.1 * 3 s is step 3 at 10 Hz, a few
+    units in the last place off); one further off was written as another time and is no step:
+    10.000000001 s is not step 1000 at 100 Hz, though within a ten-millionth of a step of it, and
+    was flown as it in silence."""
+    n = round(t_s * rate_hz)
+    at = n / rate_hz
+    return n if abs(t_s - at) <= STEP_ULPS * math.ulp(max(abs(t_s), abs(at))) else None
+
+
 def step_time(n, rate_hz):
     """The time of step ``n`` at ``rate_hz``, written so that it is read back as that step: :g's six
     digits are not (9.57143 s is no step at 7 Hz, and was suggested as one)."""
     t = n / rate_hz
     for digits in range(6, 18):
         shown = f"{t:.{digits}g}"
-        if abs(float(shown) * rate_hz - n) <= 1e-7:
+        if whole_steps(float(shown), rate_hz) == n:
             return shown
     return repr(t)

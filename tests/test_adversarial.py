@@ -8250,3 +8250,50 @@ def test_a_compile_cache_through_a_link_to_nothing_is_said_so(tmp_path):
     assert p.returncode == 0 and f"the compile cache cannot be written ({dang} is a symbolic link to nothing " \
         f"({str(tmp_path / 'nothing')!r})" in p.stderr and "File exists" not in p.stderr, p.stderr
     assert not (tmp_path / "nothing").exists()
+
+
+def test_a_time_further_from_a_step_than_a_floats_rounding_is_refused_not_flown_as_the_step(tmp_path, capsys):
+    """Pass 75 (a1): a duration or an event time within a millionth of a step of one
+    (10.000000001 s at 100 Hz) was flown as that step, with no word, and a --duration-s written so
+    escaped the warning that it changes nothing. Within a float's own rounding (0.1 * 3) it is the step."""
+    from acrc_jsb import api, schema
+    from acrc_jsb.errors import AcrcError
+
+    assert schema.whole_steps(0.1 * 3, 10) == 3 and schema.whole_steps(2.0, 100.0) == 200
+    assert schema.whole_steps(10.000000001, 100) is None and schema.whole_steps(10.0000000000001, 100) is None
+    assert all(schema.whole_steps(float(schema.step_time(n, 7)), 7) == n for n in range(200))
+    out = str(tmp_path / "o")
+    for text, said in ((BARE.replace("duration_s = 2.0", "duration_s = 2.000000001"),
+                        "duration_s = 2.000000001: must be a whole number of simulation steps (1/sim_hz = 0.01 s): "
+                        "2 or 2.01"),
+                       (BARE + "[[commands]]\ntime_s = 1.000000001\naltitude_change_m = 10.0\n",
+                        "commands[0].time_s = 1.000000001: must be a whole number of control steps"),
+                       (SHORT + "[controllers.acrc]\ndelay_s = 0.010000001\n",
+                        "controllers.acrc.delay_s = 0.010000001: must be a whole number of control steps")):
+        scen = tmp_path / "s.toml"
+        scen.write_text(text)
+        assert said in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", out, "--no-plots"]))
+    scen.write_text(BARE)
+    assert "--duration-s = 2.000000001: must be a whole number of simulation steps" in one_line(
+        capsys, cli.main(["run", "--scenario", str(scen), "--out", out, "--no-plots", "--duration-s", "2.000000001"]))
+    with pytest.raises(AcrcError, match="must be a whole number of simulation steps"):
+        api.Flight(str(scen), duration_s=2.000000001, controllers=["baseline"]).fly()
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_numba_cache_dir_that_is_a_file_is_said_to_be_no_folder(tmp_path, monkeypatch, capsys):
+    """Pass 75 (a2): NUMBA_CACHE_DIR naming a file or a device warned '(File exists)', where
+    ACRC_JSB_CACHE_DIR naming the same said '(Not a directory)'."""
+    from acrc_jsb.control import jit
+
+    (tmp_path / "f").write_text("mine")
+    for variable in ("NUMBA_CACHE_DIR", "ACRC_JSB_CACHE_DIR"):
+        for path in (str(tmp_path / "f"), os.devnull):
+            monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+            monkeypatch.setenv(variable, path)
+            capsys.readouterr()
+            assert jit._writable_cache() is None
+            err = capsys.readouterr().err
+            assert f"{path} (from {variable}): the compile cache cannot be written (Not a directory)" in err and \
+                "File exists" not in err, err
+    assert (tmp_path / "f").read_text() == "mine"

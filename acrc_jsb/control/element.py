@@ -497,11 +497,11 @@ def check_delay(source, prefix, retro, control_hz):
     """``delay_s`` is flown as a whole number of control steps: one that is not is refused rather
     than silently rounded (0.004 s at 100 Hz would be flown as no delay at all)."""
     from ..errors import field_error
-    from ..schema import step_time
+    from ..schema import step_time, whole_steps
 
     d = float(retro.get("delay_s", 0.0))
     steps = d * control_hz
-    if abs(steps - round(steps)) > 1e-6:
+    if whole_steps(d, control_hz) is None:
         raise field_error(source, prefix + "delay_s", retro["delay_s"],
                           f"must be a whole number of control steps (1/control_hz = {1.0 / control_hz:g} s): "
                           f"{step_time(math.floor(steps), control_hz)} or {step_time(math.ceil(steps), control_hz)}")

@@ -15,6 +15,7 @@ calls). Setting ``NUMBA_CACHE_DIR`` yourself overrides all of this.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import sys
@@ -136,6 +137,8 @@ def _writable_cache():
     (the kernels are then compiled in every process, about 10 s, and nothing else changes)."""
     try:
         folder = Path(os.environ.get("NUMBA_CACHE_DIR") or cache_dir())
+        if folder.exists() and not folder.is_dir():     # mkdir would say 'File exists' of a file named as the folder
+            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(folder))
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / f".probe-{os.getpid()}"
         probe.write_bytes(b"")

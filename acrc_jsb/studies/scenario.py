@@ -238,7 +238,7 @@ def with_duration(sc, duration_s, field="--duration-s", source=None):
     warnings = sc.warnings + ((f"{sc.source}: duration {duration_s:g} s: " + ", ".join(dropped) + " not flown, being "
                                f"later than two control steps before its end ({last - 1e-9:g} s)",) if dropped else ())
     warnings += tuple(w for w in gust_beyond_end(sc.source, gust, float(duration_s)) if w not in warnings)
-    if abs(float(duration_s) - sc.duration_s) <= 1e-9:     # given, and the scenario's own: it changes nothing
+    if S.whole_steps(float(duration_s), sc.sim_hz) == S.whole_steps(sc.duration_s, sc.sim_hz):   # the own: nothing
         warnings += (f"{sc.source}: duration {duration_s:g} s: {SAME_DURATION} (its duration_s), so giving it changes "
                      "nothing",)
     return dataclasses.replace(sc, duration_s=float(duration_s),
@@ -333,7 +333,7 @@ def absent_turbulence(turbulence, altitudes_m):
 def check_whole_steps(source, field, duration_s, sim_hz):
     """A duration is flown in whole simulation steps: one that is not is refused, not rounded."""
     steps = duration_s * sim_hz
-    if abs(steps - round(steps)) > 1e-6:
+    if S.whole_steps(duration_s, sim_hz) is None:
         raise field_error(source, field, duration_s, f"must be a whole number of simulation steps (1/sim_hz = "
                                                      f"{1.0 / sim_hz:g} s): {S.step_time(math.floor(steps), sim_hz)} or "
                                                      f"{S.step_time(math.ceil(steps), sim_hz)}")
@@ -345,7 +345,7 @@ def check_on_control_steps(source, field, time_s, control_hz, latest_s=None):
     not moved to the next (two within one step would cancel unseen). The steps suggested are
     those the event may have: none after ``latest_s`` (:func:`last_event_s`)."""
     steps = time_s * control_hz
-    if abs(steps - round(steps)) > 1e-6:
+    if S.whole_steps(time_s, control_hz) is None:
         near = [n for n in (math.floor(steps), math.ceil(steps)) if latest_s is None or n / control_hz <= latest_s]
         shown = " or ".join(S.step_time(n, control_hz) for n in near) if near else \
             f"{S.step_time(math.floor(latest_s * control_hz), control_hz)}, the latest an event may have (two control steps " \
