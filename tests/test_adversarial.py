@@ -1719,6 +1719,9 @@ PLAIN = (PLUGIN_HEAD.replace("    def evaluate(self, x): return self.u\n", "") +
      "the element's evaluate() returned [inf, 0.0] at t = 0.000 s: it must be two finite real numbers"),
     ("nan_inc", PLAIN + "    def evaluate(self, x): return [math.nan, 0.0]\n", "the element's evaluate() returned [nan"),
     ("complex_inc", PLAIN + "    def evaluate(self, x): return [1j, 0.0]\n", "the element's evaluate() returned [1j"),
+    ("masked_inc", PLAIN + "    def evaluate(self, x): return __import__('numpy').ma.masked_array([0.0, 0.1], [True, False])\n",
+     "returned masked_array(data=[--, 0.1], mask=[ True, False], fill_value=1e+20) at t = 0.000 s: it must be two "
+     "finite real numbers, [elevator, throttle] (a vector of shape (2,)) (a masked entry is none)"),     # pass 71 a
     ("late_ctrl_c", PLAIN.replace("    def param_norm(self): return 0.0\n",    # after the loop: one call more
                                   "    calls = 0\n    evals = 0\n    def param_norm(self):\n        self.calls += 1\n"
                                   "        if self.calls > self.evals: raise KeyboardInterrupt\n        return 0.0\n") +

@@ -230,14 +230,17 @@ def kernel_kind(el):
 
 def checked_increment(u, t_s):
     """An element's ``evaluate()``: two finite real numbers (a vector of shape (2,): a (2, 1) or
-    (1, 2) array is a sign of a law that mixed up its shapes), or :class:`ElementError`."""
+    (1, 2) array is a sign of a law that mixed up its shapes), or :class:`ElementError`. A masked
+    array with an entry masked is none: its data there is whatever the array held, and was flown."""
     a = np.asarray(u)
-    if a.dtype.kind in "iuf" and a.shape == (2,) and bool(np.all(np.isfinite(a))):
+    if a.dtype.kind in "iuf" and a.shape == (2,) and bool(np.all(np.isfinite(a))) and \
+            not (np.ma.isMaskedArray(u) and np.ma.getmaskarray(u).any()):
         return a
     from ..errors import ElementError, shown
 
+    masked = " (a masked entry is none)" if np.ma.isMaskedArray(u) and np.ma.getmaskarray(u).any() else ""
     raise ElementError(f"the element's evaluate() returned {shown(u)} at t = {t_s:.3f} s: it must be two finite real "
-                       "numbers, [elevator, throttle] (a vector of shape (2,))")
+                       f"numbers, [elevator, throttle] (a vector of shape (2,)){masked}")
 
 
 def guarded(source, prefix, what, call):
