@@ -342,6 +342,16 @@ def whole_steps(t_s, rate_hz):
     return n if abs(t_s - at) <= STEP_ULPS * math.ulp(max(abs(t_s), abs(at))) else None
 
 
+def whole_multiple(rate_hz, of_hz):
+    """The whole number of times ``of_hz`` goes into ``rate_hz`` (the simulation steps of one
+    control step), or None where it is none: as :func:`whole_steps`, within a float's own rounding
+    (a control_hz of 100/3 as written, 33.333333333333336, is a third of 100 Hz; 50.0000000001 is
+    not half of it, though within a billionth of it)."""
+    n = round(rate_hz / of_hz)
+    return n if n >= 1 and abs(of_hz * n - rate_hz) <= STEP_ULPS * math.ulp(max(abs(rate_hz), abs(of_hz * n))) \
+        else None
+
+
 def step_time(n, rate_hz):
     """The time of step ``n`` at ``rate_hz``, written so that it is read back as that step: :g's six
     digits are not (9.57143 s is no step at 7 Hz, and was suggested as one)."""

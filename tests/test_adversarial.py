@@ -8300,3 +8300,43 @@ def test_a_numba_cache_dir_that_is_a_file_is_said_to_be_no_folder(tmp_path, monk
             assert f"{path} (from {variable}): the compile cache cannot be written (Not a directory)" in err and \
                 "File exists" not in err, err
     assert (tmp_path / "f").read_text() == "mine"
+
+
+def test_a_control_rate_further_from_a_divisor_than_a_floats_rounding_is_refused(tmp_path, capsys):
+    """Pass 76 (a1): control_hz = 50.0000000001 was taken as half of 100 Hz by a tolerance of a
+    billionth, and then 5.0 s, a control step, was refused by pass 75's check, and 4.99999999999 s,
+    none, flown as one. It is refused, with the rates that would be, written to read back as them."""
+    from acrc_jsb import schema
+
+    assert schema.whole_multiple(100.0, 50.0) == 2 and schema.whole_multiple(100.0, 100 / 3) == 3
+    assert schema.whole_multiple(100.0, 50.0000000001) is None and schema.whole_multiple(100.0, 150.0) is None
+    head = "duration_s = 2.0\n[rates]\nsim_hz = 100\ncontrol_hz = {}\n" + BARE.replace("duration_s = 2.0\n", "")
+    scen, out = tmp_path / "s.toml", str(tmp_path / "o")
+    for hz, said in (("50.0000000001", "rates.control_hz = 50.0000000001: sim_hz (100) must be a whole multiple of "
+                                       "control_hz: 100 or 50 would be"),
+                     ("33.3333333333", "control_hz: 33.333333333333336 or 25 would be")):
+        scen.write_text(head.format(hz) + "[[commands]]\ntime_s = 1.0\naltitude_change_m = 5.0\n")
+        assert said in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", out, "--no-plots"]))
+    scen.write_text(head.format("33.333333333333336") + "[[commands]]\ntime_s = 0.99\naltitude_change_m = 5.0\n")
+    assert cli.main(["run", "--scenario", str(scen), "--out", out, "--no-plots", "--controllers", "baseline"]) == 0
+    capsys.readouterr()
+
+
+def test_an_increment_a_float_cannot_hold_fails_the_element(tmp_path, monkeypatch):
+    """Pass 76 (a2): an evaluate() of long doubles beyond the largest float (1e400) passed the
+    finiteness check as long doubles, and was flown as inf: the full authority, with status ok."""
+    from acrc_jsb.control.element import checked_increment
+    from acrc_jsb.errors import ElementError
+
+    if np.finfo(np.longdouble).max <= np.finfo(np.float64).max:
+        pytest.skip("this platform's long double is a double")
+    with pytest.raises(ElementError, match="must be two finite real numbers"):
+        checked_increment(np.array([np.longdouble("1e400"), 0], dtype=np.longdouble), 0.0)
+    got = checked_increment(np.array([np.longdouble("0.5"), 1], dtype=np.longdouble), 0.0)
+    assert got.dtype == np.float64 and list(got) == [0.5, 1.0]
+    _plugin(tmp_path, monkeypatch, "long_inc", PLAIN + "    def evaluate(self, x):\n        import numpy as np\n"
+            "        return np.array([np.longdouble('1e400'), 0], dtype=np.longdouble)\n")
+    assert _run_text(tmp_path, BARE, "--controllers", "baseline,long_inc:E") == 0
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["controllers"]["long_inc:E"]["status"] == "failed" and \
+        "it must be two finite real numbers" in doc["controllers"]["long_inc:E"]["reason"]

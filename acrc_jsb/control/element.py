@@ -233,9 +233,11 @@ def checked_increment(u, t_s):
     (1, 2) array is a sign of a law that mixed up its shapes), or :class:`ElementError`. A masked
     array with an entry masked is none: its data there is whatever the array held, and was flown."""
     a = np.asarray(u)
-    if a.dtype.kind in "iuf" and a.shape == (2,) and bool(np.all(np.isfinite(a))) and \
-            not (np.ma.isMaskedArray(u) and np.ma.getmaskarray(u).any()):
-        return a
+    if a.dtype.kind in "iuf" and a.shape == (2,) and not (np.ma.isMaskedArray(u) and np.ma.getmaskarray(u).any()):
+        with np.errstate(over="ignore"):
+            a = a.astype(np.float64)         # as flown: a long double beyond the largest float is inf
+        if bool(np.all(np.isfinite(a))):
+            return a
     from ..errors import ElementError, shown
 
     masked = " (a masked entry is none)" if np.ma.isMaskedArray(u) and np.ma.getmaskarray(u).any() else ""

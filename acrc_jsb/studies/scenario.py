@@ -101,7 +101,8 @@ HEADING = dict(lo=-360.0, hi=360.0, unit="deg")
 RATES = S.Table(fields={
     "sim_hz": S.Number(100.0, lo=20.0, hi=1000.0, unit="Hz", doc="JSBSim's rate"),
     "control_hz": S.Number(S.ABSENT, lo=1.0, hi=1000.0, unit="Hz",
-                           doc="the controllers' rate, sim_hz divided by a whole number (default: sim_hz)"),
+                           doc="the controllers' rate, sim_hz divided by a whole number, as written within a "
+                               "float's rounding (a third of 100 Hz is 33.333333333333336) (default: sim_hz)"),
 })
 POINT = S.Table(fields={
     "altitude_m": S.Number(S.REQUIRED, doc="altitude above mean sea level", **ALTITUDE),
@@ -445,10 +446,13 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     d = TOP.validate(source, "", doc)
     sim_hz = float(d["rates"]["sim_hz"])
     control_hz = float(d["rates"].get("control_hz", sim_hz))
-    ratio = sim_hz / control_hz
-    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+    if S.whole_multiple(sim_hz, control_hz) is None:
+        ratio = sim_hz / control_hz
+        near = [sim_hz / n for n in dict.fromkeys((math.floor(ratio), math.ceil(ratio))) if n >= 1]
         raise field_error(source, "rates.control_hz", control_hz,
-                          f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz")
+                          f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz" +
+                          (f": {' or '.join(f'{h:g}' if float(f'{h:g}') == h else repr(h) for h in near)} would be"
+                           if near else ""))
     ac_name = aircraft if aircraft is not None else d["aircraft"]
     ac_dir = aircraft_dir if aircraft_dir is not None else d.get("aircraft_dir")
     for fname, value in (("--aircraft" if aircraft is not None else "aircraft", ac_name),
