@@ -342,6 +342,12 @@ def whole_steps(t_s, rate_hz):
     return n if abs(t_s - at) <= STEP_ULPS * math.ulp(max(abs(t_s), abs(at))) else None
 
 
+def same_time(a_s, b_s):
+    """Whether two times (each on a step, :func:`whole_steps`) are one step: equal within a float's
+    rounding (1.0 and 1.0000000000000002 s are both step 100 at 100 Hz, and not ==)."""
+    return abs(a_s - b_s) <= STEP_ULPS * math.ulp(max(abs(a_s), abs(b_s)))
+
+
 def whole_multiple(rate_hz, of_hz):
     """The whole number of times ``of_hz`` goes into ``rate_hz`` (the simulation steps of one
     control step), or None where it is none: as :func:`whole_steps`, within a float's own rounding

@@ -8340,3 +8340,20 @@ def test_an_increment_a_float_cannot_hold_fails_the_element(tmp_path, monkeypatc
     doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert doc["controllers"]["long_inc:E"]["status"] == "failed" and \
         "it must be two finite real numbers" in doc["controllers"]["long_inc:E"]["reason"]
+
+
+@pytest.mark.parametrize("events,said", [
+    ("[[commands]]\ntime_s = 1.0\naltitude_change_m = 10.0\n[[commands]]\ntime_s = 1.0000000000000002\n"
+     "altitude_change_m = -10.0\n", "commands[1].time_s = 1.0000000000000002: commands[0] sets the altitude command at "
+                                    "the same time"),
+    ("[[faults]]\ntime_s = 1.0000000000000002\nkind = 'engine_power'\nfactor = 0.2\n"
+     "[[faults]]\ntime_s = 1.0\nkind = 'engine_power'\nfactor = 0.9\n",
+     "faults[1].time_s = 1.0: faults[0] is a engine_power fault at the same time"),
+])
+def test_two_events_on_one_step_written_a_float_apart_are_at_the_same_time(events, said, tmp_path, capsys):
+    """Two events on one control step written a unit in the last place apart (both are step 100,
+    whole_steps) passed the exact == of the 'same time' checks, and the later replaced the earlier unseen."""
+    scen = tmp_path / "s.toml"
+    scen.write_text(BARE + events)
+    assert said in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"),
+                                              "--no-plots"]))

@@ -170,7 +170,7 @@ def parse(source, disturbances, faults):
         for j, other in enumerate(out[:-1]):     # the later would silently replace the earlier
             sides = {other.get("side"), rest.get("side")}
             overlap = len(sides) == 1 or "both" in sides          # "both" acts on each side too
-            if other["kind"] == kind and other["time_s"] == rest["time_s"] and overlap:
+            if other["kind"] == kind and S.same_time(other["time_s"], rest["time_s"]) and overlap:
                 raise field_error(source, prefix + "time_s", rest["time_s"],
                                   f"faults[{j}] is a {kind} fault at the same time; give one")
     written_at = tuple(sorted(range(len(out)), key=lambda i: out[i]["time_s"]))

@@ -559,7 +559,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
     for j in range(1, len(steps)):               # the later step would silently replace the earlier's command
         a, b = steps[j - 1], steps[j]
         both = [k for k in ("altitude_m", "speed_kmh", "heading_deg")
-                if a.time_s == b.time_s and getattr(a, k) is not None and getattr(b, k) is not None]
+                if S.same_time(a.time_s, b.time_s) and getattr(a, k) is not None and getattr(b, k) is not None]
         if both:
             raise field_error(source, f"commands[{j}].time_s", b.time_s,
                               f"commands[{j - 1}] sets the {both[0].split('_')[0]} command at the same time; give one")
