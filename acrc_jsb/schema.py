@@ -92,16 +92,16 @@ class Number(Field):
         if finest and value != 0 and abs(value) < finest:
             zero = self.lo is not None and self.lo <= 0 <= (self.hi if self.hi is not None else 0) and not (
                 self.above and self.lo == 0)
-            raise Invalid(f"is finer than this field resolves ({_num(finest)}, a {RESOLUTION:g} part of its range), so "
+            raise Invalid(f"is finer than this field resolves ({number_text(finest)}, a {RESOLUTION:g} part of its range), so "
                           f"it would act as {'0' if zero else 'nothing'}; give {'0 or ' if zero else ''}a magnitude of at "
-                          f"least {_num(finest)}")
+                          f"least {number_text(finest)}")
         return int(value) if self.integer else float(value)
 
     def describe_range(self):
         """The range in words; an open end is "or more" / "or less" (every number is finite: "0 to
         inf" read as if inf were taken)."""
-        lo = None if self.lo is None else _num(self.lo)
-        hi = None if self.hi is None else _num(self.hi)
+        lo = None if self.lo is None else number_text(self.lo)
+        hi = None if self.hi is None else number_text(self.hi)
         if self.above:
             return f"above {lo}" + ("" if hi is None else f" up to {hi}")
         if lo is None and hi is None:
@@ -296,7 +296,7 @@ def _cell(text):
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
-def _num(x):
+def number_text(x):
     """A bound as written: whole numbers exactly (2147483647, not 2.14748e+09), others as the
     shortest text that reads back as the bound (pi/2 as 1.5707963267948966, not 1.5708, which is above it)."""
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else repr(float(x))

@@ -8357,3 +8357,64 @@ def test_two_events_on_one_step_written_a_float_apart_are_at_the_same_time(event
     scen.write_text(BARE + events)
     assert said in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"),
                                               "--no-plots"]))
+
+
+@pytest.mark.parametrize("initial,said", [
+    ("altitude_m = 4499.999999999999\nspeed_factor_of_design = 1.0\n",
+     "initial.altitude_m = 4499.999999999999: on the edge of bwb_uav's envelope, altitude_m from 0 to 4500 m (its "
+     "profile's [envelope]; a flight starts inside its edges, not on them (within 4.5e-06 m of one, a billionth of "
+     "its scale))"),
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 159.9999999\n", "initial.speed_kmh = 159.9999999: on the edge of"),
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 160.0\n", "initial.speed_kmh = 160: on the edge of"),
+])
+def test_a_start_within_the_resolution_of_the_envelopes_edge_is_on_it(initial, said, tmp_path, capsys):
+    """Pass 77 (a1): a start a float's step (or 1e-7) inside the envelope's edge passed the exact
+    test of 'on it', and every controller left the envelope in its first step, exit 0, with no word."""
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[initial]\n" + initial)
+    assert said in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"),
+                                              "--no-plots"]))
+    assert not (tmp_path / "o").exists()
+
+
+def test_bounds_and_rates_in_a_refusal_are_shown_as_written(tmp_path, capsys):
+    """Pass 77 (a2, a3): a refusal showed sim_hz 99.99999999 as 100, and an envelope of
+    [0, 1234.567] as 'from 0 to 1234.57', beside 1234.568, which then looked inside it."""
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[rates]\nsim_hz = 99.99999999\ncontrol_hz = 50\n" +
+                    BARE.replace("duration_s = 2.0\n", ""))
+    assert "rates.control_hz = 50.0: sim_hz (99.99999999) must be a whole multiple of control_hz: 99.99999999 or " \
+           "49.999999995 would be" in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out",
+                                                                 str(tmp_path / "o"), "--no-plots"]))
+    ac = _users_uav(tmp_path, lambda t: t.replace("altitude_m = [0.0, 4500.0]", "altitude_m = [0.0, 1234.567]"))
+    assert "--altitude-m = 1234.568: outside bwb_uav's envelope, altitude_m from 0 to 1234.567 m" in one_line(
+        capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "1234.568", "--speed-kmh", "120"]))
+    prof = Path(ac) / "bwb_uav" / "profile.toml"
+    text = prof.read_text()
+    assert "# the paper's nominal trim\naltitude_m = 200.0" in text
+    prof.write_text(text.replace("# the paper's nominal trim\naltitude_m = 200.0", "altitude_m = 1234.568"))
+    assert "design_point.altitude_m = 1234.568: must lie in envelope.altitude_m = [0, 1234.567]" in one_line(
+        capsys, cli.main(["trim", "--aircraft-dir", ac, "--altitude-m", "200", "--speed-kmh", "120"]))
+
+
+def test_a_grid_spacing_is_judged_as_written_and_its_cells_are_told_apart_in_every_summary(tmp_path, capsys):
+    """Pass 77 (b1, b2): 200:200.001:2 flew and 1000:1000.001:2, points as far apart as written, was
+    refused as 'points 0.001 apart; they must be at least 0.001 apart' (1000.001 - 1000 is
+    0.00099999999997 in floats); and sweep.csv, worst.md and the heat maps' ticks showed 1000 and
+    1000.002 m, two cells, as 1000 both."""
+    from acrc_jsb.errors import AcrcError
+    from acrc_jsb.studies import sweep
+
+    assert sweep.parse_grid("1000:1000.001:2", "--altitude-m") == [1000.0, 1000.001]
+    assert sweep.parse_grid("200:200.001:2", "--altitude-m") == [200.0, 200.001]
+    with pytest.raises(AcrcError, match="points 0.0009 apart; they must be at least 0.001 apart"):
+        sweep.parse_grid("1000:1000.0009:2", "--altitude-m")
+    assert sweep.distinct_labels([200.0, 671.428571, 1142.857143]) == ["200", "671", "1143"]
+    assert sweep.distinct_labels([1000.0, 1000.002]) == ["1000.000", "1000.002"]
+    out = tmp_path / "sw"
+    assert cli.main(["sweep", "--scenario", str(_short(tmp_path)), "--altitude-m", "1000:1000.002:2", "--speed-kmh",
+                     "120:120:1", "--workers", "0", "--out", str(out)]) == 0
+    rows = (out / "sweep.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["1000", "1000.002"], rows
+    assert "| 1000.002 | 120 | 0 |" in (out / "worst.md").read_text()
+    capsys.readouterr()

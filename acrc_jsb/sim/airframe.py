@@ -287,7 +287,7 @@ def _check_profile(p, source):
     for key in ("altitude_m", "speed_kmh"):
         lo, hi = env[key]
         if not lo <= dp[key] <= hi:
-            raise field_error(source, f"design_point.{key}", dp[key], f"must lie in envelope.{key} = [{lo:g}, {hi:g}]",
+            raise field_error(source, f"design_point.{key}", dp[key], f"must lie in envelope.{key} = [{S.number_text(lo)}, {S.number_text(hi)}]",
                               AircraftError)
     vt = p["chebyshev"]["vt_mps"]
     v_lo, v_hi = (x / 3.6 for x in env["speed_kmh"])
@@ -316,11 +316,19 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
         if value is None:
             continue
         lo, hi = profile["envelope"][key]
-        if not lo <= value <= hi or (strict and value in (lo, hi)):
+        # on an edge: within a billionth of the envelope's scale (its range or its edges' size), as
+        # 4499.9999999 m of [0, 4500] or 159.9999999 km/h of [75, 160], which left it in the first
+        # step as the edge itself does
+        near = S.RESOLUTION * max(hi - lo, abs(lo), abs(hi))
+        on_edge = strict and min(value - lo, hi - value) < near
+        if not lo <= value <= hi or on_edge:
             where = f"{source}: " if source else ""
-            raise AircraftError(f"{where}{field} = {value:.12g}: outside {aircraft}'s envelope, {key} from {lo:g} "
-                                f"to {hi:g} {unit} ({whose}"
-                                f"{'; a flight starts inside its edges, not on them' if strict else ''})")
+            edge = (f" (within {near:.2g} {unit} of one, a billionth of its scale)" if on_edge and value not in (lo, hi)
+                    else "")
+            place = "on the edge of" if lo <= value <= hi else "outside"
+            raise AircraftError(f"{where}{field} = {S.number_text(value)}: {place} {aircraft}'s envelope, {key} from "
+                                f"{S.number_text(lo)} to {S.number_text(hi)} {unit} ({whose}"
+                                f"{'; a flight starts inside its edges, not on them' + edge if strict else ''})")
 
 
 def envelope_words(profile_source, of_a_file="the profile's [envelope]"):

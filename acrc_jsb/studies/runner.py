@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from .. import schema as S
 from ..control import element as EL
 from ..control import reference_model as RM
 from ..control.baseline import BaselineAutopilot, BaselineGains, DesignTrim
@@ -48,7 +49,7 @@ def _trim_in_envelope(scenario, tp, where):
     alpha_deg = math.degrees(tp.alpha_rad)
     if not lo < alpha_deg < hi:
         raise AircraftError(f"{where}: trims at alpha {alpha_deg:.2f} deg, outside {scenario.aircraft}'s envelope "
-                            f"alpha_deg [{lo:g}, {hi:g}] (its profile's [envelope]), so every flight would end at "
+                            f"alpha_deg [{S.number_text(lo)}, {S.number_text(hi)}] (its profile's [envelope]), so every flight would end at "
                             "t = 0; widen envelope.alpha_deg, or fly another condition")
 
 
@@ -695,7 +696,7 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                    f"alpha protection of {c}, this range narrowed by 5 and 8 deg ([{lo:g}, {hi:g}]), "
                                    f"excludes the trim alpha where the flight starts ({alpha_deg:.2f} deg)")
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi:
-            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{lo:g}, {hi:g}]: excludes the trim "
+            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{S.number_text(lo)}, {S.number_text(hi)}]: excludes the trim "
                                 f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
                                 "widen it")
         stop_deg = float(scenario.profile["surfaces"]["limit_deg"])
@@ -711,8 +712,9 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         if "alpha_protection_band_deg" in scenario.settings.get(c, {}) and "elevator" in retro["channels"] and \
                 lo <= env_lo and hi >= env_hi:     # the flight stops at the envelope's alpha before the fade
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_band_deg')} = "
-                                f"{retro['alpha_protection_band_deg']:g}: the alpha protection [{lo:g}, {hi:g}] deg "
-                                f"holds the whole envelope's alpha range [{env_lo:g}, {env_hi:g}], so it never engages "
+                                f"{S.number_text(retro['alpha_protection_band_deg'])}: the alpha protection [{S.number_text(lo)}, "
+                                f"{S.number_text(hi)}] deg holds the whole envelope's alpha range [{S.number_text(env_lo)}, "
+                                f"{S.number_text(env_hi)}], so it never engages "
                                 "and its band changes nothing; leave it out, or narrow the protection")
         start = retro["airspeed_protection_kmh"][0]
         given = (c, "airspeed_protection_kmh") in scenario.origins or \

@@ -450,8 +450,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         ratio = sim_hz / control_hz
         near = [sim_hz / n for n in dict.fromkeys((math.floor(ratio), math.ceil(ratio))) if n >= 1]
         raise field_error(source, "rates.control_hz", control_hz,
-                          f"sim_hz ({sim_hz:g}) must be a whole multiple of control_hz" +
-                          (f": {' or '.join(f'{h:g}' if float(f'{h:g}') == h else repr(h) for h in near)} would be"
+                          f"sim_hz ({S.number_text(sim_hz)}) must be a whole multiple of control_hz" +
+                          (f": {' or '.join(S.number_text(h) for h in near)} would be"
                            if near else ""))
     ac_name = aircraft if aircraft is not None else d["aircraft"]
     ac_dir = aircraft_dir if aircraft_dir is not None else d.get("aircraft_dir")

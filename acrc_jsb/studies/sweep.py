@@ -29,6 +29,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import tasks
+from .. import schema as S
 from ..errors import OutputError, ScenarioError
 
 METRIC_KEYS = ("altitude_error_rms_m", "altitude_error_max_abs_m", "altitude_error_final_abs_m",
@@ -63,14 +64,29 @@ def parse_grid(text, field):
         raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
     if n == 1 and hi != lo:
         raise ScenarioError(f"{field} = {text!r}: n = 1 flies lo only; give {parts[0]}:{parts[0]}:1, or n of 2 or more")
-    if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION:
-        # a cell is recorded under its key: points closer than the key's resolution would share one
+    # a cell is recorded under its key: points closer than the key's resolution would share one.
+    # Judged as written, within a float's rounding of the difference (1000.001 - 1000 is 0.00099999999997...)
+    if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION - 16 * math.ulp(max(abs(lo), abs(hi))):
         raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart; they must be at least "
                             f"{KEY_RESOLUTION:g} apart (lo < hi for n > 1)")
-    return [round(float(v), 6) for v in np.linspace(lo, hi, n)]
+    points = [round(float(v), 6) for v in np.linspace(lo, hi, n)]
+    if len({f"{v:.3f}" for v in points}) < n:      # (the key's own rounding: never two cells under one)
+        raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart round to one record key "
+                            f"({KEY_RESOLUTION:g} of a metre or km/h); give them further apart")
+    return points
 
 
 KEY_RESOLUTION = 0.001          # the cell key's resolution, in m and in km/h (three decimals)
+
+
+def distinct_labels(values):
+    """Tick labels of a heat map's rows or columns, to the fewest decimals that tell every one
+    apart (200 and 671 m to none; 1000 and 1000.002 m, two cells, to three, not both '1000')."""
+    for digits in range(7):
+        labels = [f"{v:.{digits}f}" for v in values]
+        if len(set(labels)) == len(labels):
+            return labels
+    return [S.number_text(v) for v in values]
 
 
 def cell_key(alt, spd, controller, seed):
@@ -195,7 +211,6 @@ def _check_moved_commands(sc, altitudes, speeds):
     """A cell moves the scenario's commands with its start (:func:`cell_scenario`): in the lowest,
     highest, slowest and fastest cells every one must still be a command ``run`` would take."""
     from . import scenario as SC
-    from .. import schema as S
 
     for alt, flag in ((min(altitudes), "--altitude-m"), (max(altitudes), "--altitude-m")):
         for spd, sflag in ((min(speeds), "--speed-kmh"), (max(speeds), "--speed-kmh")):
@@ -226,7 +241,7 @@ def moved_command_warnings(sc, altitudes, speeds):
                     if value is not None and not lo <= value <= hi and (j, key) not in out:
                         out[(j, key)] = (f"{sc.source}: commands[{j}]: in the cell at {alt:g} m and {spd:g} km/h, "
                                          f"the {key} {value:g} {unit} is outside {sc.aircraft}'s envelope "
-                                         f"[{lo:g}, {hi:g}] {unit}: a flight that reaches it ends as diverged")
+                                         f"[{S.number_text(lo)}, {S.number_text(hi)}] {unit}: a flight that reaches it ends as diverged")
     return list(out.values())
 
 
@@ -504,7 +519,9 @@ def write_outputs(out, records, altitudes, speeds, controllers):
     df = df[cols].sort_values(["altitude_m", "speed_kmh", "controller", "seed"])
     from ..outputs.results import replace_file, replace_text
 
-    replace_file(out / "sweep.csv", lambda tmp: df.to_csv(tmp, index=False, float_format="%.6g"))
+    shown = df.assign(altitude_m=df.altitude_m.map(S.number_text), speed_kmh=df.speed_kmh.map(S.number_text))
+    # a cell's coordinates as flown (1000.002 m is not 1000 m), the metrics to six digits
+    replace_file(out / "sweep.csv", lambda tmp: shown.to_csv(tmp, index=False, float_format="%.6g"))
     heatmaps(out, df, altitudes, speeds, controllers)
     replace_text(out / "worst.md", worst(df, controllers))
     return df
@@ -548,9 +565,9 @@ def heatmaps(out, df, altitudes, speeds, controllers):
             kw = dict(vmin=-lim, vmax=lim)
         im = ax.imshow(g, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest", **kw)
         ax.set_yticks(range(len(altitudes)))
-        ax.set_yticklabels([f"{a:.0f}" for a in altitudes])
+        ax.set_yticklabels(distinct_labels(altitudes))
         ax.set_xticks(range(len(speeds)))
-        ax.set_xticklabels([f"{v:.0f}" for v in speeds])
+        ax.set_xticklabels(distinct_labels(speeds))
         ax.set_xlabel("speed [km/h]")
         ax.set_ylabel("altitude [m]")
         ax.set_title(title)
@@ -573,14 +590,15 @@ def worst(df, controllers, n=5):
         lines += [f"{len(bad)} flight{'s' if len(bad) > 1 else ''} did not complete (a cell's controller and seed "
                   "each):", ""]
         for _, r in bad.head(20).iterrows():
-            lines.append(f"- {r.altitude_m:g} m, {r.speed_kmh:g} km/h, {r.controller} seed {r.seed}: {r.status}: {r.reason}")
+            lines.append(f"- {S.number_text(r.altitude_m)} m, {S.number_text(r.speed_kmh)} km/h, {r.controller} seed "
+                         f"{r.seed}: {r.status}: {r.reason}")
         lines.append("")
     ok = df[df.status == "ok"]
     for c in controllers:
         sub = ok[ok.controller == c].sort_values("altitude_error_rms_m", ascending=False).head(n)
         lines += [f"## {c}: largest altitude-error RMS", "", "| altitude [m] | speed [km/h] | seed | RMS [m] | max [m] |",
                   "| --- | --- | --- | --- | --- |"]
-        lines += [f"| {r.altitude_m:g} | {r.speed_kmh:g} | {r.seed} | {r.altitude_error_rms_m:.3f} | "
+        lines += [f"| {S.number_text(r.altitude_m)} | {S.number_text(r.speed_kmh)} | {r.seed} | {r.altitude_error_rms_m:.3f} | "
                   f"{r.altitude_error_max_abs_m:.3f} |" for _, r in sub.iterrows()]
         lines.append("")
     if "acrc" in controllers and "baseline" in controllers:
@@ -591,5 +609,5 @@ def worst(df, controllers, n=5):
             lines += ["## Where ACRC helps least (baseline RMS - ACRC RMS)", "",
                       "| altitude [m] | speed [km/h] | seed | baseline [m] | ACRC [m] |", "| --- | --- | --- | --- | --- |"]
             for (a, v, s), r in p.sort_values("gain").head(n).iterrows():
-                lines.append(f"| {a:g} | {v:g} | {s} | {r['baseline']:.3f} | {r['acrc']:.3f} |")
+                lines.append(f"| {S.number_text(a)} | {S.number_text(v)} | {s} | {r['baseline']:.3f} | {r['acrc']:.3f} |")
     return "\n".join(lines) + "\n"
