@@ -8365,7 +8365,7 @@ def test_two_events_on_one_step_written_a_float_apart_are_at_the_same_time(event
      "profile's [envelope]; a flight starts inside its edges, not on them (within 4.5e-06 m of one, a billionth of "
      "its scale))"),
     ("altitude_above_design_m = 0.0\nspeed_kmh = 159.9999999\n", "initial.speed_kmh = 159.9999999: on the edge of"),
-    ("altitude_above_design_m = 0.0\nspeed_kmh = 160.0\n", "initial.speed_kmh = 160: on the edge of"),
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 160.0\n", "initial.speed_kmh = 160.0: on the edge of"),
 ])
 def test_a_start_within_the_resolution_of_the_envelopes_edge_is_on_it(initial, said, tmp_path, capsys):
     """Pass 77 (a1): a start a float's step (or 1e-7) inside the envelope's edge passed the exact
@@ -8418,3 +8418,49 @@ def test_a_grid_spacing_is_judged_as_written_and_its_cells_are_told_apart_in_eve
     assert [r.split(",")[0] for r in rows[1:]] == ["1000", "1000.002"], rows
     assert "| 1000.002 | 120 | 0 |" in (out / "worst.md").read_text()
     capsys.readouterr()
+
+
+def test_a_gust_fall_shorter_than_two_simulation_steps_is_refused(tmp_path, capsys):
+    """Pass 78 (a1): fall_s of 0.015 or 0.019 s flew byte for byte as 0.02 s (JSBSim samples the
+    fall at the steps), recorded as written, with no word."""
+    scen = tmp_path / "s.toml"
+    head = "duration_s = 3.0\n[initial]\naltitude_above_design_m = 0.0\nspeed_factor_of_design = 1.0\n[disturbances]\n"
+    for fall in ("0.01", "0.019"):
+        scen.write_text(head + f"gust = {{ time_s = 1.0, magnitude_mps = 5.0, rise_s = 0.5, steady_s = 0.2, "
+                               f"fall_s = {fall} }}\n")
+        assert f"disturbances.gust.fall_s = {fall}: shorter than 2 simulation steps (1/sim_hz = 0.01 s): JSBSim " \
+               "samples the fall at the steps, so it is a drop, not a 1-cos fall" in one_line(
+                   capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"]))
+    scen.write_text(head.replace("[initial]", "[rates]\nsim_hz = 50\n[initial]", 1) +
+                    "gust = { time_s = 1.0, magnitude_mps = 5.0, fall_s = 0.03 }\n")
+    assert "give at least 0.04" in one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out",
+                                                              str(tmp_path / "o"), "--no-plots"]))
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("initial,said", [
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 170.0\n", "initial.speed_kmh = 170.0: outside bwb_uav's envelope, "
+     "speed_kmh from 75 to 160 km/h (its profile's [envelope]; a flight starts inside its edges, not on them)"),
+    ("altitude_m = 4500.0\nspeed_factor_of_design = 1.0\n", "initial.altitude_m = 4500.0: on the edge of bwb_uav's "
+     "envelope, altitude_m from 0 to 4500 m (its profile's [envelope]; a flight starts inside its edges, not on them)"),
+])
+def test_an_envelope_refusal_says_within_a_billionth_only_where_it_is(initial, said, tmp_path, capsys):
+    """Pass 78 (a2): a start 10 km/h outside was told 'within 1.6e-07 km/h of one' (of an edge),
+    and 170.0 was shown as 170."""
+    scen = tmp_path / "s.toml"
+    scen.write_text("duration_s = 2.0\n[initial]\n" + initial)
+    line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"]))
+    assert line.endswith(said) and "billionth" not in line, line
+
+
+def test_a_grid_end_finer_than_a_point_is_flown_is_refused_not_rounded(tmp_path):
+    """Pass 78 (b1, b2): --speed-kmh 120.0000004:120.0000004:1 flew the 120 km/h cell and recorded it
+    so, and 75.0000004, inside the envelope as written, was refused as on its edge, named '75'."""
+    from acrc_jsb.errors import AcrcError
+    from acrc_jsb.studies import sweep
+
+    for text in ("120.0000004:120.0000004:1", "75.0000004:120:2", "75:120.0000000001:2"):
+        with pytest.raises(AcrcError, match=r"is finer than a grid point is flown \(6 decimals\)"):
+            sweep.parse_grid(text, "--speed-kmh")
+    assert sweep.parse_grid("75.000001:75.002001:3", "--speed-kmh") == [75.000001, 75.001001, 75.002001]
+    assert sweep.parse_grid("200:3500:8", "--altitude-m")[1] == 671.428571

@@ -320,13 +320,13 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
         # 4499.9999999 m of [0, 4500] or 159.9999999 km/h of [75, 160], which left it in the first
         # step as the edge itself does
         near = S.RESOLUTION * max(hi - lo, abs(lo), abs(hi))
-        on_edge = strict and min(value - lo, hi - value) < near
+        on_edge = strict and lo <= value <= hi and min(value - lo, hi - value) < near
         if not lo <= value <= hi or on_edge:
             where = f"{source}: " if source else ""
             edge = (f" (within {near:.2g} {unit} of one, a billionth of its scale)" if on_edge and value not in (lo, hi)
                     else "")
             place = "on the edge of" if lo <= value <= hi else "outside"
-            raise AircraftError(f"{where}{field} = {S.number_text(value)}: {place} {aircraft}'s envelope, {key} from "
+            raise AircraftError(f"{where}{field} = {value!r}: {place} {aircraft}'s envelope, {key} from "
                                 f"{S.number_text(lo)} to {S.number_text(hi)} {unit} ({whose}"
                                 f"{'; a flight starts inside its edges, not on them' + edge if strict else ''})")
 

@@ -62,7 +62,8 @@ GUST = S.Table(fields={
     "magnitude_mps": N(S.REQUIRED, lo=0.0, hi=50.0, unit="m/s", doc="its peak"),
     "rise_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos rise"),
     "steady_s": N(2.0, lo=0.0, hi=600.0, unit="s", doc="held at its peak"),
-    "fall_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos fall"),
+    "fall_s": N(1.0, lo=0.01, hi=60.0, unit="s", doc="1-cos fall: at least two simulation steps (JSBSim samples it "
+                                                    "at the steps; a shorter one is a drop)"),
     "direction": S.ListOf(default=[0.0, 0.0, 1.0], item=N(lo=-1e3, hi=1e3, resolution=0.0), min_len=3, max_len=3,
                           doc="body axes (x forward, z down), not all zero (only its direction counts: no resolution)"),
 })

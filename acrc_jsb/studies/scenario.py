@@ -200,6 +200,23 @@ def _too_late(duration_s, control_hz):
             f"before duration_s ({duration_s:g}): later, it would act on nothing the flight logs")
 
 
+GUST_FALL_MIN_STEPS = 2     # a gust's fall is sampled at the simulation steps: shorter, it is a drop
+
+
+def check_gust_fall(source, gust, sim_hz):
+    """A gust's ``fall_s`` shorter than two simulation steps is refused: JSBSim samples the 1-cos
+    fall at the steps, and such a fall flies as a drop (at 100 Hz, 0.015, 0.019 and 0.02 s fly
+    identical timeseries; 0.01 s another), so its value says what is not flown. Its rise and
+    steady part do not do this (0.01, 0.015 and 0.019 s of rise each fly differently)."""
+    fall = float(gust.get("fall_s", 1.0))
+    least = GUST_FALL_MIN_STEPS / sim_hz
+    if fall < least and S.whole_steps(fall, sim_hz) != GUST_FALL_MIN_STEPS:
+        raise field_error(source, "disturbances.gust.fall_s", gust.get("fall_s"),
+                          f"shorter than {GUST_FALL_MIN_STEPS} simulation steps (1/sim_hz = {1.0 / sim_hz:g} s): "
+                          f"JSBSim samples the fall at the steps, so it is a drop, not a 1-cos fall (at 100 Hz one of "
+                          f"0.015 s flies as one of 0.02 s does); give at least {S.step_time(GUST_FALL_MIN_STEPS, sim_hz)}")
+
+
 def gust_beyond_end(source, gust, duration_s):
     """Warnings for a gust's ``steady_s`` or ``fall_s`` given whose part begins after the flight
     ends (a rise of 60 s from 8 s in a 10 s flight): what it says changes nothing flown."""
@@ -635,6 +652,7 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
         check_on_control_steps(source, f"faults[{conditions.index(j)}].time_s", f["time_s"], control_hz, last)
     if conditions.gust:
         check_on_control_steps(source, "disturbances.gust.time_s", conditions.gust["time_s"], control_hz, last)
+        check_gust_fall(source, conditions.gust, sim_hz)
     if not start_moved:          # a sweep judges these over its grid's altitudes (sweep.turbulence_judged)
         warnings += turbulence_judged(source, conditions.turbulence, [flown_altitudes_m(initial, steps)],
                                       initial.altitude_m)

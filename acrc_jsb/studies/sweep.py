@@ -60,6 +60,10 @@ def parse_grid(text, field):
                             f"about {SMALLEST_FLOAT:.1e}); give it as 0, or the number meant")
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ScenarioError(f"{field} = {text!r}: lo and hi must be finite")
+    fine = next((p for p, v in zip(parts, (lo, hi)) if abs(round(v, GRID_DECIMALS) - v) > 16 * math.ulp(v)), None)
+    if fine is not None:                 # flown as written, or refused: never rounded in silence
+        raise ScenarioError(f"{field} = {text!r}: {fine} is finer than a grid point is flown "
+                            f"({GRID_DECIMALS} decimals); give it to {GRID_DECIMALS} decimals at most")
     if n < 1 or n > 200 or hi < lo:
         raise ScenarioError(f"{field} = {text!r}: need lo <= hi and 1 <= n <= 200")
     if n == 1 and hi != lo:
@@ -69,7 +73,7 @@ def parse_grid(text, field):
     if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION - 16 * math.ulp(max(abs(lo), abs(hi))):
         raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart; they must be at least "
                             f"{KEY_RESOLUTION:g} apart (lo < hi for n > 1)")
-    points = [round(float(v), 6) for v in np.linspace(lo, hi, n)]
+    points = [round(float(v), GRID_DECIMALS) for v in np.linspace(lo, hi, n)]     # (lo and hi: as written)
     if len({f"{v:.3f}" for v in points}) < n:      # (the key's own rounding: never two cells under one)
         raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart round to one record key "
                             f"({KEY_RESOLUTION:g} of a metre or km/h); give them further apart")
@@ -77,6 +81,7 @@ def parse_grid(text, field):
 
 
 KEY_RESOLUTION = 0.001          # the cell key's resolution, in m and in km/h (three decimals)
+GRID_DECIMALS = 6               # a grid point is flown to six decimals (lo and hi must be written so)
 
 
 def distinct_labels(values):
