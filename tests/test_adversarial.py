@@ -8365,7 +8365,7 @@ def test_two_events_on_one_step_written_a_float_apart_are_at_the_same_time(event
      "profile's [envelope]; a flight starts inside its edges, not on them (within 4.5e-06 m of one, a billionth of "
      "its scale))"),
     ("altitude_above_design_m = 0.0\nspeed_kmh = 159.9999999\n", "initial.speed_kmh = 159.9999999: on the edge of"),
-    ("altitude_above_design_m = 0.0\nspeed_kmh = 160.0\n", "initial.speed_kmh = 160.0: on the edge of"),
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 160.0\n", "initial.speed_kmh = 160: on the edge of"),
 ])
 def test_a_start_within_the_resolution_of_the_envelopes_edge_is_on_it(initial, said, tmp_path, capsys):
     """Pass 77 (a1): a start a float's step (or 1e-7) inside the envelope's edge passed the exact
@@ -8439,14 +8439,14 @@ def test_a_gust_fall_shorter_than_two_simulation_steps_is_refused(tmp_path, caps
 
 
 @pytest.mark.parametrize("initial,said", [
-    ("altitude_above_design_m = 0.0\nspeed_kmh = 170.0\n", "initial.speed_kmh = 170.0: outside bwb_uav's envelope, "
+    ("altitude_above_design_m = 0.0\nspeed_kmh = 170.0\n", "initial.speed_kmh = 170: outside bwb_uav's envelope, "
      "speed_kmh from 75 to 160 km/h (its profile's [envelope]; a flight starts inside its edges, not on them)"),
-    ("altitude_m = 4500.0\nspeed_factor_of_design = 1.0\n", "initial.altitude_m = 4500.0: on the edge of bwb_uav's "
+    ("altitude_m = 4500.0\nspeed_factor_of_design = 1.0\n", "initial.altitude_m = 4500: on the edge of bwb_uav's "
      "envelope, altitude_m from 0 to 4500 m (its profile's [envelope]; a flight starts inside its edges, not on them)"),
 ])
 def test_an_envelope_refusal_says_within_a_billionth_only_where_it_is(initial, said, tmp_path, capsys):
-    """Pass 78 (a2): a start 10 km/h outside was told 'within 1.6e-07 km/h of one' (of an edge),
-    and 170.0 was shown as 170."""
+    """Pass 78 (a2): a start 10 km/h outside was told 'within 1.6e-07 km/h of one' (of an edge).
+    (The value is shown as read, exactly: 170.0 is 170, as the envelope's own bounds are shown.)"""
     scen = tmp_path / "s.toml"
     scen.write_text("duration_s = 2.0\n[initial]\n" + initial)
     line = one_line(capsys, cli.main(["run", "--scenario", str(scen), "--out", str(tmp_path / "o"), "--no-plots"]))

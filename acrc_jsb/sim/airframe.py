@@ -326,7 +326,8 @@ def check_in_envelope(profile, aircraft, field, altitude_m=None, speed_kmh=None,
             edge = (f" (within {near:.2g} {unit} of one, a billionth of its scale)" if on_edge and value not in (lo, hi)
                     else "")
             place = "on the edge of" if lo <= value <= hi else "outside"
-            raise AircraftError(f"{where}{field} = {value!r}: {place} {aircraft}'s envelope, {key} from "
+            # the value as read, exactly (4499.999999999999, not 4500; 170.0 is 170)
+            raise AircraftError(f"{where}{field} = {S.number_text(value)}: {place} {aircraft}'s envelope, {key} from "
                                 f"{S.number_text(lo)} to {S.number_text(hi)} {unit} ({whose}"
                                 f"{'; a flight starts inside its edges, not on them' + edge if strict else ''})")
 
