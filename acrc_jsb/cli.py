@@ -532,6 +532,15 @@ def cmd_trim(args):
         print(f"acrc-jsb: warning: --aircraft {args.aircraft}: is the default aircraft, so giving it changes nothing",
               file=sys.stderr)
     args.aircraft = args.aircraft if args.aircraft is not None else DEFAULT_AIRCRAFT
+    if args.aircraft_dir is not None:        # the folder's refusal names the option given, as run's does
+        from .sim.airframe import find, folder_as_option
+
+        try:
+            find(args.aircraft, args.aircraft_dir)
+        except AcrcError as exc:
+            if getattr(exc, "names_its_file", False) or "aircraft_dir = " not in str(exc):
+                raise
+            raise type(exc)(folder_as_option(str(exc))) from None
     sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
     from .sim.airframe import found_without
 

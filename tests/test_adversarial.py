@@ -8144,7 +8144,7 @@ def test_an_aircraft_folder_that_cannot_be_read_is_bad_input(tmp_path, capsys):
         pytest.skip("no folder here this user cannot read")
     line = one_line(capsys, cli.main(["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir",
                                       str(locked)]))
-    assert f"{locked}: aircraft_dir = {str(locked)!r}: cannot be read (Permission denied)" in line
+    assert f"{locked}: --aircraft-dir = {str(locked)!r}: cannot be read (Permission denied)" in line
     assert "holds no bwb_uav/bwb_uav.xml" in one_line(capsys, cli.main(
         ["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir", str(locked.parent)]))
     with pytest.raises(AcrcError):
@@ -8216,7 +8216,7 @@ def test_an_aircraft_folder_or_model_file_that_cannot_be_looked_at_is_bad_input(
     except PermissionError:
         pass
     trim = ["trim", "--altitude-m", "200", "--speed-kmh", "120", "--aircraft-dir"]
-    assert "/proc/1/root: aircraft_dir = '/proc/1/root': cannot be read (Permission denied)" in one_line(
+    assert "/proc/1/root: --aircraft-dir = '/proc/1/root': cannot be read (Permission denied)" in one_line(
         capsys, cli.main(trim + [str(locked)]))
     (tmp_path / "pd").mkdir()
     (tmp_path / "pd" / "bwb_uav").symlink_to(locked)
@@ -8464,3 +8464,15 @@ def test_a_grid_end_finer_than_a_point_is_flown_is_refused_not_rounded(tmp_path)
             sweep.parse_grid(text, "--speed-kmh")
     assert sweep.parse_grid("75.000001:75.002001:3", "--speed-kmh") == [75.000001, 75.001001, 75.002001]
     assert sweep.parse_grid("200:3500:8", "--altitude-m")[1] == 671.428571
+
+
+def test_trims_refusal_of_its_aircraft_folder_names_the_option(tmp_path, capsys):
+    """Pass 79 (a1): trim --aircraft-dir named the folder 'aircraft_dir = ...' and told the user to
+    'leave aircraft_dir out', where run names the option it was given."""
+    (tmp_path / "empty").mkdir()
+    for argv in (["trim", "--altitude-m", "200", "--speed-kmh", "120"], ["run", "--scenario", "nominal", "--out",
+                                                                         str(tmp_path / "o"), "--no-plots"]):
+        line = one_line(capsys, cli.main(argv + ["--aircraft-dir", str(tmp_path / "empty")]))
+        assert f"--aircraft-dir = {str(tmp_path / 'empty')!r}: holds no bwb_uav/bwb_uav.xml (it holds no aircraft); " \
+               "give the folder that holds the aircraft, or leave --aircraft-dir out" in line, line
+        assert " aircraft_dir" not in line

@@ -643,6 +643,13 @@ def _is_dir(path):
         return False
 
 
+def folder_as_option(text):
+    """A refusal of :func:`find`'s ``aircraft_dir``, where the folder was given as ``--aircraft-dir``:
+    the option named, not the scenario key it stands in for."""
+    return text.replace("aircraft_dir = ", "--aircraft-dir = ", 1).replace("leave aircraft_dir out",
+                                                                           "leave --aircraft-dir out")
+
+
 def find(name, aircraft_dir=None):
     """Locate an aircraft and its profile; raise :class:`AircraftError` naming what was searched."""
     searched = []

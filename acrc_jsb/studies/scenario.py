@@ -492,8 +492,8 @@ def from_document(doc, source="<scenario>", default_name="scenario", controllers
             raise ScenarioError(text) from None
         if "aircraft_dir = " in text:           # the folder's fault: named as the folder
             where = "the command line" if aircraft_dir is not None else source
-            raise ScenarioError(f"{where}: " + text.replace(
-                "aircraft_dir = ", "--aircraft-dir = " if aircraft_dir is not None else "aircraft_dir = ", 1)) from None
+            raise ScenarioError(f"{where}: " + (AF.folder_as_option(text) if aircraft_dir is not None else text)) \
+                from None
         field = "--aircraft" if aircraft is not None else "aircraft"
         where = "the command line" if aircraft is not None or aircraft_dir is not None else source
         raise ScenarioError(f"{where}: {field} = {ac_name!r}: {text}") from None
