@@ -328,7 +328,14 @@ def toml_text(v):
     return repr(float(v)) if isinstance(v, float) else str(v)
 
 
-STEP_ULPS = 16    # how far (in units of a float's last place) a time may be from a step and still be it
+STEP_ULPS = 16    # how far (in units of a float's last place) two numbers may be and still be one
+
+
+def within_rounding(a, b):
+    """Whether ``a`` and ``b`` are one number written or computed two ways: equal within a float's
+    own rounding (:data:`STEP_ULPS` units in the last place of the larger), not within a tolerance
+    that would swallow a number written otherwise (10.000000001 is not 10)."""
+    return abs(a - b) <= STEP_ULPS * math.ulp(max(abs(a), abs(b)))
 
 
 def whole_steps(t_s, rate_hz):
@@ -338,14 +345,13 @@ def whole_steps(t_s, rate_hz):
     10.000000001 s is not step 1000 at 100 Hz, though within a ten-millionth of a step of it, and
     was flown as it in silence."""
     n = round(t_s * rate_hz)
-    at = n / rate_hz
-    return n if abs(t_s - at) <= STEP_ULPS * math.ulp(max(abs(t_s), abs(at))) else None
+    return n if within_rounding(t_s, n / rate_hz) else None
 
 
 def same_time(a_s, b_s):
     """Whether two times (each on a step, :func:`whole_steps`) are one step: equal within a float's
     rounding (1.0 and 1.0000000000000002 s are both step 100 at 100 Hz, and not ==)."""
-    return abs(a_s - b_s) <= STEP_ULPS * math.ulp(max(abs(a_s), abs(b_s)))
+    return within_rounding(a_s, b_s)
 
 
 def whole_multiple(rate_hz, of_hz):
@@ -354,8 +360,7 @@ def whole_multiple(rate_hz, of_hz):
     (a control_hz of 100/3 as written, 33.333333333333336, is a third of 100 Hz; 50.0000000001 is
     not half of it, though within a billionth of it)."""
     n = round(rate_hz / of_hz)
-    return n if n >= 1 and abs(of_hz * n - rate_hz) <= STEP_ULPS * math.ulp(max(abs(rate_hz), abs(of_hz * n))) \
-        else None
+    return n if n >= 1 and within_rounding(of_hz * n, rate_hz) else None
 
 
 def step_time(n, rate_hz):

@@ -287,8 +287,8 @@ def _check_profile(p, source):
     for key in ("altitude_m", "speed_kmh"):
         lo, hi = env[key]
         if not lo <= dp[key] <= hi:
-            raise field_error(source, f"design_point.{key}", dp[key], f"must lie in envelope.{key} = [{S.number_text(lo)}, {S.number_text(hi)}]",
-                              AircraftError)
+            raise field_error(source, f"design_point.{key}", dp[key],
+                              f"must lie in envelope.{key} = [{S.number_text(lo)}, {S.number_text(hi)}]", AircraftError)
     vt = p["chebyshev"]["vt_mps"]
     v_lo, v_hi = (x / 3.6 for x in env["speed_kmh"])
     if vt is not None and (vt[1] <= v_lo or vt[0] >= v_hi):      # the elements' default Vt interval

@@ -49,8 +49,8 @@ def _trim_in_envelope(scenario, tp, where):
     alpha_deg = math.degrees(tp.alpha_rad)
     if not lo < alpha_deg < hi:
         raise AircraftError(f"{where}: trims at alpha {alpha_deg:.2f} deg, outside {scenario.aircraft}'s envelope "
-                            f"alpha_deg [{S.number_text(lo)}, {S.number_text(hi)}] (its profile's [envelope]), so every flight would end at "
-                            "t = 0; widen envelope.alpha_deg, or fly another condition")
+                            f"alpha_deg [{S.number_text(lo)}, {S.number_text(hi)}] (its profile's [envelope]), so every "
+                            "flight would end at t = 0; widen envelope.alpha_deg, or fly another condition")
 
 
 def _wind_in_envelope(scenario, tp, where):
@@ -696,9 +696,9 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
                                    f"alpha protection of {c}, this range narrowed by 5 and 8 deg ([{lo:g}, {hi:g}]), "
                                    f"excludes the trim alpha where the flight starts ({alpha_deg:.2f} deg)")
         if "elevator" in retro["channels"] and alpha_deg is not None and not lo < alpha_deg < hi:
-            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{S.number_text(lo)}, {S.number_text(hi)}]: excludes the trim "
-                                f"alpha where the flight starts ({alpha_deg:.2f} deg), so the element would never act; "
-                                "widen it")
+            raise ScenarioError(f"{scenario.named(c, 'alpha_protection_deg')} = [{S.number_text(lo)}, "
+                                f"{S.number_text(hi)}]: excludes the trim alpha where the flight starts "
+                                f"({alpha_deg:.2f} deg), so the element would never act; widen it")
         stop_deg = float(scenario.profile["surfaces"]["limit_deg"])
         for where, tp in (("at the design point", dp.trim), ("where the flight starts", start_trim)):
             trim_deg = abs(tp.elevator_norm) * tp.full_scale_deg if tp is not None else 0.0
@@ -712,9 +712,9 @@ def check_controllers(scenario, controllers, dp, alpha_rad, shared_gains=(), flo
         if "alpha_protection_band_deg" in scenario.settings.get(c, {}) and "elevator" in retro["channels"] and \
                 lo <= env_lo and hi >= env_hi:     # the flight stops at the envelope's alpha before the fade
             raise ScenarioError(f"{scenario.named(c, 'alpha_protection_band_deg')} = "
-                                f"{S.number_text(retro['alpha_protection_band_deg'])}: the alpha protection [{S.number_text(lo)}, "
-                                f"{S.number_text(hi)}] deg holds the whole envelope's alpha range [{S.number_text(env_lo)}, "
-                                f"{S.number_text(env_hi)}], so it never engages "
+                                f"{S.number_text(retro['alpha_protection_band_deg'])}: the alpha protection "
+                                f"[{S.number_text(lo)}, {S.number_text(hi)}] deg holds the whole envelope's alpha range "
+                                f"[{S.number_text(env_lo)}, {S.number_text(env_hi)}], so it never engages "
                                 "and its band changes nothing; leave it out, or narrow the protection")
         start = retro["airspeed_protection_kmh"][0]
         given = (c, "airspeed_protection_kmh") in scenario.origins or \

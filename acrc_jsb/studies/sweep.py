@@ -60,7 +60,7 @@ def parse_grid(text, field):
                             f"about {SMALLEST_FLOAT:.1e}); give it as 0, or the number meant")
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ScenarioError(f"{field} = {text!r}: lo and hi must be finite")
-    fine = next((p for p, v in zip(parts, (lo, hi)) if abs(round(v, GRID_DECIMALS) - v) > 16 * math.ulp(v)), None)
+    fine = next((p for p, v in zip(parts, (lo, hi)) if not S.within_rounding(round(v, GRID_DECIMALS), v)), None)
     if fine is not None:                 # flown as written, or refused: never rounded in silence
         raise ScenarioError(f"{field} = {text!r}: {fine} is finer than a grid point is flown "
                             f"({GRID_DECIMALS} decimals); give it to {GRID_DECIMALS} decimals at most")
@@ -70,7 +70,7 @@ def parse_grid(text, field):
         raise ScenarioError(f"{field} = {text!r}: n = 1 flies lo only; give {parts[0]}:{parts[0]}:1, or n of 2 or more")
     # a cell is recorded under its key: points closer than the key's resolution would share one.
     # Judged as written, within a float's rounding of the difference (1000.001 - 1000 is 0.00099999999997...)
-    if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION - 16 * math.ulp(max(abs(lo), abs(hi))):
+    if n > 1 and (hi - lo) / (n - 1) < KEY_RESOLUTION - S.STEP_ULPS * math.ulp(max(abs(lo), abs(hi))):
         raise ScenarioError(f"{field} = {text!r}: points {(hi - lo) / (n - 1):g} apart; they must be at least "
                             f"{KEY_RESOLUTION:g} apart (lo < hi for n > 1)")
     points = [round(float(v), GRID_DECIMALS) for v in np.linspace(lo, hi, n)]     # (lo and hi: as written)
@@ -246,7 +246,8 @@ def moved_command_warnings(sc, altitudes, speeds):
                     if value is not None and not lo <= value <= hi and (j, key) not in out:
                         out[(j, key)] = (f"{sc.source}: commands[{j}]: in the cell at {alt:g} m and {spd:g} km/h, "
                                          f"the {key} {value:g} {unit} is outside {sc.aircraft}'s envelope "
-                                         f"[{S.number_text(lo)}, {S.number_text(hi)}] {unit}: a flight that reaches it ends as diverged")
+                                         f"[{S.number_text(lo)}, {S.number_text(hi)}] {unit}: a flight that reaches "
+                                         "it ends as diverged")
     return list(out.values())
 
 
