@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from . import schema as S
-from .errors import AcrcError, ScenarioError
+from .errors import SMALLEST_FLOAT, AcrcError, ScenarioError, reads_as_zero
 from .sim.airframe import DEFAULT_AIRCRAFT
 
 # Every numeric command-line option, declared once: checked before anything runs. The bounds are
@@ -532,16 +532,14 @@ def cmd_trim(args):
         print(f"acrc-jsb: warning: --aircraft {args.aircraft}: is the default aircraft, so giving it changes nothing",
               file=sys.stderr)
     args.aircraft = args.aircraft if args.aircraft is not None else DEFAULT_AIRCRAFT
-    if args.aircraft_dir is not None:        # the folder's refusal names the option given, as run's does
-        from .sim.airframe import find, folder_as_option
+    try:
+        sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
+    except AcrcError as exc:                 # the folder's refusal names the option given, as run's does
+        if args.aircraft_dir is None or getattr(exc, "names_its_file", False) or "aircraft_dir = " not in str(exc):
+            raise
+        from .sim.airframe import folder_as_option
 
-        try:
-            find(args.aircraft, args.aircraft_dir)
-        except AcrcError as exc:
-            if getattr(exc, "names_its_file", False) or "aircraft_dir = " not in str(exc):
-                raise
-            raise type(exc)(folder_as_option(str(exc))) from None
-    sim = Simulator(args.aircraft, args.aircraft_dir, 1.0 / 100)
+        raise type(exc)(folder_as_option(str(exc))) from None
     from .sim.airframe import found_without
 
     if args.aircraft_dir is not None and found_without(sim.airframe, args.aircraft, None):
@@ -774,9 +772,6 @@ def _study_options(parser, out_default, what, condition=""):
     parser.add_argument("--out", help=f"{condition}output folder (default {out_default})")
     parser.add_argument("--resume", action="store_true", help=f"finish an interrupted {what} in --out")
     parser.add_argument("--force", action="store_true", help="start again in an existing --out written by the same command")
-
-
-from .errors import SMALLEST_FLOAT, reads_as_zero  # noqa: E402 (the number options' reader below)
 
 
 def _plain(kind):

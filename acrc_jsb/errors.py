@@ -185,7 +185,7 @@ def reads_as_zero(literal):
 
 
 class ReadsAsZero(ValueError):
-    """A TOML float literal below the smallest float (raised from :func:`toml_floats`)."""
+    """A TOML float literal below the smallest float (raised from :func:`toml_float`)."""
 
 
 def toml_float(literal):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import airframe as AF
-from ..errors import SMALLEST_FLOAT, AircraftError, reads_as_zero
+from ..errors import AircraftError, reads_as_zero, reads_as_zero_words
 
 
 # What a model's XML gives that no airframe can have at or below 0 (JSBSim takes each as written: a
@@ -468,8 +468,7 @@ def check_numbers_as_written(paths):
             continue
         if _reads_as_number(t) and reads_as_zero(t):
             where = f'<{tag} {a}="{raw}">' if kind == "attr" else f"<{tag}>{t}</{tag}>"
-            raise AircraftError(f"{path}, line {line}: {where}: a number so small that it reads as 0 (below the "
-                                f"smallest float, about {SMALLEST_FLOAT:.1e}); give it as 0, or the number meant")
+            raise AircraftError(f"{path}, line {line}: {reads_as_zero_words(where)}")
 
 
 def number_words(found):
